@@ -1,0 +1,179 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""Forward kinematics and Jacobians of a serial arm, from a URDF through Pinocchio.
+
+``ArmModel`` is ROS-free: it imports numpy and Pinocchio only. Every quantity is
+expressed in the base frame, in SI units and radians (REP 103). Joints of the URDF
+that are not on the base-to-tip chain are locked at zero (Pinocchio's reduced
+model), so any serial arm described in a larger URDF can be used.
+"""
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+PACKAGED_URDF_NAME = 'pa10.urdf'
+DEFAULT_BASE_FRAME = 'base_link'
+DEFAULT_TIP_FRAME = 'tool0'
+
+
+def packaged_urdf() -> Path:
+    """Return the PA-10 URDF: installed under share/ (colcon), else the source tree's."""
+    here = Path(__file__).resolve().parent
+    # <prefix>/lib/python3.X/site-packages/pa10_active_set_ik -> <prefix>/share/...
+    if len(here.parents) > 3:
+        installed = here.parents[3] / 'share' / 'pa10_active_set_ik' / 'urdf' / PACKAGED_URDF_NAME
+        if installed.is_file():
+            return installed
+    return here.parent / 'urdf' / PACKAGED_URDF_NAME
+
+
+@dataclass(frozen=True)
+class FrameState:
+    """The tip pose and 6-D Jacobian at one configuration, from a single Pinocchio pass.
+
+    ``jacobian`` rows are [linear; angular] velocity of the tip, both in base-frame axes.
+    """
+
+    position: np.ndarray
+    rotation: np.ndarray
+    jacobian: np.ndarray
+
+
+class ArmModel:
+    """Kinematics of the base-to-tip chain of a URDF, in the base frame.
+
+    Attributes ``joint_names``, ``lower``, ``upper`` (rad) and ``velocity_limits``
+    (rad/s) come from the URDF and can be overridden with :meth:`with_limits`.
+    """
+
+    def __init__(self, model: pin.Model, base_frame: str, tip_frame: str):
+        for name in (base_frame, tip_frame):
+            if not model.existFrame(name):
+                raise ValueError(f'unknown frame {name!r}; the URDF has '
+                                 f'{sorted(f.name for f in model.frames)}')
+        base_joint = model.frames[model.getFrameId(base_frame)].parentJoint
+        tip_joint = model.frames[model.getFrameId(tip_frame)].parentJoint
+        chain = _joint_path(model, tip_joint)
+        if base_joint not in (0, *chain):
+            raise ValueError(f'base frame {base_frame!r} is not on the path from the root '
+                             f'to tip frame {tip_frame!r}: not a serial chain')
+        chain = chain[chain.index(base_joint) + 1:] if base_joint else chain
+        if not chain:
+            raise ValueError(f'no joint between {base_frame!r} and {tip_frame!r}')
+        for j in chain:
+            if model.nqs[j] != 1 or model.nvs[j] != 1:
+                raise ValueError(f'joint {model.names[j]!r} has {model.nqs[j]} position '
+                                 'coordinates; only 1-DoF (revolute/prismatic) joints are supported')
+        locked = [j for j in range(1, model.njoints) if j not in chain]
+        if locked:
+            model = pin.buildReducedModel(model, locked, pin.neutral(model))
+        self._model = model
+        self._data = model.createData()
+        self._tip = model.getFrameId(tip_frame)
+        self._base = model.getFrameId(base_frame)
+        self.base_frame = base_frame
+        self.tip_frame = tip_frame
+        self.joint_names = tuple(model.names[1:])
+        self.lower = np.array(model.lowerPositionLimit, dtype=float)
+        self.upper = np.array(model.upperPositionLimit, dtype=float)
+        self.velocity_limits = np.array(model.velocityLimit, dtype=float)
+        # The base frame is fixed once the chain is cut above it.
+        pin.framesForwardKinematics(model, self._data, pin.neutral(model))
+        world_base = self._data.oMf[self._base]
+        self._base_inv = None if world_base.isIdentity() else world_base.inverse()
+
+    @classmethod
+    def from_urdf(cls, urdf_path=None, base_frame: str = DEFAULT_BASE_FRAME,
+                  tip_frame: str = DEFAULT_TIP_FRAME) -> 'ArmModel':
+        """Load a URDF file; ``urdf_path=None`` loads the packaged PA-10."""
+        path = Path(urdf_path) if urdf_path else packaged_urdf()
+        if not path.is_file():
+            raise ValueError(f'URDF file not found: {path}')
+        try:
+            model = pin.buildModelFromUrdf(str(path))
+        except (RuntimeError, ValueError) as error:
+            raise ValueError(f'cannot parse URDF {path}: {error}') from error
+        return cls(model, base_frame, tip_frame)
+
+    @property
+    def n(self) -> int:
+        """Number of joints in the chain."""
+        return len(self.joint_names)
+
+    def with_limits(self, lower=None, upper=None, velocity_limits=None) -> 'ArmModel':
+        """Return a copy whose limits are replaced where given (each array of length n)."""
+        new = object.__new__(ArmModel)
+        new.__dict__.update(self.__dict__)
+        new._data = self._model.createData()
+        new.lower = self._checked('lower', self.lower if lower is None else lower)
+        new.upper = self._checked('upper', self.upper if upper is None else upper)
+        new.velocity_limits = self._checked(
+            'velocity_limits', self.velocity_limits if velocity_limits is None
+            else velocity_limits)
+        if np.any(new.lower >= new.upper):
+            bad = [self.joint_names[i] for i in np.flatnonzero(new.lower >= new.upper)]
+            raise ValueError(f'lower limit must be below upper limit for joints {bad}')
+        if np.any(new.velocity_limits <= 0):
+            raise ValueError('velocity limits must be positive')
+        return new
+
+    def within_limits(self, q, tol: float = 0.0) -> bool:
+        """Return whether every joint of ``q`` is inside [lower - tol, upper + tol]."""
+        q = self._checked('q', q)
+        return bool(np.all(q >= self.lower - tol) and np.all(q <= self.upper + tol))
+
+    def frame_state(self, q) -> FrameState:
+        """Tip position, rotation and 6-D Jacobian in one Pinocchio pass."""
+        q = self._checked('q', q)
+        jacobian = pin.computeFrameJacobian(self._model, self._data, q, self._tip,
+                                            pin.LOCAL_WORLD_ALIGNED)
+        tip = self._data.oMf[self._tip]
+        if self._base_inv is None:
+            return FrameState(tip.translation.copy(), tip.rotation.copy(), jacobian)
+        tip = self._base_inv * tip
+        rot = self._base_inv.rotation
+        jacobian = np.vstack((rot @ jacobian[:3], rot @ jacobian[3:]))
+        return FrameState(tip.translation.copy(), tip.rotation.copy(), jacobian)
+
+    def position(self, q) -> np.ndarray:
+        """Tip position (3,) in metres."""
+        return self._placement(q).translation.copy()
+
+    def pose(self, q) -> np.ndarray:
+        """Tip pose as a 4x4 homogeneous transform."""
+        return self._placement(q).homogeneous.copy()
+
+    def position_jacobian(self, q) -> np.ndarray:
+        """Jacobian (3, n) of the tip position."""
+        return self.frame_state(q).jacobian[:3]
+
+    def jacobian(self, q) -> np.ndarray:
+        """Jacobian (6, n): rows [linear; angular], base-frame axes."""
+        return self.frame_state(q).jacobian
+
+    def _placement(self, q) -> pin.SE3:
+        q = self._checked('q', q)
+        pin.framesForwardKinematics(self._model, self._data, q)
+        tip = self._data.oMf[self._tip]
+        return tip if self._base_inv is None else self._base_inv * tip
+
+    def _checked(self, name: str, values) -> np.ndarray:
+        array = np.asarray(values, dtype=float)
+        if array.shape != (self.n,):
+            raise ValueError(f'{name} must have {self.n} values (one per joint '
+                             f'{list(self.joint_names)}), got shape {array.shape}')
+        if not np.all(np.isfinite(array)):
+            raise ValueError(f'{name} must be finite, got {array.tolist()}')
+        return array
+
+
+def _joint_path(model: pin.Model, joint: int) -> list:
+    """Joint indices from the root (excluded) down to ``joint`` (included)."""
+    path = []
+    while joint:
+        path.append(joint)
+        joint = model.parents[joint]
+    return path[::-1]

@@ -1,0 +1,27 @@
+# State of the IK node's control loop, published once per control period on ik_status.
+
+# What the loop is following.
+uint8 MODE_IDLE = 0
+uint8 MODE_POINT = 1
+uint8 MODE_POSE = 2
+uint8 MODE_PATH = 3
+
+# Kuhn-Tucker case of a joint's last step (paper, Section 2).
+uint8 CASE_FREE = 0       # both constraints inactive, Eq. (8)
+uint8 CASE_VELOCITY = 1   # velocity bound active, Eq. (10)
+uint8 CASE_POSITION = 2   # position bound active, Eq. (12)
+uint8 CASE_BOTH = 3       # both bounds active, Eq. (14)
+
+std_msgs/Header header
+uint8 mode
+float64 position_error       # m, tip to target after this period
+float64 orientation_error    # rad, angle of the rotation error (0 when orientation is unused)
+bool converged               # the stopping tolerance was reached in this period
+uint32 iterations            # inner iterations spent in this period
+bool backtracked             # a step was shortened so that the cost would not rise
+float64 compute_time         # s spent by the solver in this period
+string[] joint_names
+uint8[] active_set           # one CASE_* per joint
+uint32 path_index            # index of the path sample being tracked (MODE_PATH)
+uint32 path_length           # number of samples of the current path (MODE_PATH)
+string message               # why the last target was rejected or not reached, if it was
