@@ -177,3 +177,18 @@ def _joint_path(model: pin.Model, joint: int) -> list:
         path.append(joint)
         joint = model.parents[joint]
     return path[::-1]
+
+
+def quaternion_to_rotation(xyzw) -> np.ndarray:
+    """Rotation matrix of a quaternion given as (x, y, z, w), as in geometry_msgs; normalised."""
+    xyzw = np.asarray(xyzw, dtype=float)
+    norm = np.linalg.norm(xyzw) if xyzw.shape == (4,) else np.nan
+    if not np.isfinite(norm) or norm < 1e-6:
+        raise ValueError(f'quaternion must be 4 finite values with a non-zero norm, got {xyzw}')
+    x, y, z, w = xyzw / norm
+    return pin.Quaternion(w, x, y, z).toRotationMatrix()
+
+
+def rotation_to_quaternion(rotation) -> np.ndarray:
+    """Quaternion (x, y, z, w) of a rotation matrix."""
+    return pin.Quaternion(np.asarray(rotation, dtype=float)).coeffs().copy()

@@ -128,3 +128,16 @@ def test_with_limits_overrides_and_validates(arm):
         arm.with_limits(lower=arm.upper)
     with pytest.raises(ValueError, match='velocity limits must be positive'):
         arm.with_limits(velocity_limits=np.zeros(7))
+
+
+def test_quaternion_round_trip_and_validation():
+    from pa10_active_set_ik.kinematics import quaternion_to_rotation, rotation_to_quaternion
+    half = 0.3
+    rotation = quaternion_to_rotation([0, 0, 2 * math.sin(half), 2 * math.cos(half)])
+    np.testing.assert_allclose(rotation[:2, :2], [[math.cos(2 * half), -math.sin(2 * half)],
+                                                  [math.sin(2 * half), math.cos(2 * half)]])
+    np.testing.assert_allclose(rotation_to_quaternion(rotation),
+                               [0, 0, math.sin(half), math.cos(half)])
+    for bad in ([0, 0, 0, 0], [0, 0, float('nan'), 1], [1, 0, 0]):
+        with pytest.raises(ValueError, match='quaternion'):
+            quaternion_to_rotation(bad)
