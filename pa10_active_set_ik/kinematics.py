@@ -1,6 +1,7 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
-"""Forward kinematics and Jacobians of a serial arm, from a URDF through Pinocchio.
+"""
+Forward kinematics and Jacobians of a serial arm, from a URDF through Pinocchio.
 
 ``ArmModel`` is ROS-free: it imports numpy and Pinocchio only. Every quantity is
 expressed in the base frame, in SI units and radians (REP 103). Joints of the URDF
@@ -32,7 +33,8 @@ def packaged_urdf() -> Path:
 
 @dataclass(frozen=True)
 class FrameState:
-    """The tip pose and 6-D Jacobian at one configuration, from a single Pinocchio pass.
+    """
+    The tip pose and 6-D Jacobian at one configuration, from a single Pinocchio pass.
 
     ``jacobian`` rows are [linear; angular] velocity of the tip, both in base-frame axes.
     """
@@ -43,7 +45,8 @@ class FrameState:
 
 
 class ArmModel:
-    """Kinematics of the base-to-tip chain of a URDF, in the base frame.
+    """
+    Kinematics of the base-to-tip chain of a URDF, in the base frame.
 
     Attributes ``joint_names``, ``lower``, ``upper`` (rad) and ``velocity_limits``
     (rad/s) come from the URDF and can be overridden with :meth:`with_limits`.
@@ -66,7 +69,8 @@ class ArmModel:
         for j in chain:
             if model.nqs[j] != 1 or model.nvs[j] != 1:
                 raise ValueError(f'joint {model.names[j]!r} has {model.nqs[j]} position '
-                                 'coordinates; only 1-DoF (revolute/prismatic) joints are supported')
+                                 'coordinates; only 1-DoF joints (revolute, prismatic) are '
+                                 'supported')
         locked = [j for j in range(1, model.njoints) if j not in chain]
         if locked:
             model = pin.buildReducedModel(model, locked, pin.neutral(model))
@@ -100,7 +104,7 @@ class ArmModel:
 
     @property
     def n(self) -> int:
-        """Number of joints in the chain."""
+        """Return the number of joints in the chain."""
         return len(self.joint_names)
 
     def with_limits(self, lower=None, upper=None, velocity_limits=None) -> 'ArmModel':
@@ -125,9 +129,15 @@ class ArmModel:
         q = self._checked('q', q)
         return bool(np.all(q >= self.lower - tol) and np.all(q <= self.upper + tol))
 
-    def frame_state(self, q) -> FrameState:
-        """Tip position, rotation and 6-D Jacobian in one Pinocchio pass."""
-        q = self._checked('q', q)
+    def frame_state(self, q, validate: bool = True) -> FrameState:
+        """
+        Return the tip position, rotation and 6-D Jacobian from one Pinocchio pass.
+
+        ``validate=False`` skips the input checks (a few microseconds) for solver loops whose
+        iterates are finite by construction.
+        """
+        if validate:
+            q = self._checked('q', q)
         jacobian = pin.computeFrameJacobian(self._model, self._data, q, self._tip,
                                             pin.LOCAL_WORLD_ALIGNED)
         tip = self._data.oMf[self._tip]
@@ -139,19 +149,19 @@ class ArmModel:
         return FrameState(tip.translation.copy(), tip.rotation.copy(), jacobian)
 
     def position(self, q) -> np.ndarray:
-        """Tip position (3,) in metres."""
+        """Return the tip position, shape (3,), in metres."""
         return self._placement(q).translation.copy()
 
     def pose(self, q) -> np.ndarray:
-        """Tip pose as a 4x4 homogeneous transform."""
+        """Return the tip pose as a 4x4 homogeneous transform."""
         return self._placement(q).homogeneous.copy()
 
     def position_jacobian(self, q) -> np.ndarray:
-        """Jacobian (3, n) of the tip position."""
+        """Return the Jacobian (3, n) of the tip position."""
         return self.frame_state(q).jacobian[:3]
 
     def jacobian(self, q) -> np.ndarray:
-        """Jacobian (6, n): rows [linear; angular], base-frame axes."""
+        """Return the Jacobian (6, n): rows [linear; angular], base-frame axes."""
         return self.frame_state(q).jacobian
 
     def _placement(self, q) -> pin.SE3:
@@ -180,7 +190,7 @@ def _joint_path(model: pin.Model, joint: int) -> list:
 
 
 def quaternion_to_rotation(xyzw) -> np.ndarray:
-    """Rotation matrix of a quaternion given as (x, y, z, w), as in geometry_msgs; normalised."""
+    """Return the rotation matrix of a quaternion (x, y, z, w), as in geometry_msgs, normalised."""
     xyzw = np.asarray(xyzw, dtype=float)
     norm = np.linalg.norm(xyzw) if xyzw.shape == (4,) else np.nan
     if not np.isfinite(norm) or norm < 1e-6:
@@ -190,5 +200,5 @@ def quaternion_to_rotation(xyzw) -> np.ndarray:
 
 
 def rotation_to_quaternion(rotation) -> np.ndarray:
-    """Quaternion (x, y, z, w) of a rotation matrix."""
+    """Return the quaternion (x, y, z, w) of a rotation matrix."""
     return pin.Quaternion(np.asarray(rotation, dtype=float)).coeffs().copy()

@@ -1,6 +1,6 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
-"""Shared test set-up: every ROS process of this pytest run stays on loopback, in its own domain."""
+"""Shared set-up: every ROS process of this test run stays on loopback, in its own domain."""
 
 import os
 

@@ -9,7 +9,8 @@ from ament_index_python.packages import get_package_prefix, get_package_share_di
 
 
 def test_ros2_run_finds_ik_node():
-    executable = Path(get_package_prefix('pa10_active_set_ik')) / 'lib' / 'pa10_active_set_ik' / 'ik_node'
+    prefix = Path(get_package_prefix('pa10_active_set_ik'))
+    executable = prefix / 'lib' / 'pa10_active_set_ik' / 'ik_node'
     assert executable.is_file()
     assert os.access(executable, os.X_OK)
 

@@ -5,9 +5,8 @@
 import math
 
 import numpy as np
-import pytest
-
 from pa10_active_set_ik.kinematics import ArmModel
+import pytest
 
 # Standard DH of the PA-10 (7C) written out by hand, independent of the URDF:
 # T_i = Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i); a_i = 0 for every link.
@@ -116,8 +115,8 @@ def test_sub_chain_is_expressed_in_its_base_frame(arm):
     expected = np.linalg.inv(link4) @ arm.pose(full_q)
     np.testing.assert_allclose(forearm.pose(q), expected, atol=1e-12)
     jac = forearm.jacobian(q)
-    np.testing.assert_allclose(jac[:3], np.linalg.inv(link4)[:3, :3] @ arm.jacobian(full_q)[:3, 4:],
-                               atol=1e-12)
+    rotation = np.linalg.inv(link4)[:3, :3]
+    np.testing.assert_allclose(jac[:3], rotation @ arm.jacobian(full_q)[:3, 4:], atol=1e-12)
 
 
 def test_with_limits_overrides_and_validates(arm):
