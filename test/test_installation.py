@@ -33,4 +33,12 @@ def test_interface_types_import():
     request = SolveIK.Request()
     assert request.target.pose.orientation.w == 1.0
     assert SolveIK.Response().success is False
-    assert IKStatus.MODE_PATH == 3 and IKStatus.CASE_BOTH == 3
+    assert IKStatus.MODE_PATH == 3
+
+
+def test_status_case_constants_match_the_solver():
+    from pa10_active_set_ik.active_set import Case
+    from pa10_active_set_ik_interfaces.msg import IKStatus
+    assert {case.name: int(case) for case in Case} == {
+        name[len('CASE_'):]: getattr(IKStatus, name) for name in dir(IKStatus)
+        if name.startswith('CASE_')}
