@@ -1,0 +1,182 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""
+The coupled active-set step of issue 6: a box-constrained damped least-squares step, exactly.
+
+The problem, for one iteration of the ``coupled`` method::
+
+    minimise    phi(d) = 1/2 ||J d + e||_W^2 + 1/2 mu ||d||^2
+    subject to  lower <= d <= upper
+
+with J (m, n), e (m,), W = diag(w), w > 0, mu > 0 and lower <= 0 <= upper (so d = 0 is
+feasible). Its Hessian H = J^T W J + mu I is positive definite: phi is strictly convex and the
+minimiser unique. With the gradient r = H d + g = J^T W (J d + e) + mu d, the KKT conditions
+(necessary and sufficient here) are, joint by joint:
+
+* stationarity: r_i + lambda_i^+ - lambda_i^- = 0, i.e. r_i = 0 for a joint strictly inside
+  its box, r_i >= 0 (lambda^- = r_i) at its lower bound, r_i <= 0 (lambda^+ = -r_i) at its upper;
+* primal feasibility lower_i <= d_i <= upper_i, dual feasibility lambda^+, lambda^- >= 0;
+* complementary slackness lambda_i^- (d_i - lower_i) = 0 and lambda_i^+ (upper_i - d_i) = 0.
+
+:meth:`CoupledStepSolver.solve` returns d, the active side of each joint (-1 lower, 0 free,
++1 upper) and the multiplier of the active bound (lambda >= 0; 0 for a free joint).
+
+Solving for a working set. Hold the joints of a working set A at their bounds (d_A = b_A) and
+free the rest (F). The free part minimises 1/2 ||J_F d_F + e'||_W^2 + 1/2 mu ||d_F||^2 with
+e' = e + J_A b_A. Its normal equations (J_F^T W J_F + mu I) d_F = -J_F^T W e' are rewritten
+with the push-through identity as
+
+    d_F = -J_F^T y,    (J_F J_F^T + mu W^-1) y = e',
+
+an m x m system (3 or 6 rows) whatever the free set, built without extracting sub-blocks:
+J_F J_F^T = (J * free_mask) J^T. The residual then is J d + e = mu W^-1 y, so with v = J^T y
+the whole gradient is r = mu (v + d): zero on F, and the multipliers on A, from one product.
+
+The loop is the primal active-set method for bounds (Nocedal and Wright, Numerical
+Optimization, section 16.5), starting from the warm-start working set with the free joints at
+0 (feasible). Each pass solves the working-set problem; if its solution leaves the box, the
+iterate moves along the step until the first free joint hits a bound and that bound joins the
+working set; otherwise the iterate takes the solution and, if some active joint's multiplier is
+negative, the most negative one leaves the working set. The cost falls at every pass and no
+working set repeats, so it ends at the KKT point, in one pass when the warm start is right. A
+joint that saturates is thus held at its bound while the others are re-solved, which
+redistributes the error over the free joints (not what clamping the unconstrained step does).
+
+Speed (this 2-core Xeon, numpy 2.4, Python 3.11; timeit, best of 5). The call overhead of
+small numpy operations dominates: ``np.linalg.solve`` on a 3x3 or 7x7 system costs 3.6-3.8 us,
+of which about 2.9 us is its ``errstate`` context; the underlying gufunc costs 0.7 us (3x3),
+0.9 us (6x6), 1.0 us (7x7). A hand-written Cholesky over Python floats costs 3.3 us (3x3) and
+11 us (7x7). This module calls the gufunc directly (falling back to ``np.linalg.solve`` if a
+numpy release renames it); H is positive definite, so the singular-matrix error that
+``errstate`` exists for cannot arise. The row-space system needs no fancy indexing, which the
+n x n sub-block form (``H[np.ix_(F, F)]``, about 2 us more per pass) does. The measured totals
+of one call, and DAQP's (PyPI ``daqp`` 0.11, a C dual active-set solver, on the same H, g
+and bounds), are in ``benchmarks/coupled_bench.py`` and the README.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+
+try:  # The gufunc behind np.linalg.solve, without its errstate context (see the docstring).
+    from numpy.linalg._umath_linalg import solve1 as _solve
+except ImportError:  # pragma: no cover - a numpy without the private module
+    _solve = np.linalg.solve
+
+FREE = 0
+LOWER = -1
+UPPER = 1
+
+
+class CoupledStep(NamedTuple):
+    """
+    Result of :meth:`CoupledStepSolver.solve`.
+
+    ``active`` (int8, n): -1 at the lower bound, 0 free, +1 at the upper bound; ``multipliers``
+    (n): the KKT multiplier (>= 0) of each active bound, 0 for free joints; ``passes``: the
+    working-set solves done; ``optimal``: False only if ``max_passes`` stopped the loop, when
+    ``step`` is feasible and no worse than the warm start's but not the minimiser.
+    """
+
+    step: np.ndarray
+    active: np.ndarray
+    multipliers: np.ndarray
+    passes: int
+    optimal: bool
+
+
+class CoupledStepSolver:
+    """Exact solver of the coupled step for one diagonal weight W = diag(weights), weights > 0."""
+
+    def __init__(self, weights):
+        weights = np.array(weights, dtype=float)
+        if weights.ndim != 1 or not np.all(np.isfinite(weights)) or np.any(weights <= 0):
+            raise ValueError(f'weights must be a vector of positive finite values, got {weights}')
+        self.weights = weights
+        self._inverse_weights = np.diag(1.0 / weights)
+
+    def solve(self, jacobian, error, damping, lower, upper, active=None,
+              max_passes=None) -> CoupledStep:
+        """
+        Minimise 1/2 ||J d + e||_W^2 + 1/2 damping ||d||^2 subject to lower <= d <= upper.
+
+        ``jacobian`` (m, n) and ``error`` (m,) are float arrays with m = len(weights),
+        ``damping`` > 0, ``lower`` <= 0 <= ``upper`` (n,). ``active`` (n,) warm-starts the
+        working set from a previous result's ``active``. The arrays are not validated (this runs
+        every iteration; callers check their input once); a non-positive damping raises
+        ValueError. ``max_passes`` bounds the working-set solves (default 4 n + 4).
+        """
+        if not damping > 0.0:
+            raise ValueError(f'damping must be positive, got {damping}')
+        regulariser = damping * self._inverse_weights
+        jt = jacobian.T
+        n = jt.shape[0]
+        if active is None or not active.any():
+            # Unconstrained step first: with no bound in the way it is the answer.
+            v = jt.dot(_solve(jacobian.dot(jt) + regulariser, error))
+            candidate = -v
+            if not _outside(candidate, lower, upper):
+                return CoupledStep(candidate, np.zeros(n, np.int8), np.zeros(n), 1, True)
+            side = np.zeros(n, np.int8)
+            free = np.ones(n, bool)
+            held = np.zeros(n)
+        else:
+            side = active.astype(np.int8)
+            free = side == FREE
+            held = np.where(side < 0, lower, upper)
+            held[free] = 0.0
+            v = jt.dot(_solve((jacobian * free).dot(jt) + regulariser,
+                              error + jacobian.dot(held)))
+            candidate = held - free * v
+        current = held.copy()
+        limit = 4 * n + 4 if max_passes is None else max_passes
+        passes = 1
+        while True:
+            if _outside(candidate, lower, upper):
+                # Walk towards the candidate until the first free joint meets a bound.
+                k, bound, alpha, bound_side = _first_blocking(current, candidate, lower, upper)
+                current += alpha * (candidate - current)
+                current[k] = held[k] = bound
+                side[k] = bound_side
+                free[k] = False
+            else:
+                current = candidate
+                # On the held joints the gradient is r = mu (v + d) and the multiplier is
+                # lambda = -side r; t = (v + d) side = -lambda / mu, and 0 on the free joints.
+                t = (v + held) * side
+                leaving = int(t.argmax())
+                worst = t[leaving]
+                if worst <= 0.0 or worst <= 1e-12 * (1.0 / damping + abs(t).max()):
+                    return CoupledStep(current, side, -damping * t, passes, True)
+                side[leaving] = FREE
+                free[leaving] = True
+                held[leaving] = 0.0
+            if passes >= limit:
+                gradient = jt.dot(self.weights * (jacobian.dot(current) + error))
+                gradient += damping * current
+                return CoupledStep(current, side, gradient * -side, passes, False)
+            passes += 1
+            v = jt.dot(_solve((jacobian * free).dot(jt) + regulariser,
+                              error + jacobian.dot(held)))
+            candidate = held - free * v
+
+
+def _outside(d, lower, upper) -> bool:
+    """Return whether an entry of d leaves [lower, upper] (a bytes search: the cheapest any)."""
+    return b'\x01' in ((d > upper) | (d < lower)).tobytes()
+
+
+def _first_blocking(current, candidate, lower, upper):
+    """Return index, bound, step fraction and side of the first bound met towards candidate."""
+    best = (-1, 0.0, 2.0, FREE)
+    for i, (c, t, lo, hi) in enumerate(zip(current.tolist(), candidate.tolist(),
+                                           lower.tolist(), upper.tolist())):
+        if t > hi:
+            alpha = (hi - c) / (t - c)
+            if alpha < best[2]:
+                best = (i, hi, alpha, UPPER)
+        elif t < lo:
+            alpha = (lo - c) / (t - c)
+            if alpha < best[2]:
+                best = (i, lo, alpha, LOWER)
+    return best
