@@ -54,9 +54,12 @@ of one call, and DAQP's (PyPI ``daqp`` 0.11, a C dual active-set solver, on the 
 and bounds), are in ``benchmarks/coupled_bench.py`` and the README.
 """
 
+from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
+
+from .active_set import Case
 
 try:  # The gufunc behind np.linalg.solve, without its errstate context (see the docstring).
     from numpy.linalg._umath_linalg import solve1 as _solve
@@ -161,6 +164,15 @@ class CoupledStepSolver:
             candidate = held - free * v
 
 
+_POSITION, _VELOCITY = int(Case.POSITION), int(Case.VELOCITY)
+
+
+@lru_cache(maxsize=16)
+def _step_solver(weights: tuple) -> CoupledStepSolver:
+    """Return the (stateless, shared) step solver of one task weighting."""
+    return CoupledStepSolver(weights)
+
+
 def _outside(d, lower, upper) -> bool:
     """Return whether an entry of d leaves [lower, upper] (a bytes search: the cheapest any)."""
     return b'\x01' in ((d > upper) | (d < lower)).tobytes()
@@ -180,3 +192,75 @@ def _first_blocking(current, candidate, lower, upper):
             if alpha < best[2]:
                 best = (i, lo, alpha, LOWER)
     return best
+
+
+class CoupledRule:
+    """
+    The step rule of ``method='coupled'``: Levenberg-Marquardt damping around the exact step.
+
+    Each iteration solves the coupled step above with the task Jacobian (3 rows, or 6 with
+    orientation weighted by w) and damping mu = mu_k + CHAN_FACTOR * cost, where the cost term
+    (after Chan and Lawrence) makes the step cautious far from the target and Gauss-Newton-like
+    near it. A step that would raise the cost is re-solved with mu_k multiplied by
+    DAMPING_UP, not shortened along its direction, so the retried step turns towards the
+    gradient and the active set is recomputed for it; past MAX_DAMPING the rule gives up (the
+    solver then reports a stall). An accepted step divides mu_k by DAMPING_DOWN (down to
+    MIN_DAMPING) and its active set warm-starts the next iteration.
+    """
+
+    INITIAL_DAMPING = 1e-6
+    MIN_DAMPING = 1e-12
+    MAX_DAMPING = 1e3
+    CHAN_FACTOR = 0.1
+    DAMPING_UP = 10.0
+    DAMPING_DOWN = 10.0
+
+    def __init__(self, orientation_weight: float, n: int):
+        self._position = _step_solver((1.0, 1.0, 1.0))
+        self._pose = _step_solver((1.0, 1.0, 1.0) + (orientation_weight,) * 3) if (
+            orientation_weight) else None
+        self._n = n
+        self.damping = self.INITIAL_DAMPING
+        self.active = None
+        self.result = None
+
+    def propose(self, jacobian, cost, position_error, rotation_error, lower, upper):
+        """Return the coupled step at the current iterate, within [lower, upper]."""
+        if rotation_error is None:
+            self._solver, self._jacobian = self._position, jacobian[:3]
+            self._error = position_error
+        else:
+            self._solver, self._jacobian = self._pose, jacobian
+            self._error = np.concatenate((position_error, rotation_error))
+        self._lower, self._upper = lower, upper
+        self._cost_damping = self.CHAN_FACTOR * cost
+        self.result = self._solver.solve(self._jacobian, self._error,
+                                         self.damping + self._cost_damping, lower, upper,
+                                         self.active)
+        return self.result.step
+
+    def retry(self):
+        """Return the step re-solved with more damping after a cost rise, or None to give up."""
+        self.damping *= self.DAMPING_UP
+        if self.damping > self.MAX_DAMPING:
+            return None
+        self.result = self._solver.solve(self._jacobian, self._error,
+                                         self.damping + self._cost_damping, self._lower,
+                                         self._upper, self.active)
+        return self.result.step
+
+    def accepted(self):
+        """Record an accepted step: less damping, and its active set as the next warm start."""
+        self.damping = max(self.damping / self.DAMPING_DOWN, self.MIN_DAMPING)
+        self.active = self.result.active
+
+    def cases(self, position_bounds, velocity_bounds):
+        """Return the active constraint of each joint at the last step, as ``Case`` values."""
+        if self.result is None or not self.result.active.any():
+            return np.zeros(self._n, np.int8)
+        side = self.result.active
+        # The held bound is the tighter of the two on the joint's side (both when equal).
+        position = np.where(side > 0, position_bounds[1], -position_bounds[0])
+        velocity = np.where(side > 0, velocity_bounds[1], -velocity_bounds[0])
+        cases = (position <= velocity) * _POSITION + (velocity <= position) * _VELOCITY
+        return np.where(side != 0, cases, 0).astype(np.int8)

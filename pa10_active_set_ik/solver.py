@@ -33,17 +33,26 @@ import numpy as np
 import pinocchio as pin
 
 from .active_set import Case, clipped_step, joint_steps
+from .coupled import CoupledRule
 from .kinematics import ArmModel
 
-METHODS = ('paper',)
+METHODS = ('paper', 'coupled')
 STATUSES = ('converged', 'max_iterations', 'time_budget', 'stalled')
 _MIN_ETA = 1e-10     # backtracking stops here: no descent along this step
 _MIN_STEP = 1e-14    # rad; a smaller step means a (constrained) stationary point
+_ATTEMPT_ITERATIONS = 30  # 'coupled' solve(): restart from a new seed after this many
+_EYE3 = np.eye(3)
 
 
 @dataclass(frozen=True)
 class SolverSettings:
-    """Tuning of :class:`ActiveSetIK`; invalid values raise ``ValueError``."""
+    """
+    Tuning of :class:`ActiveSetIK`; invalid values raise ``ValueError``.
+
+    ``method='paper'`` takes the per-joint steps of Section 2 (``q_gain``, ``learning_rate``);
+    ``method='coupled'`` takes the exact coupled step of :mod:`coupled` with adapted damping
+    and ignores those two.
+    """
 
     method: str = 'paper'
     q_gain: float | tuple = 1.0
@@ -97,6 +106,7 @@ class IKResult:
     backtracks: int
     seed_clamped: bool
     cases: np.ndarray
+    restarts: int = 0
 
 
 @dataclass(frozen=True)
@@ -156,22 +166,28 @@ class _Target:
         self.rotation = None
         if rotation is not None and weight > 0:
             rotation = np.asarray(rotation, dtype=float)
-            if rotation.shape != (3, 3) or not np.all(np.isfinite(rotation)):
+            if rotation.shape != (3, 3) or not np.isfinite(rotation).all():
                 raise ValueError(f'target orientation must be a finite 3x3 rotation matrix, '
                                  f'got shape {rotation.shape}')
-            if not np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-6):
+            # np.allclose(R R^T, I, atol=1e-6) without its overhead (about 15 us).
+            if not (abs(rotation @ rotation.T - _EYE3) <= 1e-6 + 1e-5 * _EYE3).all():
                 raise ValueError('target orientation is not a rotation matrix')
             self.rotation = rotation
         self.weight = weight
 
+    def key(self) -> bytes:
+        """Return the target's bytes (position, and rotation when used), to seed restarts."""
+        rotation = b'' if self.rotation is None else self.rotation.tobytes()
+        return self.position.tobytes() + rotation
+
     def evaluate(self, state):
         """Return the cost J, the position error p - p_d and the rotation error (or None)."""
         position_error = state.position - self.position
-        cost = 0.5 * position_error @ position_error
+        cost = 0.5 * (position_error @ position_error)
         if self.rotation is None:
             return cost, position_error, None
         rotation_error = pin.log3(state.rotation @ self.rotation.T)
-        cost += 0.5 * self.weight * rotation_error @ rotation_error
+        cost += 0.5 * self.weight * (rotation_error @ rotation_error)
         return cost, position_error, rotation_error
 
 
@@ -192,14 +208,18 @@ class ActiveSetIK:
         settings = self.settings
         target = _Target(target_position, target_orientation, settings.orientation_weight)
         seed = _finite_vector('seed', seed, self.model.n)
-        q = np.clip(seed, self.model.lower, self.model.upper) if settings.enforce_limits else seed
+        q = (np.minimum(np.maximum(seed, self.model.lower), self.model.upper)
+             if settings.enforce_limits else seed)
         budget = time_budget if time_budget is not None else settings.time_budget
         deadline = None if budget is None else time.perf_counter() + budget
         reach = np.full(self.model.n, np.inf if settings.max_step is None else settings.max_step)
-        run = self._iterate(q, target, reach, False, deadline)
+        if settings.method == 'coupled':
+            run, restarts = self._restarted(q, target, reach, deadline, seed)
+        else:
+            run, restarts = self._iterate(q, target, reach, False, deadline), 0
         return IKResult(run.q, run.status == 'converged', run.position_error,
                         run.orientation_error, run.iterations, run.status, run.backtracks,
-                        bool(np.any(q != seed)), run.cases)
+                        bool((q != seed).any()), run.cases, restarts)
 
     def step_period(self, q, target_position, dt, target_orientation=None,
                     compute_budget=None) -> PeriodResult:
@@ -244,63 +264,96 @@ class ActiveSetIK:
             'q', 'velocity', 'position_error', 'orientation_error', 'converged',
             'iterations', 'cases', 'backtracked')))
 
-    def _iterate(self, q, target, reach, shared_reach, deadline) -> _Run:
+    def _restarted(self, q, target, reach, deadline, seed):
+        """
+        Coupled iterations from ``q``, restarted from random seeds while progress stalls.
+
+        An attempt that neither converges nor runs out of time within _ATTEMPT_ITERATIONS is
+        followed by one from a configuration drawn uniformly inside the limits, by a generator
+        seeded from the request (target and seed), so the same request gives the same answer
+        (unless the time budget cuts the sequence short). Returns the lowest-cost attempt, with
+        the iterations of all, and the number of restarts.
+        """
+        remaining = self.settings.max_iterations
+        best, restarts, total, rng = None, 0, 0, None
+        while True:
+            run = self._iterate(q, target, reach, False, deadline,
+                                min(remaining, _ATTEMPT_ITERATIONS))
+            total += run.iterations
+            remaining -= run.iterations
+            if best is None or _cost(run, target.weight) < _cost(best, target.weight):
+                best = run
+            if run.status == 'converged':
+                best = run
+                break
+            if run.status == 'time_budget' or remaining <= 0:
+                best.status = 'time_budget' if run.status == 'time_budget' else 'max_iterations'
+                break
+            if rng is None:
+                rng = np.random.default_rng(np.frombuffer(target.key() + seed.tobytes(),
+                                                          dtype=np.uint32))
+            q = rng.uniform(self.model.lower, self.model.upper)
+            restarts += 1
+        best.iterations = total
+        return best, restarts
+
+    def _iterate(self, q, target, reach, shared_reach, deadline, max_iterations=None) -> _Run:
         """
         Active-set iterations from ``q`` with each joint's step bounded by ``reach``.
 
         With ``shared_reach`` the bound holds for the total motion from ``q`` (a control
-        period's velocity budget); otherwise for each iteration's step alone.
+        period's velocity budget); otherwise for each iteration's step alone. The step rule
+        is the settings' method; ``max_iterations`` defaults to the settings'.
         """
         settings, model = self.settings, self.model
-        gain = np.asarray(settings.q_gain, dtype=float)
-        if gain.ndim and gain.shape != (model.n,):
-            raise ValueError(f'q_gain must be one value or {model.n}, got {gain.shape[0]}')
+        rule = (CoupledRule(target.weight, model.n) if settings.method == 'coupled'
+                else _PaperRule(settings, target.weight, model.n))
         lower, upper = (model.lower, model.upper) if settings.enforce_limits else (-np.inf, np.inf)
         run = _Run(q, np.zeros(model.n, dtype=np.int8))
         state = model.frame_state(q, validate=False)
         cost, position_error, rotation_error = target.evaluate(state)
         status = 'max_iterations'
-        while run.iterations < settings.max_iterations:
+        limit = settings.max_iterations if max_iterations is None else max_iterations
+        velocity_bounds = (-reach, reach)       # per iteration; a shared budget shrinks below
+        while run.iterations < limit:
             if self._converged(position_error, rotation_error):
                 status = 'converged'
                 break
             if deadline is not None and time.perf_counter() >= deadline:
                 status = 'time_budget'
                 break
-            gradient = state.jacobian[:3].T @ position_error                       # Eq. (20)
-            if rotation_error is not None:
-                gradient += target.weight * (state.jacobian[3:].T @ rotation_error)
-            moved = run.q - q if shared_reach else 0.0
             # Both bounds of every joint as one interval; min/max with 0 keep zero inside it
             # despite rounding at a bound, so a shortened step stays feasible.
             position_bounds = (np.minimum(lower - run.q, 0.0), np.maximum(upper - run.q, 0.0))
-            velocity_bounds = (np.minimum(-reach - moved, 0.0), np.maximum(reach - moved, 0.0))
-            step = clipped_step(gradient, gain, np.maximum(position_bounds[0], velocity_bounds[0]),
+            if shared_reach:
+                moved = run.q - q
+                velocity_bounds = (np.minimum(-reach - moved, 0.0),
+                                   np.maximum(reach - moved, 0.0))
+            step = rule.propose(state.jacobian, cost, position_error, rotation_error,
+                                np.maximum(position_bounds[0], velocity_bounds[0]),
                                 np.minimum(position_bounds[1], velocity_bounds[1]))
             run.iterations += 1
-            if np.max(np.abs(step)) < _MIN_STEP:
+            if abs(step).max() < _MIN_STEP:
                 status = 'stalled'
                 break
-            eta = settings.learning_rate
-            while True:                                                              # Eq. (4)
-                trial = run.q + eta * step
+            while step is not None:
+                trial = run.q + step
                 trial_state = model.frame_state(trial, validate=False)
                 trial_cost, trial_position, trial_rotation = target.evaluate(trial_state)
                 if trial_cost <= cost:
+                    rule.accepted()
                     break
-                eta *= 0.5
                 run.backtracks += 1
-                if eta < _MIN_ETA:
-                    break
+                step = rule.retry()
             if trial_cost > cost:
                 status = 'stalled'
                 break
             if settings.enforce_limits:    # rounding only: the step is inside the bounds
-                trial = np.clip(trial, model.lower, model.upper)
+                trial = np.minimum(np.maximum(trial, model.lower), model.upper)
             run.q, state = trial, trial_state
             cost, position_error, rotation_error = trial_cost, trial_position, trial_rotation
         if run.iterations:
-            run.cases = joint_steps(gradient, gain, *position_bounds, *velocity_bounds).case
+            run.cases = rule.cases(position_bounds, velocity_bounds)
         return run.finish(status, position_error, rotation_error)
 
     def _converged(self, position_error, rotation_error) -> bool:
@@ -311,11 +364,46 @@ class ActiveSetIK:
             rotation_error @ rotation_error <= settings.orientation_tolerance ** 2)
 
 
+class _PaperRule:
+    """The paper's step: per-joint KKT steps (Eqs. 8-15) along -c, backtracked on eta (Eq. 4)."""
+
+    def __init__(self, settings, weight, n):
+        self.gain = np.asarray(settings.q_gain, dtype=float)
+        if self.gain.ndim and self.gain.shape != (n,):
+            raise ValueError(f'q_gain must be one value or {n}, got {self.gain.shape[0]}')
+        self.learning_rate = settings.learning_rate
+        self.weight = weight
+
+    def propose(self, jacobian, cost, position_error, rotation_error, lower, upper):
+        gradient = jacobian[:3].T @ position_error                                 # Eq. (20)
+        if rotation_error is not None:
+            gradient += self.weight * (jacobian[3:].T @ rotation_error)
+        self.gradient = gradient
+        self.direction = clipped_step(gradient, self.gain, lower, upper)
+        self.eta = self.learning_rate
+        return self.eta * self.direction
+
+    def retry(self):
+        self.eta *= 0.5
+        return None if self.eta < _MIN_ETA else self.eta * self.direction
+
+    def accepted(self):
+        pass
+
+    def cases(self, position_bounds, velocity_bounds):
+        return joint_steps(self.gradient, self.gain, *position_bounds, *velocity_bounds).case
+
+
+def _cost(run, weight) -> float:
+    """Return twice the cost J at the end of a run."""
+    return run.position_error ** 2 + weight * run.orientation_error ** 2
+
+
 def _finite_vector(name, values, size) -> np.ndarray:
     array = np.asarray(values, dtype=float)
     if array.shape != (size,):
         raise ValueError(f'{name} must have {size} values, got shape {array.shape}')
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         raise ValueError(f'{name} must be finite, got {array.tolist()}')
     return array
 
