@@ -13,9 +13,12 @@ import json
 import os
 from pathlib import Path
 import platform
+from typing import TYPE_CHECKING
 
 import numpy as np
-from pa10_active_set_ik.kinematics import ArmModel
+
+if TYPE_CHECKING:  # only the product's venv has Pinocchio; the peers' .bench_venv reads this too
+    from pa10_active_set_ik.kinematics import ArmModel
 
 SEED_CONFIGURATION = np.array([0.0, 0.5, 0.0, 1.2, 0.0, 0.5, 0.0])
 COUNT = 1000
@@ -35,7 +38,7 @@ class TargetSet:
     rotations: np.ndarray
 
 
-def make_targets(arm: ArmModel, count: int = COUNT, seed: int = RANDOM_SEED) -> TargetSet:
+def make_targets(arm: 'ArmModel', count: int = COUNT, seed: int = RANDOM_SEED) -> TargetSet:
     """Draw ``count`` reachable targets from a fixed seed."""
     rng = np.random.default_rng(seed)
     middle, half = (arm.upper + arm.lower) / 2, (arm.upper - arm.lower) / 2 * LIMIT_FRACTION

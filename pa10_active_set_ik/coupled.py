@@ -34,24 +34,34 @@ the whole gradient is r = mu (v + d): zero on F, and the multipliers on A, from 
 
 The loop is the primal active-set method for bounds (Nocedal and Wright, Numerical
 Optimization, section 16.5), starting from the warm-start working set with the free joints at
-0 (feasible). Each pass solves the working-set problem; if its solution leaves the box, the
-iterate moves along the step until the first free joint hits a bound and that bound joins the
-working set; otherwise the iterate takes the solution and, if some active joint's multiplier is
-negative, the most negative one leaves the working set. The cost falls at every pass and no
-working set repeats, so it ends at the KKT point, in one pass when the warm start is right. A
-joint that saturates is thus held at its bound while the others are re-solved, which
-redistributes the error over the free joints (not what clamping the unconstrained step does).
+0 (feasible). Without a warm start the unconstrained step is tried first and, if it leaves
+the box, the bounds it crosses are the first working set (one pass instead of one per
+saturating joint). Each pass solves the working-set problem; if its solution leaves the box,
+the iterate moves along the step until the first free joint hits a bound and that bound joins
+the working set; otherwise the iterate takes the solution and, if some active joint's
+multiplier is negative, the most negative one leaves the working set. The cost falls at every
+pass and no working set repeats, so it ends at the KKT point, in one pass when the warm start
+is right. A joint that saturates is thus held at its bound while the others are re-solved,
+which redistributes the error over the free joints (not what clamping the unconstrained step
+does).
 
 Speed (this 2-core Xeon, numpy 2.4, Python 3.11; timeit, best of 5). The call overhead of
 small numpy operations dominates: ``np.linalg.solve`` on a 3x3 or 7x7 system costs 3.6-3.8 us,
 of which about 2.9 us is its ``errstate`` context; the underlying gufunc costs 0.7 us (3x3),
 0.9 us (6x6), 1.0 us (7x7). A hand-written Cholesky over Python floats costs 3.3 us (3x3) and
 11 us (7x7). This module calls the gufunc directly (falling back to ``np.linalg.solve`` if a
-numpy release renames it); H is positive definite, so the singular-matrix error that
-``errstate`` exists for cannot arise. The row-space system needs no fancy indexing, which the
-n x n sub-block form (``H[np.ix_(F, F)]``, about 2 us more per pass) does. The measured totals
-of one call, and DAQP's (PyPI ``daqp`` 0.11, a C dual active-set solver, on the same H, g
-and bounds), are in ``benchmarks/coupled_bench.py`` and the README.
+numpy release renames it); the system is positive definite, so the singular-matrix error that
+``errstate`` exists for cannot arise. The row-space system needs no fancy indexing; the n x n
+sub-block form would add ``H[np.ix_(F, F)]``, 3.5 us, to every pass. ``ndarray.dot`` is
+0.2-0.3 us faster than ``@`` on these shapes, and a bytes search 0.5 us faster than ``any()``.
+
+Against DAQP (PyPI ``daqp`` 0.11, a dual active-set solver in C; benchmarks/coupled_bench.py,
+first step towards the 1000 benchmark targets, medians per call, building H and g included):
+unconstrained (position limits only, 0.4 joints active on average) 5.0 us here against 7.7 us
+(3-D) and 5.4 against 7.8 us (6-D); ``np.linalg.solve`` instead of the gufunc makes ours 8.5 us.
+With +-0.2 rad boxes (4 to 5.5 joints active) DAQP's 8.7-8.8 us beats this loop's 26-34 us, but
+such steps are a small share of an IK solve (most iterations take the unconstrained pass or a
+warm start that is right), so the product keeps this dependency-free loop. Steps agree to 1e-14.
 """
 
 from functools import lru_cache
@@ -78,7 +88,7 @@ class CoupledStep(NamedTuple):
     ``active`` (int8, n): -1 at the lower bound, 0 free, +1 at the upper bound; ``multipliers``
     (n): the KKT multiplier (>= 0) of each active bound, 0 for free joints; ``passes``: the
     working-set solves done; ``optimal``: False only if ``max_passes`` stopped the loop, when
-    ``step`` is feasible and no worse than the warm start's but not the minimiser.
+    ``step`` is feasible and no worse than d = 0 but not the minimiser.
     """
 
     step: np.ndarray
@@ -114,26 +124,28 @@ class CoupledStepSolver:
         regulariser = damping * self._inverse_weights
         jt = jacobian.T
         n = jt.shape[0]
+        limit = 4 * n + 4 if max_passes is None else max_passes
+        passes = 0
         if active is None or not active.any():
             # Unconstrained step first: with no bound in the way it is the answer.
             v = jt.dot(_solve(jacobian.dot(jt) + regulariser, error))
             candidate = -v
             if not _outside(candidate, lower, upper):
                 return CoupledStep(candidate, np.zeros(n, np.int8), np.zeros(n), 1, True)
-            side = np.zeros(n, np.int8)
-            free = np.ones(n, bool)
-            held = np.zeros(n)
-        else:
-            side = active.astype(np.int8)
-            free = side == FREE
-            held = np.where(side < 0, lower, upper)
-            held[free] = 0.0
-            v = jt.dot(_solve((jacobian * free).dot(jt) + regulariser,
-                              error + jacobian.dot(held)))
-            candidate = held - free * v
+            passes = 1
+            if passes >= limit:
+                return self._stopped(jacobian, error, damping, np.zeros(n), np.zeros(n, np.int8),
+                                     passes)
+            # Otherwise the bounds it crosses are the first guess of the working set.
+            active = (candidate > upper).astype(np.int8) - (candidate < lower)
+        side = active.astype(np.int8)
+        free = side == FREE
+        held = np.where(side < 0, lower, upper)
+        held[free] = 0.0
+        v = jt.dot(_solve((jacobian * free).dot(jt) + regulariser, error + jacobian.dot(held)))
+        candidate = held - free * v
         current = held.copy()
-        limit = 4 * n + 4 if max_passes is None else max_passes
-        passes = 1
+        passes += 1
         while True:
             if _outside(candidate, lower, upper):
                 # Walk towards the candidate until the first free joint meets a bound.
@@ -155,13 +167,21 @@ class CoupledStepSolver:
                 free[leaving] = True
                 held[leaving] = 0.0
             if passes >= limit:
-                gradient = jt.dot(self.weights * (jacobian.dot(current) + error))
-                gradient += damping * current
-                return CoupledStep(current, side, gradient * -side, passes, False)
+                return self._stopped(jacobian, error, damping, current, side, passes)
             passes += 1
             v = jt.dot(_solve((jacobian * free).dot(jt) + regulariser,
                               error + jacobian.dot(held)))
             candidate = held - free * v
+
+    def _stopped(self, jacobian, error, damping, current, side, passes) -> CoupledStep:
+        """Return the pass-limited result: the current iterate, or d = 0 if that is better."""
+        residual = jacobian.dot(current) + error
+        if residual @ (self.weights * residual) + damping * (current @ current) > (
+                error @ (self.weights * error)):
+            current, side = np.zeros_like(current), np.zeros_like(side)
+            residual = error
+        gradient = jacobian.T.dot(self.weights * residual) + damping * current
+        return CoupledStep(current, side, gradient * -side, passes, False)
 
 
 _POSITION, _VELOCITY = int(Case.POSITION), int(Case.VELOCITY)
@@ -208,6 +228,7 @@ class CoupledRule:
     MIN_DAMPING) and its active set warm-starts the next iteration.
     """
 
+    MIN_STEP = 1e-14          # rad; a smaller step means a (constrained) stationary point
     INITIAL_DAMPING = 1e-6
     MIN_DAMPING = 1e-12
     MAX_DAMPING = 1e3
@@ -225,7 +246,7 @@ class CoupledRule:
         self.result = None
 
     def propose(self, jacobian, cost, position_error, rotation_error, lower, upper):
-        """Return the coupled step at the current iterate, within [lower, upper]."""
+        """Return the coupled step within [lower, upper], or None if it is below MIN_STEP."""
         if rotation_error is None:
             self._solver, self._jacobian = self._position, jacobian[:3]
             self._error = position_error
@@ -237,7 +258,8 @@ class CoupledRule:
         self.result = self._solver.solve(self._jacobian, self._error,
                                          self.damping + self._cost_damping, lower, upper,
                                          self.active)
-        return self.result.step
+        step = self.result.step
+        return None if abs(step).max() < self.MIN_STEP else step
 
     def retry(self):
         """Return the step re-solved with more damping after a cost rise, or None to give up."""
@@ -252,7 +274,8 @@ class CoupledRule:
     def accepted(self):
         """Record an accepted step: less damping, and its active set as the next warm start."""
         self.damping = max(self.damping / self.DAMPING_DOWN, self.MIN_DAMPING)
-        self.active = self.result.active
+        if self.active is not None or self.result.passes > 1:   # else nothing was active
+            self.active = self.result.active
 
     def cases(self, position_bounds, velocity_bounds):
         """Return the active constraint of each joint at the last step, as ``Case`` values."""

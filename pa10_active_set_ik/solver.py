@@ -40,6 +40,9 @@ METHODS = ('paper', 'coupled')
 STATUSES = ('converged', 'max_iterations', 'time_budget', 'stalled')
 _MIN_ETA = 1e-10     # backtracking stops here: no descent along this step
 _MIN_STEP = 1e-14    # rad; a smaller step means a (constrained) stationary point
+# Step rules (_PaperRule, coupled.CoupledRule): propose(jacobian, cost, position error,
+# rotation error or None, lower, upper) -> step within the bounds, or None at a stationary
+# point; retry() -> a safer step after a cost rise, or None; accepted(); cases(bounds).
 _ATTEMPT_ITERATIONS = 30  # 'coupled' solve(): restart from a new seed after this many
 _EYE3 = np.eye(3)
 
@@ -315,6 +318,7 @@ class ActiveSetIK:
         status = 'max_iterations'
         limit = settings.max_iterations if max_iterations is None else max_iterations
         velocity_bounds = (-reach, reach)       # per iteration; a shared budget shrinks below
+        unlimited_reach = not shared_reach and np.isinf(reach).all()
         while run.iterations < limit:
             if self._converged(position_error, rotation_error):
                 status = 'converged'
@@ -329,11 +333,13 @@ class ActiveSetIK:
                 moved = run.q - q
                 velocity_bounds = (np.minimum(-reach - moved, 0.0),
                                    np.maximum(reach - moved, 0.0))
+            step_bounds = position_bounds if unlimited_reach else (
+                np.maximum(position_bounds[0], velocity_bounds[0]),
+                np.minimum(position_bounds[1], velocity_bounds[1]))
             step = rule.propose(state.jacobian, cost, position_error, rotation_error,
-                                np.maximum(position_bounds[0], velocity_bounds[0]),
-                                np.minimum(position_bounds[1], velocity_bounds[1]))
+                                *step_bounds)
             run.iterations += 1
-            if abs(step).max() < _MIN_STEP:
+            if step is None:             # a (constrained) stationary point
                 status = 'stalled'
                 break
             while step is not None:
@@ -380,6 +386,8 @@ class _PaperRule:
             gradient += self.weight * (jacobian[3:].T @ rotation_error)
         self.gradient = gradient
         self.direction = clipped_step(gradient, self.gain, lower, upper)
+        if abs(self.direction).max() < _MIN_STEP:
+            return None
         self.eta = self.learning_rate
         return self.eta * self.direction
 
