@@ -27,3 +27,20 @@
                has_velocity_limits: true, max_velocity: 6.2831853072}
       joint7: {has_position_limits: true, min_position: -6.2831853072, max_position: 6.2831853072,
                has_velocity_limits: true, max_velocity: 6.2831853072}
+
+    # Solver (the paper's Section 5: q_i = 1, eta = 0.5, squared error 1e-6 = (1e-3 m)^2).
+    method: paper                   # one of the solver's methods
+    q_gain: [1.0]                   # one value for every joint, or one per joint
+    learning_rate: 0.5
+    position_tolerance: 0.001       # m
+    orientation_tolerance: 0.001    # rad, used when orientation_weight > 0
+    max_iterations: 1000            # per control period and per solve_ik call
+    orientation_weight: 0.0         # m^2/rad^2; 0 = position only, the paper's cost
+    enforce_limits: true            # false = the paper's unconstrained runs
+
+    # Loop.
+    control_rate: 100.0             # Hz, up to 1000
+    initial_positions: [0.0, 0.5, 0.0, 1.2, 0.0, 0.5, 0.0]   # rad
+    cycle_budget_fraction: 0.5      # share of each control period the solver may use
+    path_default_period: 0.01       # s between target_path poses whose stamps are all equal
+    service_time_budget: 0.05       # s per solve_ik call whose timeout is zero

@@ -1,6 +1,7 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
-"""Start ik_node with the packaged PA-10 parameters and URDF.
+"""
+Start ik_node with the packaged PA-10 parameters and URDF.
 
 ros2 launch pa10_active_set_ik ik.launch.py [namespace:=arm1] [params_file:=...]
 """

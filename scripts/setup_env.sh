@@ -29,7 +29,8 @@ else
   # built on; point them at this interpreter's.
   py_include=$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["include"])')
   np_include=$("$venv/bin/python" -c 'import numpy; print(numpy.get_include())')
-  grep -rlZ --include='*.cmake' /opt/python/cp311-cp311 "$venv/share" | xargs -0 -r sed -i \
+  # (grep finds nothing once an earlier run has rewritten them.)
+  { grep -rlZ --include='*.cmake' /opt/python/cp311-cp311 "$venv/share" || true; } | xargs -0 -r sed -i \
     -e "s#/opt/python/cp311-cp311/lib/python3.11/site-packages/numpy/_core/include#$np_include#g" \
     -e "s#/opt/python/cp311-cp311/include/python3.11#$py_include#g"
 fi

@@ -1,0 +1,113 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""target_path: the paper's outer loop on a nav_msgs/Path; joint_trajectory for ros2_control."""
+
+import math
+
+from builtin_interfaces.msg import Time
+from nav_msgs.msg import Path
+from node_harness import assert_within_limits, ik_client, IKNodeProcess, packaged_model, \
+    packaged_parameters, point, pose, stream_until_reached
+import numpy as np
+from pa10_active_set_ik_interfaces.msg import IKStatus
+import pytest
+
+MODEL = packaged_model()
+PARAMETERS = packaged_parameters()
+TOLERANCE = PARAMETERS['position_tolerance']
+PERIOD = 1.0 / PARAMETERS['control_rate']
+# The paper's first task (Section 5): a straight line from (-0.2, 0.2, 0) to (0.4, 0.6, 0.5) m.
+LINE_START, LINE_END = np.array([-0.2, 0.2, 0.0]), np.array([0.4, 0.6, 0.5])
+
+
+@pytest.fixture(scope='module')
+def client(tmp_path_factory):
+    process = IKNodeProcess(tmp_path_factory.mktemp('ik_node') / 'ik_node.log')
+    client = ik_client(process)
+    yield client
+    client.close()
+    process.stop()
+
+
+def line_path(count, duration=None) -> Path:
+    """Return the paper's line as ``count`` poses over ``duration`` s (None: unstamped)."""
+    path = Path()
+    path.header.frame_id = 'base_link'
+    for s in np.linspace(0.0, 1.0, count):
+        msg = pose(LINE_START + s * (LINE_END - LINE_START))
+        if duration is not None:
+            seconds = 100.0 + s * duration   # only the time from the first stamp counts
+            msg.header.stamp = Time(sec=int(seconds), nanosec=round(seconds % 1 * 1e9))
+        path.poses.append(msg)
+    return path
+
+
+def seconds(duration) -> float:
+    return duration.sec + 1e-9 * duration.nanosec
+
+
+def test_the_papers_straight_line_is_tracked_inside_the_limits(client):
+    stream_until_reached(client, MODEL, LINE_START, TOLERANCE)
+    client.joint_states.clear()
+    client.paths.publish(line_path(41, duration=4.0))
+    trajectory = client.trajectories.wait_for(timeout=30.0)
+    samples = round(4.0 / PERIOD) + 1
+    assert len(trajectory.points) == samples
+    assert list(trajectory.joint_names) == PARAMETERS['joint_names']
+    times = np.array([seconds(p.time_from_start) for p in trajectory.points])
+    assert np.all(np.diff(times) > 0)
+    np.testing.assert_allclose(times, PERIOD * np.arange(1, samples + 1), atol=1e-9)
+    planned = np.array([p.positions for p in trajectory.points])
+    velocities = np.array([p.velocities for p in trajectory.points])
+    assert np.all(planned >= MODEL.lower) and np.all(planned <= MODEL.upper)
+    assert np.all(np.abs(velocities) <= MODEL.velocity_limits + 1e-9)
+    # Tracked to the paper's accuracy: every sample is on the line, where it should be then.
+    line = LINE_START + np.linspace(0, 1, samples)[:, None] * (LINE_END - LINE_START)
+    errors = np.linalg.norm([MODEL.position(q) - p for q, p in zip(planned, line)], axis=1)
+    assert errors.max() <= 2 * TOLERANCE, errors.max()
+    # The node streams exactly the trajectory it published, one sample per period.
+    client.status.wait_for(lambda s: s.mode == IKStatus.MODE_IDLE, timeout=20.0)
+    received = client.joint_states.messages()
+    assert_within_limits(MODEL, received)
+    streamed = np.array([msg.position for msg in received])
+    assert any(np.array_equal(streamed[k:k + samples], planned) for k in range(len(streamed)))
+    progress = [s.path_index for s in client.status.messages()
+                if s.mode == IKStatus.MODE_PATH and s.path_length == samples]
+    assert progress[-1] == samples - 1 and np.all(np.diff(progress) >= 0)
+
+
+def test_unstamped_path_is_spaced_by_the_default_period(client):
+    client.trajectories.clear()
+    client.paths.publish(line_path(30))
+    trajectory = client.trajectories.wait_for(timeout=30.0)
+    step = PARAMETERS['path_default_period']
+    assert len(trajectory.points) == round(29 * step / PERIOD) + 1
+    client.status.wait_for(lambda s: s.mode == IKStatus.MODE_IDLE, timeout=20.0)
+
+
+def test_bad_paths_are_rejected_and_the_node_keeps_going(client):
+    client.paths.publish(Path())
+    client.status.wait_for(lambda s: 'target_path rejected: the path has no poses' in s.message)
+    decreasing = line_path(5, duration=1.0)
+    decreasing.poses.reverse()
+    client.paths.publish(decreasing)
+    client.status.wait_for(lambda s: 'must not decrease' in s.message)
+    with_inf = line_path(5)
+    with_inf.poses[2].pose.position.y = math.inf
+    client.paths.publish(with_inf)
+    client.status.wait_for(lambda s: 'finite' in s.message)
+    wrong_frame = line_path(5)
+    wrong_frame.poses[3].header.frame_id = 'odom'
+    client.paths.publish(wrong_frame)
+    status = client.status.wait_for(lambda s: "'odom'" in s.message)
+    assert status.mode == IKStatus.MODE_IDLE
+
+
+def test_a_streaming_target_replaces_a_running_path(client):
+    client.paths.publish(line_path(41, duration=4.0))
+    client.status.wait_for(lambda s: s.mode == IKStatus.MODE_PATH and s.path_index > 10,
+                           timeout=30.0)
+    here = MODEL.position(np.array(client.joint_states.last().position))
+    client.points.publish(point(here))
+    status = client.status.wait_for(lambda s: s.mode != IKStatus.MODE_PATH, timeout=5.0)
+    assert status.mode == IKStatus.MODE_POINT
