@@ -162,6 +162,8 @@ def _per_joint(pair, kind, values, lower, upper, unit, quantity, title, director
                       color=COLOURS[run.mode], linewidth=1.5, label=f'joint {quantity}')
             axes.set_ylim(bottom, top)
             axes.set_ylabel(f'joint {joint + 1} ({unit})')
+            axes.set_title(f'joint {joint + 1}: limits {lower[joint]:.4g} to {upper[joint]:.4g} '
+                           f'{unit}', fontsize='medium')
             axes.grid(True, alpha=0.3)
         for axes in panels[len(lower) - 2:len(lower)]:     # the lowest panel of each column
             axes.set_xlabel('time (s)')
