@@ -24,8 +24,9 @@ build: install/.built
 test: install/.built
 	$(RUN) pytest test -q -p no:cacheprovider
 
+# paper_demo is installed where `ros2 run pa10_active_set_ik paper_demo` finds it.
 demo: install/.built
-	@echo "make demo: the paper demo lands with issue 5; environment and build are ready."
+	$(RUN) install/pa10_active_set_ik/lib/pa10_active_set_ik/paper_demo
 
 bench: install/.built
 	$(RUN) python benchmarks/run_all.py

@@ -27,6 +27,7 @@ setup(
     entry_points={
         'console_scripts': [
             'ik_node = pa10_active_set_ik.node:main',
+            'paper_demo = pa10_active_set_ik.paper_demo:main',
         ],
     },
 )
