@@ -229,7 +229,7 @@ class CoupledRule:
     """
 
     MIN_STEP = 1e-14          # rad; a smaller step means a (constrained) stationary point
-    INITIAL_DAMPING = 1e-6
+    INITIAL_DAMPING = 1e-3
     MIN_DAMPING = 1e-12
     MAX_DAMPING = 1e3
     CHAN_FACTOR = 0.1

@@ -274,15 +274,16 @@ class ActiveSetIK:
         An attempt that neither converges nor runs out of time within _ATTEMPT_ITERATIONS is
         followed by one from a configuration drawn uniformly inside the limits, by a generator
         seeded from the request (target and seed), so the same request gives the same answer
-        (unless the time budget cuts the sequence short). Returns the lowest-cost attempt, with
-        the iterations of all, and the number of restarts.
+        (unless the time budget cuts the sequence short). Returns the converged attempt, else
+        the lowest-cost one, with the iterations and backtracks of all, and the restarts.
         """
         remaining = self.settings.max_iterations
-        best, restarts, total, rng = None, 0, 0, None
+        best, restarts, total, backtracks, rng = None, 0, 0, 0, None
         while True:
             run = self._iterate(q, target, reach, False, deadline,
                                 min(remaining, _ATTEMPT_ITERATIONS))
             total += run.iterations
+            backtracks += run.backtracks
             remaining -= run.iterations
             if best is None or _cost(run, target.weight) < _cost(best, target.weight):
                 best = run
@@ -297,7 +298,7 @@ class ActiveSetIK:
                                                           dtype=np.uint32))
             q = rng.uniform(self.model.lower, self.model.upper)
             restarts += 1
-        best.iterations = total
+        best.iterations, best.backtracks = total, backtracks
         return best, restarts
 
     def _iterate(self, q, target, reach, shared_reach, deadline, max_iterations=None) -> _Run:
@@ -318,7 +319,7 @@ class ActiveSetIK:
         status = 'max_iterations'
         limit = settings.max_iterations if max_iterations is None else max_iterations
         velocity_bounds = (-reach, reach)       # per iteration; a shared budget shrinks below
-        unlimited_reach = not shared_reach and np.isinf(reach).all()
+        unlimited_reach = not shared_reach and settings.max_step is None   # reach is all inf
         while run.iterations < limit:
             if self._converged(position_error, rotation_error):
                 status = 'converged'
