@@ -164,10 +164,6 @@ def build_config(values, urdf: ArmModel) -> NodeConfig:
             orientation_weight=values['orientation_weight'])
     except ValueError as error:
         raise ConfigError(str(error)) from error
-    outside = settings.enforce_limits and outside_limits(model, initial)
-    if outside:
-        raise ConfigError(f'initial_positions: {outside}')
-
     rate = values['control_rate']
     _check(0 < rate <= MAX_CONTROL_RATE, f'control_rate must be in (0, {MAX_CONTROL_RATE}] Hz',
            rate)

@@ -65,6 +65,13 @@ class _Goal:
 _IDLE = _Goal(IKStatus.MODE_IDLE)
 
 
+def _check_state(config, q, what: str):
+    """Refuse limits that exclude the state the arm starts from: it would have to jump."""
+    outside = config.settings.enforce_limits and config.outside_limits(q)
+    if outside:
+        raise ConfigError(f'{what}: {outside}')
+
+
 class IKNode(Node):
     """Streams JointState towards the newest target, tracks paths and answers solve_ik."""
 
@@ -115,7 +122,9 @@ class IKNode(Node):
         robot = self._declare(ROBOT_SPECS)
         urdf = load_model(robot)
         values = {**robot, **self._declare(joint_specs(urdf) + SETTINGS_SPECS)}
-        return urdf, values, build_config(values, urdf)
+        config = build_config(values, urdf)
+        _check_state(config, config.initial_positions, 'initial_positions')
+        return urdf, values, config
 
     def _declare(self, specs) -> dict:
         values = {}
@@ -133,7 +142,7 @@ class IKNode(Node):
                 values[spec.name] = self.declare_parameter(
                     spec.name, spec.default, descriptor).value
             except (InvalidParameterTypeException, InvalidParameterValueException) as error:
-                raise ConfigError(f'{spec.name}: {error}') from error
+                raise ConfigError(f'{spec.name}: {error.args[0]}') from error
         return values
 
     def _accept_integers_as_doubles(self, parameters):
@@ -160,10 +169,7 @@ class IKNode(Node):
         with self._lock:
             try:
                 config = build_config(values, self._urdf)
-                outside = config.settings.enforce_limits and config.outside_limits(self._q)
-                if outside:
-                    raise ConfigError(f'the current joint state is outside the new limits '
-                                      f'({outside}); move the arm inside them first')
+                _check_state(config, self._q, 'the current joint state (move it first)')
             except ConfigError as error:
                 return SetParametersResult(successful=False, reason=str(error))
             self._values, self._config = values, config

@@ -20,7 +20,7 @@ from nav_msgs.msg import Path
 import numpy as np
 from pa10_active_set_ik.kinematics import ArmModel
 from pa10_active_set_ik_interfaces.msg import IKStatus
-from rcl_interfaces.srv import SetParameters
+from rcl_interfaces.srv import SetParametersAtomically
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
@@ -55,6 +55,14 @@ def write_parameters(path: pathlib.Path, parameters: dict) -> pathlib.Path:
     """Write a parameter file in the shape ``--params-file`` reads."""
     path.write_text(yaml.safe_dump({'/**': {'ros__parameters': parameters}}))
     return path
+
+
+def wait_until(condition, timeout: float = 10.0, what: str = 'condition'):
+    """Poll ``condition()`` until it is true (the ROS graph is discovered asynchronously)."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        assert time.monotonic() < deadline, f'{what}: not within {timeout} s'
+        time.sleep(0.02)
 
 
 class IKNodeProcess:
@@ -144,10 +152,8 @@ class Client:
         return self.node.create_publisher(msg_type, topic, qos)
 
     def wait_for_subscriber(self, publisher, timeout: float = 10.0):
-        deadline = time.monotonic() + timeout
-        while publisher.get_subscription_count() == 0:
-            assert time.monotonic() < deadline, f'no subscriber on {publisher.topic_name}'
-            time.sleep(0.01)
+        wait_until(lambda: publisher.get_subscription_count() > 0, timeout,
+                   f'subscriber on {publisher.topic_name}')
 
     def call(self, srv_type, name: str, request, timeout: float = 10.0):
         client = self.node.create_client(srv_type, name)
@@ -163,10 +169,11 @@ class Client:
             self.node.destroy_client(client)
 
     def set_parameters(self, node_name: str, values: dict):
-        """Call ``<node_name>/set_parameters``; return the results, one per parameter."""
-        request = SetParameters.Request(parameters=[
+        """Set ``values`` (name -> value) all at once (``set_parameters_atomically``)."""
+        request = SetParametersAtomically.Request(parameters=[
             Parameter(name, value=value).to_parameter_msg() for name, value in values.items()])
-        return self.call(SetParameters, f'{node_name}/set_parameters', request).results
+        return self.call(SetParametersAtomically, f'{node_name}/set_parameters_atomically',
+                         request).result
 
     def close(self):
         self._executor.shutdown()
