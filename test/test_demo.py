@@ -4,7 +4,7 @@
 make demo's claims, checked on real runs: the paper's two tasks through real ik_node processes.
 
 The installed ``paper_demo`` runs once online (one ik_node process per run, over loopback DDS in
-this test process's own domain, see conftest.py) and once with ``--offline``. Every check
+this test process's own domain, see conftest.py) and, at the same time, once with ``--offline``. Every check
 recomputes what it needs from the recorded CSV series, the packaged YAML's limits and the
 model's forward kinematics; the demo's own summary (summary.json, results.md) is only compared
 against, never used as evidence.
@@ -34,23 +34,35 @@ FIGURE_SIZES = {'configuration': (1200, 600), 'angles': (1200, 800),
 DEMO_TIMEOUT = 600     # s; a stuck run fails the fixture instead of hanging the suite
 
 
-def _run_demo(directory: Path, *options) -> str:
-    result = subprocess.run([str(DEMO), '--output', str(directory), *options],
-                            capture_output=True, text=True, timeout=DEMO_TIMEOUT)
-    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
-    return result.stdout
+@pytest.fixture(scope='module')
+def demo_runs(tmp_path_factory):
+    """Run the online and the offline demo side by side (the online one mostly waits)."""
+    directories = {name: tmp_path_factory.mktemp(name) for name in ('online', 'offline')}
+    processes = {name: subprocess.Popen(
+        [str(DEMO), '--output', str(directory)] + (['--offline'] if name == 'offline' else []),
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        for name, directory in directories.items()}
+    outputs = {}
+    try:
+        for name, process in processes.items():
+            outputs[name], _ = process.communicate(timeout=DEMO_TIMEOUT)
+            assert process.returncode == 0, outputs[name][-3000:]
+    finally:
+        for process in processes.values():
+            if process.poll() is None:
+                process.kill()
+                process.wait()
+    return {name: (directories[name], outputs[name]) for name in directories}
 
 
 @pytest.fixture(scope='module')
-def online(tmp_path_factory):
-    directory = tmp_path_factory.mktemp('online')
-    return directory, _run_demo(directory)
+def online(demo_runs):
+    return demo_runs['online']
 
 
 @pytest.fixture(scope='module')
-def offline(tmp_path_factory):
-    directory = tmp_path_factory.mktemp('offline')
-    return directory, _run_demo(directory, '--offline')
+def offline(demo_runs):
+    return demo_runs['offline']
 
 
 def yaml_parameters() -> dict:
