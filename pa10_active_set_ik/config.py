@@ -17,8 +17,6 @@ from .kinematics import ArmModel, DEFAULT_BASE_FRAME, DEFAULT_TIP_FRAME
 from .solver import ActiveSetIK, METHODS, SolverSettings
 
 MAX_CONTROL_RATE = 1000.0  # Hz
-LIMIT_KEYS = ('has_position_limits', 'min_position', 'max_position', 'has_velocity_limits',
-              'max_velocity')
 
 
 class ConfigError(ValueError):
@@ -68,7 +66,8 @@ SETTINGS_SPECS = (
     Spec('control_rate', 100.0, 'Hz; control periods per second (joint_states, ik_status)',
          read_only=True, bounds=(1.0, MAX_CONTROL_RATE)),
     Spec('initial_positions', [0.0, 0.5, 0.0, 1.2, 0.0, 0.5, 0.0],
-         'rad; joint positions at start-up, one per joint', read_only=True),
+         'rad; joint positions at start-up, one per joint', read_only=True,
+         constraints='inside the position limits while enforce_limits is true'),
     Spec('cycle_budget_fraction', 0.5,
          'share of the control period the solver may spend in one period',
          constraints='0 < value <= 1'),

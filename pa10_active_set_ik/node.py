@@ -9,12 +9,12 @@ Parameter rules live in :mod:`config`, path timing and solution checks in :mod:`
 Threads (a MultiThreadedExecutor, one mutually exclusive callback group each): the control
 timer, the streaming targets, the path goals, the solve_ik service, and parameter changes.
 Only the timer moves the joint state. The others exchange data with it under one lock that is
-never held while solving. A cycle whose goal or configuration changed while it was being
-computed is dropped (the arm holds for that period), so the state a new goal or new limits
-were checked against is the state they start from.
+never held while solving. A period whose result would follow a path or parameters that
+arrived while it was being computed is dropped (the arm holds for that period): those were
+checked against, or solved from, the state as it was when they arrived.
 """
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 import math
 import threading
 
@@ -49,6 +49,7 @@ GOAL_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 THROTTLE = 1.0              # s between two warnings about rejected input
 SERVICE_ORIENTATION_WEIGHT = 1.0   # m^2/rad^2 for use_orientation while orientation_weight = 0
 STALLED_STEP = 1e-9         # rad; a period moving less than this has stopped
+PATH_CHUNK = 10             # path samples solved between two checks for a newer goal
 
 
 @dataclass(frozen=True)
@@ -180,6 +181,10 @@ class IKNode(Node):
         self.get_logger().info(f'parameters changed: {changes}')
         return SetParametersResult(successful=True)
 
+    def hold(self):
+        """Drop the current goal and hold still (a path being solved stops soon)."""
+        self._set_goal(_IDLE)
+
     # Control loop -----------------------------------------------------------------------
 
     def _control_cycle(self):
@@ -299,20 +304,11 @@ class IKNode(Node):
         self._set_goal(goal)
         while True:
             with self._lock:
-                if self._goal is not goal:
-                    return        # superseded by a newer goal
                 config, q0 = self._config, self._q
-            try:
-                plan = config.make_solver().track(targets, config.period, q0, rotations)
-            except ValueError as error:
-                with self._lock:
-                    if self._goal is goal:
-                        self._goal = _IDLE
-                self._reject('target_path', str(error))
-                return
+            plan = self._solve_path(goal, config, q0, targets, rotations)
             with self._lock:
-                if self._goal is not goal:
-                    return
+                if self._goal is not goal or plan is None:
+                    return        # superseded by a newer goal
                 if self._config is not config:
                     continue      # parameters changed while solving: solve again with them
                 self._goal = _Goal(IKStatus.MODE_PATH, plan=plan, path_length=len(targets))
@@ -321,6 +317,18 @@ class IKNode(Node):
         self._publish_trajectory(plan, config.period)
         self.get_logger().info(f'path accepted: {len(msg.poses)} poses, {len(targets)} periods, '
                                f'final error {plan.position_error[-1]:.3g} m')
+
+    def _solve_path(self, goal, config, q0, targets, rotations) -> TrackResult | None:
+        """Run the solver's track() in chunks; None as soon as ``goal`` is superseded."""
+        ik, chunks = config.make_solver(), []
+        for start in range(0, len(targets), PATH_CHUNK):
+            if self._goal is not goal:
+                return None
+            part = slice(start, start + PATH_CHUNK)
+            chunks.append(ik.track(targets[part], config.period,
+                                   chunks[-1].q[-1] if chunks else q0, rotations[part]))
+        return TrackResult(*(np.concatenate([getattr(chunk, field.name) for chunk in chunks])
+                             for field in fields(TrackResult)))
 
     def _publish_trajectory(self, plan: TrackResult, period: float):
         """Send the solved path as ros2_control's joint_trajectory_controller takes it."""
@@ -379,7 +387,7 @@ class IKNode(Node):
         response.solution.header.stamp = self.get_clock().now().to_msg()
         response.solution.position = result.q.tolist()
         response.position_error, response.orientation_error = position_error, orientation_error
-        response.iterations = result.iterations
+        response.iterations = int(result.iterations)
         return response
 
     def _seed(self, seed: JointState, current: np.ndarray) -> np.ndarray:
@@ -437,13 +445,14 @@ def main(args=None):
     except ConfigError:
         rclpy.try_shutdown()
         return 1
-    executor = MultiThreadedExecutor(num_threads=5)
+    executor = MultiThreadedExecutor(num_threads=5)    # one per callback group
     try:
         executor.add_node(node)
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        node.hold()
         # rclpy 7.1's MultiThreadedExecutor.shutdown() neither waits for its worker threads
         # nor keeps its guard condition alive for them: let their callbacks finish first.
         executor._executor.shutdown(wait=True)

@@ -7,11 +7,12 @@ import threading
 import time
 
 from builtin_interfaces.msg import Duration
-from geometry_msgs.msg import Point
+from geometry_msgs.msg import Point, PoseStamped
 from node_harness import assert_within_limits, ik_client, IKNodeProcess, packaged_model, \
     packaged_parameters, point, pose, stream_until_reached
 import numpy as np
 from pa10_active_set_ik.kinematics import rotation_to_quaternion
+from pa10_active_set_ik.node import STREAMING_QOS
 from pa10_active_set_ik_interfaces.msg import IKStatus
 from pa10_active_set_ik_interfaces.srv import SolveIK
 import pytest
@@ -94,12 +95,18 @@ def test_bad_streaming_targets_are_rejected_and_the_goal_is_kept(client):
     assert np.linalg.norm(tip(client.joint_states.wait_for()) - target) <= TOLERANCE
 
 
-def test_target_pose_in_the_base_frame_is_followed(client):
+def test_target_pose_from_a_best_effort_publisher_is_followed(client):
+    publisher = client.publisher(PoseStamped, 'target_pose', STREAMING_QOS)
+    client.wait_for_subscriber(publisher)
     target = MODEL.position(REACHABLE_Q) + np.array([-0.05, 0.05, 0.0])
-    client.poses.publish(pose(target, frame_id='base_link'))
-    status = client.status.wait_for(
-        lambda s: s.mode == IKStatus.MODE_POSE and s.converged, timeout=20.0)
+    for _ in range(200):        # a stream, as a best-effort publisher sends it
+        publisher.publish(pose(target, frame_id='base_link'))
+        status = client.status.wait_for()
+        if status.mode == IKStatus.MODE_POSE and status.converged:
+            break
+    assert status.mode == IKStatus.MODE_POSE and status.converged, status
     assert status.position_error <= TOLERANCE and status.message == ''
+    client.node.destroy_publisher(publisher)
 
 
 def test_unreachable_target_is_tracked_to_the_closest_point(client):
