@@ -82,7 +82,13 @@ def summarise(series: Series, model: ArmModel, tolerance: float) -> Summary:
         velocity_bound=bound & series.run.enforce_limits,
         max_abs_q=np.abs(series.q).max(axis=0), max_abs_velocity=speed.max(axis=0),
         position_violations=np.sum(position_excess > LIMIT_SLACK, axis=0),
-        position_worst=position_excess.max(axis=0) * (position_excess.max(axis=0) > LIMIT_SLACK),
+        position_worst=_worst(position_excess),
         velocity_violations=np.sum(velocity_excess > LIMIT_SLACK, axis=0),
-        velocity_worst=velocity_excess.max(axis=0) * (velocity_excess.max(axis=0) > LIMIT_SLACK),
+        velocity_worst=_worst(velocity_excess),
         cost_rose=cost_after > cost_before * (1.0 + COST_SLACK))
+
+
+def _worst(excess: np.ndarray) -> np.ndarray:
+    """Return the largest excess per joint, 0 where it is rounding only."""
+    worst = excess.max(axis=0)
+    return np.where(worst > LIMIT_SLACK, worst, 0.0)

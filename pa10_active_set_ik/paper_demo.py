@@ -76,11 +76,11 @@ def main(argv=None) -> int:
     arguments = _arguments(argv)
     began = time.monotonic()
     output = arguments.output
-    for sub in ('series', 'figures', 'logs'):
+    online = not arguments.offline
+    for sub in ('series', 'figures') + (('logs',) if online else ()):
         (output / sub).mkdir(parents=True, exist_ok=True)
     config = node_config()
     model, settings = config.model, config.settings
-    online = not arguments.offline
     if online:
         import rclpy
         domain = _ros_environment()
@@ -94,6 +94,9 @@ def main(argv=None) -> int:
     except RuntimeError as error:
         print(f'paper_demo: {error}', file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        print('paper_demo: interrupted', file=sys.stderr)
+        return 130
     finally:
         if online:
             rclpy.try_shutdown()

@@ -50,13 +50,10 @@ class Setting:
     name: str
     duration: float          # s for the whole path
     home: tuple              # rad, one per joint
-    purpose: str
 
 
-FAST = Setting('fast', 1.04, tuple(np.radians([90.0, 30.0, 0.0, -30.0, 0.0, 0.0, 0.0])),
-               "paper-like: shows the paper's unconstrained violations")
-SLOW = Setting('slow', 10.0, (0.0, 0.5, 0.0, 1.2, 0.0, 0.5, 0.0),
-               'no velocity limit binds: the constrained arm tracks within tolerance')
+FAST = Setting('fast', 1.04, tuple(np.radians([90.0, 30.0, 0.0, -30.0, 0.0, 0.0, 0.0])))
+SLOW = Setting('slow', 10.0, (0.0, 0.5, 0.0, 1.2, 0.0, 0.5, 0.0))
 SETTINGS = (FAST, SLOW)
 
 
