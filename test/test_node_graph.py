@@ -37,6 +37,7 @@ def test_services_live_in_the_namespace(arm1):
     services = services()
     assert services['/arm1/solve_ik'] == ['pa10_active_set_ik_interfaces/srv/SolveIK']
     assert '/arm1/pa10_ik/set_parameters' in services
+    # A target near the initial state, with the default time budget (timeout zero).
     request = SolveIK.Request(target=pose(packaged_model().position([0.2, 0.4, 0, 1, 0, 0.5, 0])))
     assert arm1.call(SolveIK, '/arm1/solve_ik', request).success
 

@@ -6,8 +6,8 @@ import copy
 import math
 
 from geometry_msgs.msg import PoseStamped
-from node_harness import ik_client, IKNodeProcess, packaged_model, packaged_parameters, pose, \
-    write_parameters
+from node_harness import ik_client, IKNodeProcess, packaged_model, packaged_parameters, point, \
+    pose, write_parameters
 import numpy as np
 from pa10_active_set_ik.kinematics import rotation_to_quaternion
 from pa10_active_set_ik_interfaces.msg import IKStatus
@@ -128,7 +128,7 @@ def test_valid_velocity_limit_takes_effect_on_the_next_cycle(client):
     client.joint_states.clear()
     q = np.array(client.joint_states.wait_for().position)
     q[0] += 1.0                                     # needs joint 1 to turn by 1 rad
-    client.points.publish(pose(MODEL.position(q)).pose.position)
+    client.points.publish(point(MODEL.position(q)))
     client.status.wait_for(lambda s: s.mode == IKStatus.MODE_POINT)
     moving = [client.joint_states.wait_for() for _ in range(50)]
     speeds = np.abs([msg.velocity[0] for msg in moving])
