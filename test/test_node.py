@@ -159,7 +159,8 @@ def test_solve_ik_honours_fractions_of_a_second(client):
 def test_solve_ik_with_orientation(client):
     target = MODEL.pose(REACHABLE_Q)
     request = SolveIK.Request(use_orientation=True, timeout=Duration(sec=2))
-    request.seed = JointState(name=PARAMETERS['joint_names'], position=(REACHABLE_Q + 0.2).tolist())
+    request.seed = JointState(name=PARAMETERS['joint_names'],
+                              position=(REACHABLE_Q + 0.2).tolist())
     request.target = pose(target[:3, 3])
     x, y, z, w = rotation_to_quaternion(target[:3, :3])
     request.target.pose.orientation.x, request.target.pose.orientation.y = x, y
