@@ -4,10 +4,10 @@
 make demo's claims, checked on real runs: the paper's two tasks through real ik_node processes.
 
 The installed ``paper_demo`` runs once online (one ik_node process per run, over loopback DDS in
-this test process's own domain, see conftest.py) and, at the same time, once with ``--offline``. Every check
-recomputes what it needs from the recorded CSV series, the packaged YAML's limits and the
-model's forward kinematics; the demo's own summary (summary.json, results.md) is only compared
-against, never used as evidence.
+this test process's own domain, see conftest.py) and, at the same time, once with
+``--offline``. Every check recomputes what it needs from the recorded CSV series, the packaged
+YAML's limits and the model's forward kinematics; the demo's own summary (summary.json,
+results.md) is only compared against, never used as evidence.
 """
 
 import csv
