@@ -75,6 +75,9 @@ def test_resampling_hits_both_ends_and_interpolates_orientation():
     np.testing.assert_allclose(positions[[0, -1]], [[0, 0, 0], [1, 2, 3]])
     assert len(positions) == 4                   # t = 0, 0.1, 0.2, 0.25
     np.testing.assert_allclose(pin.log3(sampled[2]), [0, 0, 0.8], atol=1e-12)
+    single, turned = resample([0.0], [[1, 2, 3]], rotations[1:], dt=0.1)
+    np.testing.assert_array_equal(single, [[1, 2, 3]])
+    np.testing.assert_allclose(turned, rotations[1:])
     with pytest.raises(ValueError, match='finite'):
         resample([0.0, 1.0], [[0, 0, 0], [math.nan, 0, 0]], None, dt=0.1)
     with pytest.raises(ValueError, match='at most'):
