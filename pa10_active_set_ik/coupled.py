@@ -128,8 +128,7 @@ class CoupledStepSolver:
         passes = 0
         if active is None or not active.any():
             # Unconstrained step first: with no bound in the way it is the answer.
-            v = jt.dot(_solve(jacobian.dot(jt) + regulariser, error))
-            candidate = -v
+            candidate = self.free_step(jacobian, error, damping)
             if not _outside(candidate, lower, upper):
                 return CoupledStep(candidate, np.zeros(n, np.int8), np.zeros(n), 1, True)
             passes = 1
@@ -172,6 +171,16 @@ class CoupledStepSolver:
             v = jt.dot(_solve((jacobian * free).dot(jt) + regulariser,
                               error + jacobian.dot(held)))
             candidate = held - free * v
+
+    def free_step(self, jacobian, error, damping) -> np.ndarray:
+        """
+        Return the unconstrained minimiser d = -J^T (J J^T + damping W^-1)^-1 e of phi.
+
+        One m x m solve (the push-through form of the module docstring), no checks: ``damping``
+        must be positive.
+        """
+        jt = jacobian.T
+        return -jt.dot(_solve(jacobian.dot(jt) + damping * self._inverse_weights, error))
 
     def _stopped(self, jacobian, error, damping, current, side, passes) -> CoupledStep:
         """Return the pass-limited result: the current iterate, or d = 0 if that is better."""
@@ -226,9 +235,18 @@ class CoupledRule:
     gradient and the active set is recomputed for it; past MAX_DAMPING the rule gives up (the
     solver then reports a stall). An accepted step divides mu_k by DAMPING_DOWN (down to
     MIN_DAMPING) and its active set warm-starts the next iteration.
+
+    Fast path, most iterations of a single-point solve: when no joint was held at a bound by
+    the last step and only the joint limits bound this one (``bounds.reach`` is None), the
+    unconstrained step d = -J^T (J J^T + mu W^-1)^-1 e is tried first; if q + d is inside the
+    limits it is the box-constrained minimiser too (the same KKT point, with no active bound),
+    so it is returned without building the bounds of d. Otherwise the exact solver runs.
+
+    ``bounds`` is the solver loop's step bounds: ``reach``, ``step(q)`` -> (lo, hi) on d,
+    ``clamp(q)`` and ``inside_limits(q)`` on configurations.
     """
 
-    MIN_STEP = 1e-14          # rad; a smaller step means a (constrained) stationary point
+    MIN_STEP = 1e-14          # rad; a smaller step (2-norm) means a constrained stationary point
     INITIAL_DAMPING = 1e-3
     MIN_DAMPING = 1e-12
     MAX_DAMPING = 1e3
@@ -236,54 +254,61 @@ class CoupledRule:
     DAMPING_UP = 10.0
     DAMPING_DOWN = 10.0
 
-    def __init__(self, orientation_weight: float, n: int):
+    def __init__(self, orientation_weight: float, n: int, bounds):
         self._position = _step_solver((1.0, 1.0, 1.0))
         self._pose = _step_solver((1.0, 1.0, 1.0) + (orientation_weight,) * 3) if (
             orientation_weight) else None
         self._n = n
+        self._bounds = bounds
         self.damping = self.INITIAL_DAMPING
-        self.active = None
-        self.result = None
+        self.active = None       # the held bounds of the last accepted step; None: none held
+        self._side = None        # the held bounds of the last trial's step; None: none held
 
-    def propose(self, jacobian, cost, position_error, rotation_error, lower, upper):
-        """Return the coupled step within [lower, upper], or None if it is below MIN_STEP."""
+    def propose(self, q, jacobian, cost, position_error, rotation_error):
+        """Return q + d for the coupled step d within the bounds, or None if d < MIN_STEP."""
         if rotation_error is None:
             self._solver, self._jacobian = self._position, jacobian[:3]
             self._error = position_error
         else:
             self._solver, self._jacobian = self._pose, jacobian
             self._error = np.concatenate((position_error, rotation_error))
-        self._lower, self._upper = lower, upper
-        self._cost_damping = self.CHAN_FACTOR * cost
-        self.result = self._solver.solve(self._jacobian, self._error,
-                                         self.damping + self._cost_damping, lower, upper,
-                                         self.active)
-        step = self.result.step
-        return None if abs(step).max() < self.MIN_STEP else step
+        self._q, self._cost_damping = q, self.CHAN_FACTOR * cost
+        return self._trial()
 
     def retry(self):
-        """Return the step re-solved with more damping after a cost rise, or None to give up."""
+        """Return the trial re-solved with more damping after a cost rise, or None to give up."""
         self.damping *= self.DAMPING_UP
-        if self.damping > self.MAX_DAMPING:
-            return None
-        self.result = self._solver.solve(self._jacobian, self._error,
-                                         self.damping + self._cost_damping, self._lower,
-                                         self._upper, self.active)
-        return self.result.step
+        return None if self.damping > self.MAX_DAMPING else self._trial()
 
     def accepted(self):
         """Record an accepted step: less damping, and its active set as the next warm start."""
         self.damping = max(self.damping / self.DAMPING_DOWN, self.MIN_DAMPING)
-        if self.active is not None or self.result.passes > 1:   # else nothing was active
-            self.active = self.result.active
+        self.active = self._side
 
     def cases(self, position_bounds, velocity_bounds):
         """Return the active constraint of each joint at the last step, as ``Case`` values."""
-        if self.result is None or not self.result.active.any():
+        side = self._side
+        if side is None:
             return np.zeros(self._n, np.int8)
-        side = self.result.active
         # The held bound is the tighter of the two on the joint's side (both when equal).
         position = np.where(side > 0, position_bounds[1], -position_bounds[0])
         velocity = np.where(side > 0, velocity_bounds[1], -velocity_bounds[0])
         cases = (position <= velocity) * _POSITION + (velocity <= position) * _VELOCITY
         return np.where(side != 0, cases, 0).astype(np.int8)
+
+    def _trial(self):
+        """Return q + d for the current damping (see the fast path above), or None."""
+        damping = self.damping + self._cost_damping
+        q, bounds = self._q, self._bounds
+        if self.active is None and bounds.reach is None:
+            step = self._solver.free_step(self._jacobian, self._error, damping)
+            trial = q + step
+            if bounds.inside_limits(trial):
+                self._side = None
+                return trial if step.dot(step) >= self.MIN_STEP ** 2 else None
+        result = self._solver.solve(self._jacobian, self._error, damping, *bounds.step(q),
+                                    self.active)
+        self._side = result.active if result.active.any() else None
+        step = result.step
+        # The bounds of held joints are differences to the limits: q + d can round outside.
+        return bounds.clamp(q + step) if step.dot(step) >= self.MIN_STEP ** 2 else None

@@ -18,6 +18,7 @@ import pinocchio as pin
 PACKAGED_URDF_NAME = 'pa10.urdf'
 DEFAULT_BASE_FRAME = 'base_link'
 DEFAULT_TIP_FRAME = 'tool0'
+_LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 def packaged_urdf() -> Path:
@@ -75,9 +76,9 @@ class ArmModel:
         if locked:
             model = pin.buildReducedModel(model, locked, pin.neutral(model))
         self._model = model
-        self._data = model.createData()
         self._tip = model.getFrameId(tip_frame)
         self._base = model.getFrameId(base_frame)
+        self._use_data(model.createData())
         self.base_frame = base_frame
         self.tip_frame = tip_frame
         self.joint_names = tuple(model.names[1:])
@@ -111,7 +112,7 @@ class ArmModel:
         """Return a copy whose limits are replaced where given (each array of length n)."""
         new = object.__new__(ArmModel)
         new.__dict__.update(self.__dict__)
-        new._data = self._model.createData()
+        new._use_data(self._model.createData())
         new.lower = self._checked('lower', self.lower if lower is None else lower)
         new.upper = self._checked('upper', self.upper if upper is None else upper)
         new.velocity_limits = self._checked(
@@ -138,15 +139,27 @@ class ArmModel:
         """
         if validate:
             q = self._checked('q', q)
+        jacobian, position, rotation = self.tip_state(q)
+        return FrameState(position.copy(), rotation.copy(), jacobian)
+
+    def tip_state(self, q):
+        """
+        Return (jacobian, position, rotation) at ``q``: :meth:`frame_state` for solver loops.
+
+        No input checks and no copies, for iterates that are finite arrays of n values by
+        construction. ``jacobian`` is a new array; ``position`` and ``rotation`` are, when the
+        base frame is the model's root (the PA-10), views of Pinocchio's data, which the next
+        call on this model overwrites: use them at once or copy them. Pinocchio's frame
+        Jacobian pass also updates the tip placement, so one C++ call (0.6 us) gives all three.
+        """
         jacobian = pin.computeFrameJacobian(self._model, self._data, q, self._tip,
-                                            pin.LOCAL_WORLD_ALIGNED)
-        tip = self._data.oMf[self._tip]
+                                            _LOCAL_WORLD_ALIGNED)
         if self._base_inv is None:
-            return FrameState(tip.translation.copy(), tip.rotation.copy(), jacobian)
-        tip = self._base_inv * tip
+            return jacobian, self._tip_position, self._tip_rotation
+        tip = self._base_inv * self._data.oMf[self._tip]
         rot = self._base_inv.rotation
         jacobian = np.vstack((rot @ jacobian[:3], rot @ jacobian[3:]))
-        return FrameState(tip.translation.copy(), tip.rotation.copy(), jacobian)
+        return jacobian, tip.translation.copy(), tip.rotation.copy()
 
     def position(self, q) -> np.ndarray:
         """Return the tip position, shape (3,), in metres."""
@@ -169,6 +182,17 @@ class ArmModel:
         pin.framesForwardKinematics(self._model, self._data, q)
         tip = self._data.oMf[self._tip]
         return tip if self._base_inv is None else self._base_inv * tip
+
+    def _use_data(self, data: pin.Data) -> None:
+        """
+        Compute in ``data`` from now on, and keep views of its tip placement for tip_state.
+
+        Pinocchio returns the translation and rotation of ``data.oMf[tip]`` as numpy views of
+        its storage (0.7 us per access), which stays in place for the life of ``data``.
+        """
+        self._data = data
+        tip = data.oMf[self._tip]
+        self._tip_position, self._tip_rotation = tip.translation, tip.rotation
 
     def _checked(self, name: str, values) -> np.ndarray:
         array = np.asarray(values, dtype=float)

@@ -27,6 +27,7 @@ Choices where the paper is loose:
 """
 
 from dataclasses import dataclass
+import math
 import time
 
 import numpy as np
@@ -40,11 +41,14 @@ METHODS = ('paper', 'coupled')
 STATUSES = ('converged', 'max_iterations', 'time_budget', 'stalled')
 _MIN_ETA = 1e-10     # backtracking stops here: no descent along this step
 _MIN_STEP = 1e-14    # rad; a smaller step means a (constrained) stationary point
-# Step rules (_PaperRule, coupled.CoupledRule): propose(jacobian, cost, position error,
-# rotation error or None, lower, upper) -> step within the bounds, or None at a stationary
-# point; retry() -> a safer step after a cost rise, or None; accepted(); cases(bounds).
+# Step rules (_PaperRule, coupled.CoupledRule) work on the _StepBounds of a loop:
+# propose(q, jacobian, cost, position error, rotation error or None) -> the trial configuration
+# q + d with d within the bounds, or None at a stationary point; retry() -> a safer trial after
+# a cost rise, or None to give up; accepted(); cases(position bounds, velocity bounds) of the
+# last proposal, as Case values.
 _ATTEMPT_ITERATIONS = 30  # 'coupled' solve(): restart from a new seed after this many
 _EYE3 = np.eye(3)
+_ROTATION_TOLERANCE = 1e-6 + 1e-5 * _EYE3   # np.allclose(R R^T, I, atol=1e-6), elementwise
 
 
 @dataclass(frozen=True)
@@ -143,55 +147,100 @@ class TrackResult:
 
 @dataclass
 class _Run:
-    """State of one inner iteration loop (one solve or one control period)."""
+    """Outcome of one inner iteration loop (one solve attempt or one control period)."""
 
     q: np.ndarray
     cases: np.ndarray
-    position_error: float = np.inf
-    orientation_error: float = 0.0
-    iterations: int = 0
-    backtracks: int = 0
-    status: str = 'max_iterations'
-
-    def finish(self, status, position_error, rotation_error):
-        self.status = status
-        self.position_error = float(np.sqrt(position_error @ position_error))
-        if rotation_error is not None:
-            self.orientation_error = float(np.sqrt(rotation_error @ rotation_error))
-        return self
+    status: str
+    iterations: int
+    backtracks: int
+    position_error: float
+    orientation_error: float
 
 
 class _Target:
-    """A target pose and the error and cost it gives at a configuration."""
+    """A target pose with its tolerances: the cost, errors and convergence at a tip pose."""
 
-    def __init__(self, position, rotation, weight):
-        self.position = _finite_vector('target position', position, 3)
-        self.rotation = None
-        if rotation is not None and weight > 0:
-            rotation = np.asarray(rotation, dtype=float)
-            if rotation.shape != (3, 3) or not np.isfinite(rotation).all():
-                raise ValueError(f'target orientation must be a finite 3x3 rotation matrix, '
-                                 f'got shape {rotation.shape}')
-            # np.allclose(R R^T, I, atol=1e-6) without its overhead (about 15 us).
-            if not (abs(rotation @ rotation.T - _EYE3) <= 1e-6 + 1e-5 * _EYE3).all():
-                raise ValueError('target orientation is not a rotation matrix')
-            self.rotation = rotation
-        self.weight = weight
+    def __init__(self, position, rotation, settings):
+        """Take a position (3,) and, if orientation is weighted, a rotation, both checked."""
+        self.position = position
+        self.rotation = rotation
+        self.weight = settings.orientation_weight
+        # The rotation error's product runs every evaluation: a C-ordered transpose, once.
+        self._rotation_t = None if rotation is None else np.ascontiguousarray(rotation.T)
+        self._position_tolerance = settings.position_tolerance ** 2
+        self._orientation_tolerance = settings.orientation_tolerance ** 2
 
     def key(self) -> bytes:
         """Return the target's bytes (position, and rotation when used), to seed restarts."""
         rotation = b'' if self.rotation is None else self.rotation.tobytes()
         return self.position.tobytes() + rotation
 
-    def evaluate(self, state):
-        """Return the cost J, the position error p - p_d and the rotation error (or None)."""
-        position_error = state.position - self.position
-        cost = 0.5 * (position_error @ position_error)
+    def evaluate(self, position, rotation):
+        """
+        Return the cost J, whether the tolerances are met, p - p_d and log(R R_d^T) (or None).
+
+        ``position`` and ``rotation`` are the tip's (views are fine: nothing keeps them).
+        """
+        position_error = position - self.position
+        squared = position_error.dot(position_error)
+        cost = 0.5 * squared
         if self.rotation is None:
-            return cost, position_error, None
-        rotation_error = pin.log3(state.rotation @ self.rotation.T)
-        cost += 0.5 * self.weight * (rotation_error @ rotation_error)
-        return cost, position_error, rotation_error
+            return cost, squared <= self._position_tolerance, position_error, None
+        rotation_error = pin.log3(rotation.dot(self._rotation_t))
+        rotation_squared = rotation_error.dot(rotation_error)
+        cost += 0.5 * self.weight * rotation_squared
+        reached = (squared <= self._position_tolerance
+                   and rotation_squared <= self._orientation_tolerance)
+        return cost, reached, position_error, rotation_error
+
+
+class _StepBounds:
+    """
+    The bounds lo <= d <= hi on the step d of every iteration of one loop; both contain 0.
+
+    Joint limits: lower - q <= d <= upper - q (+-inf without ``enforce_limits``), so every
+    trial q + d stays inside [lower, upper]. A ``reach`` r (``max_step``, or a control period's
+    velocity budget) adds -r <= d <= r for each iteration or, with ``start``, for the total
+    motion of the loop: -r <= q + d - start <= r. With ``reach=None`` only the joint limits
+    bound the step.
+    """
+
+    def __init__(self, lower, upper, reach=None, start=None):
+        """Bound the trials to [lower, upper] and the motion by ``reach`` (n,) or None."""
+        self.lower, self.upper = lower, upper
+        self.reach, self._start = reach, start
+
+    def position(self, q):
+        """Return the joint-limit bounds on d at q."""
+        # min/max with 0 keep zero inside despite rounding at a bound, so a shortened step
+        # stays feasible.
+        return np.minimum(self.lower - q, 0.0), np.maximum(self.upper - q, 0.0)
+
+    def velocity(self, q):
+        """Return the reach bounds on d at q (what is left of a shared budget)."""
+        if self.reach is None:
+            return -np.inf, np.inf
+        if self._start is None:
+            return -self.reach, self.reach
+        moved = q - self._start
+        return np.minimum(-self.reach - moved, 0.0), np.maximum(self.reach - moved, 0.0)
+
+    def step(self, q):
+        """Return (lo, hi): both bounds of every joint as one interval."""
+        position = self.position(q)
+        if self.reach is None:
+            return position
+        velocity = self.velocity(q)
+        return np.maximum(position[0], velocity[0]), np.minimum(position[1], velocity[1])
+
+    def clamp(self, trial):
+        """Return ``trial`` clamped to the joint limits (a step to a bound may round past it)."""
+        return np.minimum(np.maximum(trial, self.lower), self.upper)
+
+    def inside_limits(self, trial) -> bool:
+        """Return whether ``trial`` is inside the joint limits: clamping changes no bit of it."""
+        return self.clamp(trial).tobytes() == trial.tobytes()
 
 
 class ActiveSetIK:
@@ -208,21 +257,26 @@ class ActiveSetIK:
     def solve(self, target_position, seed, target_orientation=None,
               time_budget=None) -> IKResult:
         """One IK query from ``seed``: iterate until converged, stalled or out of budget."""
-        settings = self.settings
-        target = _Target(target_position, target_orientation, settings.orientation_weight)
-        seed = _finite_vector('seed', seed, self.model.n)
-        q = (np.minimum(np.maximum(seed, self.model.lower), self.model.upper)
-             if settings.enforce_limits else seed)
+        settings, model = self.settings, self.model
+        target, seed = _request(settings, target_position, target_orientation, 'seed', seed,
+                                model.n)
         budget = time_budget if time_budget is not None else settings.time_budget
         deadline = None if budget is None else time.perf_counter() + budget
-        reach = np.full(self.model.n, np.inf if settings.max_step is None else settings.max_step)
+        q = seed
+        if settings.enforce_limits:
+            q = np.minimum(np.maximum(seed, model.lower), model.upper)
+        # Clamping changes a bit of the seed only if it changes a joint (or a -0.0).
+        seed_clamped = q.tobytes() != seed.tobytes() and bool((q != seed).any())
+        bounds = self._bounds(None if settings.max_step is None
+                              else np.full(model.n, settings.max_step))
         if settings.method == 'coupled':
-            run, restarts = self._restarted(q, target, reach, deadline, seed)
+            run, restarts = self._restarted(q, target, bounds, deadline, seed)
         else:
-            run, restarts = self._iterate(q, target, reach, False, deadline), 0
+            run, restarts = self._iterate(q, target, bounds, deadline,
+                                          settings.max_iterations), 0
         return IKResult(run.q, run.status == 'converged', run.position_error,
                         run.orientation_error, run.iterations, run.status, run.backtracks,
-                        bool((q != seed).any()), run.cases, restarts)
+                        seed_clamped, run.cases, restarts)
 
     def step_period(self, q, target_position, dt, target_orientation=None,
                     compute_budget=None) -> PeriodResult:
@@ -235,15 +289,15 @@ class ActiveSetIK:
         settings = self.settings
         if not (np.isfinite(dt) and dt > 0):
             raise ValueError(f'dt must be a positive number of seconds, got {dt}')
-        target = _Target(target_position, target_orientation, settings.orientation_weight)
-        q = _finite_vector('q', q, self.model.n)
+        target, q = _request(settings, target_position, target_orientation, 'q', q,
+                             self.model.n)
         if settings.enforce_limits:
             q = np.clip(q, self.model.lower, self.model.upper)
-            reach = self.model.velocity_limits * dt
+            bounds = self._bounds(self.model.velocity_limits * dt, start=q)
         else:
-            reach = np.full(self.model.n, np.inf)
+            bounds = self._bounds()
         deadline = None if compute_budget is None else start_time + compute_budget
-        run = self._iterate(q, target, reach, True, deadline)
+        run = self._iterate(q, target, bounds, deadline, settings.max_iterations)
         return PeriodResult(run.q, (run.q - q) / dt, run.position_error, run.orientation_error,
                             run.status == 'converged', run.iterations, run.cases,
                             run.backtracks > 0, time.perf_counter() - start_time)
@@ -267,7 +321,13 @@ class ActiveSetIK:
             'q', 'velocity', 'position_error', 'orientation_error', 'converged',
             'iterations', 'cases', 'backtracked')))
 
-    def _restarted(self, q, target, reach, deadline, seed):
+    def _bounds(self, reach=None, start=None) -> _StepBounds:
+        """Return the step bounds of one loop: the joint limits if enforced, and ``reach``."""
+        if self.settings.enforce_limits:
+            return _StepBounds(self.model.lower, self.model.upper, reach, start)
+        return _StepBounds(-np.inf, np.inf, reach, start)
+
+    def _restarted(self, q, target, bounds, deadline, seed):
         """
         Coupled iterations from ``q``, restarted from random seeds while progress stalls.
 
@@ -280,16 +340,15 @@ class ActiveSetIK:
         remaining = self.settings.max_iterations
         best, restarts, total, backtracks, rng = None, 0, 0, 0, None
         while True:
-            run = self._iterate(q, target, reach, False, deadline,
-                                min(remaining, _ATTEMPT_ITERATIONS))
+            run = self._iterate(q, target, bounds, deadline, min(remaining, _ATTEMPT_ITERATIONS))
             total += run.iterations
             backtracks += run.backtracks
             remaining -= run.iterations
-            if best is None or _cost(run, target.weight) < _cost(best, target.weight):
-                best = run
             if run.status == 'converged':
                 best = run
                 break
+            if best is None or _cost(run, target.weight) < _cost(best, target.weight):
+                best = run
             if run.status == 'time_budget' or remaining <= 0:
                 best.status = 'time_budget' if run.status == 'time_budget' else 'max_iterations'
                 break
@@ -301,100 +360,83 @@ class ActiveSetIK:
         best.iterations, best.backtracks = total, backtracks
         return best, restarts
 
-    def _iterate(self, q, target, reach, shared_reach, deadline, max_iterations=None) -> _Run:
+    def _iterate(self, q, target, bounds, deadline, limit) -> _Run:
         """
-        Active-set iterations from ``q`` with each joint's step bounded by ``reach``.
+        Up to ``limit`` iterations of the settings' step rule from ``q`` within ``bounds``.
 
-        With ``shared_reach`` the bound holds for the total motion from ``q`` (a control
-        period's velocity budget); otherwise for each iteration's step alone. The step rule
-        is the settings' method; ``max_iterations`` defaults to the settings'.
+        A trial is accepted only if its cost is no higher than the current one; otherwise the
+        rule retries with a safer step. The loop ends when the target's tolerances are met
+        ('converged'), at the deadline, at a stationary point or when no retry lowers the cost
+        ('stalled'), or after ``limit`` iterations.
         """
-        settings, model = self.settings, self.model
-        rule = (CoupledRule(target.weight, model.n) if settings.method == 'coupled'
-                else _PaperRule(settings, target.weight, model.n))
-        lower, upper = (model.lower, model.upper) if settings.enforce_limits else (-np.inf, np.inf)
-        run = _Run(q, np.zeros(model.n, dtype=np.int8))
-        state = model.frame_state(q, validate=False)
-        cost, position_error, rotation_error = target.evaluate(state)
-        status = 'max_iterations'
-        limit = settings.max_iterations if max_iterations is None else max_iterations
-        velocity_bounds = (-reach, reach)       # per iteration; a shared budget shrinks below
-        unlimited_reach = not shared_reach and settings.max_step is None   # reach is all inf
-        while run.iterations < limit:
-            if self._converged(position_error, rotation_error):
+        model = self.model
+        rule = (CoupledRule(target.weight, model.n, bounds) if self.settings.method == 'coupled'
+                else _PaperRule(self.settings, target.weight, model.n, bounds))
+        tip_state = model.tip_state
+        jacobian, position, rotation = tip_state(q)
+        cost, reached, position_error, rotation_error = target.evaluate(position, rotation)
+        status, iterations, backtracks, proposed_at = 'max_iterations', 0, 0, None
+        while iterations < limit:
+            if reached:
                 status = 'converged'
                 break
             if deadline is not None and time.perf_counter() >= deadline:
                 status = 'time_budget'
                 break
-            # Both bounds of every joint as one interval; min/max with 0 keep zero inside it
-            # despite rounding at a bound, so a shortened step stays feasible.
-            position_bounds = (np.minimum(lower - run.q, 0.0), np.maximum(upper - run.q, 0.0))
-            if shared_reach:
-                moved = run.q - q
-                velocity_bounds = (np.minimum(-reach - moved, 0.0),
-                                   np.maximum(reach - moved, 0.0))
-            step_bounds = position_bounds if unlimited_reach else (
-                np.maximum(position_bounds[0], velocity_bounds[0]),
-                np.minimum(position_bounds[1], velocity_bounds[1]))
-            step = rule.propose(state.jacobian, cost, position_error, rotation_error,
-                                *step_bounds)
-            run.iterations += 1
-            if step is None:             # a (constrained) stationary point
-                status = 'stalled'
-                break
-            while step is not None:
-                trial = run.q + step
-                trial_state = model.frame_state(trial, validate=False)
-                trial_cost, trial_position, trial_rotation = target.evaluate(trial_state)
+            trial = rule.propose(q, jacobian, cost, position_error, rotation_error)
+            iterations += 1
+            proposed_at = q
+            while trial is not None:
+                trial_jacobian, position, rotation = tip_state(trial)
+                trial_cost, trial_reached, trial_position_error, trial_rotation_error = (
+                    target.evaluate(position, rotation))
                 if trial_cost <= cost:
-                    rule.accepted()
                     break
-                run.backtracks += 1
-                step = rule.retry()
-            if trial_cost > cost:
+                backtracks += 1
+                trial = rule.retry()
+            if trial is None:        # a (constrained) stationary point, or no descent left
                 status = 'stalled'
                 break
-            if settings.enforce_limits:    # rounding only: the step is inside the bounds
-                trial = np.minimum(np.maximum(trial, model.lower), model.upper)
-            run.q, state = trial, trial_state
-            cost, position_error, rotation_error = trial_cost, trial_position, trial_rotation
-        if run.iterations:
-            run.cases = rule.cases(position_bounds, velocity_bounds)
-        return run.finish(status, position_error, rotation_error)
-
-    def _converged(self, position_error, rotation_error) -> bool:
-        settings = self.settings
-        if position_error @ position_error > settings.position_tolerance ** 2:
-            return False
-        return rotation_error is None or (
-            rotation_error @ rotation_error <= settings.orientation_tolerance ** 2)
+            rule.accepted()
+            q, jacobian, cost, reached = trial, trial_jacobian, trial_cost, trial_reached
+            position_error, rotation_error = trial_position_error, trial_rotation_error
+        if proposed_at is None:
+            cases = np.zeros(model.n, dtype=np.int8)
+        else:
+            cases = rule.cases(bounds.position(proposed_at), bounds.velocity(proposed_at))
+        return _Run(q, cases, status, iterations, backtracks,
+                    float(np.sqrt(position_error.dot(position_error))),
+                    0.0 if rotation_error is None
+                    else float(np.sqrt(rotation_error.dot(rotation_error))))
 
 
 class _PaperRule:
     """The paper's step: per-joint KKT steps (Eqs. 8-15) along -c, backtracked on eta (Eq. 4)."""
 
-    def __init__(self, settings, weight, n):
+    def __init__(self, settings, weight, n, bounds):
         self.gain = np.asarray(settings.q_gain, dtype=float)
         if self.gain.ndim and self.gain.shape != (n,):
             raise ValueError(f'q_gain must be one value or {n}, got {self.gain.shape[0]}')
         self.learning_rate = settings.learning_rate
         self.weight = weight
+        self.bounds = bounds
 
-    def propose(self, jacobian, cost, position_error, rotation_error, lower, upper):
+    def propose(self, q, jacobian, cost, position_error, rotation_error):
         gradient = jacobian[:3].T @ position_error                                 # Eq. (20)
         if rotation_error is not None:
             gradient += self.weight * (jacobian[3:].T @ rotation_error)
         self.gradient = gradient
-        self.direction = clipped_step(gradient, self.gain, lower, upper)
+        self.direction = clipped_step(gradient, self.gain, *self.bounds.step(q))
         if abs(self.direction).max() < _MIN_STEP:
             return None
-        self.eta = self.learning_rate
-        return self.eta * self.direction
+        self.q, self.eta = q, self.learning_rate
+        return self.bounds.clamp(q + self.eta * self.direction)
 
     def retry(self):
         self.eta *= 0.5
-        return None if self.eta < _MIN_ETA else self.eta * self.direction
+        if self.eta < _MIN_ETA:
+            return None
+        return self.bounds.clamp(self.q + self.eta * self.direction)
 
     def accepted(self):
         pass
@@ -408,13 +450,41 @@ def _cost(run, weight) -> float:
     return run.position_error ** 2 + weight * run.orientation_error ** 2
 
 
-def _finite_vector(name, values, size) -> np.ndarray:
-    array = np.asarray(values, dtype=float)
-    if array.shape != (size,):
-        raise ValueError(f'{name} must have {size} values, got shape {array.shape}')
-    if not np.isfinite(array).all():
-        raise ValueError(f'{name} must be finite, got {array.tolist()}')
-    return array
+def _request(settings, position, rotation, name, q, n):
+    """
+    Return the checked target and configuration ``q`` (called ``name``) of one request.
+
+    Raises ValueError for wrong shapes, non-finite numbers or a target orientation (used when
+    ``orientation_weight`` > 0) that is not a rotation matrix.
+    """
+    position = np.asarray(position, dtype=float)
+    if position.shape != (3,):
+        raise ValueError(f'target position must have 3 values, got shape {position.shape}')
+    _require_finite('target position', position)
+    if rotation is None or settings.orientation_weight == 0:
+        rotation = None
+    else:
+        rotation = np.asarray(rotation, dtype=float)
+        # Not finite fails this test too (nan and inf compare false): one test for both.
+        if rotation.shape != (3, 3) or not (
+                abs(rotation.dot(rotation.T) - _EYE3) <= _ROTATION_TOLERANCE).all():
+            if rotation.shape != (3, 3) or not np.isfinite(rotation).all():
+                raise ValueError(f'target orientation must be a finite 3x3 rotation matrix, '
+                                 f'got shape {rotation.shape}')
+            raise ValueError('target orientation is not a rotation matrix')
+    q = np.asarray(q, dtype=float)
+    if q.shape != (n,):
+        raise ValueError(f'{name} must have {n} values, got shape {q.shape}')
+    _require_finite(name, q)
+    return _Target(position, rotation, settings), q
+
+
+def _require_finite(name, values):
+    """Raise ValueError unless every value is finite."""
+    # v.v is finite only if every v_i is (0.3 us against 0.9 us for isfinite().all()); it
+    # also overflows for entries beyond 1e154, so the exact test decides whenever it is not.
+    if not math.isfinite(values.dot(values)) and not np.isfinite(values).all():
+        raise ValueError(f'{name} must be finite, got {values.tolist()}')
 
 
 def _require(condition, message, value):

@@ -48,6 +48,26 @@ def test_forward_kinematics_matches_dh_oracle(arm):
         np.testing.assert_allclose(arm.frame_state(q).position, dh_pose(q)[:3, 3], atol=1e-9)
 
 
+def test_tip_state_is_frame_state_without_copies(arm):
+    # The solver's loop reads the tip through views of Pinocchio's data: they must follow
+    # every new configuration (a Pinocchio that returned copies would freeze them).
+    for q in random_configurations(arm, 20, seed=5):
+        state = arm.frame_state(q)
+        jacobian, position, rotation = arm.tip_state(q)
+        np.testing.assert_array_equal(jacobian, state.jacobian)
+        np.testing.assert_array_equal(position, state.position)
+        np.testing.assert_array_equal(rotation, state.rotation)
+        np.testing.assert_allclose(position, dh_pose(q)[:3, 3], atol=1e-9)
+    narrow = arm.with_limits(lower=arm.lower / 2)
+    q, elsewhere = random_configurations(arm, 2, seed=6)
+    expected = arm.position(q)
+    arm.tip_state(elsewhere)           # a copy computes in its own data, read through its views
+    np.testing.assert_array_equal(narrow.tip_state(q)[1], expected)
+    forearm = ArmModel.from_urdf(base_frame='link4', tip_frame='tool0')
+    q = np.array([0.3, -0.4, 0.5])
+    np.testing.assert_allclose(forearm.tip_state(q)[1], forearm.pose(q)[:3, 3], atol=1e-15)
+
+
 def test_limits_are_table_1(arm):
     assert arm.joint_names == tuple(f'joint{i}' for i in range(1, 8))
     np.testing.assert_allclose(arm.upper, np.radians(TABLE1_DEG), rtol=1e-9)
