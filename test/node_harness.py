@@ -194,6 +194,7 @@ def ik_client(process: IKNodeProcess, namespace: str = '') -> Client:
     client.paths = client.publisher(Path, prefix + 'target_path')
     try:
         client.joint_states.wait_for(timeout=STARTUP_TIMEOUT)
+        wait_until(lambda: client.status.last() is not None, what='first ik_status')
     except AssertionError:
         client.close()
         raise AssertionError(f'ik_node does not stream:\n{process.output()}')
