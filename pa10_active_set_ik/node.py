@@ -398,6 +398,8 @@ class IKNode(Node):
             raise ValueError(f'seed has {len(seed.name)} names but {len(seed.position)} '
                              'positions; name every position')
         by_name = dict(zip(seed.name, seed.position))
+        if len(by_name) != len(seed.name):
+            raise ValueError(f'seed names a joint more than once: {list(seed.name)}')
         unknown = sorted(set(by_name) - set(self._names))
         missing = [name for name in self._names if name not in by_name]
         if unknown or missing:

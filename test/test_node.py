@@ -143,6 +143,9 @@ def test_solve_ik_unreachable_nan_and_bad_seeds_fail_cleanly(client):
     partial = solve(client, [0.5, 0.0, 1.0],
                     seed=JointState(name=['joint1', 'joint2'], position=[0.0, 0.1]))
     assert not partial.success and 'missing' in partial.message
+    twice = solve(client, [0.5, 0.0, 1.0],
+                  seed=JointState(name=['joint1'] * 7, position=[0.0] * 7))
+    assert not twice.success and 'more than once' in twice.message
     frame = client.call(SolveIK, 'solve_ik', SolveIK.Request(target=pose([0.5, 0, 1], 'map')))
     assert not frame.success and "'map'" in frame.message
     assert solve(client, MODEL.position(REACHABLE_Q)).success      # still answers
