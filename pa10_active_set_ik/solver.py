@@ -212,10 +212,10 @@ class _StepBounds:
         self.reach, self._start = reach, start
 
     def position(self, q):
-        """Return the joint-limit bounds on d at q."""
-        # min/max with 0 keep zero inside despite rounding at a bound, so a shortened step
-        # stays feasible.
-        return np.minimum(self.lower - q, 0.0), np.maximum(self.upper - q, 0.0)
+        """Return the joint-limit bounds on d at q, which must be inside the limits."""
+        # Every iterate is (the seed and every trial are clamped), and a rounded difference
+        # keeps the sign of the exact one, so lower - q <= 0 <= upper - q holds exactly.
+        return self.lower - q, self.upper - q
 
     def velocity(self, q):
         """Return the reach bounds on d at q (what is left of a shared budget)."""
@@ -237,10 +237,6 @@ class _StepBounds:
     def clamp(self, trial):
         """Return ``trial`` clamped to the joint limits (a step to a bound may round past it)."""
         return np.minimum(np.maximum(trial, self.lower), self.upper)
-
-    def inside_limits(self, trial) -> bool:
-        """Return whether ``trial`` is inside the joint limits: clamping changes no bit of it."""
-        return self.clamp(trial).tobytes() == trial.tobytes()
 
 
 class ActiveSetIK:
@@ -405,9 +401,9 @@ class ActiveSetIK:
         else:
             cases = rule.cases(bounds.position(proposed_at), bounds.velocity(proposed_at))
         return _Run(q, cases, status, iterations, backtracks,
-                    float(np.sqrt(position_error.dot(position_error))),
+                    math.sqrt(position_error.dot(position_error)),
                     0.0 if rotation_error is None
-                    else float(np.sqrt(rotation_error.dot(rotation_error))))
+                    else math.sqrt(rotation_error.dot(rotation_error)))
 
 
 class _PaperRule:
@@ -465,9 +461,9 @@ def _request(settings, position, rotation, name, q, n):
         rotation = None
     else:
         rotation = np.asarray(rotation, dtype=float)
-        # Not finite fails this test too (nan and inf compare false): one test for both.
-        if rotation.shape != (3, 3) or not (
-                abs(rotation.dot(rotation.T) - _EYE3) <= _ROTATION_TOLERANCE).all():
+        # All 9 entries of R R^T within the tolerance of I; nan or inf fail this test too.
+        if rotation.shape != (3, 3) or np.count_nonzero(
+                abs(rotation.dot(rotation.T) - _EYE3) <= _ROTATION_TOLERANCE) != 9:
             if rotation.shape != (3, 3) or not np.isfinite(rotation).all():
                 raise ValueError(f'target orientation must be a finite 3x3 rotation matrix, '
                                  f'got shape {rotation.shape}')
