@@ -126,7 +126,7 @@ class CoupledStepSolver:
         passes = 0
         if active is None or not np.count_nonzero(active):
             # Unconstrained step first: with no bound in the way it is the answer.
-            candidate = self.free_step(jacobian, error, damping)
+            candidate = -self.unconstrained(jacobian, error, damping)[0]
             if not _outside(candidate, lower, upper):
                 return CoupledStep(candidate, np.zeros(n, np.int8), np.zeros(n), 1, True)
             passes = 1
@@ -169,15 +169,37 @@ class CoupledStepSolver:
             if passes >= limit:
                 return self._stopped(jacobian, error, damping, current, side, passes)
 
-    def free_step(self, jacobian, error, damping) -> np.ndarray:
+    def unconstrained(self, jacobian, error, damping) -> tuple:
         """
-        Return the unconstrained minimiser d = -J^T (J J^T + damping W^-1)^-1 e of phi.
+        Return (v, G) of the unconstrained minimiser d = -v of phi: v = J^T y, G y = e.
 
-        One m x m solve (the push-through form of the module docstring), no checks: ``damping``
-        must be positive.
+        G = J J^T + mu W^-1; one m x m solve (the push-through form of the module docstring),
+        no checks: ``damping`` must be positive. G serves :meth:`held`.
         """
         jt = jacobian.T
-        return -jt.dot(_solve(jacobian.dot(jt) + damping * self._inverse_weights, error))
+        gram = jacobian.dot(jt) + damping * self._inverse_weights
+        return jt.dot(_solve(gram, error)), gram
+
+    def held(self, jacobian, error, gram, v, k, bound):
+        """
+        Return (v', r_k / mu) for the working set {joint k at ``bound``}, or None if unsafe.
+
+        The minimiser of phi with d_k = ``bound`` and the other joints free (their bounds are
+        not looked at) is d_F = -v'_F, and r_k is phi's gradient there; ``v`` and ``gram`` are
+        :meth:`unconstrained`'s. A rank-one update instead of a new m x m system: holding joint
+        k takes its column j out of G (G_F = G - j j^T) and onto the right-hand side (e + j b).
+        With z = G^-1 j and s = j^T z, below 1 as G_F is positive definite, Sherman-Morrison
+        gives y' = y + c z, c = (b + z^T e) / (1 - s), so v' = v + c J^T z and
+        r_k / mu = v'_k + b = v_k + c s + b. None when 1 - s < 1e-6: the cancellation would
+        cost more digits than a direct solve of G_F.
+        """
+        column = jacobian[:, k]
+        z = _solve(gram, column)
+        s = column.dot(z)
+        if not 1.0 - s >= 1e-6:
+            return None
+        c = (bound + z.dot(error)) / (1.0 - s)
+        return v + c * jacobian.T.dot(z), v[k] + c * s + bound
 
     def _stopped(self, jacobian, error, damping, current, side, passes) -> CoupledStep:
         """Return the pass-limited result: the current iterate, or d = 0 if that is better."""
@@ -231,19 +253,29 @@ class CoupledRule:
     DAMPING_UP, not shortened along its direction, so the retried step turns towards the
     gradient and the active set is recomputed for it; past MAX_DAMPING the rule gives up (the
     solver then reports a stall). An accepted step divides mu_k by DAMPING_DOWN (down to
-    MIN_DAMPING) and its active set warm-starts the next iteration.
+    MIN_DAMPING) and its active set warm-starts the next iteration's exact solve.
 
-    Fast path, most iterations of a single-point solve: when no joint was held at a bound by
-    the last step and only the joint limits bound this one (``bounds.reach`` is None), the
-    unconstrained step d = -J^T (J J^T + mu W^-1)^-1 e is tried first; if q + d is inside the
-    limits it is the box-constrained minimiser too (the same KKT point, with no active bound),
-    so it is returned without building the bounds of d. Otherwise the exact solver runs.
+    Fast paths, when only the joint limits bound the step (``bounds.reach`` is None: single-
+    point solves without ``max_step``), in configuration space q + d, which avoids building the
+    bounds of d; each returns the exact step whenever its KKT conditions hold:
+
+    1. the unconstrained step d = -J^T (J J^T + mu W^-1)^-1 e (one m x m solve): if q + d is
+       inside the limits, it is the minimiser with no bound held (about 85 % of the steps on
+       the benchmark targets);
+    2. if it leaves them at one joint only: that joint held at the limit it crosses, the
+       others re-solved by a rank-one update (:meth:`CoupledStepSolver.held`): the minimiser
+       if the others stay inside and the held bound's multiplier is >= 0 (most other steps).
+
+    Otherwise the exact solver runs, from the limits the unconstrained step crosses (on the
+    benchmark targets 10-20 % fewer passes than from the last step's working set, or the union
+    of both); with a reach bound, from the last step's working set.
 
     ``bounds`` is the solver loop's step bounds: ``reach``, ``step(q)`` -> (lo, hi) on d and
-    ``clamp(q)`` to the joint limits.
+    the joint limits ``lower``, ``upper``.
     """
 
     MIN_STEP = 1e-14          # rad; a smaller step (2-norm) means a constrained stationary point
+    _MIN_STEP_SQUARED = MIN_STEP ** 2
     INITIAL_DAMPING = 1e-3
     MIN_DAMPING = 1e-12
     MAX_DAMPING = 1e3
@@ -294,24 +326,43 @@ class CoupledRule:
         return np.where(side != 0, cases, 0).astype(np.int8)
 
     def _trial(self):
-        """Return q + d for the current damping (see the fast path above), or None."""
+        """Return q + d for the current damping (fast paths first), or None if d < MIN_STEP."""
         damping = self.damping + self._cost_damping
-        q, bounds = self._q, self._bounds
+        q, bounds, solver = self._q, self._bounds, self._solver
         guess = self.active
         if bounds.reach is None:
-            step = self._solver.free_step(self._jacobian, self._error, damping)
-            trial = q + step
-            clamped = bounds.clamp(trial)
-            if clamped.tobytes() == trial.tobytes():      # inside the limits
+            v, gram = solver.unconstrained(self._jacobian, self._error, damping)
+            trial = q - v
+            clamped = np.minimum(np.maximum(trial, bounds.lower), bounds.upper)
+            if clamped.tobytes() == trial.tobytes():              # fast path 1
                 self._side = None
-                return trial if step.dot(step) >= self.MIN_STEP ** 2 else None
-            # The limits it crosses (+1 upper, -1 lower) are the first working set: on the
-            # benchmark targets that takes 10-20 % fewer passes than the last step's working
-            # set, or the union of both.
-            guess = np.sign(trial - clamped)
-        result = self._solver.solve(self._jacobian, self._error, damping, *bounds.step(q),
-                                    guess)
+                return trial if v.dot(v) >= self._MIN_STEP_SQUARED else None
+            crossing = np.flatnonzero(clamped != trial)
+            if len(crossing) == 1:                                # fast path 2
+                k = int(crossing[0])
+                trial = self._held_at_limit(v, gram, k, clamped[k], UPPER if v[k] < 0 else LOWER)
+                if trial is not None:
+                    d = trial - q
+                    return trial if d.dot(d) >= self._MIN_STEP_SQUARED else None
+            guess = np.sign(q - v - clamped)      # +1 past the upper limit, -1 past the lower
+        result = solver.solve(self._jacobian, self._error, damping, *bounds.step(q), guess)
         self._side = result.active if np.count_nonzero(result.active) else None
-        step = result.step
+        d = result.step
         # The bounds of held joints are differences to the limits: q + d can round outside.
-        return bounds.clamp(q + step) if step.dot(step) >= self.MIN_STEP ** 2 else None
+        return bounds.clamp(q + d) if d.dot(d) >= self._MIN_STEP_SQUARED else None
+
+    def _held_at_limit(self, v, gram, k, limit, side):
+        """Return q + d with joint k held at ``limit`` (fast path 2) if that is KKT, or None."""
+        q, bounds = self._q, self._bounds
+        held = self._solver.held(self._jacobian, self._error, gram, v, k, limit - q[k])
+        # A negative multiplier lambda = -side r_k: the bound would pull the joint back in.
+        if held is None or side * held[1] > 0.0:
+            return None
+        trial = q - held[0]
+        trial[k] = limit
+        if np.minimum(np.maximum(trial, bounds.lower), bounds.upper).tobytes() != (
+                trial.tobytes()):
+            return None
+        self._side = np.zeros(self._n, np.int8)
+        self._side[k] = side
+        return trial
