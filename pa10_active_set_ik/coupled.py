@@ -270,8 +270,8 @@ class CoupledRule:
     benchmark targets 10-20 % fewer passes than from the last step's working set, or the union
     of both); with a reach bound, from the last step's working set.
 
-    ``bounds`` is the solver loop's step bounds: ``reach``, ``step(q)`` -> (lo, hi) on d and
-    the joint limits ``lower``, ``upper``.
+    ``bounds`` is the solver loop's step bounds: ``reach``, ``step(q)``, ``position(q)`` and
+    ``velocity(q)`` -> (lo, hi) on d, and the joint limits ``lower``, ``upper``.
     """
 
     MIN_STEP = 1e-14          # rad; a smaller step (2-norm) means a constrained stationary point
@@ -314,11 +314,13 @@ class CoupledRule:
         self.damping = max(self.damping / self.DAMPING_DOWN, self.MIN_DAMPING)
         self.active = self._side
 
-    def cases(self, position_bounds, velocity_bounds):
-        """Return the active constraint of each joint at the last step, as ``Case`` values."""
+    def cases(self, q):
+        """Return the active constraint of each joint at the last step (from q), as ``Case``."""
         side = self._side
         if side is None:
             return np.zeros(self._n, np.int8)
+        position_bounds = self._bounds.position(q)
+        velocity_bounds = self._bounds.velocity(q)
         # The held bound is the tighter of the two on the joint's side (both when equal).
         position = np.where(side > 0, position_bounds[1], -position_bounds[0])
         velocity = np.where(side > 0, velocity_bounds[1], -velocity_bounds[0])

@@ -44,8 +44,8 @@ _MIN_STEP = 1e-14    # rad; a smaller step means a (constrained) stationary poin
 # Step rules (_PaperRule, coupled.CoupledRule) work on the _StepBounds of a loop:
 # propose(q, jacobian, cost, position error, rotation error or None) -> the trial configuration
 # q + d with d within the bounds, or None at a stationary point; retry() -> a safer trial after
-# a cost rise, or None to give up; accepted(); cases(position bounds, velocity bounds) of the
-# last proposal, as Case values.
+# a cost rise, or None to give up; accepted(); cases(q of the last proposal) -> the active
+# constraint of each joint at the last step, as Case values.
 _ATTEMPT_ITERATIONS = 30  # 'coupled' solve(): restart from a new seed after this many
 _EYE3 = np.eye(3)
 _ROTATION_TOLERANCE = 1e-6 + 1e-5 * _EYE3   # np.allclose(R R^T, I, atol=1e-6), elementwise
@@ -365,10 +365,10 @@ class ActiveSetIK:
         ('converged'), at the deadline, at a stationary point or when no retry lowers the cost
         ('stalled'), or after ``limit`` iterations.
         """
-        model = self.model
-        rule = (CoupledRule(target.weight, model.n, bounds) if self.settings.method == 'coupled'
-                else _PaperRule(self.settings, target.weight, model.n, bounds))
-        tip_state = model.tip_state
+        n = len(q)
+        rule = (CoupledRule(target.weight, n, bounds) if self.settings.method == 'coupled'
+                else _PaperRule(self.settings, target.weight, n, bounds))
+        tip_state = self.model.tip_state
         jacobian, position, rotation = tip_state(q)
         cost, reached, position_error, rotation_error = target.evaluate(position, rotation)
         status, iterations, backtracks, proposed_at = 'max_iterations', 0, 0, None
@@ -396,10 +396,7 @@ class ActiveSetIK:
             rule.accepted()
             q, jacobian, cost, reached = trial, trial_jacobian, trial_cost, trial_reached
             position_error, rotation_error = trial_position_error, trial_rotation_error
-        if proposed_at is None:
-            cases = np.zeros(model.n, dtype=np.int8)
-        else:
-            cases = rule.cases(bounds.position(proposed_at), bounds.velocity(proposed_at))
+        cases = np.zeros(n, np.int8) if proposed_at is None else rule.cases(proposed_at)
         return _Run(q, cases, status, iterations, backtracks,
                     math.sqrt(position_error.dot(position_error)),
                     0.0 if rotation_error is None
@@ -437,8 +434,9 @@ class _PaperRule:
     def accepted(self):
         pass
 
-    def cases(self, position_bounds, velocity_bounds):
-        return joint_steps(self.gradient, self.gain, *position_bounds, *velocity_bounds).case
+    def cases(self, q):
+        return joint_steps(self.gradient, self.gain, *self.bounds.position(q),
+                           *self.bounds.velocity(q)).case
 
 
 def _cost(run, weight) -> float:
