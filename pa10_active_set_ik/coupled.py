@@ -75,6 +75,10 @@ try:  # The gufunc behind np.linalg.solve, without its errstate context (see the
     from numpy.linalg._umath_linalg import solve1 as _solve
 except ImportError:  # pragma: no cover - a numpy without the private module
     _solve = np.linalg.solve
+try:  # clip(x, lower, upper): the ufunc behind np.clip, 0.3 us against its wrapper's 1.7 us.
+    from numpy._core.umath import clip
+except ImportError:  # pragma: no cover - a numpy without the private module
+    clip = np.clip
 
 FREE = 0
 LOWER = -1
@@ -335,7 +339,7 @@ class CoupledRule:
         if bounds.reach is None:
             v, gram = solver.unconstrained(self._jacobian, self._error, damping)
             trial = q - v
-            clamped = np.minimum(np.maximum(trial, bounds.lower), bounds.upper)
+            clamped = clip(trial, bounds.lower, bounds.upper)
             if clamped.tobytes() == trial.tobytes():              # fast path 1
                 self._side = None
                 return trial if v.dot(v) >= self._MIN_STEP_SQUARED else None
@@ -362,8 +366,7 @@ class CoupledRule:
             return None
         trial = q - held[0]
         trial[k] = limit
-        if np.minimum(np.maximum(trial, bounds.lower), bounds.upper).tobytes() != (
-                trial.tobytes()):
+        if clip(trial, bounds.lower, bounds.upper).tobytes() != trial.tobytes():
             return None
         self._side = np.zeros(self._n, np.int8)
         self._side[k] = side

@@ -34,7 +34,7 @@ import numpy as np
 import pinocchio as pin
 
 from .active_set import Case, clipped_step, joint_steps
-from .coupled import CoupledRule
+from .coupled import clip, CoupledRule
 from .kinematics import ArmModel
 
 METHODS = ('paper', 'coupled')
@@ -236,7 +236,7 @@ class _StepBounds:
 
     def clamp(self, trial):
         """Return ``trial`` clamped to the joint limits (a step to a bound may round past it)."""
-        return np.minimum(np.maximum(trial, self.lower), self.upper)
+        return clip(trial, self.lower, self.upper)
 
 
 class ActiveSetIK:
@@ -258,9 +258,7 @@ class ActiveSetIK:
                                 model.n)
         budget = time_budget if time_budget is not None else settings.time_budget
         deadline = None if budget is None else time.perf_counter() + budget
-        q = seed
-        if settings.enforce_limits:
-            q = np.minimum(np.maximum(seed, model.lower), model.upper)
+        q = clip(seed, model.lower, model.upper) if settings.enforce_limits else seed
         # Clamping changes a bit of the seed only if it changes a joint (or a -0.0).
         seed_clamped = q.tobytes() != seed.tobytes() and bool((q != seed).any())
         bounds = self._bounds(None if settings.max_step is None
@@ -288,7 +286,7 @@ class ActiveSetIK:
         target, q = _request(settings, target_position, target_orientation, 'q', q,
                              self.model.n)
         if settings.enforce_limits:
-            q = np.clip(q, self.model.lower, self.model.upper)
+            q = clip(q, self.model.lower, self.model.upper)
             bounds = self._bounds(self.model.velocity_limits * dt, start=q)
         else:
             bounds = self._bounds()
@@ -368,15 +366,15 @@ class ActiveSetIK:
         n = len(q)
         rule = (CoupledRule(target.weight, n, bounds) if self.settings.method == 'coupled'
                 else _PaperRule(self.settings, target.weight, n, bounds))
-        tip_state = self.model.tip_state
+        tip_state, evaluate, clock = self.model.tip_state, target.evaluate, time.perf_counter
         jacobian, position, rotation = tip_state(q)
-        cost, reached, position_error, rotation_error = target.evaluate(position, rotation)
+        cost, reached, position_error, rotation_error = evaluate(position, rotation)
         status, iterations, backtracks, proposed_at = 'max_iterations', 0, 0, None
         while iterations < limit:
             if reached:
                 status = 'converged'
                 break
-            if deadline is not None and time.perf_counter() >= deadline:
+            if deadline is not None and clock() >= deadline:
                 status = 'time_budget'
                 break
             trial = rule.propose(q, jacobian, cost, position_error, rotation_error)
@@ -385,7 +383,7 @@ class ActiveSetIK:
             while trial is not None:
                 trial_jacobian, position, rotation = tip_state(trial)
                 trial_cost, trial_reached, trial_position_error, trial_rotation_error = (
-                    target.evaluate(position, rotation))
+                    evaluate(position, rotation))
                 if trial_cost <= cost:
                     break
                 backtracks += 1
