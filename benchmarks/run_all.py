@@ -1,7 +1,7 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
 """
-Run every single-point benchmark of ``make bench`` and print one combined table.
+Run every benchmark of ``make bench``: one combined single-point table, then streaming.
 
 1. Export the shared target set (benchmarks/targets.py) to bench_output/targets.npz, for the
    peers' environment, which has no Pinocchio.
@@ -11,6 +11,9 @@ Run every single-point benchmark of ``make bench`` and print one combined table.
    comparison (benchmarks/coupled_bench.py).
 4. Print success, limit violations, median/p90/p99 ms and each median's ratio to the fastest
    peer's on the same task (all measured in this run), and write bench_output/bench_summary.json.
+5. Run the streaming benchmarks, each printing its table and writing its JSON:
+   benchmarks/stream_bench.py (per-period compute time of the library at 1 kHz and 100 Hz) and
+   benchmarks/ros_bench.py (the installed ik_node at 1 kHz over loopback DDS).
 
     scripts/with_env.sh python benchmarks/run_all.py [--count N] [--quick]
 """
@@ -118,6 +121,12 @@ def main(argv=None) -> dict:
                'rows': table}
     problem.write_json(OUTPUT / 'bench_summary.json', payload)
     print(f"wrote {OUTPUT / 'bench_summary.json'}")
+    import ros_bench
+    import stream_bench
+    print('\nstreaming, library level (benchmarks/stream_bench.py)')
+    stream_bench.main(['--json', str(OUTPUT / 'stream_bench.json')])
+    print('\nstreaming, ROS level (benchmarks/ros_bench.py)')
+    ros_bench.main(['--json', str(OUTPUT / 'ros_bench.json')])
     return payload
 
 
