@@ -251,13 +251,14 @@ class CoupledRule:
     The step rule of ``method='coupled'``: Levenberg-Marquardt damping around the exact step.
 
     Each iteration solves the coupled step above with the task Jacobian (3 rows, or 6 with
-    orientation weighted by w) and damping mu = mu_k + CHAN_FACTOR * cost, where the cost term
-    (after Chan and Lawrence) makes the step cautious far from the target and Gauss-Newton-like
-    near it. A step that would raise the cost is re-solved with mu_k multiplied by
-    DAMPING_UP, not shortened along its direction, so the retried step turns towards the
-    gradient and the active set is recomputed for it; past MAX_DAMPING the rule gives up (the
-    solver then reports a stall). An accepted step divides mu_k by DAMPING_DOWN (down to
-    MIN_DAMPING) and its active set warm-starts the next iteration's exact solve.
+    orientation weighted by w) and damping mu = mu_k + CHAN_FACTOR * cost (POSITION_CHAN_FACTOR
+    for position-only targets), where the cost term (after Chan and Lawrence) makes the step
+    cautious far from the target and Gauss-Newton-like near it. A step that would raise the
+    cost is re-solved with mu_k multiplied by DAMPING_UP, not shortened along its direction,
+    so the retried step turns towards the gradient and the active set is recomputed for it;
+    past MAX_DAMPING the rule gives up (the solver then reports a stall). An accepted step
+    divides mu_k by DAMPING_DOWN (down to MIN_DAMPING) and its active set warm-starts the next
+    iteration's exact solve.
 
     Fast paths, when only the joint limits bound the step (``bounds.reach`` is None: single-
     point solves without ``max_step``), in configuration space q + d, which avoids building the
@@ -284,6 +285,10 @@ class CoupledRule:
     MIN_DAMPING = 1e-12
     MAX_DAMPING = 1e3
     CHAN_FACTOR = 0.1
+    # Position-only targets leave 4 of the 7 joints redundant, and their longer undamped steps
+    # fail the cost test more often: on the benchmark targets 0.2 takes 6 % fewer cost
+    # evaluations than 0.1 (3 % from random seeds), while pose targets are best at 0.1.
+    POSITION_CHAN_FACTOR = 0.2
     DAMPING_UP = 10.0
     DAMPING_DOWN = 10.0
 
@@ -301,11 +306,12 @@ class CoupledRule:
         """Return q + d for the coupled step d within the bounds, or None if d < MIN_STEP."""
         if rotation_error is None:
             self._solver, self._jacobian = self._position, jacobian[:3]
-            self._error = position_error
+            self._error, factor = position_error, self.POSITION_CHAN_FACTOR
         else:
             self._solver, self._jacobian = self._pose, jacobian
             self._error = np.concatenate((position_error, rotation_error))
-        self._q, self._cost_damping = q, self.CHAN_FACTOR * cost
+            factor = self.CHAN_FACTOR
+        self._q, self._cost_damping = q, factor * cost
         return self._trial()
 
     def retry(self):
