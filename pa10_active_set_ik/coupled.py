@@ -281,7 +281,9 @@ class CoupledRule:
 
     MIN_STEP = 1e-14          # rad; a smaller step (2-norm) means a constrained stationary point
     _MIN_STEP_SQUARED = MIN_STEP ** 2
-    INITIAL_DAMPING = 1e-3
+    # The schedule, measured on the benchmark targets and on random seeds and targets: 1e-2 and
+    # 3 take 3-4 % fewer cost evaluations than 1e-3 and 10 on the former, 5-10 % on the latter.
+    INITIAL_DAMPING = 1e-2
     MIN_DAMPING = 1e-12
     MAX_DAMPING = 1e3
     CHAN_FACTOR = 0.1
@@ -290,7 +292,7 @@ class CoupledRule:
     # evaluations than 0.1 (3 % from random seeds), while pose targets are best at 0.1.
     POSITION_CHAN_FACTOR = 0.2
     DAMPING_UP = 10.0
-    DAMPING_DOWN = 10.0
+    DAMPING_DOWN = 3.0
 
     def __init__(self, orientation_weight: float, n: int, bounds):
         self._position = _step_solver((1.0, 1.0, 1.0))
