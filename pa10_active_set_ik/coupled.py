@@ -220,9 +220,10 @@ _POSITION, _VELOCITY = int(Case.POSITION), int(Case.VELOCITY)
 
 
 @lru_cache(maxsize=16)
-def _step_solver(weights: tuple) -> CoupledStepSolver:
-    """Return the (stateless, shared) step solver of one task weighting."""
-    return CoupledStepSolver(weights)
+def _step_solver(orientation_weight: float) -> CoupledStepSolver:
+    """Return the (stateless, shared) step solver of W = diag(1, 1, 1[, w, w, w]), w > 0."""
+    rotation = (orientation_weight,) * 3 if orientation_weight else ()
+    return CoupledStepSolver((1.0, 1.0, 1.0) + rotation)
 
 
 def _outside(d, lower, upper) -> bool:
@@ -295,9 +296,8 @@ class CoupledRule:
     DAMPING_DOWN = 3.0
 
     def __init__(self, orientation_weight: float, n: int, bounds):
-        self._position = _step_solver((1.0, 1.0, 1.0))
-        self._pose = _step_solver((1.0, 1.0, 1.0) + (orientation_weight,) * 3) if (
-            orientation_weight) else None
+        self._position = _step_solver(0.0)
+        self._pose = _step_solver(orientation_weight) if orientation_weight else None
         self._n = n
         self._bounds = bounds
         self.damping = self.INITIAL_DAMPING

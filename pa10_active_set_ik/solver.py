@@ -166,6 +166,7 @@ class _Target:
         self.position = position
         self.rotation = rotation
         self.weight = settings.orientation_weight
+        self._half_weight = 0.5 * self.weight
         # The rotation error's product runs every evaluation: a C-ordered transpose, once.
         self._rotation_t = None if rotation is None else np.ascontiguousarray(rotation.T)
         self._position_tolerance = settings.position_tolerance ** 2
@@ -189,7 +190,7 @@ class _Target:
             return cost, squared <= self._position_tolerance, position_error, None
         rotation_error = pin.log3(rotation.dot(self._rotation_t))
         rotation_squared = rotation_error.dot(rotation_error)
-        cost += 0.5 * self.weight * rotation_squared
+        cost += self._half_weight * rotation_squared
         reached = (squared <= self._position_tolerance
                    and rotation_squared <= self._orientation_tolerance)
         return cost, reached, position_error, rotation_error
