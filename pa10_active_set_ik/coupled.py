@@ -268,9 +268,9 @@ class CoupledRule:
     1. the unconstrained step d = -J^T (J J^T + mu W^-1)^-1 e (one m x m solve): if q + d is
        inside the limits, it is the minimiser with no bound held (about 85 % of the steps on
        the benchmark targets);
-    2. if it leaves them at one joint only: that joint held at the limit it crosses, the
-       others re-solved by a rank-one update (:meth:`CoupledStepSolver.held`): the minimiser
-       if the others stay inside and the held bound's multiplier is >= 0 (most other steps).
+    2. if it leaves them: the joint whose limit it meets first held there, the others
+       re-solved by a rank-one update (:meth:`CoupledStepSolver.held`): the minimiser if the
+       others stay inside and the held bound's multiplier is >= 0 (most other steps).
 
     Otherwise the exact solver runs, from the limits the unconstrained step crosses (on the
     benchmark targets 10-20 % fewer passes than from the last step's working set, or the union
@@ -352,12 +352,14 @@ class CoupledRule:
                 self._side = None
                 return trial if v.dot(v) >= self._MIN_STEP_SQUARED else None
             crossing = np.flatnonzero(clamped != trial)
-            if len(crossing) == 1:                                # fast path 2
-                k = int(crossing[0])
-                trial = self._held_at_limit(v, gram, k, clamped[k], UPPER if v[k] < 0 else LOWER)
-                if trial is not None:
-                    d = trial - q
-                    return trial if d.dot(d) >= self._MIN_STEP_SQUARED else None
+            k = int(crossing[0])
+            if len(crossing) > 1:
+                # The joint whose limit the step meets first: (limit - q) / d is smallest.
+                k = int(crossing[((clamped - q)[crossing] / v[crossing]).argmax()])
+            trial = self._held_at_limit(v, gram, k, clamped[k], UPPER if v[k] < 0 else LOWER)
+            if trial is not None:                                 # fast path 2
+                d = trial - q
+                return trial if d.dot(d) >= self._MIN_STEP_SQUARED else None
             guess = np.sign(q - v - clamped)      # +1 past the upper limit, -1 past the lower
         result = solver.solve(self._jacobian, self._error, damping, *bounds.step(q), guess)
         self._side = result.active if np.count_nonzero(result.active) else None
