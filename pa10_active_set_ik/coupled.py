@@ -184,26 +184,34 @@ class CoupledStepSolver:
         gram = jacobian.dot(jt) + damping * self._inverse_weights
         return jt.dot(_solve(gram, error)), gram
 
-    def held(self, jacobian, error, gram, v, k, bound):
+    def held(self, jacobian, error, gram, v, joints, bounds):
         """
-        Return (v', r_k / mu) for the working set {joint k at ``bound``}, or None if unsafe.
+        Return (v', r_A / mu) for the working set {``joints`` at ``bounds``}, or None if unsafe.
 
-        The minimiser of phi with d_k = ``bound`` and the other joints free (their bounds are
-        not looked at) is d_F = -v'_F, and r_k is phi's gradient there; ``v`` and ``gram`` are
-        :meth:`unconstrained`'s. A rank-one update instead of a new m x m system: holding joint
-        k takes its column j out of G (G_F = G - j j^T) and onto the right-hand side (e + j b).
-        With z = G^-1 j and s = j^T z, below 1 as G_F is positive definite, Sherman-Morrison
-        gives y' = y + c z, c = (b + z^T e) / (1 - s), so v' = v + c J^T z and
-        r_k / mu = v'_k + b = v_k + c s + b. None when 1 - s < 1e-6: the cancellation would
-        cost more digits than a direct solve of G_F.
+        The minimiser of phi with d_k = b_k for the joints k in A = ``joints`` and the others
+        free (their bounds are not looked at) is d_F = -v'_F; r_A is phi's gradient there (one
+        value per held joint). ``v`` and ``gram`` are :meth:`unconstrained`'s. Rank-one updates
+        instead of a new m x m system: holding joint k takes its column j out of the current
+        G_i (G_i+1 = G_i - j j^T) and onto the right-hand side (e_i+1 = e_i + j b). With
+        w = G_i^-1 j and s = j^T w, below 1 as G_i+1 is positive definite, Sherman-Morrison
+        gives G_i+1^-1 = G_i^-1 + w w^T / (1 - s) and y_i+1 = y_i + c w with
+        c = (b + w^T e_i) / (1 - s), so v_i+1 = v_i + c J^T w; each G_i^-1 is G^-1 plus the
+        earlier w w^T / (1 - s). Finally r_k / mu = v'_k + b_k. None when some 1 - s < 1e-6: the
+        cancellation would cost more digits than a direct solve of G_F.
         """
-        column = jacobian[:, k]
-        z = _solve(gram, column)
-        s = column.dot(z)
-        if not 1.0 - s >= 1e-6:
-            return None
-        c = (bound + z.dot(error)) / (1.0 - s)
-        return v + c * jacobian.T.dot(z), v[k] + c * s + bound
+        jt, rhs, terms = jacobian.T, error, []
+        for k, bound in zip(joints, bounds):
+            column = jacobian[:, k]
+            w = _solve(gram, column)
+            for earlier, denominator in terms:
+                w = w + earlier * (earlier.dot(column) / denominator)
+            denominator = 1.0 - column.dot(w)
+            if not denominator >= 1e-6:
+                return None
+            v = v + ((bound + w.dot(rhs)) / denominator) * jt.dot(w)
+            rhs = rhs + column * bound
+            terms.append((w, denominator))
+        return v, [v[k] + bound for k, bound in zip(joints, bounds)]
 
     def _stopped(self, jacobian, error, damping, current, side, passes) -> CoupledStep:
         """Return the pass-limited result: the current iterate, or d = 0 if that is better."""
@@ -351,13 +359,8 @@ class CoupledRule:
             if clamped.tobytes() == trial.tobytes():              # fast path 1
                 self._side = None
                 return trial if v.dot(v) >= self._MIN_STEP_SQUARED else None
-            crossing = np.flatnonzero(clamped != trial)
-            k = int(crossing[0])
-            if len(crossing) > 1:
-                # The joint whose limit the step meets first: (limit - q) / d is smallest.
-                k = int(crossing[((clamped - q)[crossing] / v[crossing]).argmax()])
-            trial = self._held_at_limit(v, gram, k, clamped[k], UPPER if v[k] < 0 else LOWER)
-            if trial is not None:                                 # fast path 2
+            trial = self._held_at_limits(v, gram, trial, clamped)  # fast path 2
+            if trial is not None:
                 d = trial - q
                 return trial if d.dot(d) >= self._MIN_STEP_SQUARED else None
             guess = np.sign(q - v - clamped)      # +1 past the upper limit, -1 past the lower
@@ -367,17 +370,37 @@ class CoupledRule:
         # The bounds of held joints are differences to the limits: q + d can round outside.
         return bounds.clamp(q + d) if d.dot(d) >= self._MIN_STEP_SQUARED else None
 
-    def _held_at_limit(self, v, gram, k, limit, side):
-        """Return q + d with joint k held at ``limit`` (fast path 2) if that is KKT, or None."""
-        q, bounds = self._q, self._bounds
-        held = self._solver.held(self._jacobian, self._error, gram, v, k, limit - q[k])
-        # A negative multiplier lambda = -side r_k: the bound would pull the joint back in.
-        if held is None or side * held[1] > 0.0:
-            return None
-        trial = q - held[0]
-        trial[k] = limit
-        if clip(trial, bounds.lower, bounds.upper).tobytes() != trial.tobytes():
-            return None
-        self._side = np.zeros(self._n, np.int8)
-        self._side[k] = side
-        return trial
+    def _held_at_limits(self, v, gram, trial, clamped):
+        """
+        Return q + d with joints held at limits the free step q - v crosses (fast path 2), or None.
+
+        First the joint whose limit the step meets first ((limit - q) / d smallest), then, if
+        the re-solved step leaves the limits at other joints, those too (once). The result is
+        the coupled step whenever it is a KKT point: the free joints inside their limits and
+        every held bound's multiplier non-negative (the bound holds its joint back). Otherwise
+        (None) the exact solver decides.
+        """
+        q, lower, upper = self._q, self._bounds.lower, self._bounds.upper
+        crossing = np.flatnonzero(clamped != trial)
+        k = crossing[((clamped - q)[crossing] / v[crossing]).argmax()]
+        joints, limits = [int(k)], [clamped[k]]
+        for _ in range(2):
+            held = self._solver.held(self._jacobian, self._error, gram, v, joints,
+                                     [limit - q[k] for k, limit in zip(joints, limits)])
+            if held is None:
+                return None
+            sides = [UPPER if limit == upper[k] else LOWER for k, limit in zip(joints, limits)]
+            # lambda = -side r < 0: that bound would pull its joint back inside.
+            if any(side * gradient > 0.0 for side, gradient in zip(sides, held[1])):
+                return None
+            trial = q - held[0]
+            trial[joints] = limits
+            clamped = clip(trial, lower, upper)
+            if clamped.tobytes() == trial.tobytes():
+                self._side = np.zeros(self._n, np.int8)
+                self._side[joints] = sides
+                return trial
+            outside = np.flatnonzero(clamped != trial)
+            joints += outside.tolist()
+            limits += clamped[outside].tolist()
+        return None

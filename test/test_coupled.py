@@ -118,30 +118,35 @@ def test_any_warm_start_gives_the_same_step(problem, data):
 
 @settings(max_examples=300, deadline=None)
 @given(problems(), st.data())
-def test_rank_one_held_step_solves_the_normal_equations_with_the_joint_fixed(problem, data):
+def test_rank_one_held_steps_solve_the_normal_equations_with_the_joints_fixed(problem, data):
     jacobian, error, weights, damping, lower, upper = problem
     n = len(lower)
-    k = data.draw(st.integers(0, n - 1))
-    bound = data.draw(FLOATS)
+    joints = data.draw(st.lists(st.integers(0, n - 1), min_size=1, max_size=min(n, 3),
+                                unique=True))
+    bounds = data.draw(st.lists(FLOATS, min_size=len(joints), max_size=len(joints)))
     solver = CoupledStepSolver(weights)
     v, gram = solver.unconstrained(jacobian, error, damping)
     np.testing.assert_allclose(-v, solver.solve(jacobian, error, damping, np.full(n, -np.inf),
                                                 np.full(n, np.inf)).step)
-    held = solver.held(jacobian, error, gram, v, k, bound)
-    if held is None:          # 1 - s < 1e-6: the rule takes the exact solver instead
+    held = solver.held(jacobian, error, gram, v, joints, bounds)
+    if held is None:          # some 1 - s < 1e-6: the rule takes the exact solver instead
         return
-    # Reference: H_FF d_F = -(g_F + H_Fk b) with d_k = b, and r = H d + g.
+    # Reference: H_FF d_F = -(g_F + H_FA b) with d_A = b, and r = H d + g.
     hessian, gradient = normal_equations(jacobian, error, weights, damping)
-    free = np.arange(n) != k
-    reference = np.full(n, bound)
-    reference[free] = np.linalg.solve(hessian[np.ix_(free, free)],
-                                      -(gradient[free] + hessian[free, k] * bound))
+    free = np.ones(n, bool)
+    free[joints] = False
+    reference = np.zeros(n)
+    reference[joints] = bounds
+    if free.any():
+        reference[free] = np.linalg.solve(hessian[np.ix_(free, free)],
+                                          -(gradient[free] + hessian[free] @ reference))
     step = -held[0]
-    step[k] = bound
-    scale = (1.0 + 1.0 / damping) * (1.0 + abs(bound) + np.abs(error).max())
+    step[joints] = bounds
+    scale = (1.0 + 1.0 / damping) * (1.0 + np.abs(bounds).max() + np.abs(error).max())
     np.testing.assert_allclose(step, reference, atol=1e-8 * scale)
     r = hessian @ reference + gradient
-    np.testing.assert_allclose(held[1] * damping, r[k], atol=1e-8 * scale * (1.0 + damping))
+    np.testing.assert_allclose(np.array(held[1]) * damping, r[joints],
+                               atol=1e-8 * scale * (1.0 + damping))
 
 
 @settings(max_examples=200, deadline=None)
