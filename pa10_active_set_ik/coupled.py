@@ -396,11 +396,11 @@ class CoupledRule:
             trial = q - held[0]
             trial[joints] = limits
             clamped = clip(trial, lower, upper)
-            if clamped.tobytes() == trial.tobytes():
+            outside = np.flatnonzero(clamped != trial)
+            if not len(outside):
                 self._side = np.zeros(self._n, np.int8)
                 self._side[joints] = sides
                 return trial
-            outside = np.flatnonzero(clamped != trial)
             joints += outside.tolist()
             limits += clamped[outside].tolist()
         return None
