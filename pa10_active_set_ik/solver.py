@@ -214,8 +214,8 @@ class _StepBounds:
 
     def position(self, q):
         """Return the joint-limit bounds on d at q, which must be inside the limits."""
-        # Every iterate is (the seed and every trial are clamped), and a rounded difference
-        # keeps the sign of the exact one, so lower - q <= 0 <= upper - q holds exactly.
+        # Every iterate is inside (the seed and every trial are clamped), and a rounded
+        # difference keeps the sign of the exact one, so lower - q <= 0 <= upper - q exactly.
         return self.lower - q, self.upper - q
 
     def velocity(self, q):
