@@ -270,24 +270,28 @@ class CoupledRule:
     divides mu_k by DAMPING_DOWN (down to MIN_DAMPING) and its active set warm-starts the next
     iteration's exact solve.
 
-    Fast paths, when only the joint limits bound the step (``bounds.reach`` is None: single-
-    point solves without ``max_step``), in configuration space q + d, which avoids building the
-    bounds of d; each returns the exact step whenever its KKT conditions hold:
+    Fast paths, in configuration space: the bounds on d are a box [lower, upper] on the trial
+    q + d (the joint limits, narrowed by the reach), which a single-point solve without
+    ``max_step`` and a control period build once; each returns the exact step whenever its KKT
+    conditions hold:
 
     1. the unconstrained step d = -J^T (J J^T + mu W^-1)^-1 e (one m x m solve): if q + d is
-       inside the limits, it is the minimiser with no bound held (93 % of the steps towards
-       the benchmark's position targets, 86 % towards its poses);
-    2. if it leaves them: the joint whose limit it meets first held there, then the joints
-       the re-solved step still takes outside, by rank-one updates
-       (:meth:`CoupledStepSolver.held`): the minimiser if the free joints stay inside and
-       every held bound's multiplier is >= 0 (99 % and 94 % of the other steps).
+       inside the box, it is the minimiser with no bound held (93 % of the steps towards the
+       benchmark's position targets, 86 % towards its poses);
+    2. if it leaves the box (at HELD_CROSSINGS joints at most): the joint whose bound it meets
+       first held there, then the joints the re-solved step still takes outside, by rank-one
+       updates (:meth:`CoupledStepSolver.held`): the minimiser if the free joints stay inside
+       and every held bound's multiplier is >= 0 (99 % and 93 % of the other steps).
 
-    Otherwise the exact solver runs, from the limits the unconstrained step crosses (on the
+    Otherwise the exact solver runs, from the bounds the unconstrained step crosses (on the
     benchmark targets 10-20 % fewer passes than from the last step's working set, or the union
-    of both); with a reach bound, from the last step's working set.
+    of both). Within a control period (a reach bound) a step after one that held bounds goes
+    to the exact solver at once, warm-started from that working set: a joint at its velocity
+    budget tends to stay there, and the fast paths would fail first (p99 of a 1 kHz circle
+    tracked faster than the velocity limits allow: 0.7 ms against 3-4 ms).
 
-    ``bounds`` is the solver loop's step bounds: ``reach``, ``step(q)``, ``position(q)`` and
-    ``velocity(q)`` -> (lo, hi) on d, and the joint limits ``lower``, ``upper``.
+    ``bounds`` is the solver loop's step bounds: ``box(q)`` on configurations, ``step(q)``,
+    ``position(q)`` and ``velocity(q)`` -> (lo, hi) on d.
     """
 
     MIN_STEP = 1e-14          # rad; a smaller step (2-norm) means a constrained stationary point
@@ -304,6 +308,9 @@ class CoupledRule:
     POSITION_CHAN_FACTOR = 0.2
     DAMPING_UP = 10.0
     DAMPING_DOWN = 3.0
+    # Fast path 2 only when the free step crosses at most this many bounds: beyond, it seldom
+    # succeeds (a control period with most joints at their velocity budgets: 3 of 234 tries).
+    HELD_CROSSINGS = 2
 
     def __init__(self, orientation_weight: float, n: int, bounds):
         self._position = _step_solver(0.0)
@@ -352,51 +359,54 @@ class CoupledRule:
     def _trial(self):
         """Return q + d for the current damping (fast paths first), or None if d < MIN_STEP."""
         damping = self.damping + self._cost_damping
-        q, bounds, solver = self._q, self._bounds, self._solver
-        guess = self.active
-        if bounds.reach is None:
+        q, solver, guess = self._q, self._solver, self.active
+        lower, upper = self._bounds.box(q)
+        if guess is None or self._bounds.reach is None:
             v, gram = solver.unconstrained(self._jacobian, self._error, damping)
             trial = q - v
-            clamped = clip(trial, bounds.lower, bounds.upper)
+            clamped = clip(trial, lower, upper)
             if clamped.tobytes() == trial.tobytes():              # fast path 1
                 self._side = None
                 return trial if v.dot(v) >= self._MIN_STEP_SQUARED else None
-            trial = self._held_at_limits(v, gram, trial, clamped)  # fast path 2
-            if trial is not None:
-                d = trial - q
-                return trial if d.dot(d) >= self._MIN_STEP_SQUARED else None
-            guess = np.sign(q - v - clamped)      # +1 past the upper limit, -1 past the lower
-        result = solver.solve(self._jacobian, self._error, damping, *bounds.step(q), guess)
+            held = self._held_at_bounds(v, gram, trial, clamped, lower, upper)  # fast path 2
+            if held is not None:
+                d = held - q
+                return held if d.dot(d) >= self._MIN_STEP_SQUARED else None
+            guess = np.sign(trial - clamped)      # +1 past the upper bound, -1 past the lower
+        result = solver.solve(self._jacobian, self._error, damping, *self._bounds.step(q),
+                              guess)
         self._side = result.active if np.count_nonzero(result.active) else None
         d = result.step
-        # The bounds of held joints are differences to the limits: q + d can round outside.
-        return bounds.clamp(q + d) if d.dot(d) >= self._MIN_STEP_SQUARED else None
+        # The bounds of held joints are differences to the box: q + d can round outside.
+        return clip(q + d, lower, upper) if d.dot(d) >= self._MIN_STEP_SQUARED else None
 
-    def _held_at_limits(self, v, gram, trial, clamped):
+    def _held_at_bounds(self, v, gram, trial, clamped, lower, upper):
         """
-        Return q + d with joints held at limits the free step q - v crosses (fast path 2), or None.
+        Return q + d with joints held at bounds the free step q - v crosses (fast path 2), or None.
 
-        First the joint whose limit the step meets first ((limit - q) / d smallest), then, if
-        the re-solved step leaves the limits at other joints, those too (once). The result is
-        the coupled step whenever it is a KKT point: the free joints inside their limits and
-        every held bound's multiplier non-negative (the bound holds its joint back). Otherwise
-        (None) the exact solver decides.
+        First the joint whose bound the step meets first ((bound - q) / d smallest), then, if
+        the re-solved step leaves the box [lower, upper] at other joints, those too (once). The
+        result is the coupled step whenever it is a KKT point: the free joints inside the box
+        and every held bound's multiplier non-negative (the bound holds its joint back).
+        Otherwise (None) the exact solver decides. ``clamped`` is ``trial`` clamped to the box.
         """
-        q, lower, upper = self._q, self._bounds.lower, self._bounds.upper
+        q = self._q
         crossing = np.flatnonzero(clamped != trial)
+        if len(crossing) > self.HELD_CROSSINGS:
+            return None
         first = int(crossing[((clamped - q)[crossing] / v[crossing]).argmax()])
-        joints, limits = [first], [clamped[first]]
+        joints, held_at = [first], [clamped[first]]
         for _ in range(2):
             held = self._solver.held(self._jacobian, self._error, gram, v, joints,
-                                     [limit - q[k] for k, limit in zip(joints, limits)])
+                                     [bound - q[k] for k, bound in zip(joints, held_at)])
             if held is None:
                 return None
-            sides = [UPPER if limit == upper[k] else LOWER for k, limit in zip(joints, limits)]
+            sides = [UPPER if bound == upper[k] else LOWER for k, bound in zip(joints, held_at)]
             # lambda = -side r < 0: that bound would pull its joint back inside.
             if any(side * gradient > 0.0 for side, gradient in zip(sides, held[1])):
                 return None
             trial = q - held[0]
-            trial[joints] = limits
+            trial[joints] = held_at
             clamped = clip(trial, lower, upper)
             outside = np.flatnonzero(clamped != trial)
             if not len(outside):
@@ -404,5 +414,5 @@ class CoupledRule:
                 self._side[joints] = sides
                 return trial
             joints += outside.tolist()
-            limits += clamped[outside].tolist()
+            held_at += clamped[outside].tolist()
         return None

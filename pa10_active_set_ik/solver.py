@@ -211,6 +211,14 @@ class _StepBounds:
         """Bound the trials to [lower, upper] and the motion by ``reach`` (n,) or None."""
         self.lower, self.upper = lower, upper
         self.reach, self._start = reach, start
+        self._box = (lower, upper) if reach is None else None if start is None else (
+            np.maximum(lower, start - reach), np.minimum(upper, start + reach))
+
+    def box(self, q):
+        """Return (lower, upper) on the trial q + d: the same bounds, on configurations."""
+        if self._box is not None:          # the same for every iteration of the loop
+            return self._box
+        return np.maximum(self.lower, q - self.reach), np.minimum(self.upper, q + self.reach)
 
     def position(self, q):
         """Return the joint-limit bounds on d at q, which must be inside the limits."""
