@@ -29,7 +29,9 @@
                has_velocity_limits: true, max_velocity: 6.2831853072}
 
     # Solver (the paper's Section 5: q_i = 1, eta = 0.5, squared error 1e-6 = (1e-3 m)^2).
-    method: paper                   # one of the solver's methods
+    # coupled measured best for solve_ik, streaming and paths (benchmarks/README.md); paper is
+    # the paper's per-joint method (q_gain and learning_rate apply to it), which make demo runs.
+    method: coupled                 # coupled or paper
     q_gain: [1.0]                   # one value for every joint, or one per joint
     learning_rate: 0.5
     position_tolerance: 0.001       # m

@@ -44,10 +44,12 @@ ROBOT_SPECS = (
 )
 
 SETTINGS_SPECS = (
-    Spec('method', 'paper', 'solver method', constraints='one of: ' + ', '.join(METHODS)),
-    Spec('q_gain', [1.0], 'weights q_i > 0 of the joint steps: one for all joints or one each',
-         constraints='1 or len(joint_names) values, each > 0'),
-    Spec('learning_rate', 0.5, 'step size eta of each iteration (paper: 0.5)',
+    Spec('method', 'coupled',
+         'solver method: coupled (measured best for solve_ik, streaming and paths) or paper '
+         "(the paper's per-joint steps)", constraints='one of: ' + ', '.join(METHODS)),
+    Spec('q_gain', [1.0], 'method paper: weights q_i > 0 of the joint steps, one for all joints '
+         'or one each', constraints='1 or len(joint_names) values, each > 0'),
+    Spec('learning_rate', 0.5, 'method paper: step size eta of each iteration (paper: 0.5)',
          constraints='0 < value <= 1'),
     Spec('position_tolerance', 1e-3,
          'm; converged below this tip position error (paper: squared error 1e-6)',

@@ -33,7 +33,7 @@ def packaged_parameters_file() -> Path:
 
 def run_overrides(run: Run, start) -> dict:
     """Parameters a run sets on top of the packaged YAML (see demo_online.path_message)."""
-    return {'enforce_limits': run.enforce_limits,
+    return {'method': 'paper', 'enforce_limits': run.enforce_limits,
             'initial_positions': [float(v) for v in start],
             'control_rate': 1.0 / CONTROL_PERIOD,
             'path_default_period': CONTROL_PERIOD}

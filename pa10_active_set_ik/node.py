@@ -6,17 +6,24 @@ ik_node: the ROS 2 interface of the active-set IK solver.
 A thin adapter: it unpacks messages, hands them to :class:`ActiveSetIK` and packs the results.
 Parameter rules live in :mod:`config`, path timing and solution checks in :mod:`goals`.
 
-Threads (a MultiThreadedExecutor, one mutually exclusive callback group each): the control
-timer, the streaming targets, the path goals, the solve_ik service, and parameter changes.
-Only the timer moves the joint state. The others exchange data with it under one lock that is
-never held while solving. A period whose result would follow a path or parameters that
-arrived while it was being computed is dropped (the arm holds for that period): those were
-checked against, or solved from, the state as it was when they arrived.
+Threads: the control loop has one of its own; it starts a cycle at the start of every control
+period (an rclpy timer does not hold 1 kHz: the executor's Python keeps the GIL) and publishes
+joint_states and ik_status itself. A SingleThreadedExecutor in the main thread takes the
+targets, paths, solve_ik calls and parameter changes (a MultiThreadedExecutor measured worse:
+its per-callback Python takes the GIL from the control loop); a solve_ik call delays the intake
+of newer targets, never the control loop. A path is solved in a thread of its own, so that a
+newer goal can stop it at once. Only the control loop moves the joint state. The others
+exchange data with it under one lock that is never held while solving. A period whose result
+would follow a path or parameters that arrived while it was being computed is dropped (the arm
+holds for that period): those were checked against, or solved from, the state as it was when
+they arrived.
 """
 
 from dataclasses import dataclass, fields, replace
 import math
+import sys
 import threading
+import time
 
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point, PoseStamped
@@ -27,9 +34,8 @@ from pa10_active_set_ik_interfaces.srv import SolveIK
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 import rclpy
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -50,6 +56,8 @@ THROTTLE = 1.0              # s between two warnings about rejected input
 SERVICE_ORIENTATION_WEIGHT = 1.0   # m^2/rad^2 for use_orientation while orientation_weight = 0
 STALLED_STEP = 1e-9         # rad; a period moving less than this has stopped
 PATH_CHUNK = 10             # path samples solved between two checks for a newer goal
+WAKE_PERIOD = 0.1           # s between two overrun checks on the executor
+SWITCH_INTERVAL = 2e-4      # s a thread waits for the GIL before it asks for it (Python: 5 ms)
 
 
 @dataclass(frozen=True)
@@ -87,7 +95,12 @@ class IKNode(Node):
         config = self._config
         self._names = list(config.model.joint_names)
         self._lock = threading.Lock()
-        self._cycle_started = threading.Event()
+        self._stopping = threading.Event()
+        self._control_thread = threading.Thread(target=self._control_loop, name='control')
+        self._planner = None         # the thread solving the newest path
+        self.failed = False          # the control loop stopped on an exception
+        self._overruns = 0           # control periods skipped because the loop was late
+        self._reported_overruns = 0
         self._q = config.initial_positions.copy()
         self._goal = _IDLE
         self._path_index = 0
@@ -99,19 +112,13 @@ class IKNode(Node):
         self._joint_states = self.create_publisher(JointState, 'joint_states', 10)
         self._status = self.create_publisher(IKStatus, 'ik_status', 10)
         self._trajectory = self.create_publisher(JointTrajectory, 'joint_trajectory', 10)
-        streaming = MutuallyExclusiveCallbackGroup()
-        self.create_subscription(Point, 'target_point', self._on_point, STREAMING_QOS,
-                                 callback_group=streaming)
-        self.create_subscription(PoseStamped, 'target_pose', self._on_pose, STREAMING_QOS,
-                                 callback_group=streaming)
-        self.create_subscription(Path, 'target_path', self._on_path, GOAL_QOS,
-                                 callback_group=MutuallyExclusiveCallbackGroup())
-        self.create_service(SolveIK, 'solve_ik', self._on_solve_ik,
-                            callback_group=MutuallyExclusiveCallbackGroup())
+        self.create_subscription(Point, 'target_point', self._on_point, STREAMING_QOS)
+        self.create_subscription(PoseStamped, 'target_pose', self._on_pose, STREAMING_QOS)
+        self.create_subscription(Path, 'target_path', self._on_path, GOAL_QOS)
+        self.create_service(SolveIK, 'solve_ik', self._on_solve_ik)
         self.add_pre_set_parameters_callback(self._accept_integers_as_doubles)
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        self.create_timer(config.period, self._control_cycle,
-                          callback_group=MutuallyExclusiveCallbackGroup())
+        self.create_timer(WAKE_PERIOD, self._report_overruns)
         self.get_logger().info(
             f'{len(self._names)} joints {config.model.base_frame} -> {config.model.tip_frame}, '
             f'{config.control_rate:g} Hz, method {config.settings.method}, '
@@ -181,19 +188,62 @@ class IKNode(Node):
         self.get_logger().info(f'parameters changed: {changes}')
         return SetParametersResult(successful=True)
 
-    def hold(self):
-        """Drop the current goal and hold still (a path being solved stops soon)."""
-        self._set_goal(_IDLE)
-
     # Control loop -----------------------------------------------------------------------
+
+    def start(self):
+        """Start the control loop in a thread of its own."""
+        self._control_thread.start()
+
+    def stop(self):
+        """Drop the goal, stop a path being solved and the control loop after its cycle."""
+        self._set_goal(_IDLE)
+        self._stopping.set()
+        for thread in (self._control_thread, self._planner):
+            if thread is not None and thread.is_alive():
+                thread.join()
+
+    def _control_loop(self):
+        """
+        Run one control cycle per period, each started at its period's absolute start time.
+
+        A cycle starts within its own period or not at all: when the loop is late (a cycle
+        or the machine overran), the periods already past are skipped, never made up in a
+        burst; ``ik_status.overruns`` counts them and :meth:`_report_overruns` logs them.
+        """
+        period = self._config.period          # control_rate is read-only
+        start = time.monotonic()
+        index = 0                             # the next period to run
+        try:
+            while not self._stopping.wait(start + index * period - time.monotonic()):
+                current = max(index, int((time.monotonic() - start) / period))
+                self._overruns += current - index
+                self._control_cycle()
+                index = current + 1
+        except Exception:
+            if not self.context.ok():
+                return        # SIGTERM shut ROS down during this cycle: main() is stopping
+            self.failed = True
+            self.context.try_shutdown()     # a bug: stop the node rather than fall silent
+            raise
+
+    def _report_overruns(self):
+        """
+        Warn, at most once per THROTTLE, when the control loop has skipped periods.
+
+        An executor timer: Python takes Ctrl-C in the main thread between two bytecodes, so its
+        period also bounds how long the executor may wait when no message arrives.
+        """
+        if self._overruns > self._reported_overruns:
+            self._reported_overruns = self._overruns
+            self.get_logger().warning(f'control loop late: {self._overruns} periods skipped '
+                                      'since start-up', throttle_duration_sec=THROTTLE)
 
     def _control_cycle(self):
         with self._lock:
             config, goal, q, index = self._config, self._goal, self._q, self._path_index
-        self._cycle_started.set()
         if self._ik_config is not config:
             self._ik, self._ik_config = config.make_solver(), config
-        status = IKStatus(mode=goal.mode, path_length=goal.path_length)
+        status = IKStatus(mode=goal.mode, path_length=goal.path_length, overruns=self._overruns)
         velocity = np.zeros_like(q)
         if goal.mode in (IKStatus.MODE_POINT, IKStatus.MODE_POSE):
             result = self._ik.step_period(q, goal.position, config.period, goal.rotation,
@@ -264,7 +314,6 @@ class IKNode(Node):
             self._set_goal(_Goal(IKStatus.MODE_POINT, position))
         else:
             self._reject('target_point', f'not finite: {position.tolist()}')
-        self._wait_for_next_cycle()
 
     def _on_pose(self, msg: PoseStamped):
         try:
@@ -272,18 +321,6 @@ class IKNode(Node):
             self._set_goal(_Goal(IKStatus.MODE_POSE, position, rotation))
         except ValueError as error:
             self._reject('target_pose', str(error))
-        self._wait_for_next_cycle()
-
-    def _wait_for_next_cycle(self):
-        """
-        Take at most one streaming target per control period.
-
-        rclpy spends tens of microseconds of Python per message: a flood taken as fast as it
-        arrives would starve the control loop. Meanwhile the subscription (keep-last, depth 1)
-        keeps only the newest target, which is taken when the next period starts.
-        """
-        self._cycle_started.clear()
-        self._cycle_started.wait(self._config.period)
 
     def _on_path(self, msg: Path):
         config = self._config
@@ -302,6 +339,12 @@ class IKNode(Node):
             return
         goal = _Goal(IKStatus.MODE_PATH, path_length=len(targets))
         self._set_goal(goal)
+        self._planner = threading.Thread(target=self._plan_path, name='path',
+                                         args=(goal, targets, rotations, len(msg.poses)))
+        self._planner.start()
+
+    def _plan_path(self, goal: _Goal, targets, rotations, poses: int):
+        """Solve an accepted path beside the executor, so that a newer goal can stop it."""
         while True:
             with self._lock:
                 config, q0 = self._config, self._q
@@ -315,7 +358,7 @@ class IKNode(Node):
                 self._path_index = 0
             break
         self._publish_trajectory(plan, config.period)
-        self.get_logger().info(f'path accepted: {len(msg.poses)} poses, {len(targets)} periods, '
+        self.get_logger().info(f'path accepted: {poses} poses, {len(targets)} periods, '
                                f'final error {plan.position_error[-1]:.3g} m')
 
     def _solve_path(self, goal, config, q0, targets, rotations) -> TrackResult | None:
@@ -438,27 +481,28 @@ class IKNode(Node):
 
 
 def main(args=None):
-    """Run ik_node until Ctrl-C (exit 0); invalid parameters exit 1 after one error line."""
+    """Run ik_node until Ctrl-C (exit 0); invalid parameters or a failed control loop exit 1."""
     # Ctrl-C raises KeyboardInterrupt here instead of shutting the context down under the
     # callbacks that are still running; SIGTERM keeps rclpy's handler.
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.SIGTERM)
+    # A thread waiting for the GIL gets it within SWITCH_INTERVAL: the control loop starts on
+    # time while a solve_ik call computes.
+    sys.setswitchinterval(SWITCH_INTERVAL)
     try:
         node = IKNode()
     except ConfigError:
         rclpy.try_shutdown()
         return 1
-    executor = MultiThreadedExecutor(num_threads=5)    # one per callback group
+    executor = SingleThreadedExecutor()
     try:
         executor.add_node(node)
+        node.start()
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        node.hold()
-        # rclpy 7.1's MultiThreadedExecutor.shutdown() neither waits for its worker threads
-        # nor keeps its guard condition alive for them: let their callbacks finish first.
-        executor._executor.shutdown(wait=True)
+        node.stop()
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return 1 if node.failed else 0

@@ -136,7 +136,7 @@ def test_every_run_went_through_its_own_ik_node_process(online):
     assert 'ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST' in output
     for run in RUNS:
         log = (directory / 'logs' / f'{run}.log').read_text()
-        assert 'path accepted' in log, log
+        assert 'path accepted' in log and 'method paper' in log, log
         expected = 'limits enforced' if run.endswith('_constrained') else 'NOT enforced'
         assert expected in log, log
 

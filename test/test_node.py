@@ -207,14 +207,17 @@ def test_a_flood_of_targets_keeps_the_rate_and_the_service(client):
     end = client.node.get_clock().now().nanoseconds
     assert len(answers) == 5 and all(answer.success for answer in answers), answers[-1].message
     # Count what the node published during the flood by its stamps (this process was busy
-    # publishing, so its own reception lags). Loose on purpose, as the machine may be busy: a
-    # node that blocked on the flood would publish next to nothing.
+    # publishing, so its own reception lags). Loose on purpose, as the machine may be busy
+    # (81-96 % measured at load 2-2.5): a node that blocked on the flood would publish next to
+    # nothing.
     time.sleep(0.5)
     received = client.joint_states.messages()
     during = [msg for msg in received
               if start <= msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec <= end]
-    assert len(during) >= 0.3 * (end - start) * 1e-9 / PERIOD, (len(during), end - start)
+    assert len(during) >= 0.5 * (end - start) * 1e-9 / PERIOD, (len(during), end - start)
     assert_within_limits(MODEL, received)
+    skipped = [status.overruns for status in client.status.messages()]   # counted, never reset
+    assert skipped == sorted(skipped)
     # No backlog: the newest target wins (the stream goes on with it, best effort).
     go_to(client, last, timeout=10.0)
     # (Discovery shows a subscription's reliability, not its history depth.)

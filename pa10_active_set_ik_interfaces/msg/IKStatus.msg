@@ -25,3 +25,4 @@ uint8[] active_set           # one CASE_* per joint
 uint32 path_index            # index of the path sample being tracked (MODE_PATH)
 uint32 path_length           # number of samples of the current path (MODE_PATH)
 string message               # why the last target was rejected or not reached, if it was
+uint64 overruns              # control periods skipped since start-up: the loop was late
