@@ -14,14 +14,29 @@ Per method, over loopback DDS in a domain of its own:
   targets (benchmarks/targets.py) from the seed configuration, position only, the node's
   default time budget. It waits with ``Client.call`` beside an executor spinning in a thread:
   ``spin_until_future_complete`` (rclpy 7.1) adds about 6 ms to every call on this machine;
+* a baseline process (``--role baseline``, plain Python: it never initialises rclpy) with one
+  thread on the node's control schedule: it waits for absolute deadlines ``start + k / rate``
+  with the skip policy of the node's control loop (``_control_loop`` in node.py: a cycle starts
+  within its own period or not at all) and does nothing in a cycle but note its time. It runs
+  through the warm-up and the window (and BASELINE_MARGIN s beyond, as the window starts when
+  the streamer's first circle target goes out) and measures nothing else;
 * this process, taking ``joint_states`` and ``ik_status`` serialized, in batches, with the
   DDS timestamps of each message (a Python executor here would cost a whole core at 2000
   messages/s, which the node then lacks on a 2-core machine).
 
 Measured over the ``--duration`` s window of the circle: JointState messages received against
 ``control_rate * duration`` (and those lost on the way, from the publication sequence
-numbers); the largest gap between them; the node's solver time per period
-(``ik_status.compute_time``); solve_ik round trips (call to response, in the caller).
+numbers); the largest gap between them; the periods the node's control loop skipped because
+it was late (``ik_status.overruns``, cumulative: the last status of the window minus the
+first); the node's solver time per period (``ik_status.compute_time``); solve_ik round trips
+(call to response, in the caller).
+
+Against the baseline, per method: the share of the window's ``control_rate * duration``
+periods that the bare loop ran (its cycles whose system-clock time falls in the same window),
+and ``node / baseline``, the node's JointState share divided by it. On a virtual machine the
+hypervisor takes the CPU away, for up to some 100 ms at a time, so even the bare loop misses
+periods: its shortfall is the machine's, and ``node / baseline`` below 1 what the node loses
+beyond it.
 
 Target-to-JointState latency: a JointState names the target it was computed from, because the
 distance from its forward kinematics to that target equals the position error of the
@@ -40,7 +55,6 @@ import json
 import os
 from pathlib import Path
 import select
-import signal
 import subprocess
 import sys
 import tempfile
@@ -50,6 +64,7 @@ import time
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
 from geometry_msgs.msg import Point
 import numpy as np
+from pa10_active_set_ik.demo_online import stop_process
 from pa10_active_set_ik.kinematics import ArmModel
 from pa10_active_set_ik.solver import METHODS
 from pa10_active_set_ik_interfaces.msg import IKStatus
@@ -75,6 +90,7 @@ MATCH_TOLERANCE = 1e-9     # m, FK distance against the reported position error
 MATCH_WINDOW = 0.2         # s; older targets are not candidates for a JointState
 TARGET_RATE = 0.99         # issue 6: share of the expected JointState messages
 TARGET_ROUND_TRIP_MS = 1.0  # issue 6: solve_ik round trip p50
+BASELINE_MARGIN = 1.0      # s the baseline runs past warm-up + window (a late window start)
 
 
 def stats_ms(seconds) -> dict:
@@ -107,7 +123,7 @@ def handshake() -> float:
     return float(sys.stdin.readline())
 
 
-# The streamer and the caller: separate processes ------------------------------------------
+# The streamer, the caller and the baseline: separate processes ---------------------------
 
 def stream(args) -> dict:
     """Publish the circle start during the warm-up, then the circle, one target per period."""
@@ -163,6 +179,35 @@ def call(args) -> dict:
     node.destroy_node()
     rclpy.try_shutdown(context=context)
     return {'started': started, 'round_trips': round_trips, 'successes': successes}
+
+
+def baseline(args) -> dict:
+    """
+    Run a bare loop on the node's control schedule until past the window; return its cycles.
+
+    One thread, as the node's control loop: it waits for each period's absolute start on a
+    ``threading.Event`` and, when it wakes late, skips the periods already past (a cycle starts
+    within its own period or not at all). A cycle only notes its system-clock time.
+    """
+    start = handshake()
+    end = start + args.warmup + args.duration + BASELINE_MARGIN
+    period = 1.0 / args.rate
+    cycles = []
+    never = threading.Event()      # the node waits on its stop event; this one is never set
+
+    def loop():
+        index = 0                  # the next period to run
+        while not never.wait(start + index * period - time.monotonic()):
+            current = max(index, int((time.monotonic() - start) / period))
+            if start + current * period >= end:
+                return
+            cycles.append(time.time())
+            index = current + 1
+
+    thread = threading.Thread(target=loop, name='baseline')
+    thread.start()
+    thread.join()
+    return {'cycles': cycles}
 
 
 # The orchestrator -------------------------------------------------------------------------
@@ -221,22 +266,11 @@ def wait_ready(process: subprocess.Popen, role: str):
         raise RuntimeError(f'the {role} process did not get ready (exit {process.poll()})')
 
 
-def stop(process: subprocess.Popen, timeout: float = 10.0):
-    """Interrupt a process as Ctrl-C does; kill it if it does not end in ``timeout``."""
-    if process.poll() is None:
-        process.send_signal(signal.SIGINT)
-        try:
-            process.wait(timeout)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
-
-
 def run_method(method: str, args, folder: Path) -> dict:
-    """Run the node, the streamer and the caller for one method; return the measurements."""
+    """Run the node, the streamer, the caller and the baseline for one method; measure."""
     log = folder / f'{method}_node.log'
     roles = {role: folder / f'{method}_{role}.json'
-             for role in ('stream', 'call')[:1 if args.no_solve_ik else 2]}
+             for role in ['stream'] + ([] if args.no_solve_ik else ['call']) + ['baseline']}
     processes, observer = [], None
     try:
         with open(log, 'w') as output:
@@ -259,21 +293,25 @@ def run_method(method: str, args, folder: Path) -> dict:
             process.stdin.write(f'{start!r}\n')
             process.stdin.flush()
         for process in processes[1:]:
-            process.wait(args.warmup + args.duration + STARTUP_TIMEOUT)
+            process.wait(args.warmup + args.duration + BASELINE_MARGIN + STARTUP_TIMEOUT)
             if process.returncode:
                 raise RuntimeError(f'a benchmark process exited with {process.returncode}')
         time.sleep(MATCH_WINDOW)     # the last targets' JointStates are on their way
         loads.append(load())
     finally:
         for process in processes:
-            stop(process)
+            stop_process(process)
         if observer:
             observer.close()
     streamed = json.loads(roles['stream'].read_text())
     called = json.loads(roles['call'].read_text()) if 'call' in roles else None
-    return {'method': method, 'load': {'before': loads[0], 'after': loads[1]},
-            **analyse(args, streamed['published'], observer), 'solve_ik': called and
-            solve_ik_stats(called, streamed['published'][0], args.duration)}
+    cycles = json.loads(roles['baseline'].read_text())['cycles']
+    row = {'method': method, 'load': {'before': loads[0], 'after': loads[1]},
+           **analyse(args, streamed['published'], observer),
+           'baseline': baseline_stats(args, cycles, streamed['published'][0])}
+    row['node_vs_baseline'] = row['joint_states']['rate'] / row['baseline']['rate']
+    row['solve_ik'] = called and solve_ik_stats(called, streamed['published'][0], args.duration)
+    return row
 
 
 def analyse(args, published, observer) -> dict:
@@ -289,13 +327,15 @@ def analyse(args, published, observer) -> dict:
     in_window = [statuses.get((m.header.stamp.sec, m.header.stamp.nanosec))
                  for m, *_ in window]
     in_window = [s for s in in_window if s is not None]
+    overruns = [s.overruns for s in in_window]
     errors = np.array([s.position_error for s in in_window])
     expected = int(round(args.rate * args.duration))
     return {
         'joint_states': {'expected': expected, 'received': len(window),
                          'rate': len(window) / expected,
                          'lost': int(numbers[-1] - numbers[0] + 1 - len(numbers)),
-                         'largest_gap_ms': float(np.diff(arrivals).max() * 1e3)},
+                         'largest_gap_ms': float(np.diff(arrivals).max() * 1e3),
+                         'overruns': int(max(overruns) - min(overruns))},
         'stream': {'published': len(published),
                    'publish_interval_ms': stats_ms(np.diff(published))},
         'node_compute_ms': stats_ms([s.compute_time for s in in_window]),
@@ -331,6 +371,15 @@ def latencies(published, joint_states, statuses, args) -> dict:
             'received_ms': stats_ms(list(received.values()))}
 
 
+def baseline_stats(args, cycles, begin) -> dict:
+    """Count the bare loop's cycles within the window; the share of the expected periods."""
+    times = np.array(cycles)
+    times = times[(times >= begin) & (times < begin + args.duration)]
+    expected = int(round(args.rate * args.duration))
+    return {'expected': expected, 'ran': len(times), 'rate': len(times) / expected,
+            'largest_gap_ms': float(np.diff(times).max() * 1e3)}
+
+
 def solve_ik_stats(called, begin, duration) -> dict:
     """Count the calls started within the window; their success rate and round trips."""
     started = np.array(called['started'])
@@ -341,13 +390,15 @@ def solve_ik_stats(called, begin, duration) -> dict:
 
 
 def print_table(rows):
-    """Print one line per method, then which issue-6 targets each meets."""
-    print(f"{'method':8} {'JointStates':>11} {'rate':>7} {'lost':>4} {'gap ms':>6} "
+    """Print one line per method, then the node against the baseline and the issue-6 targets."""
+    print(f"{'method':8} {'JointStates':>11} {'rate':>7} {'base':>7} {'n/base':>6} "
+          f"{'ovr':>5} {'lost':>4} {'gap ms':>6} "
           f"{'follow':>6} {'pub p50':>7} {'pub p99':>7} {'rx p50':>6} {'rx p99':>6} "
           f"{'calls':>5} {'succ':>6} {'rt p50':>6} {'rt p99':>6} {'cmp p50':>7} "
           f"{'cmp p99':>7} {'load':>4}")
     for row in rows:
-        js, lat, srv = row['joint_states'], row['latency'], row['solve_ik']
+        js, lat, srv, base = (row['joint_states'], row['latency'], row['solve_ik'],
+                              row['baseline'])
         pub, rec, compute = lat['published_ms'], lat['received_ms'], row['node_compute_ms']
         service = f"{'(no solve_ik calls)':>33}"
         if srv:
@@ -355,12 +406,21 @@ def print_table(rows):
             service = (f"{srv['calls']:5d} {srv['success_rate']:6.1%} {rtt['median']:6.2f} "
                        f"{rtt['p99']:6.1f}")
         print(f"{row['method']:8} {js['received']:5d}/{js['expected']:<5d} {js['rate']:7.2%} "
+              f"{base['rate']:7.2%} {row['node_vs_baseline']:6.3f} {js['overruns']:5d} "
               f"{js['lost']:4d} {js['largest_gap_ms']:6.1f} {lat['followed']:6.1%} "
               f"{pub['median']:7.2f} {pub['p99']:7.2f} {rec['median']:6.2f} {rec['p99']:6.2f} "
               f"{service} {compute['median'] * 1e3:5.0f}us {compute['p99'] * 1e3:5.0f}us "
               f"{row['load']['before']['load_average'][0]:4.1f}")
+    print('base: periods a bare loop on the same schedule ran in the same window (a separate '
+          'process); n/base: rate / base; ovr: periods the node skipped (ik_status.overruns)')
     print('pub/rx: target published -> first JointState computed from it, published by the '
           'node / received here (ms); rt: solve_ik round trip (ms); cmp: ik_status.compute_time')
+    for row in rows:
+        js, base = row['joint_states'], row['baseline']
+        print(f"{row['method']}: JointStates {js['rate']:.2%} of the expected, the bare loop "
+              f"{base['rate']:.2%} of its periods (largest gap {base['largest_gap_ms']:.1f} ms): "
+              f"node / baseline {row['node_vs_baseline']:.3f}; {js['overruns']} periods "
+              'skipped by the node')
     for row in rows:
         held = row['joint_states']['rate'] >= TARGET_RATE
         verdict = f"JointStates >= {TARGET_RATE:.0%}: {'met' if held else 'NOT met'}"
@@ -369,6 +429,9 @@ def print_table(rows):
             verdict += (f'; solve_ik round trip p50 <= {TARGET_ROUND_TRIP_MS:g} ms: '
                         f"{'met' if fast else 'NOT met'}")
         print(f"{row['method']}: {verdict}")
+
+
+ROLES = {'stream': stream, 'call': call, 'baseline': baseline}   # the child processes
 
 
 def main(argv=None) -> dict:
@@ -385,11 +448,11 @@ def main(argv=None) -> dict:
     parser.add_argument('--logs', type=Path, help='keep the node logs here (default: deleted)')
     parser.add_argument('--json', type=Path, default=Path('bench_output/ros_bench.json'))
     parser.add_argument('--domain-id', type=int, default=60 + os.getpid() % 31)
-    parser.add_argument('--role', choices=('stream', 'call'), help=argparse.SUPPRESS)
+    parser.add_argument('--role', choices=ROLES, help=argparse.SUPPRESS)
     parser.add_argument('--output', type=Path, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.role:      # a child process: the orchestrator has set its ROS environment
-        args.output.write_text(json.dumps((stream if args.role == 'stream' else call)(args)))
+        args.output.write_text(json.dumps(ROLES[args.role](args)))
         return {}
     os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                       ROS_DOMAIN_ID=str(args.domain_id))

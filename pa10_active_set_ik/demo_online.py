@@ -160,7 +160,7 @@ def record_run(run: Run, start, overrides: dict, joint_names, log_path: FilePath
             _spin_until(recorder, process, lambda: recorder.deliver(path, progress),
                         run.setting.duration + PLAYBACK_MARGIN, log_path, 'play its path')
         finally:
-            _stop(process)
+            stop_process(process)
             recorder.destroy_node()
     return _series(run, start, recorder, list(joint_names))
 
@@ -176,12 +176,12 @@ def _spin_until(recorder, process, condition, timeout, log_path, what):
         rclpy.spin_once(recorder, timeout_sec=0.05)
 
 
-def _stop(process):
-    """Stop the node as Ctrl-C would; kill it only if it does not exit."""
+def stop_process(process: subprocess.Popen, timeout: float = STOP_TIMEOUT):
+    """Interrupt a process as Ctrl-C does; kill it only if it does not exit in ``timeout`` s."""
     if process.poll() is None:
         process.send_signal(signal.SIGINT)
         try:
-            process.wait(STOP_TIMEOUT)
+            process.wait(timeout)
         except subprocess.TimeoutExpired:
             process.kill()
             process.wait()

@@ -20,6 +20,7 @@ from nav_msgs.msg import Path
 import numpy as np
 from pa10_active_set_ik.kinematics import ArmModel
 from pa10_active_set_ik_interfaces.msg import IKStatus
+import pytest
 from rcl_interfaces.srv import SetParametersAtomically
 import rclpy
 from rclpy.context import Context
@@ -201,6 +202,22 @@ def ik_client(process: IKNodeProcess, namespace: str = '') -> Client:
     for publisher in (client.points, client.poses, client.paths):
         client.wait_for_subscriber(publisher)
     return client
+
+
+@pytest.fixture(scope='module')
+def client(tmp_path_factory):
+    """
+    Start one ik_node with the packaged parameters per test module; yield its connected client.
+
+    A test module takes it with ``client = node_harness.client``: pytest finds fixtures among
+    a module's attributes, and flake8 would take every test's ``client`` argument for a
+    redefinition of a name imported with ``from node_harness import client``.
+    """
+    process = IKNodeProcess(tmp_path_factory.mktemp('ik_node') / 'ik_node.log')
+    client = ik_client(process)
+    yield client
+    client.close()
+    process.stop()
 
 
 def point(position) -> Point:

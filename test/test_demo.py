@@ -27,6 +27,8 @@ DEMO = Path(get_package_prefix(PACKAGE)) / 'lib' / PACKAGE / 'paper_demo'
 PARAMS_FILE = Path(get_package_share_directory(PACKAGE)) / 'config' / 'pa10.yaml'
 RUNS = [f'{task}_{setting}_{mode}' for setting in ('fast', 'slow') for task in ('line', 'circle')
         for mode in ('unconstrained', 'constrained')]
+CONSTRAINED = [run for run in RUNS if run.endswith('_constrained')]
+UNCONSTRAINED = [run for run in RUNS if run.endswith('_unconstrained')]
 PERIOD = 0.01          # s: the demo's control period
 SLACK = 1e-9           # rad, rad/s: what the demo counts as rounding at a limit
 FIGURE_SIZES = {'configuration': (1200, 600), 'angles': (1200, 800),
@@ -151,9 +153,7 @@ def test_recorded_velocity_is_the_position_change_per_period(online):
 
 def test_constrained_runs_never_leave_their_limits(online):
     directory, _ = online
-    for run in RUNS:
-        if run.endswith('_unconstrained'):
-            continue
+    for run in CONSTRAINED:
         outside, too_fast = violations(directory, run)
         assert not outside.any() and not too_fast.any(), (run, outside, too_fast)
         summary = reported(directory)[run]
@@ -165,9 +165,7 @@ def test_constrained_runs_track_within_tolerance_unless_a_velocity_limit_binds(o
     directory, _ = online
     tolerance = yaml_parameters()['position_tolerance']
     _, _, speed = yaml_limits()
-    for run in RUNS:
-        if run.endswith('_unconstrained'):
-            continue
+    for run in CONSTRAINED:
         error = tracking_errors(directory, run)
         bound = np.any(np.abs(velocities(directory, run)) >= speed - SLACK, axis=1)
         beyond = error > tolerance + 1e-12
@@ -188,9 +186,7 @@ def test_constrained_runs_track_within_tolerance_unless_a_velocity_limit_binds(o
 
 def test_unconstrained_runs_exceed_exactly_the_limits_the_output_names(online):
     directory, _ = online
-    for run in RUNS:
-        if run.endswith('_constrained'):
-            continue
+    for run in UNCONSTRAINED:
         outside, too_fast = violations(directory, run)
         summary = reported(directory)[run]
         assert summary['position_violations'] == outside.tolist(), run

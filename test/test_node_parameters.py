@@ -6,8 +6,9 @@ import copy
 import math
 
 from geometry_msgs.msg import PoseStamped
-from node_harness import ik_client, IKNodeProcess, packaged_model, packaged_parameters, point, \
-    pose, write_parameters
+import node_harness
+from node_harness import IKNodeProcess, packaged_model, packaged_parameters, point, pose, \
+    write_parameters
 import numpy as np
 from pa10_active_set_ik.kinematics import rotation_to_quaternion
 from pa10_active_set_ik_interfaces.msg import IKStatus
@@ -15,6 +16,7 @@ import pytest
 
 MODEL = packaged_model()
 PACKAGED = packaged_parameters()
+client = node_harness.client     # the fixture: one ik_node with the packaged file per module
 
 
 def changed(**changes) -> dict:
@@ -79,15 +81,6 @@ def test_invalid_file_stops_start_up_with_one_clear_line(failed_starts, name):
     assert code != 0, output
     assert len(errors) == 1 and 'Traceback' not in output, output
     assert INVALID_FILES[name][1] in errors[0], errors[0]
-
-
-@pytest.fixture(scope='module')
-def client(tmp_path_factory):
-    process = IKNodeProcess(tmp_path_factory.mktemp('ik_node') / 'ik_node.log')
-    client = ik_client(process)
-    yield client
-    client.close()
-    process.stop()
 
 
 def set_parameters(client, **values):

@@ -6,11 +6,11 @@ import math
 
 from builtin_interfaces.msg import Time
 from nav_msgs.msg import Path
-from node_harness import assert_within_limits, ik_client, IKNodeProcess, packaged_model, \
-    packaged_parameters, point, pose, stream_until_reached
+import node_harness
+from node_harness import assert_within_limits, packaged_model, packaged_parameters, point, pose, \
+    stream_until_reached
 import numpy as np
 from pa10_active_set_ik_interfaces.msg import IKStatus
-import pytest
 
 MODEL = packaged_model()
 PARAMETERS = packaged_parameters()
@@ -18,15 +18,7 @@ TOLERANCE = PARAMETERS['position_tolerance']
 PERIOD = 1.0 / PARAMETERS['control_rate']
 # The paper's first task (Section 5): a straight line from (-0.2, 0.2, 0) to (0.4, 0.6, 0.5) m.
 LINE_START, LINE_END = np.array([-0.2, 0.2, 0.0]), np.array([0.4, 0.6, 0.5])
-
-
-@pytest.fixture(scope='module')
-def client(tmp_path_factory):
-    process = IKNodeProcess(tmp_path_factory.mktemp('ik_node') / 'ik_node.log')
-    client = ik_client(process)
-    yield client
-    client.close()
-    process.stop()
+client = node_harness.client     # the fixture: one ik_node with the packaged file per module
 
 
 def line_path(count, duration=None) -> Path:
