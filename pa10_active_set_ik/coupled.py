@@ -288,7 +288,10 @@ class CoupledRule:
     of both). Within a control period (a reach bound) a step after one that held bounds goes
     to the exact solver at once, warm-started from that working set: a joint at its velocity
     budget tends to stay there, and the fast paths would fail first (p99 of a 1 kHz circle
-    tracked faster than the velocity limits allow: 0.7 ms against 3-4 ms).
+    tracked faster than the velocity limits allow: 0.7 ms against 3-4 ms). ``active`` carries
+    the held bounds of the previous control period's last step into the first step of this
+    one, for the same reason (the paper's circle streamed at 1 kHz: p90 of a period 46 us
+    against 100 us, p99 83-131 us against 150-220 us).
 
     ``bounds`` is the solver loop's step bounds: ``box(q)`` on configurations, ``step(q)``,
     ``position(q)`` and ``velocity(q)`` -> (lo, hi) on d.
@@ -312,13 +315,13 @@ class CoupledRule:
     # succeeds (a control period with most joints at their velocity budgets: 3 of 234 tries).
     HELD_CROSSINGS = 2
 
-    def __init__(self, orientation_weight: float, n: int, bounds):
+    def __init__(self, orientation_weight: float, n: int, bounds, active=None):
         self._position = _step_solver(0.0)
         self._pose = _step_solver(orientation_weight) if orientation_weight else None
         self._n = n
         self._bounds = bounds
         self.damping = self.INITIAL_DAMPING
-        self.active = None       # the held bounds of the last accepted step; None: none held
+        self.active = active     # the held bounds of the last accepted step; None: none held
         self._side = None        # the held bounds of the last trial's step; None: none held
 
     def propose(self, q, jacobian, cost, position_error, rotation_error):

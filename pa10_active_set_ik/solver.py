@@ -21,7 +21,10 @@ Choices where the paper is loose:
   a shortened step stays inside the bounds because every bound contains zero.
 * Velocity limits (``step_period``): the limit bounds the joint motion over a whole control
   period dt, summed over its inner iterations, |theta_end - theta_start| <= theta_dot_max dt,
-  so each inner iteration gets the part of the budget that is left.
+  so each inner iteration gets the part of the budget that is left. Once a step is held by
+  a velocity bound, the period ends when a step lowers J by less than a fraction 1e-4 of it:
+  the arm cannot get much closer within this period (the next one continues), and gradient
+  steps would otherwise spend the whole compute budget on the last 0.01 % of the cost.
 * Joint 7: with the tip on its axis c_7 = 0 for position-only targets, so it moves only when
   orientation is used.
 """
@@ -41,11 +44,17 @@ METHODS = ('paper', 'coupled')
 STATUSES = ('converged', 'max_iterations', 'time_budget', 'stalled')
 _MIN_ETA = 1e-10     # backtracking stops here: no descent along this step
 _MIN_STEP = 1e-14    # rad; a smaller step means a (constrained) stationary point
+# A control period whose step is held by a velocity bound ends when a step lowers the cost by
+# less than this fraction: the budget left for the period is spent, what remains is the slow
+# convergence of the free joints (gradient steps) or rounding (coupled steps).
+_PERIOD_PROGRESS = 1e-4
+_VELOCITY_CASES = (int(Case.VELOCITY), int(Case.BOTH))
 # Step rules (_PaperRule, coupled.CoupledRule) work on the _StepBounds of a loop:
 # propose(q, jacobian, cost, position error, rotation error or None) -> the trial configuration
 # q + d with d within the bounds, or None at a stationary point; retry() -> a safer trial after
 # a cost rise, or None to give up; accepted(); cases(q of the last proposal) -> the active
-# constraint of each joint at the last step, as Case values.
+# constraint of each joint at the last step, as Case values; active -> the bounds held at the
+# last accepted step (int8 sides, or None), the next control period's warm start.
 _ATTEMPT_ITERATIONS = 30  # 'coupled' solve(): restart from a new seed after this many
 _EYE3 = np.eye(3)
 _ROTATION_TOLERANCE = 1e-6 + 1e-5 * _EYE3   # np.allclose(R R^T, I, atol=1e-6), elementwise
@@ -156,6 +165,7 @@ class _Run:
     backtracks: int
     position_error: float
     orientation_error: float
+    held: np.ndarray | None = None     # the coupled rule's held bounds at the last step
 
 
 class _Target:
@@ -258,6 +268,7 @@ class ActiveSetIK:
     def __init__(self, model: ArmModel, settings: SolverSettings | None = None):
         self.model = model
         self.settings = settings or SolverSettings()
+        self._period_held = None    # step_period's warm start: the last period's held bounds
 
     def solve(self, target_position, seed, target_orientation=None,
               time_budget=None) -> IKResult:
@@ -286,7 +297,11 @@ class ActiveSetIK:
         """
         One control period of the paper's outer loop, warm-started from ``q``.
 
-        Inner iterations share the velocity budget velocity_limits * dt of the period.
+        Inner iterations share the velocity budget velocity_limits * dt of the period. With
+        ``method='coupled'`` the first step's exact solve also starts from the bounds held at
+        the last step of the previous call (a joint at its velocity budget tends to stay
+        there): this saves working-set passes, never changes the step, which is the unique
+        minimiser of a strictly convex problem.
         """
         start_time = time.perf_counter()
         settings = self.settings
@@ -300,7 +315,13 @@ class ActiveSetIK:
         else:
             bounds = self._bounds()
         deadline = None if compute_budget is None else start_time + compute_budget
-        run = self._iterate(q, target, bounds, deadline, settings.max_iterations)
+        held = self._period_held
+        if held is not None and (held.shape != q.shape or bounds.reach is None):
+            held = None
+        run = self._iterate(q, target, bounds, deadline, settings.max_iterations, held,
+                            settings.enforce_limits)
+        if run.iterations:
+            self._period_held = run.held
         return PeriodResult(run.q, (run.q - q) / dt, run.position_error, run.orientation_error,
                             run.status == 'converged', run.iterations, run.cases,
                             run.backtracks > 0, time.perf_counter() - start_time)
@@ -363,17 +384,18 @@ class ActiveSetIK:
         best.iterations, best.backtracks = total, backtracks
         return best, restarts
 
-    def _iterate(self, q, target, bounds, deadline, limit) -> _Run:
+    def _iterate(self, q, target, bounds, deadline, limit, held=None, period=False) -> _Run:
         """
         Up to ``limit`` iterations of the settings' step rule from ``q`` within ``bounds``.
 
         A trial is accepted only if its cost is no higher than the current one; otherwise the
         rule retries with a safer step. The loop ends when the target's tolerances are met
         ('converged'), at the deadline, at a stationary point or when no retry lowers the cost
-        ('stalled'), or after ``limit`` iterations.
+        ('stalled'), or after ``limit`` iterations. ``held`` warm-starts the coupled rule;
+        ``period`` (a control period's velocity budget) adds the _PERIOD_PROGRESS stop.
         """
         n = len(q)
-        rule = (CoupledRule(target.weight, n, bounds) if self.settings.method == 'coupled'
+        rule = (CoupledRule(target.weight, n, bounds, held) if self.settings.method == 'coupled'
                 else _PaperRule(self.settings, target.weight, n, bounds))
         tip_state, evaluate, clock = self.model.tip_state, target.evaluate, time.perf_counter
         jacobian, position, rotation = tip_state(q)
@@ -401,17 +423,25 @@ class ActiveSetIK:
                 status = 'stalled'
                 break
             rule.accepted()
+            small = period and cost - trial_cost < _PERIOD_PROGRESS * cost
             q, jacobian, cost, reached = trial, trial_jacobian, trial_cost, trial_reached
             position_error, rotation_error = trial_position_error, trial_rotation_error
+            if small and not reached and any(case in _VELOCITY_CASES
+                                             for case in rule.cases(proposed_at).tolist()):
+                status = 'stalled'   # held by the velocity budget: see _PERIOD_PROGRESS
+                break
         cases = np.zeros(n, np.int8) if proposed_at is None else rule.cases(proposed_at)
         return _Run(q, cases, status, iterations, backtracks,
                     math.sqrt(position_error.dot(position_error)),
                     0.0 if rotation_error is None
-                    else math.sqrt(rotation_error.dot(rotation_error)))
+                    else math.sqrt(rotation_error.dot(rotation_error)),
+                    rule.active)
 
 
 class _PaperRule:
     """The paper's step: per-joint KKT steps (Eqs. 8-15) along -c, backtracked on eta (Eq. 4)."""
+
+    active = None    # per-joint steps: no working set to carry into the next period
 
     def __init__(self, settings, weight, n, bounds):
         self.gain = np.asarray(settings.q_gain, dtype=float)

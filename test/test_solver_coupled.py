@@ -129,3 +129,41 @@ def test_streaming_step_reports_velocity_limited_joints():
     assert np.all(np.abs(period.q - HOME) <= ARM.velocity_limits * 0.01 + 1e-15)
     assert not period.converged
     assert Case.VELOCITY in period.cases
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(points, min_size=2, max_size=2), configurations,
+       st.sampled_from([0.001, 0.01]))
+def test_warm_start_from_the_previous_period_does_not_change_the_steps(ends, seed, dt):
+    # One solver carries its last period's held bounds into the next; a fresh one per period
+    # starts from none. The exact step is unique, so only the work may differ.
+    path = np.linspace(ends[0], ends[1], 15)
+    warm = ActiveSetIK(ARM, dataclasses.replace(COUPLED, max_iterations=20))
+    q = seed
+    for target in path:
+        period = warm.step_period(q, target, dt)
+        cold = ActiveSetIK(ARM, warm.settings).step_period(q, target, dt)
+        assert period.iterations == cold.iterations
+        np.testing.assert_allclose(period.q, cold.q, rtol=0, atol=1e-9)
+        q = period.q
+
+
+def test_velocity_bound_period_ends_when_steps_stop_paying():
+    # A far target: the velocity budget binds at the first step. Both methods end the period
+    # long before max_iterations, once a step gains under 0.01 % of the cost, while a target
+    # within the budget is still reached.
+    far = ARM.position(np.array([1.0, 0.2, 0.0, 0.5, 0.0, 0.2, 0.0]))
+    near = ARM.position(HOME + 0.002)
+    for method in ('paper', 'coupled'):
+        ik = ActiveSetIK(ARM, SolverSettings(method=method, max_iterations=1000))
+        bound = ik.step_period(HOME, far, 0.01)
+        assert not bound.converged and bound.iterations < 50
+        assert Case.VELOCITY in bound.cases or Case.BOTH in bound.cases
+        # The last step gained under 0.01 % of the cost; it is iterate k of max_iterations=k.
+        ik.settings = SolverSettings(method=method, max_iterations=bound.iterations - 1)
+        before = ik.step_period(HOME, far, 0.01)
+        assert before.iterations == bound.iterations - 1
+        gain = before.position_error ** 2 - bound.position_error ** 2
+        assert 0 <= gain < 1e-4 * before.position_error ** 2
+        assert ActiveSetIK(ARM, SolverSettings(method=method)).step_period(
+            HOME, near, 0.01).converged
