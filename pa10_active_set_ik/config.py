@@ -17,6 +17,7 @@ from .kinematics import ArmModel, DEFAULT_BASE_FRAME, DEFAULT_TIP_FRAME
 from .solver import ActiveSetIK, METHODS, SolverSettings
 
 MAX_CONTROL_RATE = 1000.0  # Hz
+MAX_THREAD_PRIORITY = 99   # Linux SCHED_FIFO
 
 
 class ConfigError(ValueError):
@@ -77,6 +78,10 @@ SETTINGS_SPECS = (
          constraints='> 0'),
     Spec('service_time_budget', 0.05, 's; solve_ik time budget when the request gives none',
          constraints='> 0'),
+    Spec('thread_priority', 0,
+         'SCHED_FIFO priority of the control loop thread (needs CAP_SYS_NICE or an rtprio '
+         'limit, as for ros2_control); 0 = normal scheduling', read_only=True,
+         bounds=(0, MAX_THREAD_PRIORITY)),
 )
 
 
@@ -110,6 +115,7 @@ class NodeConfig:
     cycle_budget_fraction: float
     path_default_period: float
     service_time_budget: float
+    thread_priority: int = 0
 
     @property
     def period(self) -> float:
@@ -172,8 +178,12 @@ def build_config(values, urdf: ArmModel) -> NodeConfig:
     _check(0 < fraction <= 1, 'cycle_budget_fraction must be in (0, 1]', fraction)
     for name in ('path_default_period', 'service_time_budget'):
         _check(values[name] > 0, f'{name} must be a positive number of seconds', values[name])
+    priority = values['thread_priority']
+    _check(0 <= priority <= MAX_THREAD_PRIORITY,
+           f'thread_priority must be 0 (normal scheduling) to {MAX_THREAD_PRIORITY}', priority)
     return NodeConfig(model, settings, float(rate), initial, float(fraction),
-                      float(values['path_default_period']), float(values['service_time_budget']))
+                      float(values['path_default_period']), float(values['service_time_budget']),
+                      int(priority))
 
 
 def outside_limits(model: ArmModel, q) -> str:

@@ -21,6 +21,7 @@ they arrived.
 
 from dataclasses import dataclass, fields, replace
 import math
+import os
 import sys
 import threading
 import time
@@ -211,6 +212,7 @@ class IKNode(Node):
         burst; ``ik_status.overruns`` counts them and :meth:`_report_overruns` logs them.
         """
         period = self._config.period          # control_rate is read-only
+        self._raise_priority(self._config.thread_priority)
         start = time.monotonic()
         index = 0                             # the next period to run
         try:
@@ -225,6 +227,23 @@ class IKNode(Node):
             self.failed = True
             self.context.try_shutdown()     # a bug: stop the node rather than fall silent
             raise
+
+    def _raise_priority(self, priority: int):
+        """
+        Run the calling thread (the control loop) under SCHED_FIFO at ``priority``, if not 0.
+
+        Then the streaming and service processes of a busy machine cannot delay a cycle; the
+        GIL can (the executor thread hands it over within SWITCH_INTERVAL).
+        """
+        if not priority:
+            return
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        except (OSError, AttributeError) as error:    # no permission, or not Linux
+            self.get_logger().warning(f'thread_priority {priority}: SCHED_FIFO refused '
+                                      f'({error}); the control loop keeps normal scheduling')
+        else:
+            self.get_logger().info(f'control loop thread: SCHED_FIFO priority {priority}')
 
     def _report_overruns(self):
         """

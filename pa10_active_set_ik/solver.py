@@ -21,10 +21,12 @@ Choices where the paper is loose:
   a shortened step stays inside the bounds because every bound contains zero.
 * Velocity limits (``step_period``): the limit bounds the joint motion over a whole control
   period dt, summed over its inner iterations, |theta_end - theta_start| <= theta_dot_max dt,
-  so each inner iteration gets the part of the budget that is left. Once a step is held by
-  a velocity bound, the period ends when a step lowers J by less than a fraction 1e-4 of it:
-  the arm cannot get much closer within this period (the next one continues), and gradient
-  steps would otherwise spend the whole compute budget on the last 0.01 % of the cost.
+  so each inner iteration gets the part of the budget that is left. With ``method='coupled'``
+  a period whose step is held by a velocity bound ends when a step lowers J by less than a
+  fraction 1e-4 of it: the arm cannot get closer within this period (the next continues), and
+  the steps after the first two only polish rounding. The paper's steps keep iterating, as in
+  the paper: each takes eta of the budget that is left, so they reach a velocity bound only
+  geometrically, and an early stop would leave the joints short of it.
 * Joint 7: with the tip on its axis c_7 = 0 for position-only targets, so it moves only when
   orientation is used.
 """
@@ -44,9 +46,8 @@ METHODS = ('paper', 'coupled')
 STATUSES = ('converged', 'max_iterations', 'time_budget', 'stalled')
 _MIN_ETA = 1e-10     # backtracking stops here: no descent along this step
 _MIN_STEP = 1e-14    # rad; a smaller step means a (constrained) stationary point
-# A control period whose step is held by a velocity bound ends when a step lowers the cost by
-# less than this fraction: the budget left for the period is spent, what remains is the slow
-# convergence of the free joints (gradient steps) or rounding (coupled steps).
+# A coupled control period whose step is held by a velocity bound ends when a step lowers the
+# cost by less than this fraction: the period's budget is spent, what is left is rounding.
 _PERIOD_PROGRESS = 1e-4
 _VELOCITY_CASES = (int(Case.VELOCITY), int(Case.BOTH))
 # Step rules (_PaperRule, coupled.CoupledRule) work on the _StepBounds of a loop:
@@ -319,7 +320,7 @@ class ActiveSetIK:
         if held is not None and (held.shape != q.shape or bounds.reach is None):
             held = None
         run = self._iterate(q, target, bounds, deadline, settings.max_iterations, held,
-                            settings.enforce_limits)
+                            settings.enforce_limits and settings.method == 'coupled')
         if run.iterations:
             self._period_held = run.held
         return PeriodResult(run.q, (run.q - q) / dt, run.position_error, run.orientation_error,
@@ -392,7 +393,7 @@ class ActiveSetIK:
         rule retries with a safer step. The loop ends when the target's tolerances are met
         ('converged'), at the deadline, at a stationary point or when no retry lowers the cost
         ('stalled'), or after ``limit`` iterations. ``held`` warm-starts the coupled rule;
-        ``period`` (a control period's velocity budget) adds the _PERIOD_PROGRESS stop.
+        ``period`` (a coupled control period's velocity budget) adds the _PERIOD_PROGRESS stop.
         """
         n = len(q)
         rule = (CoupledRule(target.weight, n, bounds, held) if self.settings.method == 'coupled'

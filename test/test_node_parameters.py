@@ -4,11 +4,12 @@
 
 import copy
 import math
+import pathlib
 
 from geometry_msgs.msg import PoseStamped
 import node_harness
-from node_harness import IKNodeProcess, packaged_model, packaged_parameters, point, pose, \
-    write_parameters
+from node_harness import ik_client, IKNodeProcess, packaged_model, packaged_parameters, point, \
+    pose, wait_until, write_parameters
 import numpy as np
 from pa10_active_set_ik.kinematics import rotation_to_quaternion
 from pa10_active_set_ik_interfaces.msg import IKStatus
@@ -56,6 +57,7 @@ INVALID_FILES = {
         changed(initial_positions=[0.0, 2.0, 0.0, 1.2, 0.0, 0.5, 0.0]),
         'initial_positions: joint2 = 2 rad is outside'),
     'integer_for_double': (changed(learning_rate=1), 'learning_rate'),
+    'thread_priority_range': (changed(thread_priority=100), 'thread_priority'),
 }
 
 
@@ -142,3 +144,32 @@ def test_orientation_weight_set_at_run_time_makes_target_pose_6d(client):
         lambda s: s.mode == IKStatus.MODE_POSE and s.converged, timeout=30.0)
     assert status.orientation_error <= PACKAGED['orientation_tolerance']
     assert not math.isnan(status.position_error)
+
+
+def fifo_threads(pid: int) -> list:
+    """Return the real-time priority of each SCHED_FIFO thread of a process (/proc stat)."""
+    priorities = []
+    for stat in pathlib.Path(f'/proc/{pid}/task').glob('*/stat'):
+        fields = stat.read_text().rsplit(')', 1)[1].split()     # after the command name
+        if int(fields[38]) == 1:          # policy (stat field 41): SCHED_FIFO
+            priorities.append(int(fields[37]))   # rt_priority (stat field 40)
+    return priorities
+
+
+def test_thread_priority_puts_only_the_control_loop_under_sched_fifo(tmp_path):
+    process = IKNodeProcess(tmp_path / 'ik_node.log', params_file=write_parameters(
+        tmp_path / 'priority.yaml', changed(thread_priority=50)))
+    client = ik_client(process)
+    try:
+        wait_until(lambda: 'SCHED_FIFO' in process.output(), what='the SCHED_FIFO log line')
+        output = process.output()
+        if 'SCHED_FIFO refused' in output:     # no CAP_SYS_NICE here: said, and still running
+            assert fifo_threads(process.process.pid) == []
+        else:
+            assert 'control loop thread: SCHED_FIFO priority 50' in output, output
+            assert fifo_threads(process.process.pid) == [50]
+        count = len(client.joint_states.messages())
+        client.joint_states.wait_for(lambda _: len(client.joint_states.messages()) > count + 5)
+    finally:
+        client.close()
+        process.stop()

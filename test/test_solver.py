@@ -194,7 +194,5 @@ def test_velocity_budget_is_shared_by_the_inner_iterations():
     period = ik.step_period(HOME, far, 0.01)
     assert period.iterations > 1
     assert np.all(np.abs(period.q - HOME) <= ARM.velocity_limits * 0.01 + 1e-15)
-    # Steps of eta times what is left approach the budget geometrically; the period ends
-    # once they gain less than 0.01 % of the cost (solver._PERIOD_PROGRESS).
-    assert np.any(np.isclose(np.abs(period.velocity), ARM.velocity_limits, rtol=1e-3))
+    assert np.any(np.isclose(np.abs(period.velocity), ARM.velocity_limits))
     assert not period.converged

@@ -149,21 +149,22 @@ def test_warm_start_from_the_previous_period_does_not_change_the_steps(ends, see
 
 
 def test_velocity_bound_period_ends_when_steps_stop_paying():
-    # A far target: the velocity budget binds at the first step. Both methods end the period
-    # long before max_iterations, once a step gains under 0.01 % of the cost, while a target
-    # within the budget is still reached.
+    # A far target: the velocity budget binds at the first step. The coupled period ends long
+    # before max_iterations, once a step gains under 0.01 % of the cost; the paper's steps,
+    # which approach the bound geometrically, go on. A target within the budget is reached.
     far = ARM.position(np.array([1.0, 0.2, 0.0, 0.5, 0.0, 0.2, 0.0]))
     near = ARM.position(HOME + 0.002)
-    for method in ('paper', 'coupled'):
-        ik = ActiveSetIK(ARM, SolverSettings(method=method, max_iterations=1000))
-        bound = ik.step_period(HOME, far, 0.01)
-        assert not bound.converged and bound.iterations < 50
-        assert Case.VELOCITY in bound.cases or Case.BOTH in bound.cases
-        # The last step gained under 0.01 % of the cost; it is iterate k of max_iterations=k.
-        ik.settings = SolverSettings(method=method, max_iterations=bound.iterations - 1)
-        before = ik.step_period(HOME, far, 0.01)
-        assert before.iterations == bound.iterations - 1
-        gain = before.position_error ** 2 - bound.position_error ** 2
-        assert 0 <= gain < 1e-4 * before.position_error ** 2
-        assert ActiveSetIK(ARM, SolverSettings(method=method)).step_period(
-            HOME, near, 0.01).converged
+    ik = ActiveSetIK(ARM, dataclasses.replace(COUPLED, max_iterations=1000))
+    bound = ik.step_period(HOME, far, 0.01)
+    assert not bound.converged and bound.iterations < 50
+    assert Case.VELOCITY in bound.cases or Case.BOTH in bound.cases
+    # The last step gained under 0.01 % of the cost: it is iterate k of max_iterations=k.
+    ik.settings = dataclasses.replace(COUPLED, max_iterations=bound.iterations - 1)
+    before = ik.step_period(HOME, far, 0.01)
+    assert before.iterations == bound.iterations - 1
+    gain = before.position_error ** 2 - bound.position_error ** 2
+    assert 0 <= gain < 1e-4 * before.position_error ** 2
+    paper = ActiveSetIK(ARM, SolverSettings(max_iterations=1000)).step_period(HOME, far, 0.01)
+    assert paper.iterations > 2 * bound.iterations      # until its steps round to zero
+    assert np.any(np.isclose(np.abs(paper.velocity), ARM.velocity_limits))
+    assert ActiveSetIK(ARM, COUPLED).step_period(HOME, near, 0.01).converged
