@@ -277,7 +277,8 @@ def run_method(method: str, args, folder: Path) -> dict:
             processes.append(subprocess.Popen(
                 [str(args.executable), '--ros-args', '--params-file', str(PARAMS_FILE),
                  '-p', f'control_rate:={float(args.rate)!r}', '-p', f'method:={method}',
-                 '-p', f'thread_priority:={args.thread_priority}'],
+                 *([] if args.thread_priority is None
+                   else ['-p', f'thread_priority:={args.thread_priority}'])],
                 stdout=output, stderr=subprocess.STDOUT))
         observer = Observer()
         wait_until(lambda: observer.taken['joint_states'] or processes[0].poll() is not None,
@@ -442,8 +443,9 @@ def main(argv=None) -> dict:
     parser.add_argument('--warmup', type=float, default=3.0, help='s before the window')
     parser.add_argument('--rate', type=float, default=1000.0, help='Hz, control and stream')
     parser.add_argument('--methods', nargs='+', choices=METHODS, default=list(METHODS))
-    parser.add_argument('--thread-priority', type=int, default=0,
-                        help="the node's thread_priority (SCHED_FIFO control loop; 0 = off)")
+    parser.add_argument('--thread-priority', type=int,
+                        help="the node's thread_priority (SCHED_FIFO control loop; 0 = off; "
+                        "default: the YAML's)")
     parser.add_argument('--no-solve-ik', action='store_true',
                         help='no caller process: what the service costs the control loop')
     parser.add_argument('--executable', type=Path, default=EXECUTABLE,
@@ -462,7 +464,8 @@ def main(argv=None) -> dict:
     machine = problem.machine()
     print(f"machine: {machine['cpu']}, {machine['cores']} cores, {load()}; ik_node "
           f'{args.executable}, packaged YAML, control_rate {args.rate:g} Hz, thread_priority '
-          f'{args.thread_priority}, target_point at '
+          f"{'from the YAML' if args.thread_priority is None else args.thread_priority}, "
+          'target_point at '
           f'{args.rate:g} Hz, {args.warmup:g} s warm-up, {args.duration:g} s window; '
           f'ROS_DOMAIN_ID {args.domain_id}, loopback only')
     with tempfile.TemporaryDirectory(prefix='ros_bench_') as folder:

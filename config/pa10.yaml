@@ -46,4 +46,4 @@
     cycle_budget_fraction: 0.5      # share of each control period the solver may use
     path_default_period: 0.01       # s between target_path poses whose stamps are all equal
     service_time_budget: 0.05       # s per solve_ik call whose timeout is zero
-    thread_priority: 0              # SCHED_FIFO priority of the control loop; 0 = normal
+    thread_priority: 50             # SCHED_FIFO priority of the control loop; 0 = normal

@@ -78,9 +78,9 @@ SETTINGS_SPECS = (
          constraints='> 0'),
     Spec('service_time_budget', 0.05, 's; solve_ik time budget when the request gives none',
          constraints='> 0'),
-    Spec('thread_priority', 0,
+    Spec('thread_priority', 50,
          'SCHED_FIFO priority of the control loop thread (needs CAP_SYS_NICE or an rtprio '
-         'limit, as for ros2_control); 0 = normal scheduling', read_only=True,
+         "limit; ros2_control's default); 0 = normal scheduling", read_only=True,
          bounds=(0, MAX_THREAD_PRIORITY)),
 )
 
