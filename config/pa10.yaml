@@ -3,7 +3,9 @@
 # Units: m, rad, rad/s, s, Hz (REP 103).
 /**:
   ros__parameters:
-    # Robot. An empty robot_description_file loads the packaged urdf/pa10.urdf.
+    # Robot: robot_description (URDF XML) if set, else robot_description_file; both empty
+    # loads the packaged urdf/pa10.urdf.
+    robot_description: ''
     robot_description_file: ''
     base_frame: base_link
     tip_frame: tool0

@@ -37,8 +37,12 @@ class Spec:
 
 
 ROBOT_SPECS = (
-    Spec('robot_description_file', '', 'URDF file of the arm; empty = the packaged PA-10',
-         read_only=True),
+    Spec('robot_description', '',
+         'URDF XML of the arm (as robot_state_publisher takes it); empty = '
+         'robot_description_file', read_only=True),
+    Spec('robot_description_file', '',
+         'URDF file of the arm, used when robot_description is empty; empty = the packaged '
+         'PA-10', read_only=True),
     Spec('base_frame', DEFAULT_BASE_FRAME,
          'URDF frame of every target (frame_id must be empty or this)', read_only=True),
     Spec('tip_frame', DEFAULT_TIP_FRAME, 'URDF frame driven to the target', read_only=True),
@@ -138,11 +142,15 @@ class NodeConfig:
 
 def load_model(values) -> ArmModel:
     """Load the URDF chain named by the robot parameters."""
+    frames = values['base_frame'], values['tip_frame']
     try:
-        return ArmModel.from_urdf(values['robot_description_file'] or None,
-                                  values['base_frame'], values['tip_frame'])
+        if values['robot_description']:
+            return ArmModel.from_urdf_string(values['robot_description'], *frames)
+        return ArmModel.from_urdf(values['robot_description_file'] or None, *frames)
     except ValueError as error:
-        raise ConfigError(f'robot_description_file/base_frame/tip_frame: {error}') from error
+        source = ('robot_description' if values['robot_description']
+                  else 'robot_description_file')
+        raise ConfigError(f'{source}/base_frame/tip_frame: {error}') from error
 
 
 def build_config(values, urdf: ArmModel) -> NodeConfig:

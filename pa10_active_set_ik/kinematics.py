@@ -103,6 +103,18 @@ class ArmModel:
             raise ValueError(f'cannot parse URDF {path}: {error}') from error
         return cls(model, base_frame, tip_frame)
 
+    @classmethod
+    def from_urdf_string(cls, urdf: str, base_frame: str = DEFAULT_BASE_FRAME,
+                         tip_frame: str = DEFAULT_TIP_FRAME) -> 'ArmModel':
+        """Load URDF XML text, e.g. the ``robot_description`` robot_state_publisher serves."""
+        try:
+            model = pin.buildModelFromXML(urdf)
+        except (RuntimeError, ValueError) as error:
+            # urdfdom's own message names the XML error only on stderr; keep the first line.
+            raise ValueError(f'cannot parse the URDF text: {str(error).splitlines()[0]}') \
+                from error
+        return cls(model, base_frame, tip_frame)
+
     @property
     def n(self) -> int:
         """Return the number of joints in the chain."""

@@ -5,7 +5,7 @@
 import math
 
 import numpy as np
-from pa10_active_set_ik.kinematics import ArmModel
+from pa10_active_set_ik.kinematics import ArmModel, packaged_urdf
 import pytest
 
 # Standard DH of the PA-10 (7C) written out by hand, independent of the URDF:
@@ -107,6 +107,17 @@ def test_unknown_frame_and_missing_file_are_rejected():
         ArmModel.from_urdf(tip_frame='nowhere')
     with pytest.raises(ValueError, match='URDF file not found'):
         ArmModel.from_urdf('/nonexistent/arm.urdf')
+
+
+def test_urdf_text_loads_the_same_arm_as_the_file(arm):
+    text = ArmModel.from_urdf_string(packaged_urdf().read_text())
+    assert text.joint_names == arm.joint_names
+    np.testing.assert_array_equal(text.lower, arm.lower)
+    np.testing.assert_array_equal(text.velocity_limits, arm.velocity_limits)
+    for q in np.random.default_rng(3).uniform(arm.lower, arm.upper, (20, 7)):
+        np.testing.assert_array_equal(text.pose(q), arm.pose(q))
+    with pytest.raises(ValueError, match='cannot parse the URDF text'):
+        ArmModel.from_urdf_string('<robot name="broken"><link name="a"></robot>')
 
 
 def test_base_frame_off_the_tip_chain_is_rejected(tmp_path):

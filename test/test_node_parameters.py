@@ -11,7 +11,7 @@ import node_harness
 from node_harness import ik_client, IKNodeProcess, packaged_model, packaged_parameters, point, \
     pose, wait_until, write_parameters
 import numpy as np
-from pa10_active_set_ik.kinematics import rotation_to_quaternion
+from pa10_active_set_ik.kinematics import packaged_urdf, rotation_to_quaternion
 from pa10_active_set_ik_interfaces.msg import IKStatus
 import pytest
 
@@ -58,6 +58,9 @@ INVALID_FILES = {
         'initial_positions: joint2 = 2 rad is outside'),
     'integer_for_double': (changed(learning_rate=1), 'learning_rate'),
     'thread_priority_range': (changed(thread_priority=100), 'thread_priority'),
+    'robot_description_text': (
+        changed(robot_description='<robot name="broken"><link name="a"></robot>'),
+        'robot_description/base_frame/tip_frame: cannot parse the URDF text'),
 }
 
 
@@ -170,6 +173,23 @@ def test_thread_priority_puts_only_the_control_loop_under_sched_fifo(tmp_path):
             assert fifo_threads(process.process.pid) == [50]
         count = len(client.joint_states.messages())
         client.joint_states.wait_for(lambda _: len(client.joint_states.messages()) > count + 5)
+    finally:
+        client.close()
+        process.stop()
+
+
+def test_robot_description_text_takes_precedence_over_the_file(tmp_path):
+    # robot_state_publisher's way: the URDF itself as a string parameter.
+    process = IKNodeProcess(tmp_path / 'ik_node.log', params_file=write_parameters(
+        tmp_path / 'description.yaml',
+        changed(robot_description=packaged_urdf().read_text(),
+                robot_description_file='/nonexistent/arm.urdf')))
+    client = ik_client(process)
+    try:
+        target = MODEL.position(np.array([0.3, 0.7, -0.2, 1.0, 0.4, 0.6, 0.0]))
+        client.points.publish(point(target))
+        client.status.wait_for(lambda status: status.converged
+                               and status.mode == IKStatus.MODE_POINT)
     finally:
         client.close()
         process.stop()
