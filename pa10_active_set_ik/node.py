@@ -284,6 +284,7 @@ class IKNode(Node):
             status.iterations = int(plan.iterations[index])
             status.backtracked = bool(plan.backtracked[index])
             status.active_set = plan.cases[index].tolist()
+            status.compute_time = float(plan.compute_time[index])   # when it was solved
             status.path_index = index
             stalled = False
         else:     # idle, or a path being solved: hold

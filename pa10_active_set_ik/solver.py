@@ -43,7 +43,7 @@ from .coupled import clip, CoupledRule
 from .kinematics import ArmModel
 
 METHODS = ('paper', 'coupled')
-STATUSES = ('converged', 'max_iterations', 'time_budget', 'stalled')
+STATUSES = ('converged', 'max_iterations', 'time_budget', 'stalled', 'velocity_limited')
 _MIN_ETA = 1e-10     # backtracking stops here: no descent along this step
 _MIN_STEP = 1e-14    # rad; a smaller step means a (constrained) stationary point
 # A coupled control period whose step is held by a velocity bound ends when a step lowers the
@@ -128,7 +128,13 @@ class IKResult:
 
 @dataclass(frozen=True)
 class PeriodResult:
-    """Outcome of one control period, :meth:`ActiveSetIK.step_period`."""
+    """
+    Outcome of one control period, :meth:`ActiveSetIK.step_period`.
+
+    ``status`` is one of STATUSES; 'velocity_limited': the period ended short of the target with
+    a velocity bound holding the step (no descent left within the period's budget, or, for
+    ``coupled``, steps gaining under _PERIOD_PROGRESS of the cost); the next period goes on.
+    """
 
     q: np.ndarray
     velocity: np.ndarray
@@ -139,6 +145,7 @@ class PeriodResult:
     cases: np.ndarray
     backtracked: bool
     compute_time: float
+    status: str
 
 
 @dataclass(frozen=True)
@@ -153,6 +160,7 @@ class TrackResult:
     iterations: np.ndarray
     cases: np.ndarray
     backtracked: np.ndarray
+    compute_time: np.ndarray      # s spent in each period's step_period
 
 
 @dataclass
@@ -320,12 +328,12 @@ class ActiveSetIK:
         if held is not None and (held.shape != q.shape or bounds.reach is None):
             held = None
         run = self._iterate(q, target, bounds, deadline, settings.max_iterations, held,
-                            settings.enforce_limits and settings.method == 'coupled')
+                            period=settings.enforce_limits)
         if run.iterations:
             self._period_held = run.held
         return PeriodResult(run.q, (run.q - q) / dt, run.position_error, run.orientation_error,
                             run.status == 'converged', run.iterations, run.cases,
-                            run.backtracks > 0, time.perf_counter() - start_time)
+                            run.backtracks > 0, time.perf_counter() - start_time, run.status)
 
     def track(self, positions, dt, q0, orientations=None) -> TrackResult:
         """Follow one target per control period ``dt`` (the paper's "for t = 1 to t_final")."""
@@ -344,7 +352,7 @@ class ActiveSetIK:
             q = period.q
         return TrackResult(*(np.array([getattr(p, name) for p in periods]) for name in (
             'q', 'velocity', 'position_error', 'orientation_error', 'converged',
-            'iterations', 'cases', 'backtracked')))
+            'iterations', 'cases', 'backtracked', 'compute_time')))
 
     def _bounds(self, reach=None, start=None) -> _StepBounds:
         """Return the step bounds of one loop: the joint limits if enforced, and ``reach``."""
@@ -392,10 +400,12 @@ class ActiveSetIK:
         A trial is accepted only if its cost is no higher than the current one; otherwise the
         rule retries with a safer step. The loop ends when the target's tolerances are met
         ('converged'), at the deadline, at a stationary point or when no retry lowers the cost
-        ('stalled'), or after ``limit`` iterations. ``held`` warm-starts the coupled rule;
-        ``period`` (a coupled control period's velocity budget) adds the _PERIOD_PROGRESS stop.
+        ('stalled'), or after ``limit`` iterations. ``held`` warm-starts the coupled rule.
+        ``period``: the bounds hold a control period's velocity budget; a coupled loop then also
+        stops by _PERIOD_PROGRESS, and a stop at a velocity bound is 'velocity_limited'.
         """
         n = len(q)
+        progress_stop = period and self.settings.method == 'coupled'
         rule = (CoupledRule(target.weight, n, bounds, held) if self.settings.method == 'coupled'
                 else _PaperRule(self.settings, target.weight, n, bounds))
         tip_state, evaluate, clock = self.model.tip_state, target.evaluate, time.perf_counter
@@ -424,14 +434,15 @@ class ActiveSetIK:
                 status = 'stalled'
                 break
             rule.accepted()
-            small = period and cost - trial_cost < _PERIOD_PROGRESS * cost
+            small = progress_stop and cost - trial_cost < _PERIOD_PROGRESS * cost
             q, jacobian, cost, reached = trial, trial_jacobian, trial_cost, trial_reached
             position_error, rotation_error = trial_position_error, trial_rotation_error
-            if small and not reached and any(case in _VELOCITY_CASES
-                                             for case in rule.cases(proposed_at).tolist()):
-                status = 'stalled'   # held by the velocity budget: see _PERIOD_PROGRESS
+            if small and not reached and _velocity_held(rule.cases(proposed_at)):
+                status = 'velocity_limited'      # see _PERIOD_PROGRESS
                 break
         cases = np.zeros(n, np.int8) if proposed_at is None else rule.cases(proposed_at)
+        if period and status == 'stalled' and _velocity_held(cases):
+            status = 'velocity_limited'          # no descent left within this period's budget
         return _Run(q, cases, status, iterations, backtracks,
                     math.sqrt(position_error.dot(position_error)),
                     0.0 if rotation_error is None
@@ -475,6 +486,11 @@ class _PaperRule:
     def cases(self, q):
         return joint_steps(self.gradient, self.gain, *self.bounds.position(q),
                            *self.bounds.velocity(q)).case
+
+
+def _velocity_held(cases) -> bool:
+    """Return whether some joint's step is held by its velocity bound (``Case`` values)."""
+    return any(case in _VELOCITY_CASES for case in cases.tolist())
 
 
 def _cost(run, weight) -> float:

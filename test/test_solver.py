@@ -195,4 +195,4 @@ def test_velocity_budget_is_shared_by_the_inner_iterations():
     assert period.iterations > 1
     assert np.all(np.abs(period.q - HOME) <= ARM.velocity_limits * 0.01 + 1e-15)
     assert np.any(np.isclose(np.abs(period.velocity), ARM.velocity_limits))
-    assert not period.converged
+    assert not period.converged and period.status == 'velocity_limited'

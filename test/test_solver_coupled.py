@@ -56,6 +56,7 @@ def test_tracked_periods_respect_position_and_velocity_limits(ends, seed, dt):
     path = np.linspace(ends[0], ends[1], 20)
     ik = ActiveSetIK(ARM, dataclasses.replace(COUPLED, max_iterations=50))
     track = ik.track(path, dt, seed)
+    assert track.compute_time.shape == (20,) and np.all(track.compute_time > 0)
     assert np.all(track.q >= ARM.lower) and np.all(track.q <= ARM.upper)
     assert np.all(np.abs(track.velocity) <= ARM.velocity_limits + 1e-12)
 
@@ -156,7 +157,7 @@ def test_velocity_bound_period_ends_when_steps_stop_paying():
     near = ARM.position(HOME + 0.002)
     ik = ActiveSetIK(ARM, dataclasses.replace(COUPLED, max_iterations=1000))
     bound = ik.step_period(HOME, far, 0.01)
-    assert not bound.converged and bound.iterations < 50
+    assert not bound.converged and bound.iterations < 50 and bound.status == 'velocity_limited'
     assert Case.VELOCITY in bound.cases or Case.BOTH in bound.cases
     # The last step gained under 0.01 % of the cost: it is iterate k of max_iterations=k.
     ik.settings = dataclasses.replace(COUPLED, max_iterations=bound.iterations - 1)

@@ -19,7 +19,7 @@ float64 orientation_error    # rad, angle of the rotation error (0 when orientat
 bool converged               # the stopping tolerance was reached in this period
 uint32 iterations            # inner iterations spent in this period
 bool backtracked             # a step was shortened so that the cost would not rise
-float64 compute_time         # s spent by the solver in this period
+float64 compute_time         # s spent by the solver on this period (path: when the path was solved)
 string[] joint_names
 uint8[] active_set           # one CASE_* per joint
 uint32 path_index            # index of the path sample being tracked (MODE_PATH)
