@@ -19,7 +19,9 @@ Per method, over loopback DDS in a domain of its own:
   with the skip policy of the node's control loop (``_control_loop`` in node.py: a cycle starts
   within its own period or not at all) and does nothing in a cycle but note its time. It runs
   through the warm-up and the window (and BASELINE_MARGIN s beyond, as the window starts when
-  the streamer's first circle target goes out) and measures nothing else;
+  the streamer's first circle target goes out) and measures nothing else. It runs under
+  SCHED_FIFO at the priority the node's log says its loop thread got (``thread_priority``), so
+  that both loops are scheduled alike;
 * this process, taking ``joint_states`` and ``ik_status`` serialized, in batches, with the
   DDS timestamps of each message (a Python executor here would cost a whole core at 2000
   messages/s, which the node then lacks on a 2-core machine).
@@ -54,6 +56,7 @@ import argparse
 import json
 import os
 from pathlib import Path
+import re
 import select
 import subprocess
 import sys
@@ -192,10 +195,16 @@ def baseline(args) -> dict:
     start = handshake()
     end = start + args.warmup + args.duration + BASELINE_MARGIN
     period = 1.0 / args.rate
-    cycles = []
+    cycles, priority = [], [0]
     never = threading.Event()      # the node waits on its stop event; this one is never set
 
     def loop():
+        if args.priority:          # the node's loop thread got SCHED_FIFO: so does this one
+            try:
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(args.priority))
+                priority[0] = args.priority
+            except OSError:
+                pass
         index = 0                  # the next period to run
         while not never.wait(start + index * period - time.monotonic()):
             current = max(index, int((time.monotonic() - start) / period))
@@ -207,7 +216,7 @@ def baseline(args) -> dict:
     thread = threading.Thread(target=loop, name='baseline')
     thread.start()
     thread.join()
-    return {'cycles': cycles}
+    return {'cycles': cycles, 'priority': priority[0]}
 
 
 # The orchestrator -------------------------------------------------------------------------
@@ -251,12 +260,19 @@ class Observer:
         rclpy.try_shutdown(context=self.context)
 
 
-def start_role(role: str, args, output: Path) -> subprocess.Popen:
-    """Start this script in ``role``; it reports 'ready' on stdout."""
+def start_role(role: str, args, output: Path, priority: int) -> subprocess.Popen:
+    """Start this script in ``role`` (``priority``: the baseline's); it reports 'ready'."""
     return subprocess.Popen(
         [sys.executable, __file__, '--role', role, '--output', str(output), '--rate',
-         str(args.rate), '--duration', str(args.duration), '--warmup', str(args.warmup)],
+         str(args.rate), '--duration', str(args.duration), '--warmup', str(args.warmup),
+         '--priority', str(priority)],
         stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+
+
+def node_priority(log: str) -> int:
+    """Return the SCHED_FIFO priority the node's log says its loop thread got (0: none)."""
+    granted = re.search(r'control loop thread: SCHED_FIFO priority (\d+)', log)
+    return int(granted.group(1)) if granted else 0
 
 
 def wait_ready(process: subprocess.Popen, role: str):
@@ -279,14 +295,16 @@ def run_method(method: str, args, folder: Path) -> dict:
                  '-p', f'control_rate:={float(args.rate)!r}', '-p', f'method:={method}',
                  *([] if args.thread_priority is None
                    else ['-p', f'thread_priority:={args.thread_priority}'])],
-                stdout=output, stderr=subprocess.STDOUT))
+                stdout=output, stderr=subprocess.STDOUT,
+                env={**os.environ, 'RCUTILS_LOGGING_BUFFERED_STREAM': '0'}))
         observer = Observer()
         wait_until(lambda: observer.taken['joint_states'] or processes[0].poll() is not None,
                    'first JointState')
         if processes[0].poll() is not None:
             raise RuntimeError(f'ik_node exited with {processes[0].poll()}:\n{log.read_text()}')
+        priority = node_priority(log.read_text())     # logged before the first JointState
         for role, output in roles.items():
-            processes.append(start_role(role, args, output))
+            processes.append(start_role(role, args, output, priority))
         for process, role in zip(processes[1:], roles):
             wait_ready(process, role)
         loads = [load()]
@@ -307,10 +325,12 @@ def run_method(method: str, args, folder: Path) -> dict:
             observer.close()
     streamed = json.loads(roles['stream'].read_text())
     called = json.loads(roles['call'].read_text()) if 'call' in roles else None
-    cycles = json.loads(roles['baseline'].read_text())['cycles']
-    row = {'method': method, 'load': {'before': loads[0], 'after': loads[1]},
+    bare = json.loads(roles['baseline'].read_text())
+    row = {'method': method, 'node_thread_priority': priority,
+           'load': {'before': loads[0], 'after': loads[1]},
            **analyse(args, streamed['published'], observer),
-           'baseline': baseline_stats(args, cycles, streamed['published'][0])}
+           'baseline': {**baseline_stats(args, bare['cycles'], streamed['published'][0]),
+                        'thread_priority': bare['priority']}}
     row['node_vs_baseline'] = row['joint_states']['rate'] / row['baseline']['rate']
     row['solve_ik'] = called and solve_ik_stats(called, streamed['published'][0], args.duration)
     return row
@@ -329,6 +349,8 @@ def analyse(args, published, observer) -> dict:
     in_window = [statuses.get((m.header.stamp.sec, m.header.stamp.nanosec))
                  for m, *_ in window]
     in_window = [s for s in in_window if s is not None]
+    if len(in_window) < 2:
+        raise RuntimeError(f'{len(in_window)} JointStates with their ik_status in the window')
     overruns = [s.overruns for s in in_window]
     errors = np.array([s.position_error for s in in_window])
     expected = int(round(args.rate * args.duration))
@@ -378,6 +400,8 @@ def baseline_stats(args, cycles, begin) -> dict:
     times = np.array(cycles)
     times = times[(times >= begin) & (times < begin + args.duration)]
     expected = int(round(args.rate * args.duration))
+    if len(times) < 2:
+        raise RuntimeError(f'the baseline loop ran {len(times)} cycles in the window')
     return {'expected': expected, 'ran': len(times), 'rate': len(times) / expected,
             'largest_gap_ms': float(np.diff(times).max() * 1e3)}
 
@@ -422,7 +446,9 @@ def print_table(rows):
         print(f"{row['method']}: JointStates {js['rate']:.2%} of the expected, the bare loop "
               f"{base['rate']:.2%} of its periods (largest gap {base['largest_gap_ms']:.1f} ms): "
               f"node / baseline {row['node_vs_baseline']:.3f}; {js['overruns']} periods "
-              'skipped by the node')
+              f"skipped by the node; SCHED_FIFO priority of the node's loop "
+              f"{row['node_thread_priority']}, of the bare loop {base['thread_priority']} "
+              '(0: normal scheduling)')
     for row in rows:
         held = row['joint_states']['rate'] >= TARGET_RATE
         verdict = f"JointStates >= {TARGET_RATE:.0%}: {'met' if held else 'NOT met'}"
@@ -455,6 +481,7 @@ def main(argv=None) -> dict:
     parser.add_argument('--domain-id', type=int, default=60 + os.getpid() % 31)
     parser.add_argument('--role', choices=ROLES, help=argparse.SUPPRESS)
     parser.add_argument('--output', type=Path, help=argparse.SUPPRESS)
+    parser.add_argument('--priority', type=int, default=0, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.role:      # a child process: the orchestrator has set its ROS environment
         args.output.write_text(json.dumps(ROLES[args.role](args)))

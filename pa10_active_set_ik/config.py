@@ -119,7 +119,7 @@ class NodeConfig:
     cycle_budget_fraction: float
     path_default_period: float
     service_time_budget: float
-    thread_priority: int = 0
+    thread_priority: int
 
     @property
     def period(self) -> float:
@@ -143,13 +143,13 @@ class NodeConfig:
 def load_model(values) -> ArmModel:
     """Load the URDF chain named by the robot parameters."""
     frames = values['base_frame'], values['tip_frame']
+    text = values['robot_description'].strip()
     try:
-        if values['robot_description']:
-            return ArmModel.from_urdf_string(values['robot_description'], *frames)
+        if text:
+            return ArmModel.from_urdf_string(text, *frames)
         return ArmModel.from_urdf(values['robot_description_file'] or None, *frames)
     except ValueError as error:
-        source = ('robot_description' if values['robot_description']
-                  else 'robot_description_file')
+        source = 'robot_description' if text else 'robot_description_file'
         raise ConfigError(f'{source}/base_frame/tip_frame: {error}') from error
 
 

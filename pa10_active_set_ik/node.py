@@ -212,10 +212,10 @@ class IKNode(Node):
         burst; ``ik_status.overruns`` counts them and :meth:`_report_overruns` logs them.
         """
         period = self._config.period          # control_rate is read-only
-        self._raise_priority(self._config.thread_priority)
-        start = time.monotonic()
-        index = 0                             # the next period to run
         try:
+            self._raise_priority(self._config.thread_priority)
+            start = time.monotonic()
+            index = 0                         # the next period to run
             while not self._stopping.wait(start + index * period - time.monotonic()):
                 current = max(index, int((time.monotonic() - start) / period))
                 self._overruns += current - index
@@ -232,8 +232,9 @@ class IKNode(Node):
         """
         Run the calling thread (the control loop) under SCHED_FIFO at ``priority``, if not 0.
 
-        Then the streaming and service processes of a busy machine cannot delay a cycle; the
-        GIL can (the executor thread hands it over within SWITCH_INTERVAL).
+        Then other processes of a busy machine no longer preempt a cycle; the GIL still can
+        delay one (the executor thread, at normal priority, hands it over within
+        SWITCH_INTERVAL when it runs, later when it is itself preempted while holding it).
         """
         if not priority:
             return

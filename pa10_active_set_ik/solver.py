@@ -23,10 +23,11 @@ Choices where the paper is loose:
   period dt, summed over its inner iterations, |theta_end - theta_start| <= theta_dot_max dt,
   so each inner iteration gets the part of the budget that is left. With ``method='coupled'``
   a period whose step is held by a velocity bound ends when a step lowers J by less than a
-  fraction 1e-4 of it: the arm cannot get closer within this period (the next continues), and
-  the steps after the first two only polish rounding. The paper's steps keep iterating, as in
-  the paper: each takes eta of the budget that is left, so they reach a velocity bound only
-  geometrically, and an early stop would leave the joints short of it.
+  fraction 1e-4 of it: the arm gets little closer within this period (the next continues; of
+  292 random velocity-limited periods, iterating on would have lowered J by at most 0.99 %),
+  and the period no longer spends its compute budget on it. The paper's steps keep
+  iterating, as in the paper: each takes eta of the budget that is left, so they reach a
+  velocity bound only geometrically, and an early stop would leave the joints short of it.
 * Joint 7: with the tip on its axis c_7 = 0 for position-only targets, so it moves only when
   orientation is used.
 """
@@ -47,7 +48,7 @@ STATUSES = ('converged', 'max_iterations', 'time_budget', 'stalled', 'velocity_l
 _MIN_ETA = 1e-10     # backtracking stops here: no descent along this step
 _MIN_STEP = 1e-14    # rad; a smaller step means a (constrained) stationary point
 # A coupled control period whose step is held by a velocity bound ends when a step lowers the
-# cost by less than this fraction: the period's budget is spent, what is left is rounding.
+# cost by less than this fraction: little is left to gain within the period's velocity budget.
 _PERIOD_PROGRESS = 1e-4
 _VELOCITY_CASES = (int(Case.VELOCITY), int(Case.BOTH))
 # Step rules (_PaperRule, coupled.CoupledRule) work on the _StepBounds of a loop:
@@ -412,9 +413,11 @@ class ActiveSetIK:
         jacobian, position, rotation = tip_state(q)
         cost, reached, position_error, rotation_error = evaluate(position, rotation)
         status, iterations, backtracks, proposed_at = 'max_iterations', 0, 0, None
-        while iterations < limit:
-            if reached:
+        while True:
+            if reached:                  # checked first: the last allowed step may reach it
                 status = 'converged'
+                break
+            if iterations >= limit:
                 break
             if deadline is not None and clock() >= deadline:
                 status = 'time_budget'

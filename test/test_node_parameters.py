@@ -149,28 +149,38 @@ def test_orientation_weight_set_at_run_time_makes_target_pose_6d(client):
     assert not math.isnan(status.position_error)
 
 
-def fifo_threads(pid: int) -> list:
-    """Return the real-time priority of each SCHED_FIFO thread of a process (/proc stat)."""
-    priorities = []
+def fifo_threads(pid: int) -> dict:
+    """Return thread id -> real-time priority of each SCHED_FIFO thread of a process (/proc)."""
+    threads = {}
     for stat in pathlib.Path(f'/proc/{pid}/task').glob('*/stat'):
-        fields = stat.read_text().rsplit(')', 1)[1].split()     # after the command name
+        try:
+            fields = stat.read_text().rsplit(')', 1)[1].split()     # after the command name
+        except FileNotFoundError:         # the thread ended meanwhile
+            continue
         if int(fields[38]) == 1:          # policy (stat field 41): SCHED_FIFO
-            priorities.append(int(fields[37]))   # rt_priority (stat field 40)
-    return priorities
+            threads[int(stat.parent.name)] = int(fields[37])     # rt_priority (field 40)
+    return threads
 
 
-def test_thread_priority_puts_only_the_control_loop_under_sched_fifo(tmp_path):
+@pytest.mark.parametrize('priority', [50, 0])
+def test_thread_priority_puts_only_the_control_loop_under_sched_fifo(tmp_path, priority):
     process = IKNodeProcess(tmp_path / 'ik_node.log', params_file=write_parameters(
-        tmp_path / 'priority.yaml', changed(thread_priority=50)))
+        tmp_path / 'priority.yaml', changed(thread_priority=priority)))
     client = ik_client(process)
     try:
-        wait_until(lambda: 'SCHED_FIFO' in process.output(), what='the SCHED_FIFO log line')
-        output = process.output()
-        if 'SCHED_FIFO refused' in output:     # no CAP_SYS_NICE here: said, and still running
-            assert fifo_threads(process.process.pid) == []
+        pid = process.process.pid
+        if priority == 0:
+            assert fifo_threads(pid) == {} and 'SCHED_FIFO' not in process.output()
         else:
-            assert 'control loop thread: SCHED_FIFO priority 50' in output, output
-            assert fifo_threads(process.process.pid) == [50]
+            wait_until(lambda: 'SCHED_FIFO' in process.output(), what='the SCHED_FIFO line')
+            output = process.output()
+            if 'SCHED_FIFO refused' in output:   # no CAP_SYS_NICE here: said, still running
+                assert fifo_threads(pid) == {}
+            else:
+                assert f'control loop thread: SCHED_FIFO priority {priority}' in output, output
+                threads = fifo_threads(pid)
+                # One thread, and not the main one (whose thread id is the process id).
+                assert list(threads.values()) == [priority] and pid not in threads, threads
         count = len(client.joint_states.messages())
         client.joint_states.wait_for(lambda _: len(client.joint_states.messages()) > count + 5)
     finally:

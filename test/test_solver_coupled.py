@@ -6,8 +6,11 @@ import dataclasses
 
 from hypothesis import given, HealthCheck, settings, strategies as st
 import numpy as np
+from pa10_active_set_ik import solver
 from pa10_active_set_ik.active_set import Case
 from pa10_active_set_ik.kinematics import ArmModel
+from pa10_active_set_ik.paper_tasks import CIRCLE_CENTRE, CIRCLE_HEIGHT, CIRCLE_RADIUS, Run, \
+    SLOW, start_configuration
 from pa10_active_set_ik.solver import ActiveSetIK, SolverSettings
 
 HOME = np.array([0.0, 0.5, 0.0, 1.2, 0.0, 0.5, 0.0])
@@ -132,40 +135,78 @@ def test_streaming_step_reports_velocity_limited_joints():
     assert Case.VELOCITY in period.cases
 
 
+def warm_and_cold(path, dt, q, settings=dataclasses.replace(COUPLED, max_iterations=20)):
+    """Track ``path`` with one solver and, period by period, with fresh ones; compare."""
+    warm, used = ActiveSetIK(ARM, settings), 0
+    for target in path:
+        used += warm._period_held is not None     # this period starts from held bounds
+        period = warm.step_period(q, target, dt)
+        cold = ActiveSetIK(ARM, settings).step_period(q, target, dt)
+        assert period.iterations == cold.iterations and period.status == cold.status
+        np.testing.assert_allclose(period.q, cold.q, rtol=0, atol=1e-9)
+        q = period.q
+    return used
+
+
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(points, min_size=2, max_size=2), configurations,
        st.sampled_from([0.001, 0.01]))
 def test_warm_start_from_the_previous_period_does_not_change_the_steps(ends, seed, dt):
     # One solver carries its last period's held bounds into the next; a fresh one per period
     # starts from none. The exact step is unique, so only the work may differ.
-    path = np.linspace(ends[0], ends[1], 15)
-    warm = ActiveSetIK(ARM, dataclasses.replace(COUPLED, max_iterations=20))
-    q = seed
-    for target in path:
-        period = warm.step_period(q, target, dt)
-        cold = ActiveSetIK(ARM, warm.settings).step_period(q, target, dt)
-        assert period.iterations == cold.iterations
-        np.testing.assert_allclose(period.q, cold.q, rtol=0, atol=1e-9)
-        q = period.q
+    warm_and_cold(np.linspace(ends[0], ends[1], 15), dt, seed)
 
 
-def test_velocity_bound_period_ends_when_steps_stop_paying():
-    # A far target: the velocity budget binds at the first step. The coupled period ends long
-    # before max_iterations, once a step gains under 0.01 % of the cost; the paper's steps,
-    # which approach the bound geometrically, go on. A target within the budget is reached.
-    far = ARM.position(np.array([1.0, 0.2, 0.0, 0.5, 0.0, 0.2, 0.0]))
-    near = ARM.position(HOME + 0.002)
-    ik = ActiveSetIK(ARM, dataclasses.replace(COUPLED, max_iterations=1000))
-    bound = ik.step_period(HOME, far, 0.01)
-    assert not bound.converged and bound.iterations < 50 and bound.status == 'velocity_limited'
+def test_warm_start_on_the_papers_circle_at_1_khz():
+    # The case it is for (benchmarks/stream_bench.py): the paper's circle in 10 s at 1 kHz
+    # with the node's 1 mm tolerance; from about 1.8 rad on, joints run at their velocity
+    # limits and a step starts from the bounds the last one held, where a fresh solver tries
+    # its fast paths first.
+    angle = np.arange(0.0, 2.3, 2 * np.pi / 10000)
+    circle = np.column_stack([CIRCLE_CENTRE[0] + CIRCLE_RADIUS * np.cos(angle),
+                              CIRCLE_CENTRE[1] + CIRCLE_RADIUS * np.sin(angle),
+                              np.full(len(angle), CIRCLE_HEIGHT)])
+    settings = dataclasses.replace(COUPLED, position_tolerance=1e-3, max_iterations=20)
+    start = start_configuration(ARM, Run('circle', SLOW, True))
+    assert warm_and_cold(circle, 0.001, start, settings) > 100
+
+
+def test_velocity_bound_period_ends_when_steps_stop_paying(monkeypatch):
+    # A target that the velocity budget holds back in some joints: the coupled period ends
+    # once a step gains under 0.01 % of the cost (solver._PERIOD_PROGRESS), not before.
+    partial = np.array([0.7339, -0.059, 0.6416])
+    settings = dataclasses.replace(COUPLED, max_iterations=1000)
+    bound = ActiveSetIK(ARM, settings).step_period(HOME, partial, 0.01)
+    assert bound.status == 'velocity_limited' and not bound.converged
     assert Case.VELOCITY in bound.cases or Case.BOTH in bound.cases
-    # The last step gained under 0.01 % of the cost: it is iterate k of max_iterations=k.
-    ik.settings = dataclasses.replace(COUPLED, max_iterations=bound.iterations - 1)
-    before = ik.step_period(HOME, far, 0.01)
-    assert before.iterations == bound.iterations - 1
-    gain = before.position_error ** 2 - bound.position_error ** 2
-    assert 0 <= gain < 1e-4 * before.position_error ** 2
+    k = bound.iterations
+    costs = [ActiveSetIK(ARM, dataclasses.replace(COUPLED, max_iterations=i)).step_period(
+        HOME, partial, 0.01).position_error ** 2 for i in (k - 2, k - 1, k)]
+    assert costs[0] - costs[1] >= 1e-4 * costs[0]       # the step before the last paid
+    assert 0 <= costs[1] - costs[2] < 1e-4 * costs[1]   # the last did not: stop
+    monkeypatch.setattr(solver, '_PERIOD_PROGRESS', 0.0)
+    longer = ActiveSetIK(ARM, settings).step_period(HOME, partial, 0.01)
+    assert longer.iterations > k
+    assert 0 <= bound.position_error ** 2 - longer.position_error ** 2 < 0.01 * costs[2]
+    # The paper's steps approach a velocity bound geometrically and go on until they round to
+    # zero; a target within the budget is reached by both.
+    far = ARM.position(np.array([1.0, 0.2, 0.0, 0.5, 0.0, 0.2, 0.0]))
     paper = ActiveSetIK(ARM, SolverSettings(max_iterations=1000)).step_period(HOME, far, 0.01)
-    assert paper.iterations > 2 * bound.iterations      # until its steps round to zero
+    assert paper.iterations > 40 and paper.status == 'velocity_limited'
     assert np.any(np.isclose(np.abs(paper.velocity), ARM.velocity_limits))
-    assert ActiveSetIK(ARM, COUPLED).step_period(HOME, near, 0.01).converged
+    near = ARM.position(HOME + 0.002)
+    for method in ('paper', 'coupled'):
+        assert ActiveSetIK(ARM, SolverSettings(method=method)).step_period(
+            HOME, near, 0.01).converged
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(configurations, configurations, st.sampled_from(['paper', 'coupled']))
+def test_a_step_that_reaches_the_target_on_the_last_iteration_converges(q_target, seed, method):
+    target = ARM.position(q_target)
+    free = ActiveSetIK(ARM, SolverSettings(method=method, max_iterations=400)).solve(target, seed)
+    if free.converged and free.iterations:
+        capped = ActiveSetIK(ARM, SolverSettings(method=method, max_iterations=free.iterations))
+        result = capped.solve(target, seed)
+        assert result.converged and result.status == 'converged', result.status
+        np.testing.assert_array_equal(result.q, free.q)
