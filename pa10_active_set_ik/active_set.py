@@ -40,6 +40,11 @@ from enum import IntEnum
 
 import numpy as np
 
+try:  # clip(x, lower, upper): the ufunc behind np.clip, 0.3 us against its wrapper's 1.7 us.
+    from numpy._core.umath import clip
+except ImportError:  # pragma: no cover - a numpy without the private module
+    clip = np.clip
+
 
 class Case(IntEnum):
     """Which constraints of a joint are active at the step (values match IKStatus.CASE_*)."""
@@ -105,4 +110,4 @@ def clipped_step(c, q, lower, upper):
     intersection of both bounds) is its free minimiser -c/q (Eq. 8) clipped to the interval;
     the four cases only tell which end, if any, is active.
     """
-    return np.clip(-c / q, lower, upper)
+    return clip(-c / q, lower, upper)

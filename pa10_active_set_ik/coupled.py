@@ -69,16 +69,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .active_set import Case
+from .active_set import Case, clip
 
 try:  # The gufunc behind np.linalg.solve, without its errstate context (see the docstring).
     from numpy.linalg._umath_linalg import solve1 as _solve
 except ImportError:  # pragma: no cover - a numpy without the private module
     _solve = np.linalg.solve
-try:  # clip(x, lower, upper): the ufunc behind np.clip, 0.3 us against its wrapper's 1.7 us.
-    from numpy._core.umath import clip
-except ImportError:  # pragma: no cover - a numpy without the private module
-    clip = np.clip
 
 FREE = 0
 LOWER = -1

@@ -39,8 +39,8 @@ import time
 import numpy as np
 import pinocchio as pin
 
-from .active_set import Case, clipped_step, joint_steps
-from .coupled import clip, CoupledRule
+from .active_set import Case, clip, clipped_step, joint_steps
+from .coupled import CoupledRule
 from .kinematics import ArmModel
 
 METHODS = ('paper', 'coupled')
@@ -440,10 +440,13 @@ class ActiveSetIK:
             small = progress_stop and cost - trial_cost < _PERIOD_PROGRESS * cost
             q, jacobian, cost, reached = trial, trial_jacobian, trial_cost, trial_reached
             position_error, rotation_error = trial_position_error, trial_rotation_error
-            if small and not reached and _velocity_held(rule.cases(proposed_at)):
-                status = 'velocity_limited'      # see _PERIOD_PROGRESS
-                break
-        cases = np.zeros(n, np.int8) if proposed_at is None else rule.cases(proposed_at)
+            if small and not reached:
+                cases = rule.cases(proposed_at)
+                if _velocity_held(cases):
+                    status = 'velocity_limited'  # see _PERIOD_PROGRESS
+                    break
+        if status != 'velocity_limited':
+            cases = np.zeros(n, np.int8) if proposed_at is None else rule.cases(proposed_at)
         if period and status == 'stalled' and _velocity_held(cases):
             status = 'velocity_limited'          # no descent left within this period's budget
         return _Run(q, cases, status, iterations, backtracks,
