@@ -2,11 +2,12 @@
 # Both set everything up on a fresh machine and reuse what already exists.
 SHELL := /bin/bash
 RUN := scripts/with_env.sh
-PACKAGES := . pa10_active_set_ik_interfaces
+PACKAGES := . pa10_active_set_ik_interfaces pa10_active_set_ik_demo
 SOURCES := $(shell git ls-files -co --exclude-standard -- package.xml setup.py setup.cfg \
-	pa10_active_set_ik resource config urdf launch pa10_active_set_ik_interfaces 2>/dev/null)
+	pa10_active_set_ik resource config urdf launch pa10_active_set_ik_interfaces \
+	pa10_active_set_ik_demo 2>/dev/null)
 
-.PHONY: setup build test demo bench clean
+.PHONY: setup build test test-unit demo bench clean
 
 setup: install/.built
 
@@ -21,12 +22,17 @@ install/.built: .venv/.setup-complete $(SOURCES)
 
 build: install/.built
 
+# Every tier (pytest.ini: test/unit, test/integration, test/lint and the demo's tests).
 test: install/.built
-	$(RUN) pytest test -q -p no:cacheprovider
+	$(RUN) pytest -q
 
-# paper_demo is installed where `ros2 run pa10_active_set_ik paper_demo` finds it.
+# The unit tier alone: the source tree and the venv, no colcon build and no ROS graph.
+test-unit: .venv/.setup-complete
+	.venv/bin/python -m pytest -q test/unit
+
+# paper_demo is installed where `ros2 run pa10_active_set_ik_demo paper_demo` finds it.
 demo: install/.built
-	$(RUN) install/pa10_active_set_ik/lib/pa10_active_set_ik/paper_demo
+	$(RUN) install/pa10_active_set_ik_demo/lib/pa10_active_set_ik_demo/paper_demo
 
 bench: install/.built
 	$(RUN) python benchmarks/run_all.py

@@ -9,7 +9,7 @@ package_name = 'pa10_active_set_ik'
 setup(
     name=package_name,
     version='0.1.0',
-    packages=[package_name],
+    packages=[package_name, package_name + '.ik', package_name + '.ros'],
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -26,8 +26,7 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'ik_node = pa10_active_set_ik.node:main',
-            'paper_demo = pa10_active_set_ik.paper_demo:main',
+            'ik_node = pa10_active_set_ik.ros.node:main',
         ],
     },
 )

@@ -1,9 +1,9 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
 """
-The coupled step (pa10_active_set_ik/coupled.py) against DAQP and a plain-numpy variant.
+The coupled step (pa10_active_set_ik/ik/box_qp.py) against DAQP and a plain-numpy variant.
 
-Runs in .bench_venv (DAQP is not a product dependency; coupled.py needs numpy only). The
+Runs in .bench_venv (DAQP is not a product dependency; box_qp.py needs numpy only). The
 problems are the first coupled step of every shared target (benchmarks/targets.py, exported by
 run_all.py): J = the PA-10 Jacobian at the seed configuration (Robotics Toolbox's jacob0, base
 axes), e = the seed's position (and angle-axis) error to the target, mu = 1e-6 + 0.1 cost, and
@@ -19,13 +19,19 @@ from importlib import metadata
 from pathlib import Path
 import sys
 import time
+import types
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(1, str(ROOT / 'benchmarks'))
-from pa10_active_set_ik import coupled  # noqa: E402  (this venv does not install the package)
+# This venv has no Pinocchio, which the package's __init__ imports: load the numpy-only box QP
+# under a bare parent package.
+_package = types.ModuleType('pa10_active_set_ik')
+_package.__path__ = [str(ROOT / 'pa10_active_set_ik')]
+sys.modules['pa10_active_set_ik'] = _package
+from pa10_active_set_ik.ik import box_qp  # noqa: E402
 import peers_bench  # noqa: E402
 import targets as problem  # noqa: E402
 
@@ -73,7 +79,7 @@ def time_calls(function, arguments) -> tuple:
 def methods(weights) -> dict:
     """Return the compared solvers of one weighting, each (J, e, mu, lower, upper) -> d."""
     import daqp
-    solver = coupled.CoupledStepSolver(weights)
+    solver = box_qp.CoupledStepSolver(weights)
     eye = np.eye(7)
     no_rows = np.zeros((0, 7))
 
@@ -81,11 +87,11 @@ def methods(weights) -> dict:
         return solver.solve(jacobian, error, damping, lower, upper).step
 
     def ours_numpy_solve(jacobian, error, damping, lower, upper):
-        original, coupled._solve = coupled._solve, np.linalg.solve
+        original, box_qp._solve = box_qp._solve, np.linalg.solve
         try:
             return solver.solve(jacobian, error, damping, lower, upper).step
         finally:
-            coupled._solve = original
+            box_qp._solve = original
 
     def daqp_solve(jacobian, error, damping, lower, upper):
         weighted = jacobian.T * weights

@@ -67,9 +67,9 @@ import time
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
 from geometry_msgs.msg import Point
 import numpy as np
-from pa10_active_set_ik.demo_online import stop_process
-from pa10_active_set_ik.kinematics import ArmModel
-from pa10_active_set_ik.solver import METHODS
+from pa10_active_set_ik import ArmModel
+from pa10_active_set_ik import Method
+from pa10_active_set_ik_demo.online import stop_process
 from pa10_active_set_ik_interfaces.msg import IKStatus
 from pa10_active_set_ik_interfaces.srv import SolveIK
 import rclpy
@@ -468,7 +468,7 @@ def main(argv=None) -> dict:
     parser.add_argument('--duration', type=float, default=10.0, help='s of measurement')
     parser.add_argument('--warmup', type=float, default=3.0, help='s before the window')
     parser.add_argument('--rate', type=float, default=1000.0, help='Hz, control and stream')
-    parser.add_argument('--methods', nargs='+', choices=METHODS, default=list(METHODS))
+    parser.add_argument('--methods', nargs='+', choices=list(Method), default=list(Method))
     parser.add_argument('--thread-priority', type=int,
                         help="the node's thread_priority (SCHED_FIFO control loop; 0 = off; "
                         "default: the YAML's)")

@@ -26,7 +26,7 @@ import subprocess
 import sys
 
 import numpy as np
-from pa10_active_set_ik.kinematics import ArmModel, DEFAULT_BASE_FRAME, DEFAULT_TIP_FRAME
+from pa10_active_set_ik.ik.model import ArmModel, DEFAULT_BASE_FRAME, DEFAULT_TIP_FRAME
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import targets as problem  # noqa: E402  (the benchmarks folder is not a package)

@@ -17,8 +17,7 @@ import sys
 import time
 
 import numpy as np
-from pa10_active_set_ik.kinematics import ArmModel
-from pa10_active_set_ik.solver import ActiveSetIK, METHODS, SolverSettings
+from pa10_active_set_ik import ActiveSetIK, ArmModel, Method, SolverSettings
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import targets as problem  # noqa: E402  (the benchmarks folder is not a package)
@@ -81,7 +80,7 @@ def main(argv=None) -> dict:
     print(f"{'method':8} {'task':4} {'budget':>7} {'success':>8} {'viol':>5} {'iter p50':>9} "
           f"{'ms p50':>8} {'ms p90':>8} {'ms p99':>8} {'us/iter':>8}")
     budgets = (problem.TIME_BUDGET,) if args.no_unbudgeted else (problem.TIME_BUDGET, None)
-    for method, full_pose, budget in itertools.product(METHODS, (False, True), budgets):
+    for method, full_pose, budget in itertools.product(tuple(Method), (False, True), budgets):
         settings = settings_for(method, full_pose, budget)
         row = {'method': method, 'task': '6-D' if full_pose else '3-D',
                'budget_ms': None if budget is None else budget * 1e3,

@@ -31,10 +31,10 @@ import sys
 import time
 
 import numpy as np
-from pa10_active_set_ik.demo_offline import node_config
-from pa10_active_set_ik.paper_tasks import CIRCLE_CENTRE, CIRCLE_HEIGHT, CIRCLE_RADIUS, \
+from pa10_active_set_ik import Method
+from pa10_active_set_ik.ros.config import load_config
+from pa10_active_set_ik_demo.paper_tasks import CIRCLE_CENTRE, CIRCLE_HEIGHT, CIRCLE_RADIUS, \
     LINE_END, LINE_START, Run, SLOW, start_configuration
-from pa10_active_set_ik.solver import METHODS
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import targets as problem  # noqa: E402  (the benchmarks folder is not a package)
@@ -110,7 +110,7 @@ def main(argv=None) -> dict:
     parser.add_argument('--json', type=Path, default=Path('bench_output/stream_bench.json'))
     args = parser.parse_args(argv)
     machine = problem.machine()
-    base = node_config()
+    base = load_config()
     before = load()
     print(f"machine: {machine['cpu']}, {machine['cores']} cores, {before}; packaged "
           f'config/pa10.yaml (position_tolerance {base.settings.position_tolerance:g} m, '
@@ -122,8 +122,8 @@ def main(argv=None) -> dict:
           f"{'us p99':>7} {'us max':>8} {'it p50':>6} {'it p99':>6} {'it max':>6} "
           f"{'err max m':>9} {'err rms m':>9} {'conv':>6} {'viol':>4}")
     rows = []
-    for method, rate, (mode, task) in itertools.product(METHODS, RATES, SCENARIOS):
-        config = node_config({'method': method, 'control_rate': rate})
+    for method, rate, (mode, task) in itertools.product(tuple(Method), RATES, SCENARIOS):
+        config = load_config(overrides={'method': method, 'control_rate': rate})
         start = starts['circle' if task == 'nearby' else task]
         targets = (nearby_targets(config.model, start, rate, args.duration) if task == 'nearby'
                    else path_targets(task, rate, args.duration))

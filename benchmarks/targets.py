@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:  # only the product's venv has Pinocchio; the peers' .bench_venv reads this too
-    from pa10_active_set_ik.kinematics import ArmModel
+    from pa10_active_set_ik import ArmModel
 
 SEED_CONFIGURATION = np.array([0.0, 0.5, 0.0, 1.2, 0.0, 0.5, 0.0])
 COUNT = 1000

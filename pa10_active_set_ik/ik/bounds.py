@@ -1,0 +1,123 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""
+The per-joint bounds on a step, and the one encoding of which of them hold it.
+
+Every iteration of one loop (a solve, or one control period) bounds its step d joint by joint,
+lo_i <= d_i <= hi_i, from the joint limits and, within a control period, from what is left of
+the velocity budget. Both bounds always contain 0, so d = 0 is feasible and a shortened step
+stays inside.
+
+Which bound holds a joint is a :class:`Side` (an int8 array of them, one per joint, called
+``held``); the paper's :class:`Case` (which *constraint* is active, as IKStatus reports it)
+follows from a held side and the two bounds on that side (:meth:`StepBounds.cases`).
+"""
+
+from enum import IntEnum
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .numerics import clip
+
+Array = NDArray[np.float64]
+Interval = tuple[Array, Array]
+
+
+class Side(IntEnum):
+    """Which bound of a joint holds its step."""
+
+    LOWER = -1
+    FREE = 0
+    UPPER = 1
+
+
+class Case(IntEnum):
+    """Which constraints of a joint are active at the step (values match IKStatus.CASE_*)."""
+
+    FREE = 0
+    VELOCITY = 1
+    POSITION = 2
+    BOTH = 3
+
+
+_POSITION, _VELOCITY = int(Case.POSITION), int(Case.VELOCITY)
+VELOCITY_CASES = (int(Case.VELOCITY), int(Case.BOTH))
+
+
+class StepBounds:
+    """
+    The bounds lo <= d <= hi on the step d of every iteration of one loop; both contain 0.
+
+    Joint limits: lower - q <= d <= upper - q (arrays of +-inf without limits), so every
+    iterate stays inside them. ``reach`` (n,) or None: the joint motion allowed, either per
+    iteration (``start`` None: -reach <= d <= reach) or over the whole loop from ``start``
+    (|q + d - start| <= reach: a control period's velocity budget, shared by its iterations).
+    """
+
+    def __init__(self, lower: Array, upper: Array, reach: Array | None = None,
+                 start: Array | None = None):
+        """Bound the trials to [lower, upper] and the motion by ``reach`` (all (n,)) or None."""
+        self.lower, self.upper = lower, upper
+        self.reach, self._start = reach, start
+        self._box: Interval | None = (lower, upper) if reach is None else (
+            None if start is None
+            else (np.maximum(lower, start - reach), np.minimum(upper, start + reach)))
+        self._unbounded: Interval | None = None       # velocity() without a reach, once
+
+    def box(self, q: Array) -> Interval:
+        """Return (lower, upper) on the trial q + d: the same bounds, on configurations."""
+        if self._box is not None:          # the same for every iteration of the loop
+            return self._box
+        assert self.reach is not None
+        return np.maximum(self.lower, q - self.reach), np.minimum(self.upper, q + self.reach)
+
+    def position(self, q: Array) -> Interval:
+        """Return the joint-limit bounds on d at q, which must be inside the limits."""
+        # Every iterate is inside (the seed and every trial are clamped), and a rounded
+        # difference keeps the sign of the exact one, so lower - q <= 0 <= upper - q exactly.
+        return self.lower - q, self.upper - q
+
+    def velocity(self, q: Array) -> Interval:
+        """Return the reach bounds on d at q (what is left of a shared budget)."""
+        if self.reach is None:
+            if self._unbounded is None:
+                n = len(self.lower)
+                self._unbounded = np.full(n, -np.inf), np.full(n, np.inf)
+            return self._unbounded
+        if self._start is None:
+            return -self.reach, self.reach
+        moved = q - self._start
+        return np.minimum(-self.reach - moved, 0.0), np.maximum(self.reach - moved, 0.0)
+
+    def step(self, q: Array) -> Interval:
+        """Return (lo, hi): both bounds of every joint as one interval."""
+        position = self.position(q)
+        if self.reach is None:
+            return position
+        velocity = self.velocity(q)
+        return np.maximum(position[0], velocity[0]), np.minimum(position[1], velocity[1])
+
+    def clamp(self, trial: Array) -> Array:
+        """Return ``trial`` clamped to the joint limits (a step to a bound may round past it)."""
+        return clip(trial, self.lower, self.upper)
+
+    def cases(self, held: NDArray[np.int8] | None, q: Array) -> NDArray[np.int8]:
+        """
+        Return the Case of each joint whose step from ``q`` is held at its ``held`` side.
+
+        The held bound is the tighter of the two on that side (both when they are equal).
+        """
+        if held is None:
+            return np.zeros(len(q), np.int8)
+        position_bounds = self.position(q)
+        velocity_bounds = self.velocity(q)
+        position = np.where(held > 0, position_bounds[1], -position_bounds[0])
+        velocity = np.where(held > 0, velocity_bounds[1], -velocity_bounds[0])
+        cases = (position <= velocity) * _POSITION + (velocity <= position) * _VELOCITY
+        return np.where(held != 0, cases, 0).astype(np.int8)
+
+
+def velocity_held(cases: NDArray[np.int8]) -> bool:
+    """Return whether some joint's step is held by its velocity bound (``Case`` values)."""
+    return any(case in VELOCITY_CASES for case in cases.tolist())

@@ -1,0 +1,239 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""
+The coupled step: a box-constrained damped least-squares problem, solved exactly.
+
+The problem, for one iteration of the ``coupled`` method::
+
+    minimise    phi(d) = 1/2 ||J d + e||_W^2 + 1/2 mu ||d||^2
+    subject to  lower <= d <= upper
+
+with J (m, n), e (m,), W = diag(w), w > 0, mu > 0 and lower <= 0 <= upper (so d = 0 is
+feasible). Its Hessian H = J^T W J + mu I is positive definite: phi is strictly convex and the
+minimiser unique. With the gradient r = H d + g = J^T W (J d + e) + mu d, the KKT conditions
+(necessary and sufficient here) are, joint by joint:
+
+* stationarity: r_i + lambda_i^+ - lambda_i^- = 0, i.e. r_i = 0 for a joint strictly inside
+  its box, r_i >= 0 (lambda^- = r_i) at its lower bound, r_i <= 0 (lambda^+ = -r_i) at its upper;
+* primal feasibility lower_i <= d_i <= upper_i, dual feasibility lambda^+, lambda^- >= 0;
+* complementary slackness lambda_i^- (d_i - lower_i) = 0 and lambda_i^+ (upper_i - d_i) = 0.
+
+:meth:`CoupledStepSolver.solve` returns d, the held side of each joint (a ``Side``: -1 lower,
+0 free, +1 upper) and the multiplier of the held bound (lambda >= 0; 0 for a free joint).
+
+Solving for a working set. Hold the joints of a working set A at their bounds (d_A = b_A) and
+free the rest (F). The free part minimises 1/2 ||J_F d_F + e'||_W^2 + 1/2 mu ||d_F||^2 with
+e' = e + J_A b_A. Its normal equations (J_F^T W J_F + mu I) d_F = -J_F^T W e' are rewritten
+with the push-through identity as
+
+    d_F = -J_F^T y,    (J_F J_F^T + mu W^-1) y = e',
+
+an m x m system (3 or 6 rows) whatever the free set, built without extracting sub-blocks:
+J_F J_F^T = (J * free_mask) J^T. The residual then is J d + e = mu W^-1 y, so with v = J^T y
+the whole gradient is r = mu (v + d): zero on F, and the multipliers on A, from one product.
+
+The loop is the primal active-set method for bounds (Nocedal and Wright, Numerical
+Optimization, section 16.5), starting from the warm-start working set with the free joints at
+0 (feasible). Without a warm start the unconstrained step is tried first and, if it leaves
+the box, the bounds it crosses are the first working set (one pass instead of one per
+saturating joint). Each pass solves the working-set problem; if its solution leaves the box,
+the iterate moves along the step until the first free joint hits a bound and that bound joins
+the working set; otherwise the iterate takes the solution and, if some active joint's
+multiplier is negative, the most negative one leaves the working set. The cost falls at every
+pass and no working set repeats, so it ends at the KKT point, in one pass when the warm start
+is right. A joint that saturates is thus held at its bound while the others are re-solved,
+which redistributes the error over the free joints (not what clamping the unconstrained step
+does).
+
+The solver stays in numpy: ``np.linalg.solve``'s and ``np.clip``'s Python overhead is larger
+than their work on these sizes, so :mod:`.numerics` gives their kernels (benchmarks/README.md
+has the figures, and the comparison with the DAQP solver).
+"""
+
+from collections.abc import Sequence
+from functools import lru_cache
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .bounds import Side
+from .numerics import solve as _solve
+
+Array = NDArray[np.float64]
+FREE, LOWER, UPPER = int(Side.FREE), int(Side.LOWER), int(Side.UPPER)
+
+
+class CoupledStep(NamedTuple):
+    """
+    Result of :meth:`CoupledStepSolver.solve`.
+
+    ``held`` (int8, n): the ``Side`` of each joint, -1 at the lower bound, 0 free, +1 at the
+    upper bound; ``multipliers`` (n): the KKT multiplier (>= 0) of each held bound, 0 for free
+    joints; ``passes``: the
+    working-set solves done; ``optimal``: False only if ``max_passes`` stopped the loop, when
+    ``step`` is feasible and no worse than d = 0 but not the minimiser.
+    """
+
+    step: Array
+    held: NDArray[np.int8]
+    multipliers: NDArray[np.floating]
+    passes: int
+    optimal: bool
+
+
+class CoupledStepSolver:
+    """Exact solver of the coupled step for one diagonal weight W = diag(weights), weights > 0."""
+
+    def __init__(self, weights: Sequence[float]):
+        values = np.array(weights, dtype=float)
+        if values.ndim != 1 or not np.all(np.isfinite(values)) or np.any(values <= 0):
+            raise ValueError(f'weights must be a vector of positive finite values, got {values}')
+        self.weights = values
+        self._inverse_weights = np.diag(1.0 / values)
+
+    def solve(self, jacobian: Array, error: Array, damping: float, lower: Array, upper: Array,
+              held: NDArray[np.int8] | None = None,
+              max_passes: int | None = None) -> CoupledStep:
+        """
+        Minimise 1/2 ||J d + e||_W^2 + 1/2 damping ||d||^2 subject to lower <= d <= upper.
+
+        ``jacobian`` (m, n) and ``error`` (m,) are float arrays with m = len(weights),
+        ``damping`` > 0, ``lower`` <= 0 <= ``upper`` (n,). ``held`` (n,) warm-starts the
+        working set from a previous result's ``held``. The arrays are not validated (this runs
+        every iteration; callers check their input once); a non-positive damping raises
+        ValueError. ``max_passes`` bounds the working-set solves (default 4 n + 4).
+        """
+        if not damping > 0.0:
+            raise ValueError(f'damping must be positive, got {damping}')
+        n = jacobian.shape[1]
+        limit = 4 * n + 4 if max_passes is None else max_passes
+        passes = 0
+        if held is None or not np.count_nonzero(held):
+            # Unconstrained step first: with no bound in the way it is the answer.
+            candidate = -self.unconstrained(jacobian, error, damping)[0]
+            if not _outside(candidate, lower, upper):
+                return CoupledStep(candidate, np.zeros(n, np.int8), np.zeros(n), 1, True)
+            passes = 1
+            if passes >= limit:
+                return self._stopped(jacobian, error, damping, np.zeros(n), np.zeros(n, np.int8),
+                                     passes)
+            # Otherwise the bounds it crosses are the first guess of the working set.
+            held = (candidate > upper).astype(np.int8) - (candidate < lower)
+        regulariser = damping * self._inverse_weights
+        jt = jacobian.T
+        side = held.astype(np.int8)           # the working set, updated in place below
+        free = np.logical_not(side)
+        values = np.where(side < 0, lower, upper)     # d on the working set, 0 elsewhere
+        values[free] = 0.0
+        current = values.copy()               # feasible: held joints at bounds, free at 0
+        while True:
+            passes += 1
+            v = jt.dot(_solve((jacobian * free).dot(jt) + regulariser,
+                              error + jacobian.dot(values)))
+            candidate = values - free * v
+            if _outside(candidate, lower, upper):
+                # Walk towards the candidate until the first free joint meets a bound.
+                k, bound, alpha, bound_side = _first_blocking(current, candidate, lower, upper)
+                current += alpha * (candidate - current)
+                current[k] = values[k] = bound
+                side[k] = bound_side
+                free[k] = False
+            else:
+                current = candidate
+                # On the held joints the gradient is r = mu (v + d) and the multiplier is
+                # lambda = -side r; t = (v + d) side = -lambda / mu, and 0 on the free joints.
+                t = (v + values) * side
+                leaving = int(t.argmax())
+                worst = t[leaving]
+                if worst <= 0.0 or worst <= 1e-12 * (1.0 / damping + abs(t).max()):
+                    return CoupledStep(current, side, -damping * t, passes, True)
+                side[leaving] = FREE
+                free[leaving] = True
+                values[leaving] = 0.0
+            if passes >= limit:
+                return self._stopped(jacobian, error, damping, current, side, passes)
+
+    def unconstrained(self, jacobian: Array, error: Array,
+                      damping: float) -> tuple[Array, Array]:
+        """
+        Return (v, G) of the unconstrained minimiser d = -v of phi: v = J^T y, G y = e.
+
+        G = J J^T + mu W^-1; one m x m solve (the push-through form of the module docstring),
+        no checks: ``damping`` must be positive. G serves :meth:`hold`.
+        """
+        jt = jacobian.T
+        gram = jacobian.dot(jt) + damping * self._inverse_weights
+        return jt.dot(_solve(gram, error)), gram
+
+    def hold(self, jacobian: Array, error: Array, gram: Array, v: Array, joints: list[int],
+             values: list[float]) -> tuple[Array, list[float]] | None:
+        """
+        Return (v', r_A / mu) for the working set {``joints`` at ``values``}, or None if unsafe.
+
+        The minimiser of phi with d_k = b_k (``values``) for the joints k in A = ``joints``, the
+        others free (their bounds are not looked at), is d_F = -v'_F; r_A is phi's gradient
+        there, one value per held joint. ``v`` and ``gram`` are :meth:`unconstrained`'s.
+        Rank-one updates instead of a new m x m system: holding joint k takes its column j out
+        of the current G_i (G_i+1 = G_i - j j^T) and onto the right-hand side
+        (e_i+1 = e_i + j b_k). With w = G_i^-1 j and s = j^T w, below 1 as G_i+1 is positive
+        definite, Sherman-Morrison gives G_i+1^-1 = G_i^-1 + w w^T / (1 - s) and
+        y_i+1 = y_i + c w with c = (b_k + w^T e_i) / (1 - s), so v_i+1 = v_i + c J^T w; each
+        G_i^-1 is G^-1 plus the earlier terms w w^T / (1 - s). Finally r_k / mu = v'_k + b_k.
+        None when some 1 - s < 1e-6: the cancellation would cost more digits than a direct
+        solve of G_F.
+        """
+        jt, rhs = jacobian.T, error
+        terms: list[tuple[Array, float]] = []
+        for k, value in zip(joints, values):
+            column = jacobian[:, k]
+            w = _solve(gram, column)
+            for earlier, earlier_denominator in terms:
+                w = w + earlier * (earlier.dot(column) / earlier_denominator)
+            denominator = 1.0 - float(column.dot(w))
+            if not denominator >= 1e-6:
+                return None
+            v = v + ((value + w.dot(rhs)) / denominator) * jt.dot(w)
+            rhs = rhs + column * value
+            terms.append((w, denominator))
+        return v, [v[k] + value for k, value in zip(joints, values)]
+
+    def _stopped(self, jacobian: Array, error: Array, damping: float, current: Array,
+                 side: NDArray[np.int8], passes: int) -> CoupledStep:
+        """Return the pass-limited result: the current iterate, or d = 0 if that is better."""
+        residual = jacobian.dot(current) + error
+        if residual @ (self.weights * residual) + damping * (current @ current) > (
+                error @ (self.weights * error)):
+            current, side = np.zeros_like(current), np.zeros_like(side)
+            residual = error
+        gradient = jacobian.T.dot(self.weights * residual) + damping * current
+        return CoupledStep(current, side, gradient * -side, passes, False)
+
+
+@lru_cache(maxsize=16)
+def step_solver(orientation_weight: float) -> CoupledStepSolver:
+    """Return the (stateless, shared) step solver of W = diag(1, 1, 1[, w, w, w]), w > 0."""
+    rotation = (orientation_weight,) * 3 if orientation_weight else ()
+    return CoupledStepSolver((1.0, 1.0, 1.0) + rotation)
+
+
+def _outside(d: Array, lower: Array, upper: Array) -> bool:
+    """Return whether an entry of d leaves [lower, upper] (a bytes search: the cheapest any)."""
+    return b'\x01' in ((d > upper) | (d < lower)).tobytes()
+
+
+def _first_blocking(current: Array, candidate: Array, lower: Array,
+                    upper: Array) -> tuple[int, float, float, int]:
+    """Return index, bound, step fraction and side of the first bound met towards candidate."""
+    best = (-1, 0.0, 2.0, FREE)
+    for i, (c, t, lo, hi) in enumerate(zip(current.tolist(), candidate.tolist(),
+                                           lower.tolist(), upper.tolist())):
+        if t > hi:
+            alpha = (hi - c) / (t - c)
+            if alpha < best[2]:
+                best = (i, hi, alpha, UPPER)
+        elif t < lo:
+            alpha = (lo - c) / (t - c)
+            if alpha < best[2]:
+                best = (i, lo, alpha, LOWER)
+    return best

@@ -1,0 +1,172 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""The step rule of ``method='coupled'``: Levenberg-Marquardt damping around the exact step."""
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .bounds import StepBounds
+from .box_qp import CoupledStepSolver, LOWER, step_solver, UPPER
+from .numerics import clip
+from .rule import MIN_STEP_SQUARED
+
+Array = NDArray[np.float64]
+
+
+class CoupledRule:
+    """
+    The step rule of ``method='coupled'``; :class:`.rule.StepRule`.
+
+    Each iteration solves the coupled step of :mod:`.box_qp` with the task Jacobian (3 rows, or
+    6 with orientation weighted by w) and damping mu = mu_k + CHAN_FACTOR * cost
+    (POSITION_CHAN_FACTOR for position-only targets), where the cost term (after Chan and
+    Lawrence) makes the step cautious far from the target and Gauss-Newton-like near it. A step
+    that would raise the cost is re-solved with mu_k multiplied by DAMPING_UP, not shortened
+    along its direction, so the retried step turns towards the gradient and the active set is
+    recomputed for it; past MAX_DAMPING the rule gives up (the loop then reports a stall). An
+    accepted step divides mu_k by DAMPING_DOWN (down to MIN_DAMPING) and its held bounds
+    warm-start the next iteration's exact solve.
+
+    Fast paths, in configuration space: the bounds on d are a box [lower, upper] on the trial
+    q + d (the joint limits, narrowed by the reach), which a single-point solve without
+    ``max_step`` and a control period build once; each returns the exact step whenever its KKT
+    conditions hold:
+
+    1. the unconstrained step d = -J^T (J J^T + mu W^-1)^-1 e (one m x m solve): if q + d is
+       inside the box, it is the minimiser with no bound held (most steps);
+    2. if it leaves the box (at HELD_CROSSINGS joints at most): the joint whose bound it meets
+       first held there, then the joints the re-solved step still takes outside, by rank-one
+       updates (:meth:`.box_qp.CoupledStepSolver.hold`): the minimiser if the free joints stay
+       inside and every held bound's multiplier is >= 0 (most of the other steps).
+
+    Otherwise the exact solver runs, from the bounds the unconstrained step crosses (fewer
+    passes than from the last step's working set, or the union of both). Within a control
+    period (a reach bound) a step after one that held bounds goes to the exact solver at once,
+    warm-started from that working set: a joint at its velocity budget tends to stay there, and
+    the fast paths would fail first. ``held`` carries the held bounds of the previous control
+    period's last step into the first step of this one, for the same reason.
+
+    ``bounds`` is the loop's :class:`.bounds.StepBounds`. Measurements behind the constants
+    and the fast paths are in benchmarks/README.md.
+    """
+
+    # Dividing by 3 rather than 10 rejects a third as many steps (fewer cost evaluations).
+    INITIAL_DAMPING = 1e-3
+    MIN_DAMPING = 1e-12
+    MAX_DAMPING = 1e3
+    CHAN_FACTOR = 0.1
+    # Position-only targets leave 4 of the 7 joints redundant, and their longer undamped steps
+    # fail the cost test more often than those towards poses, which are best at 0.1.
+    POSITION_CHAN_FACTOR = 0.2
+    DAMPING_UP = 10.0
+    DAMPING_DOWN = 3.0
+    # Fast path 2 only when the free step crosses at most this many bounds: beyond, it seldom
+    # succeeds (a control period with most joints at their velocity budgets).
+    HELD_CROSSINGS = 2
+
+    def __init__(self, orientation_weight: float, n: int, bounds: StepBounds,
+                 held: NDArray[np.int8] | None = None):
+        self._position = step_solver(0.0)
+        self._pose = step_solver(orientation_weight) if orientation_weight else self._position
+        self._n = n
+        self._bounds = bounds
+        self.damping = self.INITIAL_DAMPING
+        self.held = held                # the held bounds of the last accepted step; None: none
+        self._trial_held: NDArray[np.int8] | None = None    # those of the last trial's step
+        # The problem of the current iteration, set by propose().
+        self._solver: CoupledStepSolver = self._position
+        self._jacobian = np.zeros((3, n))
+        self._error = np.zeros(3)
+        self._q = np.zeros(n)
+        self._cost_damping = 0.0
+
+    def propose(self, q: Array, jacobian: Array, cost: float, position_error: Array,
+                rotation_error: Array | None) -> Array | None:
+        """Return q + d for the coupled step d within the bounds, or None if d < MIN_STEP."""
+        if rotation_error is None:
+            self._solver, self._jacobian = self._position, jacobian[:3]
+            self._error, factor = position_error, self.POSITION_CHAN_FACTOR
+        else:
+            self._solver, self._jacobian = self._pose, jacobian
+            self._error = np.concatenate((position_error, rotation_error))
+            factor = self.CHAN_FACTOR
+        self._q, self._cost_damping = q, factor * cost
+        return self._trial()
+
+    def retry(self) -> Array | None:
+        """Return the trial re-solved with more damping after a cost rise, or None to give up."""
+        self.damping *= self.DAMPING_UP
+        return None if self.damping > self.MAX_DAMPING else self._trial()
+
+    def accepted(self) -> None:
+        """Record an accepted step: less damping, and its held bounds as the next warm start."""
+        self.damping = max(self.damping / self.DAMPING_DOWN, self.MIN_DAMPING)
+        self.held = self._trial_held
+
+    def cases(self, q: Array) -> NDArray[np.int8]:
+        """Return the active constraint of each joint at the last step (from q), as ``Case``."""
+        return self._bounds.cases(self._trial_held, q)
+
+    def _trial(self) -> Array | None:
+        """Return q + d for the current damping (fast paths first), or None if d < MIN_STEP."""
+        damping = self.damping + self._cost_damping
+        q, solver, start = self._q, self._solver, self.held
+        lower, upper = self._bounds.box(q)
+        if start is None or self._bounds.reach is None:
+            v, gram = solver.unconstrained(self._jacobian, self._error, damping)
+            trial = q - v
+            clamped = clip(trial, lower, upper)
+            if clamped.tobytes() == trial.tobytes():              # fast path 1
+                self._trial_held = None
+                return trial if v.dot(v) >= MIN_STEP_SQUARED else None
+            held = self._held_at_bounds(v, gram, trial, clamped, lower, upper)  # fast path 2
+            if held is not None:
+                d = held - q
+                return held if d.dot(d) >= MIN_STEP_SQUARED else None
+            # +1 past the upper bound, -1 past the lower: the exact solver's first working set.
+            start = np.sign(trial - clamped).astype(np.int8)
+        result = solver.solve(self._jacobian, self._error, damping, *self._bounds.step(q),
+                              start)
+        self._trial_held = result.held if np.count_nonzero(result.held) else None
+        d = result.step
+        # The bounds of held joints are differences to the box: q + d can round outside.
+        return clip(q + d, lower, upper) if d.dot(d) >= MIN_STEP_SQUARED else None
+
+    def _held_at_bounds(self, v: Array, gram: Array, trial: Array, clamped: Array, lower: Array,
+                        upper: Array) -> Array | None:
+        """
+        Return q + d with joints held at bounds the free step q - v crosses (fast path 2), or None.
+
+        First the joint whose bound the step meets first ((bound - q) / d smallest), then, if
+        the re-solved step leaves the box [lower, upper] at other joints, those too (once). The
+        result is the coupled step whenever it is a KKT point: the free joints inside the box
+        and every held bound's multiplier non-negative (the bound holds its joint back).
+        Otherwise (None) the exact solver decides. ``clamped`` is ``trial`` clamped to the box.
+        """
+        q = self._q
+        crossing = np.flatnonzero(clamped != trial)
+        if len(crossing) > self.HELD_CROSSINGS:
+            return None
+        first = int(crossing[((clamped - q)[crossing] / v[crossing]).argmax()])
+        joints: list[int] = [first]
+        held_at: list[float] = [float(clamped[first])]
+        for _ in range(2):
+            held = self._solver.hold(self._jacobian, self._error, gram, v, joints,
+                                     [bound - q[k] for k, bound in zip(joints, held_at)])
+            if held is None:
+                return None
+            sides = [UPPER if bound == upper[k] else LOWER for k, bound in zip(joints, held_at)]
+            # lambda = -side r < 0: that bound would pull its joint back inside.
+            if any(side * gradient > 0.0 for side, gradient in zip(sides, held[1])):
+                return None
+            trial = q - held[0]
+            trial[joints] = held_at
+            clamped = clip(trial, lower, upper)
+            outside = np.flatnonzero(clamped != trial)
+            if not len(outside):
+                self._trial_held = np.zeros(self._n, np.int8)
+                self._trial_held[joints] = sides
+                return trial
+            joints += outside.tolist()
+            held_at += clamped[outside].tolist()
+        return None

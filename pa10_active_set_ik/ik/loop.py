@@ -1,0 +1,104 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""
+The iteration of the paper's Section 3, shared by both step rules: "repeat ... until Error < eps".
+
+Each iteration asks the rule for a trial, accepts it only if the cost J does not rise (the
+rule retries with a safer step otherwise) and stops when the tolerances are met, at a
+(constrained) stationary point, at the iteration limit or at the deadline.
+"""
+
+from collections.abc import Callable
+from dataclasses import dataclass
+import math
+import time
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .bounds import velocity_held
+from .results import Status
+from .rule import StepRule
+from .target import Target
+
+Array = NDArray[np.float64]
+TipState = Callable[[Array], tuple[Array, Array, Array]]
+# A coupled control period whose step is held by a velocity bound ends when a step lowers the
+# cost by less than this fraction: little is left to gain within the period's velocity budget.
+PERIOD_PROGRESS = 1e-4
+
+
+@dataclass
+class Run:
+    """Outcome of one loop (one solve attempt or one control period)."""
+
+    q: Array
+    cases: NDArray[np.int8]
+    status: Status
+    iterations: int
+    backtracks: int
+    position_error: float
+    orientation_error: float
+    held: NDArray[np.int8] | None = None     # the rule's held bounds at the last step
+
+
+def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
+            deadline: float | None, limit: int, period: bool = False,
+            progress_stop: bool = False) -> Run:
+    """
+    Up to ``limit`` iterations of ``rule`` from ``q``; ``tip_state(q)`` -> (J, p, R).
+
+    A trial is accepted only if its cost is no higher than the current one; otherwise the rule
+    retries with a safer step. The loop ends when the target's tolerances are met
+    (CONVERGED), at the deadline (TIME_BUDGET), at a stationary point or when no retry lowers
+    the cost (STALLED), or after ``limit`` iterations (MAX_ITERATIONS). ``period``: the bounds
+    hold a control period's velocity budget, and a stop at a velocity bound is
+    VELOCITY_LIMITED; ``progress_stop`` then also ends the period by PERIOD_PROGRESS.
+    """
+    evaluate, clock = target.evaluate, time.perf_counter
+    jacobian, position, rotation = tip_state(q)
+    cost, reached, position_error, rotation_error = evaluate(position, rotation)
+    status, iterations, backtracks = Status.MAX_ITERATIONS, 0, 0
+    proposed_at: Array | None = None
+    cases: NDArray[np.int8] | None = None
+    while True:
+        if reached:                  # checked first: the last allowed step may reach it
+            status = Status.CONVERGED
+            break
+        if iterations >= limit:
+            break
+        if deadline is not None and clock() >= deadline:
+            status = Status.TIME_BUDGET
+            break
+        trial = rule.propose(q, jacobian, cost, position_error, rotation_error)
+        iterations += 1
+        proposed_at = q
+        while trial is not None:
+            trial_jacobian, position, rotation = tip_state(trial)
+            trial_cost, trial_reached, trial_position_error, trial_rotation_error = (
+                evaluate(position, rotation))
+            if trial_cost <= cost:
+                break
+            backtracks += 1
+            trial = rule.retry()
+        if trial is None:        # a (constrained) stationary point, or no descent left
+            status = Status.STALLED
+            break
+        rule.accepted()
+        small = progress_stop and cost - trial_cost < PERIOD_PROGRESS * cost
+        q, jacobian, cost, reached = trial, trial_jacobian, trial_cost, trial_reached
+        position_error, rotation_error = trial_position_error, trial_rotation_error
+        if small and not reached:
+            cases = rule.cases(proposed_at)
+            if velocity_held(cases):
+                status = Status.VELOCITY_LIMITED      # see PERIOD_PROGRESS
+                break
+    if status != Status.VELOCITY_LIMITED:
+        cases = np.zeros(len(q), np.int8) if proposed_at is None else rule.cases(proposed_at)
+    assert cases is not None
+    if period and status == Status.STALLED and velocity_held(cases):
+        status = Status.VELOCITY_LIMITED          # no descent left within this period's budget
+    return Run(q, cases, status, iterations, backtracks,
+               math.sqrt(position_error.dot(position_error)),
+               0.0 if rotation_error is None else math.sqrt(rotation_error.dot(rotation_error)),
+               rule.held)

@@ -1,0 +1,67 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""
+The paper's step rule: per-joint KKT steps (Eqs. 8-15) along -c, backtracked on eta (Eq. 4).
+
+Each iteration takes the gradient c = J_p^T (p - p_d) (+ w J_w^T log(R R_d^T) with
+orientation; Eq. 20), solves every joint's 1-D problem under its bounds (:mod:`.active_set`)
+and proposes theta + eta dtheta. The paper's Lyapunov argument (Section 4) holds only to first
+order, so a step that would raise J is halved until it does not; a shortened step stays inside
+the bounds because every bound contains zero.
+"""
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .active_set import clipped_step, joint_steps
+from .bounds import StepBounds
+from .rule import MIN_STEP_SQUARED
+from .settings import SolverSettings
+from ..exceptions import ConfigError
+
+Array = NDArray[np.float64]
+MIN_ETA = 1e-10     # backtracking stops here: no descent along this step
+
+
+class PaperRule:
+    """The paper's per-joint step rule; :class:`.rule.StepRule`."""
+
+    # Per-joint steps: no working set to carry into the next period.
+    held: NDArray[np.int8] | None = None
+
+    def __init__(self, settings: SolverSettings, weight: float, n: int, bounds: StepBounds):
+        self.gain = np.asarray(settings.q_gain, dtype=float)
+        if self.gain.ndim and self.gain.shape != (n,):
+            raise ConfigError(f'q_gain must be one value or {n}, got {self.gain.shape[0]}')
+        self.learning_rate = settings.learning_rate
+        self.weight = weight
+        self.bounds = bounds
+        self.gradient = np.zeros(n)     # c of the last proposal
+        self.direction = np.zeros(n)    # its per-joint steps dtheta
+        self.q = np.zeros(n)            # where it was proposed from
+        self.eta = self.learning_rate
+
+    def propose(self, q: Array, jacobian: Array, cost: float, position_error: Array,
+                rotation_error: Array | None) -> Array | None:
+        gradient = jacobian[:3].T @ position_error                                 # Eq. (20)
+        if rotation_error is not None:
+            gradient += self.weight * (jacobian[3:].T @ rotation_error)
+        self.gradient = gradient
+        self.direction = clipped_step(gradient, self.gain, *self.bounds.step(q))   # Eqs. 8-15
+        if self.direction.dot(self.direction) < MIN_STEP_SQUARED:
+            return None
+        self.q, self.eta = q, self.learning_rate
+        return self.bounds.clamp(q + self.eta * self.direction)                    # Eq. (4)
+
+    def retry(self) -> Array | None:
+        self.eta *= 0.5
+        if self.eta < MIN_ETA:
+            return None
+        return self.bounds.clamp(self.q + self.eta * self.direction)
+
+    def accepted(self) -> None:
+        pass
+
+    def cases(self, q: Array) -> NDArray[np.int8]:
+        position, velocity = self.bounds.position(q), self.bounds.velocity(q)
+        return joint_steps(self.gradient, self.gain, *position, *velocity).case

@@ -1,0 +1,75 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""The solver's tuning, validated once when it is made."""
+
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+
+from ..exceptions import ConfigError
+
+
+class Method(StrEnum):
+    """The step rule: the paper's per-joint steps, or the exact coupled step."""
+
+    PAPER = 'paper'
+    COUPLED = 'coupled'
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """
+    Tuning of :class:`~pa10_active_set_ik.ActiveSetIK`; invalid values raise ``ConfigError``.
+
+    ``method='paper'`` takes the per-joint steps of Section 2 (``q_gain``, ``learning_rate``);
+    ``method='coupled'`` takes the exact coupled step of :mod:`.coupled_rule` with adapted
+    damping and ignores those two. A method given as a string is turned into a :class:`Method`.
+    """
+
+    method: Method = Method.PAPER
+    q_gain: float | tuple[float, ...] = 1.0
+    learning_rate: float = 0.5
+    position_tolerance: float = 1e-4
+    orientation_tolerance: float = 1e-3
+    max_iterations: int = 1000
+    time_budget: float | None = None
+    max_step: float | None = None
+    enforce_limits: bool = True
+    orientation_weight: float = 0.0
+
+    def __post_init__(self) -> None:
+        try:
+            object.__setattr__(self, 'method', Method(self.method))
+        except ValueError:
+            raise ConfigError(f'method must be one of {tuple(m.value for m in Method)}, '
+                              f'got {self.method!r}') from None
+        gain = np.asarray(self.q_gain, dtype=float)
+        if gain.ndim > 1 or not np.all(np.isfinite(gain)) or np.any(gain <= 0):
+            raise ConfigError(f'q_gain must be positive and finite, got {self.q_gain}')
+        _require(0 < self.learning_rate <= 1, 'learning_rate must be in (0, 1]',
+                 self.learning_rate)
+        _require(self.position_tolerance > 0, 'position_tolerance must be positive',
+                 self.position_tolerance)
+        _require(self.orientation_tolerance > 0, 'orientation_tolerance must be positive',
+                 self.orientation_tolerance)
+        _require(self.max_iterations >= 1, 'max_iterations must be at least 1',
+                 self.max_iterations)
+        _require(self.time_budget is None or self.time_budget > 0,
+                 'time_budget must be positive or None', self.time_budget)
+        _require(self.max_step is None or self.max_step > 0,
+                 'max_step must be positive or None', self.max_step)
+        _require(self.orientation_weight >= 0, 'orientation_weight must be >= 0',
+                 self.orientation_weight)
+
+    @classmethod
+    def paper(cls, **changes: object) -> 'SolverSettings':
+        """Return the paper's Section 5 settings: q_i = 1, eta = 0.5, ||e||^2 < 1e-6."""
+        values: dict = {'q_gain': 1.0, 'learning_rate': 0.5, 'position_tolerance': 1e-3,
+                        **changes}
+        return cls(**values)
+
+
+def _require(condition: bool, message: str, value: object) -> None:
+    if not condition:
+        raise ConfigError(f'{message}, got {value!r}')

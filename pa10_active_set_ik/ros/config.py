@@ -1,0 +1,285 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""
+The parameters of ik_node, and their validation, without ROS.
+
+The node declares one ROS parameter per :class:`Spec` and turns the values into a
+:class:`NodeConfig` with :func:`build_config`, at start-up and again for every run-time change,
+so that the same rules, and the same messages, apply to a YAML file and to ``ros2 param set``.
+"""
+
+from dataclasses import dataclass
+import math
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from ..exceptions import ConfigError, ModelError
+from ..ik.model import ArmModel, DEFAULT_BASE_FRAME, DEFAULT_TIP_FRAME, PACKAGE, packaged_file
+from ..ik.settings import Method, SolverSettings
+from ..ik.solver import ActiveSetIK
+
+NODE_NAME = 'pa10_ik'
+EXECUTABLE = 'ik_node'
+MAX_CONTROL_RATE = 1000.0  # Hz
+MAX_THREAD_PRIORITY = 99   # Linux SCHED_FIFO
+
+
+@dataclass(frozen=True)
+class Spec:
+    """One node parameter as ``ros2 param describe`` shows it."""
+
+    name: str
+    default: object
+    description: str
+    read_only: bool = False
+    bounds: tuple | None = None     # inclusive (low, high) of a scalar number
+    constraints: str = ''
+
+
+ROBOT_SPECS = (
+    Spec('robot_description', '',
+         'URDF XML of the arm (as robot_state_publisher takes it); empty = '
+         'robot_description_file', read_only=True),
+    Spec('robot_description_file', '',
+         'URDF file of the arm, used when robot_description is empty; empty = the packaged '
+         'PA-10', read_only=True),
+    Spec('base_frame', DEFAULT_BASE_FRAME,
+         'URDF frame of every target (frame_id must be empty or this)', read_only=True),
+    Spec('tip_frame', DEFAULT_TIP_FRAME, 'URDF frame driven to the target', read_only=True),
+)
+
+SETTINGS_SPECS = (
+    Spec('method', 'coupled',
+         'solver method: coupled (measured best for solve_ik, streaming and paths) or paper '
+         "(the paper's per-joint steps)", constraints='one of: ' + ', '.join(Method)),
+    Spec('q_gain', [1.0], 'method paper: weights q_i > 0 of the joint steps, one for all joints '
+         'or one each', constraints='1 or len(joint_names) values, each > 0'),
+    Spec('learning_rate', 0.5, 'method paper: step size eta of each iteration (paper: 0.5)',
+         constraints='0 < value <= 1'),
+    Spec('position_tolerance', 1e-3,
+         'm; converged below this tip position error (paper: squared error 1e-6)',
+         constraints='> 0'),
+    Spec('orientation_tolerance', 1e-3,
+         'rad; converged below this orientation error, when orientation is used',
+         constraints='> 0'),
+    Spec('max_iterations', 1000, 'inner iterations per control period and per solve_ik call',
+         bounds=(1, 1_000_000)),
+    Spec('orientation_weight', 0.0,
+         'm^2/rad^2; weight of the orientation error; 0 = position only (the paper)',
+         constraints='>= 0'),
+    Spec('enforce_limits', True,
+         "keep every joint within its position and velocity limits; false = the paper's "
+         'unconstrained runs'),
+    Spec('control_rate', 100.0, 'Hz; control periods per second (joint_states, ik_status)',
+         read_only=True, bounds=(1.0, MAX_CONTROL_RATE)),
+    Spec('initial_positions', [0.0, 0.5, 0.0, 1.2, 0.0, 0.5, 0.0],
+         'rad; joint positions at start-up, one per joint', read_only=True,
+         constraints='inside the position limits while enforce_limits is true'),
+    Spec('cycle_budget_fraction', 0.5,
+         'share of the control period the solver may spend in one period',
+         constraints='0 < value <= 1'),
+    Spec('path_default_period', 0.01, 's; spacing of target_path poses whose stamps are all equal',
+         constraints='> 0'),
+    Spec('service_time_budget', 0.05, 's; solve_ik time budget when the request gives none',
+         constraints='> 0'),
+    Spec('thread_priority', 50,
+         'SCHED_FIFO priority of the control loop thread (needs CAP_SYS_NICE or an rtprio '
+         "limit; ros2_control's default); 0 = normal scheduling", read_only=True,
+         bounds=(0, MAX_THREAD_PRIORITY)),
+)
+
+
+def joint_specs(model: ArmModel) -> tuple:
+    """Specs of ``joint_names`` and of ``joint_limits.<joint>.*``, defaulting to the URDF."""
+    specs = [Spec('joint_names', list(model.joint_names),
+                  'joints from base_frame to tip_frame, in URDF order', read_only=True)]
+    for i, joint in enumerate(model.joint_names):
+        prefix = f'joint_limits.{joint}.'
+        specs += [
+            Spec(prefix + 'has_position_limits', False,
+                 'use min_position/max_position instead of the URDF limits'),
+            Spec(prefix + 'min_position', float(model.lower[i]), 'rad; lower position limit'),
+            Spec(prefix + 'max_position', float(model.upper[i]), 'rad; upper position limit'),
+            Spec(prefix + 'has_velocity_limits', False,
+                 'use max_velocity instead of the URDF limit'),
+            Spec(prefix + 'max_velocity', float(model.velocity_limits[i]),
+                 'rad/s; velocity limit, > 0'),
+        ]
+    return tuple(specs)
+
+
+@dataclass(frozen=True)
+class NodeConfig:
+    """Everything the node runs with, valid by construction (see :func:`build_config`)."""
+
+    model: ArmModel                 # the URDF chain with the configured limits
+    settings: SolverSettings
+    control_rate: float
+    initial_positions: np.ndarray
+    cycle_budget_fraction: float
+    path_default_period: float
+    service_time_budget: float
+    thread_priority: int
+
+    @property
+    def period(self) -> float:
+        """Control period in seconds."""
+        return 1.0 / self.control_rate
+
+    @property
+    def cycle_budget(self) -> float:
+        """Seconds the solver may spend in one control period."""
+        return self.cycle_budget_fraction * self.period
+
+    def outside_limits(self, q) -> str:
+        """Describe the first joint of ``q`` outside the position limits; '' if none."""
+        return outside_limits(self.model, q)
+
+    def make_solver(self) -> ActiveSetIK:
+        """Return a solver with its own copy of the model (Pinocchio data is not shareable)."""
+        return ActiveSetIK(self.model.with_limits(), self.settings)
+
+
+def load_model(values) -> ArmModel:
+    """Load the URDF chain named by the robot parameters."""
+    frames = values['base_frame'], values['tip_frame']
+    text = values['robot_description'].strip()
+    try:
+        if text:
+            return ArmModel.from_urdf_string(text, *frames)
+        return ArmModel.from_urdf(values['robot_description_file'] or None, *frames)
+    except ModelError as error:
+        source = 'robot_description' if text else 'robot_description_file'
+        raise ConfigError(f'{source}/base_frame/tip_frame: {error}') from error
+
+
+def build_config(values, urdf: ArmModel) -> NodeConfig:
+    """Validate parameter values (a mapping name -> value) against the URDF chain ``urdf``."""
+    names = tuple(values['joint_names'])
+    if names != urdf.joint_names:
+        raise ConfigError(f'joint_names {list(names)} must be the joints from '
+                          f'{urdf.base_frame} to {urdf.tip_frame}: {list(urdf.joint_names)}')
+    model = urdf.with_limits(*_limits(values, urdf))
+    n = model.n
+
+    gain = _floats(values, 'q_gain')
+    if len(gain) not in (1, n):
+        raise ConfigError(f'q_gain must have 1 or {n} values (one per joint), got {len(gain)}')
+    initial = _floats(values, 'initial_positions')
+    if len(initial) != n:
+        raise ConfigError(f'initial_positions must have {n} values (one per joint of '
+                          f'joint_names), got {len(initial)}')
+    settings = SolverSettings(
+        method=values['method'], q_gain=gain[0] if len(gain) == 1 else tuple(gain),
+        learning_rate=values['learning_rate'],
+        position_tolerance=values['position_tolerance'],
+        orientation_tolerance=values['orientation_tolerance'],
+        max_iterations=values['max_iterations'], enforce_limits=values['enforce_limits'],
+        orientation_weight=values['orientation_weight'])
+    rate = values['control_rate']
+    _check(0 < rate <= MAX_CONTROL_RATE, f'control_rate must be in (0, {MAX_CONTROL_RATE}] Hz',
+           rate)
+    fraction = values['cycle_budget_fraction']
+    _check(0 < fraction <= 1, 'cycle_budget_fraction must be in (0, 1]', fraction)
+    for name in ('path_default_period', 'service_time_budget'):
+        _check(values[name] > 0, f'{name} must be a positive number of seconds', values[name])
+    priority = values['thread_priority']
+    _check(0 <= priority <= MAX_THREAD_PRIORITY,
+           f'thread_priority must be 0 (normal scheduling) to {MAX_THREAD_PRIORITY}', priority)
+    return NodeConfig(model, settings, float(rate), initial, float(fraction),
+                      float(values['path_default_period']), float(values['service_time_budget']),
+                      int(priority))
+
+
+def outside_limits(model: ArmModel, q) -> str:
+    """Describe the first joint of ``q`` outside the position limits of ``model``; '' if none."""
+    outside = np.flatnonzero((q < model.lower) | (q > model.upper))
+    if not len(outside):
+        return ''
+    i = outside[0]
+    return (f'{model.joint_names[i]} = {q[i]:.6g} rad is outside [{model.lower[i]:.6g}, '
+            f'{model.upper[i]:.6g}]')
+
+
+def _limits(values, urdf: ArmModel):
+    """Joint limits: the URDF's, replaced where joint_limits.<joint>.has_*_limits is true."""
+    lower, upper, velocity = urdf.lower.copy(), urdf.upper.copy(), urdf.velocity_limits.copy()
+    for i, joint in enumerate(urdf.joint_names):
+        prefix = f'joint_limits.{joint}.'
+        if values[prefix + 'has_position_limits']:
+            lower[i], upper[i] = values[prefix + 'min_position'], values[prefix + 'max_position']
+            if not (math.isfinite(lower[i]) and math.isfinite(upper[i]) and lower[i] < upper[i]):
+                raise ConfigError(f'{prefix}min_position ({lower[i]}) must be below '
+                                  f'{prefix}max_position ({upper[i]}), both finite')
+        if values[prefix + 'has_velocity_limits']:
+            velocity[i] = values[prefix + 'max_velocity']
+            _check(math.isfinite(velocity[i]) and velocity[i] > 0,
+                   f'{prefix}max_velocity must be positive (rad/s)', velocity[i])
+    return lower, upper, velocity
+
+
+def _floats(values, name) -> np.ndarray:
+    array = np.asarray(values[name], dtype=float)
+    if array.ndim != 1 or not np.all(np.isfinite(array)):
+        raise ConfigError(f'{name} must be a list of finite numbers, got {values[name]}')
+    return array
+
+
+def _check(condition, message, value):
+    if not condition:
+        raise ConfigError(f'{message}, got {value}')
+
+
+def executable_path() -> Path:
+    """Return the installed ik_node, where ``ros2 run`` looks: <prefix>/lib/<package>/."""
+    from ament_index_python.packages import get_package_prefix   # the only ROS look-up
+    return Path(get_package_prefix(PACKAGE)) / 'lib' / PACKAGE / EXECUTABLE
+
+
+def packaged_parameters_file() -> Path:
+    """Return config/pa10.yaml, the parameters file ik_node is started with."""
+    return packaged_file('config', 'pa10.yaml')
+
+
+def read_parameters_file(path: Path) -> dict:
+    """
+    Return the parameters a --params-file gives this node, by their ROS names.
+
+    Sections for every node ('/**') and for this node's name are merged in that order, and
+    nested mappings are flattened: joint_limits: {joint1: {max_velocity: 1}} gives
+    'joint_limits.joint1.max_velocity'.
+    """
+    document = yaml.safe_load(Path(path).read_text()) or {}
+    given: dict = {}
+    for key in ('/**', NODE_NAME, '/' + NODE_NAME):
+        given.update(_flatten((document.get(key) or {}).get('ros__parameters', {})))
+    return given
+
+
+def load_config(parameters_file: Path | None = None, overrides: dict | None = None) -> NodeConfig:
+    """
+    Return the NodeConfig ik_node would start with, without ROS.
+
+    From a parameters file (default: the packaged one) plus ``overrides``, validated as at
+    start-up.
+    """
+    given = {**read_parameters_file(parameters_file or packaged_parameters_file()),
+             **(overrides or {})}
+    robot = {spec.name: given.get(spec.name, spec.default) for spec in ROBOT_SPECS}
+    urdf = load_model(robot)
+    values = {**robot, **{spec.name: given.get(spec.name, spec.default)
+                          for spec in joint_specs(urdf) + SETTINGS_SPECS}}
+    return build_config(values, urdf)
+
+
+def _flatten(parameters: dict, prefix: str = '') -> dict:
+    """Nested YAML mappings as ROS parameter names."""
+    flat = {}
+    for name, value in parameters.items():
+        if isinstance(value, dict):
+            flat.update(_flatten(value, f'{prefix}{name}.'))
+        else:
+            flat[f'{prefix}{name}'] = value
+    return flat

@@ -1,0 +1,100 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""ROS messages to the core's arrays and back: plain functions, no node state."""
+
+from builtin_interfaces.msg import Duration
+from geometry_msgs.msg import PoseStamped
+import numpy as np
+from numpy.typing import NDArray
+from pa10_active_set_ik_interfaces.msg import IKStatus
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from .tracker import CycleReport
+from ..exceptions import RequestError
+from ..ik.results import TrackResult
+from ..ik.rotations import quaternion_to_rotation
+
+Array = NDArray[np.float64]
+
+
+def check_frame(frame_id: str, base_frame: str) -> None:
+    """Refuse a frame other than the base frame (an empty frame_id means the base frame)."""
+    if frame_id not in ('', base_frame):
+        raise RequestError(f'frame_id {frame_id!r} is not {base_frame!r} (nor empty); this node '
+                           'does not transform between frames')
+
+
+def unpack_pose(msg: PoseStamped, base_frame: str) -> tuple[Array, Array]:
+    """Return the position (3,) and rotation (3, 3) of a PoseStamped in the base frame."""
+    check_frame(msg.header.frame_id, base_frame)
+    p, o = msg.pose.position, msg.pose.orientation
+    position = np.array([p.x, p.y, p.z])
+    if not np.all(np.isfinite(position)):
+        raise RequestError(f'position not finite: {position.tolist()}')
+    return position, quaternion_to_rotation([o.x, o.y, o.z, o.w])
+
+
+def stamp_seconds(msg: PoseStamped) -> float:
+    """Return the header stamp of a pose in seconds."""
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+def seed_positions(seed: JointState, names: list[str]) -> Array | None:
+    """Return the joint positions of a seed, matched by name; None for an empty seed."""
+    if not seed.name and not seed.position:
+        return None
+    if len(seed.name) != len(seed.position):
+        raise RequestError(f'seed has {len(seed.name)} names but {len(seed.position)} '
+                           'positions; name every position')
+    by_name = dict(zip(seed.name, seed.position))
+    if len(by_name) != len(seed.name):
+        raise RequestError(f'seed names a joint more than once: {list(seed.name)}')
+    unknown = sorted(set(by_name) - set(names))
+    missing = [name for name in names if name not in by_name]
+    if unknown or missing:
+        raise RequestError(f'seed joint names must be {names}; unknown {unknown}, '
+                           f'missing {missing}')
+    values = np.array([by_name[name] for name in names])
+    if not np.all(np.isfinite(values)):
+        raise RequestError(f'seed positions must be finite, got {values.tolist()}')
+    return values
+
+
+def time_budget(timeout: Duration) -> float | None:
+    """Return the seconds of a Duration, fractions included; None for zero (the default)."""
+    if timeout.sec < 0 or timeout.nanosec >= 1_000_000_000:
+        raise RequestError(f'timeout must be a non-negative Duration, got sec={timeout.sec} '
+                           f'nanosec={timeout.nanosec}')
+    seconds = timeout.sec + 1e-9 * timeout.nanosec
+    return seconds if seconds > 0 else None
+
+
+def joint_state(report: CycleReport, names: list[str], header: Header) -> JointState:
+    """Return the JointState of one control period."""
+    return JointState(header=header, name=names, position=report.q.tolist(),
+                      velocity=report.velocity.tolist())
+
+
+def ik_status(report: CycleReport, names: list[str], header: Header, overruns: int) -> IKStatus:
+    """Return the IKStatus of one control period."""
+    return IKStatus(
+        header=header, mode=int(report.mode), position_error=report.position_error,
+        orientation_error=report.orientation_error, converged=report.converged,
+        iterations=report.iterations, backtracked=report.backtracked,
+        compute_time=report.compute_time, joint_names=names, active_set=list(report.cases),
+        path_index=report.path_index, path_length=report.path_length, message=report.message,
+        overruns=overruns)
+
+
+def joint_trajectory(plan: TrackResult, names: list[str], period: float,
+                     header: Header) -> JointTrajectory:
+    """Return a solved path as ros2_control's joint_trajectory_controller takes it."""
+    trajectory = JointTrajectory(header=header, joint_names=names)
+    for k, (q, velocity) in enumerate(zip(plan.q, plan.velocity)):
+        nanoseconds = round((k + 1) * period * 1e9)     # sample k ends period k + 1
+        trajectory.points.append(JointTrajectoryPoint(
+            positions=q.tolist(), velocities=velocity.tolist(),
+            time_from_start=Duration(sec=nanoseconds // 10**9, nanosec=nanoseconds % 10**9)))
+    return trajectory

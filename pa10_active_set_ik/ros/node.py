@@ -1,0 +1,313 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""
+ik_node: the ROS 2 interface of the active-set IK solver.
+
+A thin adapter over :class:`.tracker.GoalTracker`: it declares the parameters (rules in
+:mod:`.config`), converts messages (:mod:`.conversions`) and runs the threads.
+
+Threads: the control loop has one of its own; it starts a cycle at the start of every control
+period (:mod:`.schedule`; an rclpy timer does not hold 1 kHz: the executor's Python keeps the
+GIL) and publishes joint_states and ik_status itself. A SingleThreadedExecutor in the main
+thread takes the targets, paths, solve_ik calls and parameter changes (a MultiThreadedExecutor
+measured worse: its per-callback Python takes the GIL from the control loop); a solve_ik call
+delays the intake of newer targets, never the control loop. A path is solved in a thread of
+its own, so that a newer goal can stop it at once.
+"""
+
+import os
+import sys
+import threading
+
+from geometry_msgs.msg import Point, PoseStamped
+from nav_msgs.msg import Path
+import numpy as np
+from pa10_active_set_ik_interfaces.msg import IKStatus
+from pa10_active_set_ik_interfaces.srv import SolveIK
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+import rclpy
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
+from trajectory_msgs.msg import JointTrajectory
+
+from . import conversions
+from .config import build_config, joint_specs, load_model, NODE_NAME, ROBOT_SPECS, \
+    SETTINGS_SPECS
+from .paths import path_times, resample
+from .schedule import PeriodSchedule
+from .tracker import Goal, GoalTracker, IDLE, Mode
+from ..exceptions import ConfigError, IKError, RequestError
+
+STREAMING_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+GOAL_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+THROTTLE = 1.0              # s between two warnings about rejected input
+WAKE_PERIOD = 0.1           # s between two overrun checks on the executor
+SWITCH_INTERVAL = 2e-4      # s a thread waits for the GIL before it asks for it (Python: 5 ms)
+
+
+class IKNode(Node):
+    """Streams JointState towards the newest target, tracks paths and answers solve_ik."""
+
+    def __init__(self):
+        super().__init__(NODE_NAME)
+        try:
+            self._urdf, self._values, config = self._declare_parameters()
+            self._tracker = GoalTracker(config)
+        except ConfigError as error:
+            self.get_logger().fatal(f'invalid parameters: {error}')
+            self.destroy_node()
+            raise
+        self._names = list(config.model.joint_names)
+        self._stopping = threading.Event()
+        self._control_thread = threading.Thread(target=self._control_loop, name='control')
+        self._planner = None         # the thread solving the newest path
+        self.failed = False          # the control loop stopped on an exception
+        self._overruns = 0           # control periods skipped because the loop was late
+        self._reported_overruns = 0
+
+        self._joint_states = self.create_publisher(JointState, 'joint_states', 10)
+        self._status = self.create_publisher(IKStatus, 'ik_status', 10)
+        self._trajectory = self.create_publisher(JointTrajectory, 'joint_trajectory', 10)
+        self.create_subscription(Point, 'target_point', self._on_point, STREAMING_QOS)
+        self.create_subscription(PoseStamped, 'target_pose', self._on_pose, STREAMING_QOS)
+        self.create_subscription(Path, 'target_path', self._on_path, GOAL_QOS)
+        self.create_service(SolveIK, 'solve_ik', self._on_solve_ik)
+        self.add_pre_set_parameters_callback(self._accept_integers_as_doubles)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.create_timer(WAKE_PERIOD, self._report_overruns)
+        self.get_logger().info(
+            f'{len(self._names)} joints {config.model.base_frame} -> {config.model.tip_frame}, '
+            f'{config.control_rate:g} Hz, method {config.settings.method}, '
+            f'limits {"enforced" if config.settings.enforce_limits else "NOT enforced"}')
+
+    # Parameters -------------------------------------------------------------------------
+
+    def _declare_parameters(self):
+        robot = self._declare(ROBOT_SPECS)
+        urdf = load_model(robot)
+        values = {**robot, **self._declare(joint_specs(urdf) + SETTINGS_SPECS)}
+        return urdf, values, build_config(values, urdf)
+
+    def _declare(self, specs) -> dict:
+        values = {}
+        for spec in specs:
+            descriptor = ParameterDescriptor(description=spec.description,
+                                             read_only=spec.read_only,
+                                             additional_constraints=spec.constraints)
+            if spec.bounds and isinstance(spec.bounds[0], int):
+                descriptor.integer_range = [IntegerRange(
+                    from_value=spec.bounds[0], to_value=spec.bounds[1], step=1)]
+            elif spec.bounds:
+                descriptor.floating_point_range = [FloatingPointRange(
+                    from_value=spec.bounds[0], to_value=spec.bounds[1], step=0.0)]
+            try:
+                values[spec.name] = self.declare_parameter(
+                    spec.name, spec.default, descriptor).value
+            except (InvalidParameterTypeException, InvalidParameterValueException) as error:
+                raise ConfigError(f'{spec.name}: {error.args[0]}') from error
+        return values
+
+    def _accept_integers_as_doubles(self, parameters):
+        """Let `ros2 param set ... learning_rate 1` set a double parameter to 1.0."""
+        coerced = []
+        for parameter in parameters:
+            declared = (Parameter.Type(self.describe_parameter(parameter.name).type)
+                        if self.has_parameter(parameter.name) else None)
+            if declared == Parameter.Type.DOUBLE and parameter.type_ == Parameter.Type.INTEGER:
+                parameter = Parameter(parameter.name, declared, float(parameter.value))
+            elif (declared == Parameter.Type.DOUBLE_ARRAY
+                  and parameter.type_ == Parameter.Type.INTEGER_ARRAY):
+                parameter = Parameter(parameter.name, declared,
+                                      [float(v) for v in parameter.value])
+            coerced.append(parameter)
+        return coerced
+
+    def _on_set_parameters(self, parameters) -> SetParametersResult:
+        """Validate a run-time change as a whole; the next control cycle runs with it."""
+        changes = {p.name: p.value for p in parameters if p.name in self._values}
+        if not changes:
+            return SetParametersResult(successful=True)
+        values = {**self._values, **changes}
+        try:
+            self._tracker.reconfigure(build_config(values, self._urdf))
+        except ConfigError as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        self._values = values
+        self.get_logger().info(f'parameters changed: {changes}')
+        return SetParametersResult(successful=True)
+
+    # Control loop -----------------------------------------------------------------------
+
+    def start(self):
+        """Start the control loop in a thread of its own."""
+        self._control_thread.start()
+
+    def stop(self):
+        """Drop the goal, stop a path being solved and the control loop after its cycle."""
+        self._tracker.follow(IDLE)
+        self._stopping.set()
+        for thread in (self._control_thread, self._planner):
+            if thread is not None and thread.is_alive():
+                thread.join()
+
+    def _control_loop(self):
+        """Run one control cycle per period; ``ik_status.overruns`` counts skipped periods."""
+        try:
+            self._raise_priority(self._tracker.config.thread_priority)
+            schedule = PeriodSchedule(self._tracker.config.period)   # control_rate: read-only
+            while not self._stopping.wait(schedule.delay()):
+                self._overruns += schedule.begin()
+                report = self._tracker.cycle()
+                header = Header(stamp=self.get_clock().now().to_msg())
+                self._joint_states.publish(conversions.joint_state(report, self._names, header))
+                self._status.publish(conversions.ik_status(report, self._names, header,
+                                                           self._overruns))
+        except Exception:
+            if not self.context.ok():
+                return        # SIGTERM shut ROS down during this cycle: main() is stopping
+            self.failed = True
+            self.context.try_shutdown()     # a bug: stop the node rather than fall silent
+            raise
+
+    def _raise_priority(self, priority: int):
+        """
+        Run the calling thread (the control loop) under SCHED_FIFO at ``priority``, if not 0.
+
+        Then other processes of a busy machine no longer preempt a cycle; the GIL still can
+        delay one (the executor thread, at normal priority, hands it over within
+        SWITCH_INTERVAL when it runs, later when it is itself preempted while holding it).
+        """
+        if not priority:
+            return
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        except (OSError, AttributeError) as error:    # no permission, or not Linux
+            self.get_logger().warning(f'thread_priority {priority}: SCHED_FIFO refused '
+                                      f'({error}); the control loop keeps normal scheduling')
+        else:
+            self.get_logger().info(f'control loop thread: SCHED_FIFO priority {priority}')
+
+    def _report_overruns(self):
+        """
+        Warn, at most once per THROTTLE, when the control loop has skipped periods.
+
+        An executor timer: Python takes Ctrl-C in the main thread between two bytecodes, so its
+        period also bounds how long the executor may wait when no message arrives.
+        """
+        if self._overruns > self._reported_overruns:
+            self._reported_overruns = self._overruns
+            self.get_logger().warning(f'control loop late: {self._overruns} periods skipped '
+                                      'since start-up', throttle_duration_sec=THROTTLE)
+
+    def _reject(self, source: str, reason: str):
+        message = f'{source} rejected: {reason}'
+        self._tracker.reject(message)
+        self.get_logger().warning(message, throttle_duration_sec=THROTTLE)
+
+    # Streaming targets and paths ----------------------------------------------------------
+
+    def _on_point(self, msg: Point):
+        position = np.array([msg.x, msg.y, msg.z])
+        if np.all(np.isfinite(position)):
+            self._tracker.follow(Goal(Mode.POINT, position))
+        else:
+            self._reject('target_point', f'not finite: {position.tolist()}')
+
+    def _on_pose(self, msg: PoseStamped):
+        try:
+            position, rotation = conversions.unpack_pose(msg, self._base_frame())
+        except IKError as error:
+            self._reject('target_pose', str(error))
+            return
+        self._tracker.follow(Goal(Mode.POSE, position, rotation))
+
+    def _on_path(self, msg: Path):
+        config = self._tracker.config
+        try:
+            if not msg.poses:
+                raise RequestError('the path has no poses')
+            conversions.check_frame(msg.header.frame_id, config.model.base_frame)
+            poses = [conversions.unpack_pose(pose, config.model.base_frame) for pose in msg.poses]
+            times = path_times([conversions.stamp_seconds(pose) for pose in msg.poses],
+                               config.path_default_period)
+            targets, rotations = resample(times, [p for p, _ in poses],
+                                          np.array([r for _, r in poses]), config.period)
+        except IKError as error:
+            self._reject('target_path', str(error))
+            return
+        goal = Goal(Mode.PATH, path_length=len(targets))
+        self._tracker.follow(goal)
+        self._planner = threading.Thread(target=self._plan_path, name='path',
+                                         args=(goal, targets, rotations, len(msg.poses)))
+        self._planner.start()
+
+    def _plan_path(self, goal: Goal, targets, rotations, poses: int):
+        """Solve an accepted path beside the executor, then publish it as a trajectory."""
+        plan = self._tracker.plan_path(goal, targets, rotations)
+        if plan is None:
+            return        # superseded by a newer goal
+        header = Header(stamp=self.get_clock().now().to_msg())
+        self._trajectory.publish(conversions.joint_trajectory(
+            plan, self._names, self._tracker.config.period, header))
+        self.get_logger().info(f'path accepted: {poses} poses, {len(targets)} periods, '
+                               f'final error {plan.position_error[-1]:.3g} m')
+
+    # solve_ik ---------------------------------------------------------------------------
+
+    def _on_solve_ik(self, request, response):
+        response.solution.name = self._names
+        try:
+            position, rotation = conversions.unpack_pose(request.target, self._base_frame())
+            seed = conversions.seed_positions(request.seed, self._names)
+            budget = conversions.time_budget(request.timeout)
+        except IKError as error:
+            response.message = f'invalid request: {error}'
+            response.position_error = response.orientation_error = float('nan')
+            return response
+        outcome = self._tracker.solve_ik(position, rotation, seed, budget,
+                                         request.use_orientation)
+        response.success, response.message = outcome.success, outcome.message
+        response.solution.header.stamp = self.get_clock().now().to_msg()
+        response.solution.position = outcome.q.tolist()
+        response.position_error = outcome.position_error
+        response.orientation_error = outcome.orientation_error
+        response.iterations = outcome.iterations
+        return response
+
+    def _base_frame(self) -> str:
+        return self._tracker.config.model.base_frame
+
+
+def main(args=None):
+    """Run ik_node until Ctrl-C (exit 0); invalid parameters or a failed control loop exit 1."""
+    # Ctrl-C raises KeyboardInterrupt here instead of shutting the context down under the
+    # callbacks that are still running; SIGTERM keeps rclpy's handler.
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.SIGTERM)
+    # A thread waiting for the GIL gets it within SWITCH_INTERVAL: the control loop starts on
+    # time while a solve_ik call computes.
+    sys.setswitchinterval(SWITCH_INTERVAL)
+    try:
+        node = IKNode()
+    except ConfigError:
+        rclpy.try_shutdown()
+        return 1
+    executor = SingleThreadedExecutor()
+    try:
+        executor.add_node(node)
+        node.start()
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.stop()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 1 if node.failed else 0

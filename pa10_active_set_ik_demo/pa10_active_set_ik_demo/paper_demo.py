@@ -1,0 +1,128 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""
+paper_demo: the paper's two Section 5 tasks through a running ik_node, with its figures.
+
+Each task (the straight line and the circle) runs unconstrained and constrained at two
+settings (see :mod:`paper_tasks` for why these). Online (the default) every run goes through a
+real ik_node process over the loopback-only ROS graph; ``--offline`` calls the library
+instead and must print the same numbers. Either way the results are recomputed from the joint
+series alone (:mod:`.metrics`) and written to the output directory: results.md (the
+tables printed at the end), summary.json, one CSV per run under series/, the figures under
+figures/ and, online, each node's log under logs/.
+
+The tasks and their start poses are the paper's, for the 7-joint PA-10: with parameters for
+another arm the demo says so and exits with 2. ``--offline`` needs neither a ROS graph nor the
+ament index.
+"""
+
+import argparse
+import os
+from pathlib import Path
+import sys
+import time
+
+import numpy as np
+
+from .figures import write_figures
+from .metrics import summarise
+from .offline import node_config, offline_series, run_overrides
+from .paper_tasks import all_runs, FAST, start_configuration
+from .report import markdown, summary_json
+from .series import write_csv
+
+
+def _arguments(argv):
+    parser = argparse.ArgumentParser(
+        prog='paper_demo', description="Run the paper's line and circle tasks, unconstrained "
+        'and constrained, through ik_node (or the library with --offline), and write tables, '
+        'CSV series and figures.')
+    parser.add_argument('--offline', action='store_true',
+                        help='call the solver library directly; no ROS graph, no node')
+    parser.add_argument('--output', type=Path, default=Path('demo_output'),
+                        help='directory for results.md, summary.json, series/, figures/, '
+                        'logs/ (default: %(default)s)')
+    return parser.parse_args(argv)
+
+
+def _ros_environment():
+    """Loopback-only discovery, and a domain of this run's own unless the user chose one."""
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 101))
+    return os.environ['ROS_DOMAIN_ID']
+
+
+def _progress(done, total):
+    print(f'    played {done}/{total} samples', flush=True)
+
+
+def _run_all(runs, model, online: bool, output: Path):
+    """Return the series of every run, printing progress."""
+    if online:
+        from .online import record_run   # imports rclpy: only when a ROS graph is used
+    series = []
+    for number, run in enumerate(runs, 1):
+        print(f'[{number}/{len(runs)}] {run.task} task, {run.setting.name} setting '
+              f'({run.setting.duration:g} s, {run.samples} samples), {run.mode}', flush=True)
+        start = start_configuration(model, run)
+        print('    start (deg): ' + ', '.join(f'{v:.1f}' for v in np.degrees(start)),
+              flush=True)
+        if online:
+            series.append(record_run(run, start, run_overrides(run, start), model.joint_names,
+                                     output / 'logs' / f'{run.name}.log', _progress))
+        else:
+            series.append(offline_series(run, start))
+    return series
+
+
+def main(argv=None) -> int:
+    """Run every task and write the results; return the exit code."""
+    arguments = _arguments(argv)
+    began = time.monotonic()
+    output = arguments.output
+    online = not arguments.offline
+    for sub in ('series', 'figures') + (('logs',) if online else ()):
+        (output / sub).mkdir(parents=True, exist_ok=True)
+    config = node_config()
+    model, settings = config.model, config.settings
+    if model.n != len(FAST.home):
+        print(f"paper_demo: the paper's tasks are for the 7-joint PA-10; the configured arm "
+              f'has {model.n} joints ({", ".join(model.joint_names)})', file=sys.stderr)
+        return 2
+    if online:
+        import rclpy
+        domain = _ros_environment()
+        print(f'paper_demo: one ik_node process per run, ROS_DOMAIN_ID={domain}, '
+              'ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST', flush=True)
+        rclpy.init()
+    else:
+        print('paper_demo --offline: the solver library, no ROS graph', flush=True)
+    try:
+        series = _run_all(all_runs(), model, online, output)
+    except RuntimeError as error:
+        print(f'paper_demo: {error}', file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print('paper_demo: interrupted', file=sys.stderr)
+        return 130
+    finally:
+        if online:
+            rclpy.try_shutdown()
+    summaries = [summarise(s, model, settings.position_tolerance) for s in series]
+    for s in series:
+        write_csv(s, output / 'series' / f'{s.run.name}.csv')
+    table = markdown(summaries, model, settings)
+    (output / 'results.md').write_text(table)
+    (output / 'summary.json').write_text(summary_json(summaries))
+    print('writing figures', flush=True)
+    figures = []
+    for pair in zip(summaries[::2], summaries[1::2]):
+        figures += write_figures(pair, model, output / 'figures')
+    print('\n' + table)
+    print(f'paper_demo: wrote {output}/results.md, summary.json, {len(series)} series/*.csv, '
+          f'{len(figures)} figures/*.png in {time.monotonic() - began:.0f} s')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

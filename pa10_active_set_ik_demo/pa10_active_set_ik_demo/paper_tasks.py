@@ -1,0 +1,121 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""
+The paper's two Section 5 tasks, and the timing and start pose the demo runs them with.
+
+The paper gives the paths but neither their duration, nor the sampling period, nor the start
+configuration. Those choices decide whether its unconstrained violations appear at all, so
+they are fixed here, in one place, for the online demo, the offline demo and the tests:
+
+* Sampling: one path sample per control period of the node's default 100 Hz, dt = 0.01 s.
+* ``fast``, paper-like: the whole path in 1.04 s from the home pose [90, 30, 0, -30, 0, 0, 0]
+  deg. Unconstrained, this reproduces the paper's pattern (line: joint 2 out of range at every
+  sample and joint 4 at some, joints 2 and 4 too fast; circle: joints 1-4 too fast). The
+  constrained arm respects every limit and, on the circle, lags where its velocity limits bind.
+* ``slow``: 10 s from the node's default initial pose [0, 0.5, 0, 1.2, 0, 0.5, 0] rad. No
+  velocity limit binds; the constrained arm tracks within the tolerance at every sample while
+  the unconstrained one still leaves joint 2's range. (From the fast setting's home pose the
+  slow circle drives joints 1 and 2 onto their position limits together, and the per-joint
+  steps then need more than the 1000 iterations of a period: an error of a few mm that has
+  nothing to do with speed, so that pose is not used for the slow setting.)
+* Start: the home pose solved onto the path's first point by a single IK solve with the run's
+  own limit setting (the paper's first outer step, iterating from the initial pose until the
+  error is small, with or without the limits). The unconstrained solve from the fast home
+  ends with joint 2 at 216 deg, which is why the paper's line leaves joint 2's range "at
+  most points".
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pa10_active_set_ik import ActiveSetIK, ArmModel, SolverSettings
+
+CONTROL_PERIOD = 0.01                       # s; the node's default control_rate of 100 Hz
+LINE_START = np.array([-0.2, 0.2, 0.0])     # m
+LINE_END = np.array([0.4, 0.6, 0.5])        # m
+CIRCLE_CENTRE = np.array([0.2, 0.2])        # m, in x-y
+CIRCLE_RADIUS = 0.4                         # m
+CIRCLE_HEIGHT = 0.7                         # m
+TASKS = ('line', 'circle')
+START_TOLERANCE = 1e-6                      # m; the arm starts on the path, not 1 mm off it
+START_ITERATIONS = 100_000
+
+
+@dataclass(frozen=True)
+class Setting:
+    """How fast a task is run and the pose its start configuration is solved from."""
+
+    name: str
+    duration: float          # s for the whole path
+    home: tuple              # rad, one per joint
+
+
+FAST = Setting('fast', 1.04, tuple(np.radians([90.0, 30.0, 0.0, -30.0, 0.0, 0.0, 0.0])))
+SLOW = Setting('slow', 10.0, (0.0, 0.5, 0.0, 1.2, 0.0, 0.5, 0.0))
+SETTINGS = (FAST, SLOW)
+
+
+@dataclass(frozen=True)
+class Run:
+    """One task at one setting, unconstrained (the paper's Figures a) or constrained (b)."""
+
+    task: str
+    setting: Setting
+    enforce_limits: bool
+
+    @property
+    def mode(self) -> str:
+        """Return 'constrained' or 'unconstrained'."""
+        return 'constrained' if self.enforce_limits else 'unconstrained'
+
+    @property
+    def name(self) -> str:
+        """Return a file-name-safe identifier, e.g. line_fast_constrained."""
+        return f'{self.task}_{self.setting.name}_{self.mode}'
+
+    @property
+    def samples(self) -> int:
+        """Return the number of path samples, one per control period, both ends included."""
+        return int(round(self.setting.duration / CONTROL_PERIOD)) + 1
+
+
+def all_runs(settings=SETTINGS) -> list:
+    """Every run of the demo: per setting and task, unconstrained first, as in the paper."""
+    return [Run(task, setting, enforce) for setting in settings for task in TASKS
+            for enforce in (False, True)]
+
+
+def path_times(run: Run) -> np.ndarray:
+    """Return the time of each path sample from the first, in s (k * dt)."""
+    return CONTROL_PERIOD * np.arange(run.samples)
+
+
+def path_positions(run: Run) -> np.ndarray:
+    """Return the desired tip positions (samples, 3), in m, at constant speed along the path."""
+    fraction = np.linspace(0.0, 1.0, run.samples)
+    if run.task == 'line':
+        return LINE_START + fraction[:, None] * (LINE_END - LINE_START)
+    if run.task == 'circle':
+        angle = 2.0 * np.pi * fraction
+        return np.column_stack([CIRCLE_CENTRE[0] + CIRCLE_RADIUS * np.cos(angle),
+                                CIRCLE_CENTRE[1] + CIRCLE_RADIUS * np.sin(angle),
+                                np.full(run.samples, CIRCLE_HEIGHT)])
+    raise ValueError(f'unknown task {run.task!r}; the tasks are {TASKS}')
+
+
+def run_settings(run: Run) -> SolverSettings:
+    """Return the solver settings of a run: the paper's (eta 0.5, squared error 1e-6)."""
+    return SolverSettings.paper(enforce_limits=run.enforce_limits)
+
+
+def start_configuration(model: ArmModel, run: Run) -> np.ndarray:
+    """Solve the setting's home pose onto the path's first point with the run's limits."""
+    settings = SolverSettings.paper(enforce_limits=run.enforce_limits,
+                                    position_tolerance=START_TOLERANCE,
+                                    max_iterations=START_ITERATIONS)
+    result = ActiveSetIK(model, settings).solve(path_positions(run)[0], run.setting.home)
+    if not result.converged:
+        raise RuntimeError(f'{run.name}: the start configuration did not converge '
+                           f'({result.position_error:.3g} m, {result.status})')
+    return result.q

@@ -1,0 +1,248 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""
+Start the installed ik_node the way ``ros2 run`` does, and talk to it over loopback DDS.
+
+conftest.py has put this pytest process (and so every ik_node it starts) on loopback, in a
+domain of its own.
+"""
+
+import os
+import pathlib
+import signal
+import subprocess
+import threading
+import time
+
+from geometry_msgs.msg import Point, PoseStamped
+from nav_msgs.msg import Path
+import numpy as np
+from pa10_active_set_ik import ArmModel
+from pa10_active_set_ik.ros.config import executable_path, load_config, packaged_parameters_file
+from pa10_active_set_ik_interfaces.msg import IKStatus
+import pytest
+from rcl_interfaces.srv import SetParametersAtomically
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+import yaml
+
+EXECUTABLE = executable_path()     # where ros2 run looks
+PARAMS_FILE = packaged_parameters_file()
+STARTUP_TIMEOUT = 30.0   # s; a cold Python start with Pinocchio and rclpy on a busy machine
+
+
+def packaged_parameters() -> dict:
+    """Return the ros__parameters of the packaged YAML file, nested as written (to edit)."""
+    return yaml.safe_load(PARAMS_FILE.read_text())['/**']['ros__parameters']
+
+
+def packaged_model() -> ArmModel:
+    """Return the PA-10 model with the limits of the packaged YAML file."""
+    return load_config(PARAMS_FILE).model
+
+
+def write_parameters(path: pathlib.Path, parameters: dict) -> pathlib.Path:
+    """Write a parameter file in the shape ``--params-file`` reads."""
+    path.write_text(yaml.safe_dump({'/**': {'ros__parameters': parameters}}))
+    return path
+
+
+def wait_until(condition, timeout: float = 10.0, what: str = 'condition'):
+    """Poll ``condition()`` until it is true (the ROS graph is discovered asynchronously)."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        assert time.monotonic() < deadline, f'{what}: not within {timeout} s'
+        time.sleep(0.02)
+
+
+class IKNodeProcess:
+    """``ik_node --ros-args --params-file ... <ros_args>`` as a subprocess."""
+
+    def __init__(self, log: pathlib.Path, *ros_args: str, params_file: pathlib.Path = PARAMS_FILE):
+        self.log = log
+        command = [str(EXECUTABLE), '--ros-args', '--params-file', str(params_file), *ros_args]
+        with open(log, 'w') as output:
+            self.process = subprocess.Popen(command, stdout=output, stderr=subprocess.STDOUT,
+                                            env={**os.environ, 'PYTHONUNBUFFERED': '1'})
+
+    def output(self) -> str:
+        return self.log.read_text()
+
+    def wait(self, timeout: float = STARTUP_TIMEOUT) -> int:
+        return self.process.wait(timeout)
+
+    def interrupt(self, timeout: float = 10.0) -> int:
+        """Ctrl-C, as a terminal (or ros2 launch) sends it; return the exit code."""
+        self.process.send_signal(signal.SIGINT)
+        return self.process.wait(timeout)
+
+    def stop(self):
+        if self.process.poll() is None:
+            self.process.kill()
+            self.process.wait()
+
+
+class Inbox:
+    """Messages of one subscription, appended by the client's spin thread."""
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self._messages = []
+
+    def __call__(self, msg):
+        with self._lock:
+            self._messages.append(msg)
+
+    def messages(self) -> list:
+        with self._lock:
+            return list(self._messages)
+
+    def clear(self):
+        with self._lock:
+            self._messages.clear()
+
+    def last(self):
+        with self._lock:
+            return self._messages[-1] if self._messages else None
+
+    def wait_for(self, predicate=lambda msg: True, timeout: float = 10.0):
+        """Return the first message from now on that satisfies ``predicate``, or fail."""
+        with self._lock:
+            start = len(self._messages)
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            with self._lock:
+                new = self._messages[start:]
+            for msg in new:
+                if predicate(msg):
+                    return msg
+            start += len(new)
+            time.sleep(0.005)
+        raise AssertionError(f'no matching message within {timeout} s')
+
+
+class Client:
+    """A test-side node in a context of its own, spun in a background thread."""
+
+    def __init__(self, name: str = 'ik_test_client'):
+        self.context = Context()
+        rclpy.init(context=self.context)
+        self.node = Node(name, context=self.context)
+        self._executor = SingleThreadedExecutor(context=self.context)
+        self._executor.add_node(self.node)
+        self._thread = threading.Thread(target=self._executor.spin, daemon=True)
+        self._thread.start()
+
+    def subscribe(self, msg_type, topic: str, depth: int = 1000) -> Inbox:
+        inbox = Inbox()
+        self.node.create_subscription(msg_type, topic, inbox, depth)
+        return inbox
+
+    def publisher(self, msg_type, topic: str, qos=10):
+        return self.node.create_publisher(msg_type, topic, qos)
+
+    def wait_for_subscriber(self, publisher, timeout: float = 10.0):
+        wait_until(lambda: publisher.get_subscription_count() > 0, timeout,
+                   f'subscriber on {publisher.topic_name}')
+
+    def call(self, srv_type, name: str, request, timeout: float = 10.0):
+        client = self.node.create_client(srv_type, name)
+        try:
+            assert client.wait_for_service(timeout), f'service {name} not available'
+            future = client.call_async(request)
+            deadline = time.monotonic() + timeout
+            while not future.done():
+                assert time.monotonic() < deadline, f'no answer from {name} within {timeout} s'
+                time.sleep(0.002)
+            return future.result()
+        finally:
+            self.node.destroy_client(client)
+
+    def set_parameters(self, node_name: str, values: dict):
+        """Set ``values`` (name -> value) all at once (``set_parameters_atomically``)."""
+        request = SetParametersAtomically.Request(parameters=[
+            Parameter(name, value=value).to_parameter_msg() for name, value in values.items()])
+        return self.call(SetParametersAtomically, f'{node_name}/set_parameters_atomically',
+                         request).result
+
+    def close(self):
+        self._executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+        self._thread.join(5.0)
+
+
+def ik_client(process: IKNodeProcess, namespace: str = '') -> Client:
+    """Connect a client to every topic of a started ik_node; wait until it streams."""
+    client = Client()
+    prefix = namespace.rstrip('/') + '/' if namespace else ''
+    client.joint_states = client.subscribe(JointState, prefix + 'joint_states')
+    client.status = client.subscribe(IKStatus, prefix + 'ik_status')
+    client.trajectories = client.subscribe(JointTrajectory, prefix + 'joint_trajectory')
+    client.points = client.publisher(Point, prefix + 'target_point')
+    client.poses = client.publisher(PoseStamped, prefix + 'target_pose')
+    client.paths = client.publisher(Path, prefix + 'target_path')
+    try:
+        client.joint_states.wait_for(timeout=STARTUP_TIMEOUT)
+        wait_until(lambda: client.status.last() is not None, what='first ik_status')
+    except AssertionError:
+        client.close()
+        raise AssertionError(f'ik_node does not stream:\n{process.output()}')
+    for publisher in (client.points, client.poses, client.paths):
+        client.wait_for_subscriber(publisher)
+    return client
+
+
+@pytest.fixture(scope='module')
+def client(tmp_path_factory):
+    """
+    Start one ik_node with the packaged parameters per test module; yield its connected client.
+
+    A test module takes it with ``client = node_harness.client``: pytest finds fixtures among
+    a module's attributes, and flake8 would take every test's ``client`` argument for a
+    redefinition of a name imported with ``from node_harness import client``.
+    """
+    process = IKNodeProcess(tmp_path_factory.mktemp('ik_node') / 'ik_node.log')
+    client = ik_client(process)
+    yield client
+    client.close()
+    process.stop()
+
+
+def point(position) -> Point:
+    return Point(x=float(position[0]), y=float(position[1]), z=float(position[2]))
+
+
+def pose(position, frame_id: str = '') -> PoseStamped:
+    msg = PoseStamped()
+    msg.header.frame_id = frame_id
+    msg.pose.position = point(position)
+    return msg
+
+
+def stream_until_reached(client: Client, model: ArmModel, position, tolerance: float,
+                         timeout: float = 20.0) -> JointState:
+    """Stream ``position`` on target_point until the joint state reaches it; return that."""
+    deadline = time.monotonic() + timeout
+    while True:
+        client.points.publish(point(position))    # best effort: repeat, as a stream does
+        state = client.joint_states.wait_for()
+        reached = model.position(np.array(state.position))
+        if np.linalg.norm(reached - position) <= tolerance:
+            return state
+        assert time.monotonic() < deadline, f'{position} not reached: at {reached}'
+
+
+def assert_within_limits(model: ArmModel, joint_states, tol: float = 1e-9):
+    """Assert every JointState is inside the position and velocity limits of ``model``."""
+    for msg in joint_states:
+        position, velocity = np.array(msg.position), np.array(msg.velocity)
+        assert np.all(position >= model.lower - tol) and np.all(position <= model.upper + tol), \
+            f'position outside the limits: {position}'
+        assert np.all(np.abs(velocity) <= model.velocity_limits + tol), \
+            f'velocity outside the limits: {velocity}'

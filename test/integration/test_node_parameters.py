@@ -1,0 +1,206 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""ik_node parameters: a bad file stops start-up with one error line; run-time sets are checked."""
+
+import copy
+import math
+import pathlib
+
+from geometry_msgs.msg import PoseStamped
+import node_harness
+from node_harness import ik_client, IKNodeProcess, packaged_model, packaged_parameters, point, \
+    pose, wait_until, write_parameters
+import numpy as np
+from pa10_active_set_ik import rotation_to_quaternion
+from pa10_active_set_ik.ik.model import packaged_urdf
+from pa10_active_set_ik_interfaces.msg import IKStatus
+import pytest
+
+MODEL = packaged_model()
+PACKAGED = packaged_parameters()
+client = node_harness.client     # the fixture: one ik_node with the packaged file per module
+
+
+def changed(**changes) -> dict:
+    """Return the packaged parameters with ``changes``; 'a.b' keys reach into joint_limits."""
+    parameters = copy.deepcopy(PACKAGED)
+    for key, value in changes.items():
+        *path, name = key.split('__')
+        target = parameters
+        for part in path:
+            target = target[part]
+        target[name] = value
+    return parameters
+
+
+# name -> (parameter file contents, what the error line must say)
+INVALID_FILES = {
+    'lower_not_below_upper': (
+        changed(joint_limits__joint2__min_position=1.0, joint_limits__joint2__max_position=0.5),
+        'joint_limits.joint2.min_position (1.0) must be below joint_limits.joint2.max_position'),
+    'initial_positions_length': (
+        changed(initial_positions=[0.0] * 6), 'initial_positions must have 7 values'),
+    'q_gain_length': (changed(q_gain=[1.0, 2.0]), 'q_gain must have 1 or 7 values'),
+    'q_gain_not_positive': (changed(q_gain=[-1.0]), 'q_gain must be positive'),
+    'velocity_not_positive': (
+        changed(joint_limits__joint3__max_velocity=0.0),
+        'joint_limits.joint3.max_velocity must be positive'),
+    'unknown_frame': (changed(tip_frame='tool9'), "unknown frame 'tool9'"),
+    'missing_urdf': (
+        changed(robot_description_file='/nonexistent/arm.urdf'),
+        'URDF file not found: /nonexistent/arm.urdf'),
+    'joint_names': (
+        changed(joint_names=PACKAGED['joint_names'][:6]), "joint_names ['joint1'"),
+    'learning_rate': (changed(learning_rate=0.0), 'learning_rate must be in (0, 1]'),
+    'method': (changed(method='fastest'), 'method must be one of'),
+    'control_rate_range': (changed(control_rate=5000.0), 'control_rate'),
+    'initial_outside_limits': (
+        changed(initial_positions=[0.0, 2.0, 0.0, 1.2, 0.0, 0.5, 0.0]),
+        'initial_positions: joint2 = 2 rad is outside'),
+    'integer_for_double': (changed(learning_rate=1), 'learning_rate'),
+    'thread_priority_range': (changed(thread_priority=100), 'thread_priority'),
+    'robot_description_text': (
+        changed(robot_description='<robot name="broken"><link name="a"></robot>'),
+        'robot_description/base_frame/tip_frame: cannot parse the URDF text'),
+}
+
+
+@pytest.fixture(scope='module')
+def failed_starts(tmp_path_factory):
+    """Start ik_node once per invalid file, all at once; return name -> (exit code, output)."""
+    folder = tmp_path_factory.mktemp('invalid')
+    processes = {
+        name: IKNodeProcess(folder / f'{name}.log',
+                            params_file=write_parameters(folder / f'{name}.yaml', parameters))
+        for name, (parameters, _) in INVALID_FILES.items()}
+    try:
+        return {name: (process.wait(), process.output()) for name, process in processes.items()}
+    finally:
+        for process in processes.values():
+            process.stop()
+
+
+@pytest.mark.parametrize('name', INVALID_FILES)
+def test_invalid_file_stops_start_up_with_one_clear_line(failed_starts, name):
+    code, output = failed_starts[name]
+    errors = [line for line in output.splitlines() if line.startswith(('[FATAL]', '[ERROR]'))]
+    assert code != 0, output
+    assert len(errors) == 1 and 'Traceback' not in output, output
+    assert INVALID_FILES[name][1] in errors[0], errors[0]
+
+
+def set_parameters(client, **values):
+    """Set parameters on the running ik_node at once; 'a__b' stands for 'a.b'."""
+    return client.set_parameters('pa10_ik', {k.replace('__', '.'): v for k, v in values.items()})
+
+
+@pytest.mark.parametrize('values, reason', [
+    ({'learning_rate': 1.5}, 'learning_rate must be in (0, 1]'),
+    ({'q_gain': [1, 2, 3]}, 'q_gain must have 1 or 7 values'),
+    ({'method': 'fastest'}, 'method must be one of'),
+    ({'control_rate': 50.0}, 'read-only'),
+    ({'initial_positions': [0.0] * 7}, 'read-only'),
+    ({'joint_limits__joint2__has_position_limits': True,
+      'joint_limits__joint2__min_position': 1.0,
+      'joint_limits__joint2__max_position': 0.5}, 'must be below'),
+    ({'joint_limits__joint4__has_position_limits': True,
+      'joint_limits__joint4__min_position': 1.5,
+      'joint_limits__joint4__max_position': 2.0},
+     'the current joint state (move it first): joint4'),
+    ({'position_tolerance': -1.0}, 'position_tolerance must be positive'),
+])
+def test_invalid_run_time_set_is_rejected_with_a_reason(client, values, reason):
+    result = set_parameters(client, **values)
+    assert not result.successful and reason in result.reason, result.reason
+
+
+def test_integer_is_accepted_for_a_double(client):
+    assert set_parameters(client, learning_rate=1).successful
+    assert set_parameters(client, learning_rate=0.5).successful
+
+
+def test_valid_velocity_limit_takes_effect_on_the_next_cycle(client):
+    slow = 0.2
+    result = set_parameters(client, joint_limits__joint1__has_velocity_limits=True,
+                            joint_limits__joint1__max_velocity=slow)
+    assert result.successful, result.reason
+    client.joint_states.clear()
+    q = np.array(client.joint_states.wait_for().position)
+    q[0] += 1.0                                     # needs joint 1 to turn by 1 rad
+    client.points.publish(point(MODEL.position(q)))
+    client.status.wait_for(lambda s: s.mode == IKStatus.MODE_POINT)
+    moving = [client.joint_states.wait_for() for _ in range(50)]
+    speeds = np.abs([msg.velocity[0] for msg in moving])
+    assert speeds.max() <= slow + 1e-9
+    assert speeds.max() >= 0.9 * slow     # binding: the default 1 rad/s would be exceeded
+
+
+def test_orientation_weight_set_at_run_time_makes_target_pose_6d(client):
+    result = set_parameters(client, orientation_weight=0.5)
+    assert result.successful, result.reason
+    q = np.array([0.0, 0.5, 0.3, 1.1, -0.4, 0.6, 0.8])
+    target = MODEL.pose(q)
+    msg: PoseStamped = pose(target[:3, 3], frame_id='base_link')
+    o = msg.pose.orientation
+    o.x, o.y, o.z, o.w = (float(v) for v in rotation_to_quaternion(target[:3, :3]))
+    client.poses.publish(msg)
+    status = client.status.wait_for(
+        lambda s: s.mode == IKStatus.MODE_POSE and s.converged, timeout=30.0)
+    assert status.orientation_error <= PACKAGED['orientation_tolerance']
+    assert not math.isnan(status.position_error)
+
+
+def fifo_threads(pid: int) -> dict:
+    """Return thread id -> real-time priority of each SCHED_FIFO thread of a process (/proc)."""
+    threads = {}
+    for stat in pathlib.Path(f'/proc/{pid}/task').glob('*/stat'):
+        try:
+            fields = stat.read_text().rsplit(')', 1)[1].split()     # after the command name
+        except FileNotFoundError:         # the thread ended meanwhile
+            continue
+        if int(fields[38]) == 1:          # policy (stat field 41): SCHED_FIFO
+            threads[int(stat.parent.name)] = int(fields[37])     # rt_priority (field 40)
+    return threads
+
+
+@pytest.mark.parametrize('priority', [50, 0])
+def test_thread_priority_puts_only_the_control_loop_under_sched_fifo(tmp_path, priority):
+    process = IKNodeProcess(tmp_path / 'ik_node.log', params_file=write_parameters(
+        tmp_path / 'priority.yaml', changed(thread_priority=priority)))
+    client = ik_client(process)
+    try:
+        pid = process.process.pid
+        if priority == 0:
+            assert fifo_threads(pid) == {} and 'SCHED_FIFO' not in process.output()
+        else:
+            wait_until(lambda: 'SCHED_FIFO' in process.output(), what='the SCHED_FIFO line')
+            output = process.output()
+            if 'SCHED_FIFO refused' in output:   # no CAP_SYS_NICE here: said, still running
+                assert fifo_threads(pid) == {}
+            else:
+                assert f'control loop thread: SCHED_FIFO priority {priority}' in output, output
+                threads = fifo_threads(pid)
+                # One thread, and not the main one (whose thread id is the process id).
+                assert list(threads.values()) == [priority] and pid not in threads, threads
+        count = len(client.joint_states.messages())
+        client.joint_states.wait_for(lambda _: len(client.joint_states.messages()) > count + 5)
+    finally:
+        client.close()
+        process.stop()
+
+
+def test_robot_description_text_takes_precedence_over_the_file(tmp_path):
+    # robot_state_publisher's way: the URDF itself as a string parameter.
+    process = IKNodeProcess(tmp_path / 'ik_node.log', params_file=write_parameters(
+        tmp_path / 'description.yaml',
+        changed(robot_description=packaged_urdf().read_text(),
+                robot_description_file='/nonexistent/arm.urdf')))
+    client = ik_client(process)
+    try:
+        target = MODEL.position(np.array([0.3, 0.7, -0.2, 1.0, 0.4, 0.6, 0.0]))
+        client.points.publish(point(target))
+        client.status.wait_for(lambda status: status.converged
+                               and status.mode == IKStatus.MODE_POINT)
+    finally:
+        client.close()
+        process.stop()

@@ -1,0 +1,197 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""ActiveSetIK: limits always hold, the cost never rises, reachable targets are reached."""
+
+import dataclasses
+
+from hypothesis import given, HealthCheck, settings, strategies as st
+import numpy as np
+from pa10_active_set_ik import ActiveSetIK, ArmModel, SolverSettings
+import pytest
+
+HOME = np.array([0.0, 0.5, 0.0, 1.2, 0.0, 0.5, 0.0])
+ARM = ArmModel.from_urdf()
+
+
+def iterates(ik, target, seed, count, rotation=None):
+    """Yield the first ``count`` iterates of a solve: iterate k is solve(max_iterations=k)."""
+    base = ik.settings
+    for k in range(1, count + 1):
+        ik.settings = dataclasses.replace(base, max_iterations=k)
+        yield ik.solve(target, seed, rotation)
+    ik.settings = base
+
+
+def cost(arm, q, target):
+    error = arm.position(q) - target
+    return 0.5 * error @ error
+
+
+configurations = st.lists(st.floats(-1, 1), min_size=7, max_size=7).map(
+    lambda u: ARM.lower + (np.array(u) + 1) / 2 * (ARM.upper - ARM.lower))
+points = st.lists(st.floats(-1.6, 1.6), min_size=3, max_size=3).map(np.array)
+solver_settings = st.builds(
+    SolverSettings, q_gain=st.floats(0.05, 5), learning_rate=st.floats(0.05, 1.0),
+    max_step=st.one_of(st.none(), st.floats(0.01, 1.0)),
+    orientation_weight=st.sampled_from([0.0, 0.1, 1.0]))
+rotations = st.lists(st.floats(-1, 1), min_size=7, max_size=7).map(
+    lambda u: ARM.pose(ARM.lower + (np.array(u) + 1) / 2 * (ARM.upper - ARM.lower))[:3, :3])
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(points, configurations, solver_settings, rotations)
+def test_every_iterate_is_inside_the_limits_and_the_cost_never_rises(
+        target, seed, config, rotation):
+    ik = ActiveSetIK(ARM, config)
+    weight = config.orientation_weight
+    previous = np.inf
+    for result in iterates(ik, target, seed, 25, rotation):
+        assert np.all(result.q >= ARM.lower) and np.all(result.q <= ARM.upper)
+        total = cost(ARM, result.q, target) + 0.5 * weight * result.orientation_error ** 2
+        assert total <= previous + 1e-12
+        previous = total
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(points, configurations, solver_settings)
+def test_unconstrained_cost_never_rises(target, seed, config):
+    ik = ActiveSetIK(ARM, dataclasses.replace(config, enforce_limits=False,
+                                              orientation_weight=0.0))
+    costs = [cost(ARM, r.q, target) for r in iterates(ik, target, seed, 25)]
+    assert all(b <= a + 1e-12 for a, b in zip(costs, costs[1:]))
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(points, min_size=2, max_size=2), configurations,
+       st.sampled_from([0.001, 0.01, 0.05]), st.floats(0.05, 2.0))
+def test_tracked_periods_respect_position_and_velocity_limits(ends, seed, dt, q_gain):
+    path = np.linspace(ends[0], ends[1], 30)
+    ik = ActiveSetIK(ARM, SolverSettings(q_gain=q_gain, max_iterations=50))
+    track = ik.track(path, dt, seed)
+    assert np.all(track.q >= ARM.lower) and np.all(track.q <= ARM.upper)
+    assert np.all(np.abs(track.velocity) <= ARM.velocity_limits + 1e-12)
+    steps = np.diff(np.vstack([np.clip(seed, ARM.lower, ARM.upper), track.q]), axis=0)
+    np.testing.assert_allclose(steps / dt, track.velocity, atol=1e-9)
+
+
+def reachable_targets(count, seed=2026):
+    rng = np.random.default_rng(seed)
+    configurations = rng.uniform(ARM.lower, ARM.upper, size=(count, ARM.n))
+    return configurations, np.array([ARM.position(q) for q in configurations])
+
+
+def test_reaches_random_reachable_targets():
+    _, targets = reachable_targets(500)
+    ik = ActiveSetIK(ARM, SolverSettings(max_iterations=20000))
+    results = [ik.solve(target, HOME) for target in targets]
+    errors = np.array([np.linalg.norm(ARM.position(r.q) - t) for r, t in zip(results, targets)])
+    success = np.mean(errors <= 1e-4)
+    print(f'paper method, q=1, eta=0.5: {success:.1%} of 500 targets within 1e-4 m, '
+          f'median {np.median([r.iterations for r in results]):.0f} iterations')
+    assert success >= 0.99
+    assert all(r.converged == (e <= 1e-4) for r, e in zip(results, errors))
+
+
+def test_reaches_random_reachable_poses():
+    configurations, _ = reachable_targets(60, seed=11)
+    ik = ActiveSetIK(ARM, SolverSettings(orientation_weight=0.3, max_iterations=20000,
+                                         q_gain=0.5, learning_rate=1.0))
+    reached = 0
+    for q_true in configurations:
+        pose = ARM.pose(q_true)
+        result = ik.solve(pose[:3, 3], HOME, pose[:3, :3])
+        achieved = ARM.pose(result.q)
+        angle = np.arccos(np.clip((np.trace(achieved[:3, :3].T @ pose[:3, :3]) - 1) / 2, -1, 1))
+        ok = np.linalg.norm(achieved[:3, 3] - pose[:3, 3]) <= 1e-4 and angle <= 1e-3
+        assert ok == result.converged
+        reached += ok
+    assert reached >= 0.9 * len(configurations)
+
+
+def test_unconstrained_mode_ignores_the_limits():
+    narrow = ARM.with_limits(lower=np.full(7, -0.2), upper=np.full(7, 0.2))
+    q_far = np.array([0.6, 0.8, 0.0, 0.9, 0.0, 0.4, 0.0])
+    target = ARM.position(q_far)
+    free = ActiveSetIK(narrow, SolverSettings(enforce_limits=False, max_iterations=20000))
+    unconstrained = free.solve(target, np.zeros(7))
+    assert unconstrained.converged
+    assert not narrow.within_limits(unconstrained.q)
+    constrained = ActiveSetIK(narrow, SolverSettings(max_iterations=20000)).solve(
+        target, np.zeros(7))
+    assert not constrained.converged
+    assert narrow.within_limits(constrained.q)
+    assert constrained.position_error > 0.1
+
+
+def test_unreachable_target_ends_at_the_closest_point():
+    ik = ActiveSetIK(ARM, SolverSettings(max_iterations=5000))
+    target = np.array([3.0, 0.0, 0.5])
+    result = ik.solve(target, HOME)
+    assert not result.converged and result.status in ('stalled', 'max_iterations')
+    assert ARM.within_limits(result.q)
+    # Fully stretched towards the target: 1.317 m - 0.317 m of shoulder height, roughly.
+    reach = np.linalg.norm(ARM.position(result.q) - [0, 0, 0.317])
+    assert reach == pytest.approx(1.0, abs=1e-3)
+    assert result.position_error == pytest.approx(np.linalg.norm(ARM.position(result.q) - target))
+
+
+def test_seed_outside_the_limits_is_clamped_and_reported():
+    ik = ActiveSetIK(ARM)
+    seed = HOME.copy()
+    seed[1] = 2.5
+    result = ik.solve(ARM.position(HOME), seed)
+    assert result.seed_clamped and ARM.within_limits(result.q)
+    assert not ik.solve(ARM.position(HOME), HOME).seed_clamped
+
+
+def test_time_budget_stops_the_solve():
+    ik = ActiveSetIK(ARM, SolverSettings(max_iterations=10 ** 9, time_budget=0.002))
+    result = ik.solve([3.0, 3.0, 3.0], HOME)
+    assert result.status in ('time_budget', 'stalled')
+
+
+@pytest.mark.parametrize('target, seed, message', [
+    ([0, 0, np.nan], HOME, 'target position must be finite'),
+    ([0, 0, np.inf], HOME, 'target position must be finite'),
+    ([0, 0], HOME, 'target position must have 3 values'),
+    ([0.3, 0, 0.5], HOME[:6], 'seed must have 7 values'),
+    ([0.3, 0, 0.5], np.full(7, np.nan), 'seed must be finite'),
+])
+def test_bad_input_is_rejected(target, seed, message):
+    with pytest.raises(ValueError, match=message):
+        ActiveSetIK(ARM).solve(target, seed)
+
+
+def test_bad_orientation_and_settings_are_rejected():
+    ik = ActiveSetIK(ARM, SolverSettings(orientation_weight=1.0))
+    with pytest.raises(ValueError, match='rotation matrix'):
+        ik.solve([0.3, 0, 0.5], HOME, np.ones((3, 3)))
+    with pytest.raises(ValueError, match='finite 3x3'):
+        ik.solve([0.3, 0, 0.5], HOME, np.full((3, 3), np.nan))
+    for bad in ({'learning_rate': 0}, {'learning_rate': 1.5}, {'q_gain': -1},
+                {'q_gain': (1.0, np.nan)}, {'max_iterations': 0}, {'method': 'magic'},
+                {'position_tolerance': 0}, {'orientation_weight': -1}, {'time_budget': 0}):
+        with pytest.raises(ValueError):
+            SolverSettings(**bad)
+    with pytest.raises(ValueError, match='q_gain must be one value or 7'):
+        ActiveSetIK(ARM, SolverSettings(q_gain=(1.0, 2.0))).solve([0.3, 0, 0.5], HOME)
+
+
+def test_joint_seven_moves_only_with_orientation():
+    target = ARM.position(np.array([0.3, 0.7, -0.2, 1.0, 0.4, 0.6, 1.0]))
+    position_only = ActiveSetIK(ARM).solve(target, HOME)
+    assert abs(position_only.q[6] - HOME[6]) < 1e-12    # c_7 = 0: tip on joint 7's axis
+    pose = ARM.pose(np.array([0.3, 0.7, -0.2, 1.0, 0.4, 0.6, 1.0]))
+    with_orientation = ActiveSetIK(ARM, SolverSettings(orientation_weight=1.0)).solve(
+        pose[:3, 3], HOME, pose[:3, :3])
+    assert abs(with_orientation.q[6] - HOME[6]) > 1e-3
+
+
+def test_velocity_budget_is_shared_by_the_inner_iterations():
+    ik = ActiveSetIK(ARM, SolverSettings(max_iterations=1000))
+    far = ARM.position(np.array([1.0, 0.2, 0.0, 0.5, 0.0, 0.2, 0.0]))
+    period = ik.step_period(HOME, far, 0.01)
+    assert period.iterations > 1
+    assert np.all(np.abs(period.q - HOME) <= ARM.velocity_limits * 0.01 + 1e-15)
+    assert np.any(np.isclose(np.abs(period.velocity), ARM.velocity_limits))
+    assert not period.converged and period.status == 'velocity_limited'
