@@ -11,6 +11,7 @@ from .numerics import clip
 from .rule import MIN_STEP_SQUARED
 
 Array = NDArray[np.float64]
+_NOTHING: Array = np.empty(0)     # the state of a rule before its first proposal
 
 
 class CoupledRule:
@@ -75,9 +76,7 @@ class CoupledRule:
         self._trial_held: NDArray[np.int8] | None = None    # those of the last trial's step
         # The problem of the current iteration, set by propose().
         self._solver: CoupledStepSolver = self._position
-        self._jacobian = np.zeros((3, n))
-        self._error = np.zeros(3)
-        self._q = np.zeros(n)
+        self._jacobian = self._error = self._q = _NOTHING
         self._cost_damping = 0.0
 
     def propose(self, q: Array, jacobian: Array, cost: float, position_error: Array,

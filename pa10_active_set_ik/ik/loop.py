@@ -26,6 +26,10 @@ TipState = Callable[[Array], tuple[Array, Array, Array]]
 # A coupled control period whose step is held by a velocity bound ends when a step lowers the
 # cost by less than this fraction: little is left to gain within the period's velocity budget.
 PERIOD_PROGRESS = 1e-4
+# Enum members bound once: a class attribute lookup on an Enum costs more than the test it is for.
+_CONVERGED, _MAX_ITERATIONS, _TIME_BUDGET, _STALLED, _VELOCITY_LIMITED = (
+    Status.CONVERGED, Status.MAX_ITERATIONS, Status.TIME_BUDGET, Status.STALLED,
+    Status.VELOCITY_LIMITED)
 
 
 @dataclass
@@ -58,17 +62,17 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
     evaluate, clock = target.evaluate, time.perf_counter
     jacobian, position, rotation = tip_state(q)
     cost, reached, position_error, rotation_error = evaluate(position, rotation)
-    status, iterations, backtracks = Status.MAX_ITERATIONS, 0, 0
+    status, iterations, backtracks = _MAX_ITERATIONS, 0, 0
     proposed_at: Array | None = None
     cases: NDArray[np.int8] | None = None
     while True:
         if reached:                  # checked first: the last allowed step may reach it
-            status = Status.CONVERGED
+            status = _CONVERGED
             break
         if iterations >= limit:
             break
         if deadline is not None and clock() >= deadline:
-            status = Status.TIME_BUDGET
+            status = _TIME_BUDGET
             break
         trial = rule.propose(q, jacobian, cost, position_error, rotation_error)
         iterations += 1
@@ -82,7 +86,7 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
             backtracks += 1
             trial = rule.retry()
         if trial is None:        # a (constrained) stationary point, or no descent left
-            status = Status.STALLED
+            status = _STALLED
             break
         rule.accepted()
         small = progress_stop and cost - trial_cost < PERIOD_PROGRESS * cost
@@ -91,13 +95,13 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
         if small and not reached:
             cases = rule.cases(proposed_at)
             if velocity_held(cases):
-                status = Status.VELOCITY_LIMITED      # see PERIOD_PROGRESS
+                status = _VELOCITY_LIMITED      # see PERIOD_PROGRESS
                 break
-    if status != Status.VELOCITY_LIMITED:
+    if status is not _VELOCITY_LIMITED:
         cases = np.zeros(len(q), np.int8) if proposed_at is None else rule.cases(proposed_at)
     assert cases is not None
-    if period and status == Status.STALLED and velocity_held(cases):
-        status = Status.VELOCITY_LIMITED          # no descent left within this period's budget
+    if period and status is _STALLED and velocity_held(cases):
+        status = _VELOCITY_LIMITED          # no descent left within this period's budget
     return Run(q, cases, status, iterations, backtracks,
                math.sqrt(position_error.dot(position_error)),
                0.0 if rotation_error is None else math.sqrt(rotation_error.dot(rotation_error)),

@@ -97,6 +97,7 @@ class ArmModel:
         self.base_frame = base_frame
         self.tip_frame = tip_frame
         self.joint_names = tuple(model.names[1:])
+        self.n = len(self.joint_names)       # joints in the chain
         self.lower = np.array(model.lowerPositionLimit, dtype=float)
         self.upper = np.array(model.upperPositionLimit, dtype=float)
         self.velocity_limits = np.array(model.velocityLimit, dtype=float)
@@ -129,11 +130,6 @@ class ArmModel:
             raise ModelError(f'cannot parse the URDF text: {str(error).splitlines()[0]}') \
                 from error
         return cls(model, base_frame, tip_frame)
-
-    @property
-    def n(self) -> int:
-        """Return the number of joints in the chain."""
-        return len(self.joint_names)
 
     def with_limits(self, lower: ArrayLike | None = None, upper: ArrayLike | None = None,
                     velocity_limits: ArrayLike | None = None) -> 'ArmModel':

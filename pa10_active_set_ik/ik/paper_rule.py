@@ -20,6 +20,7 @@ from .settings import SolverSettings
 from ..exceptions import ConfigError
 
 Array = NDArray[np.float64]
+_NOTHING: Array = np.empty(0)     # the state of a rule before its first proposal
 MIN_ETA = 1e-10     # backtracking stops here: no descent along this step
 
 
@@ -36,9 +37,8 @@ class PaperRule:
         self.learning_rate = settings.learning_rate
         self.weight = weight
         self.bounds = bounds
-        self.gradient = np.zeros(n)     # c of the last proposal
-        self.direction = np.zeros(n)    # its per-joint steps dtheta
-        self.q = np.zeros(n)            # where it was proposed from
+        # The last proposal: c, its per-joint steps dtheta, and where it was proposed from.
+        self.gradient = self.direction = self.q = _NOTHING
         self.eta = self.learning_rate
 
     def propose(self, q: Array, jacobian: Array, cost: float, position_error: Array,

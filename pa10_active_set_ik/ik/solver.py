@@ -47,6 +47,7 @@ from .target import checked_request, Target
 from ..exceptions import RequestError
 
 Array = NDArray[np.float64]
+_COUPLED, _CONVERGED = Method.COUPLED, Status.CONVERGED    # bound once (see loop.py)
 ATTEMPT_ITERATIONS = 30  # 'coupled' solve(): restart from a new seed after this many
 
 
@@ -77,13 +78,13 @@ class ActiveSetIK:
         seed_clamped = q.tobytes() != start.tobytes() and bool((q != start).any())
         bounds = self._bounds(None if settings.max_step is None
                               else np.full(model.n, settings.max_step))
-        if settings.method == Method.COUPLED:
+        if settings.method is _COUPLED:
             run, restarts = self._restarted(q, target, bounds, deadline, start)
         else:
             run = iterate(self._rule(target, bounds), model.tip_state, target, q, deadline,
                           settings.max_iterations)
             restarts = 0
-        return IKResult(run.q, run.status == Status.CONVERGED, run.position_error,
+        return IKResult(run.q, run.status is _CONVERGED, run.position_error,
                         run.orientation_error, run.iterations, run.status, run.backtracks,
                         seed_clamped, run.cases, restarts)
 
@@ -103,11 +104,12 @@ class ActiveSetIK:
         settings = self.settings
         if not (np.isfinite(dt) and dt > 0):
             raise RequestError(f'dt must be a positive number of seconds, got {dt}')
+        model = self.model
         target, start = checked_request(settings, target_position, target_orientation, 'q', q,
-                                        self.model.n)
+                                        model.n)
         if settings.enforce_limits:
-            start = clip(start, self.model.lower, self.model.upper)
-            bounds = self._bounds(self.model.velocity_limits * dt, start=start)
+            start = clip(start, model.lower, model.upper)
+            bounds = self._bounds(model.velocity_limits * dt, start=start)
         else:
             bounds = self._bounds()
         deadline = None if compute_budget is None else start_time + compute_budget
@@ -116,11 +118,11 @@ class ActiveSetIK:
             held = None
         run = iterate(self._rule(target, bounds, held), self.model.tip_state, target, start,
                       deadline, settings.max_iterations, period=settings.enforce_limits,
-                      progress_stop=settings.enforce_limits and settings.method == Method.COUPLED)
+                      progress_stop=settings.enforce_limits and settings.method is _COUPLED)
         if run.iterations:
             self._period_held = run.held
         return PeriodResult(run.q, (run.q - start) / dt, run.position_error,
-                            run.orientation_error, run.status == Status.CONVERGED,
+                            run.orientation_error, run.status is _CONVERGED,
                             run.iterations, run.cases, run.backtracks > 0,
                             time.perf_counter() - start_time, run.status)
 
@@ -154,7 +156,7 @@ class ActiveSetIK:
     def _rule(self, target: Target, bounds: StepBounds,
               held: NDArray[np.int8] | None = None) -> StepRule:
         """Return a fresh step rule of the settings' method for one loop."""
-        if self.settings.method == Method.COUPLED:
+        if self.settings.method is _COUPLED:
             return CoupledRule(target.weight, self.model.n, bounds, held)
         return PaperRule(self.settings, target.weight, self.model.n, bounds)
 
@@ -178,7 +180,7 @@ class ActiveSetIK:
             total += run.iterations
             backtracks += run.backtracks
             remaining -= run.iterations
-            if run.status == Status.CONVERGED:
+            if run.status is _CONVERGED:
                 best = run
                 break
             if best is None or (target.cost(run.position_error, run.orientation_error)
