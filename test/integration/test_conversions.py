@@ -1,0 +1,74 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""Messages to arrays and back (needs the built interfaces, no ROS graph)."""
+
+import math
+
+from builtin_interfaces.msg import Duration
+from geometry_msgs.msg import PoseStamped
+import numpy as np
+from pa10_active_set_ik import RequestError
+from pa10_active_set_ik.ik.results import TrackResult
+from pa10_active_set_ik.ros import conversions
+from pa10_active_set_ik.ros.tracker import CycleReport, Mode
+import pytest
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
+
+NAMES = [f'joint{i}' for i in range(1, 8)]
+
+
+def pose(frame='', x=0.3, w=1.0, z_turn=0.0):
+    msg = PoseStamped()
+    msg.header.frame_id = frame
+    msg.pose.position.x, msg.pose.position.z = x, 0.5
+    msg.pose.orientation.z, msg.pose.orientation.w = math.sin(z_turn / 2), math.cos(z_turn / 2)
+    msg.pose.orientation.w *= w
+    return msg
+
+
+def test_a_pose_in_the_base_frame_unpacks_to_a_position_and_a_rotation():
+    position, rotation = conversions.unpack_pose(pose('base_link', z_turn=0.4), 'base_link')
+    np.testing.assert_array_equal(position, [0.3, 0.0, 0.5])
+    np.testing.assert_allclose(rotation[:2, :2], [[math.cos(0.4), -math.sin(0.4)],
+                                                  [math.sin(0.4), math.cos(0.4)]], atol=1e-15)
+    conversions.unpack_pose(pose(''), 'base_link')          # empty frame_id = the base frame
+    with pytest.raises(RequestError, match="frame_id 'world' is not 'base_link'"):
+        conversions.unpack_pose(pose('world'), 'base_link')
+    with pytest.raises(RequestError, match='position not finite'):
+        conversions.unpack_pose(pose(x=math.nan), 'base_link')
+
+
+def test_seeds_are_matched_by_name():
+    seed = JointState(name=list(reversed(NAMES)), position=[float(i) for i in range(7)])
+    np.testing.assert_array_equal(conversions.seed_positions(seed, NAMES), np.arange(7)[::-1])
+    assert conversions.seed_positions(JointState(), NAMES) is None
+    for bad, message in (
+            (JointState(name=NAMES, position=[0.0] * 6), '7 names but 6 positions'),
+            (JointState(name=NAMES[:6] + ['joint1'], position=[0.0] * 7), 'more than once'),
+            (JointState(name=NAMES[:6] + ['elbow'], position=[0.0] * 7), "unknown \\['elbow'\\]"),
+            (JointState(name=NAMES, position=[math.inf] + [0.0] * 6), 'must be finite')):
+        with pytest.raises(RequestError, match=message):
+            conversions.seed_positions(bad, NAMES)
+
+
+def test_timeouts_keep_their_fractions_and_zero_means_the_default():
+    assert conversions.time_budget(Duration(sec=1, nanosec=250_000_000)) == 1.25
+    assert conversions.time_budget(Duration()) is None
+    with pytest.raises(RequestError, match='non-negative Duration'):
+        conversions.time_budget(Duration(sec=-1))
+
+
+def test_status_and_trajectory_messages_carry_the_report_and_the_plan():
+    report = CycleReport(np.arange(7.0), np.ones(7), 1e-3, 0.0, False, Mode.PATH, path_index=4,
+                         path_length=9, iterations=3, cases=(0, 1, 2, 3, 0, 0, 0),
+                         message='why')
+    header = Header(frame_id='base_link')
+    status = conversions.ik_status(report, NAMES, header, overruns=2)
+    assert (status.mode, status.path_index, status.path_length, status.iterations) == (3, 4, 9, 3)
+    assert list(status.active_set) == [0, 1, 2, 3, 0, 0, 0] and status.overruns == 2
+    assert conversions.joint_state(report, NAMES, header).position.tolist() == list(range(7))
+    plan = TrackResult(*(np.zeros((3, 7)) for _ in range(2)), *(np.zeros(3) for _ in range(7)))
+    trajectory = conversions.joint_trajectory(plan, NAMES, 0.004, header)
+    assert [(p.time_from_start.sec, p.time_from_start.nanosec) for p in trajectory.points] == [
+        (0, 4_000_000), (0, 8_000_000), (0, 12_000_000)]

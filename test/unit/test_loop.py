@@ -1,0 +1,104 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""The shared iteration loop's contract, driven by small step rules on a linear arm p = A q."""
+
+from hypothesis import given, settings, strategies as st
+import hypothesis.extra.numpy as hnp
+import numpy as np
+from pa10_active_set_ik import Case, SolverSettings, Status
+from pa10_active_set_ik.ik.loop import iterate
+from pa10_active_set_ik.ik.target import checked_request
+
+A = np.array([[1.0, 0.5, 0.0], [0.0, 1.0, 0.5], [0.2, 0.0, 1.0]])
+JACOBIAN = np.vstack((A, np.zeros((3, 3))))
+SETTINGS = SolverSettings(position_tolerance=1e-6)
+
+
+def tip_state(q):
+    return JACOBIAN, A @ q, np.eye(3)
+
+
+class Gradient:
+    """A StepRule: a fixed step along -c, halved on a cost rise; records what the loop did."""
+
+    held = None
+
+    def __init__(self, step, velocity_case=False):
+        self.step, self.velocity_case = step, velocity_case
+        self.proposed, self.accepted_costs = 0, []
+
+    def propose(self, q, jacobian, cost, position_error, rotation_error):
+        self.q, self.eta, self.proposed = q, self.step, self.proposed + 1
+        self.direction = -jacobian[:3].T @ position_error
+        return None if not self.direction.any() else q + self.eta * self.direction
+
+    def retry(self):
+        self.eta *= 0.5
+        return None if self.eta < 1e-12 else self.q + self.eta * self.direction
+
+    def accepted(self):
+        pass
+
+    def cases(self, q):
+        return np.full(3, Case.VELOCITY if self.velocity_case else Case.FREE, np.int8)
+
+
+class Stationary(Gradient):
+    """A rule at a (constrained) stationary point: no step to propose."""
+
+    def propose(self, q, jacobian, cost, position_error, rotation_error):
+        self.proposed += 1
+        return None
+
+
+def cost_at(q, target):
+    error = A @ q - target
+    return 0.5 * error.dot(error)
+
+
+@settings(max_examples=200, deadline=None)
+@given(hnp.arrays(float, 3, elements=st.floats(-1, 1)),
+       hnp.arrays(float, 3, elements=st.floats(-1, 1)), st.floats(0.1, 5.0), st.integers(1, 60))
+def test_an_accepted_step_never_raises_the_cost_whatever_the_rule_proposes(
+        target, q0, step, limit):
+    # Steps up to 5 overshoot (the Hessian's largest eigenvalue is about 2.5): the loop must
+    # take retries until the cost does not rise, and count them.
+    request, q = checked_request(SETTINGS, target, None, 'q', q0, 3)
+    costs = []
+
+    def recording(q):
+        costs.append(cost_at(q, target))
+        return tip_state(q)
+
+    run = iterate(Gradient(step), recording, request, q, None, limit)
+    assert run.iterations <= limit
+    assert cost_at(run.q, target) <= cost_at(q0, target)
+    accepted = [costs[0]]
+    for cost in costs[1:]:
+        if cost <= accepted[-1]:
+            accepted.append(cost)
+    assert accepted[-1] == cost_at(run.q, target)
+    assert run.backtracks == len(costs) - 1 - (len(accepted) - 1)
+    assert run.status in (Status.CONVERGED, Status.MAX_ITERATIONS, Status.STALLED)
+    assert (run.status == Status.CONVERGED) == (
+        np.linalg.norm(A @ run.q - target) <= SETTINGS.position_tolerance)
+
+
+def test_each_way_to_stop_has_its_status():
+    target = np.array([0.3, -0.2, 0.4])
+    request, q = checked_request(SETTINGS, target, None, 'q', np.zeros(3), 3)
+    assert iterate(Gradient(0.3), tip_state, request, q, None, 1000).status == Status.CONVERGED
+    assert iterate(Gradient(0.3), tip_state, request, q, None, 3).status == \
+        Status.MAX_ITERATIONS
+    assert iterate(Gradient(0.3), tip_state, request, q, 0.0, 1000).status == Status.TIME_BUDGET
+    at_target = np.linalg.solve(A, target)
+    run = iterate(Gradient(0.3), tip_state, request, at_target, None, 1000)
+    assert run.status == Status.CONVERGED and run.iterations == 0
+    stationary = Stationary(0.3)
+    assert iterate(stationary, tip_state, request, q, None, 1000).status == Status.STALLED
+    assert stationary.proposed == 1
+    held = iterate(Stationary(0.3, velocity_case=True), tip_state, request, q, None, 1000,
+                   period=True)
+    assert held.status == Status.VELOCITY_LIMITED
+    assert iterate(Stationary(0.3, velocity_case=True), tip_state, request, q, None, 1000).status \
+        == Status.STALLED                   # outside a control period a stall is a stall

@@ -1,0 +1,58 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""A checked request and its cost J, against an independent axis-angle computation."""
+
+import math
+
+from hypothesis import given, settings, strategies as st
+import hypothesis.extra.numpy as hnp
+import numpy as np
+from pa10_active_set_ik import RequestError, SolverSettings
+from pa10_active_set_ik.ik.target import checked_request
+import pytest
+
+SETTINGS = SolverSettings(orientation_weight=0.3, position_tolerance=1e-3,
+                          orientation_tolerance=1e-2)
+
+
+def rodrigues(axis, angle):
+    """Rotation by ``angle`` about the unit ``axis``, written out (independent of Pinocchio)."""
+    x, y, z = axis
+    k = np.array([[0, -z, y], [z, 0, -x], [-y, x, 0]])
+    return np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * k @ k
+
+
+@settings(max_examples=200, deadline=None)
+@given(hnp.arrays(float, 3, elements=st.floats(-1, 1)),
+       hnp.arrays(float, 3, elements=st.floats(-0.01, 0.01)),
+       hnp.arrays(float, 3, elements=st.floats(-1, 1)).filter(lambda a: np.linalg.norm(a) > .1),
+       st.floats(0.0, 3.0))
+def test_cost_is_half_the_weighted_squared_errors(position, offset, axis, angle):
+    desired = rodrigues(axis / np.linalg.norm(axis), 0.7)
+    target, _ = checked_request(SETTINGS, position, desired, 'q', np.zeros(7), 7)
+    turned = desired @ rodrigues(axis / np.linalg.norm(axis), angle)   # R R_d^T: angle apart
+    cost, reached, position_error, rotation_error = target.evaluate(position + offset, turned)
+    expected = 0.5 * offset.dot(offset) + 0.5 * 0.3 * angle ** 2
+    assert cost == pytest.approx(expected, rel=1e-9, abs=1e-12)
+    np.testing.assert_allclose(position_error, offset, atol=1e-15)
+    assert np.linalg.norm(rotation_error) == pytest.approx(angle, abs=1e-9)
+    assert reached == (np.linalg.norm(offset) <= 1e-3 and angle <= 1e-2)
+
+
+def test_orientation_is_ignored_without_an_orientation_weight():
+    target, _ = checked_request(SolverSettings(), [0, 0, 1], np.full((3, 3), 5.0), 'q',
+                                np.zeros(7), 7)
+    assert target.rotation is None
+
+
+@pytest.mark.parametrize('position, rotation, q, message', [
+    ([0, 0], None, np.zeros(7), 'target position must have 3 values'),
+    ([0, 0, math.inf], None, np.zeros(7), 'target position must be finite'),
+    ([0, 0, 1], np.eye(2), np.zeros(7), 'finite 3x3 rotation matrix'),
+    ([0, 0, 1], 2 * np.eye(3), np.zeros(7), 'is not a rotation matrix'),
+    ([0, 0, 1], None, np.zeros(6), 'q must have 7 values'),
+    ([0, 0, 1], None, np.full(7, np.nan), 'q must be finite'),
+])
+def test_bad_requests_are_request_errors(position, rotation, q, message):
+    with pytest.raises(RequestError, match=message):
+        checked_request(SETTINGS, position, rotation, 'q', q, 7)
