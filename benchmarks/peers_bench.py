@@ -16,19 +16,21 @@ Settings, chosen so that each solver's own stopping test implies our acceptance 
 
 * TRAC-IK (``Speed``, its default): ``timeout`` = the budget; its ``eps`` bounds every component
   of the pose error twist, so eps = tolerance / sqrt(3) bounds the position error norm (and the
-  rotation error far below 1e-3 rad). pytracik exposes no per-axis tolerance (TRAC-IK's
-  ``bounds`` twist needs KDL types that its Python binding does not wrap), so it cannot solve
-  position-only targets: it runs 6-D only. Its joint limits are set to the exported doubles
-  (its URDF parser rounds them to single precision, up to 1.7e-7 rad looser).
+  rotation error far below the orientation tolerance). pytracik exposes no per-axis tolerance
+  (TRAC-IK's ``bounds`` twist needs KDL types that its Python binding does not wrap), so it
+  cannot solve position-only targets: it runs 6-D only. Its joint limits are set to the
+  exported doubles (its URDF parser rounds them to single precision, up to 1.7e-7 rad looser).
 * ik_LM (C++, ``joint_limits=True``, default ``ilimit``/``slimit``/``k``/``method``): ``tol``
   bounds E = 1/2 e^T M e with e = [position; angle-axis] and M = diag(mask); mask (1, 1, 1,
-  0, 0, 0) for 3-D, and (1, 1, 1, r, r, r) with r = (1e-4 / 1e-3)^2 for 6-D, with tol =
-  1/2 (1e-4)^2, so E <= tol gives both tolerances. It has no time budget: a call that takes
-  longer than the budget counts as a failure (as it would for every solver).
+  0, 0, 0) for 3-D, and (1, 1, 1, r, r, r) with r = (position / orientation tolerance)^2 for
+  6-D, with tol = 1/2 position tolerance^2, so E <= tol gives both tolerances. It has no time
+  budget: a call that takes longer than the budget counts as a failure (as it would for every
+  solver).
 """
 
 import argparse
 from importlib import metadata
+import itertools
 import math
 from pathlib import Path
 import sys
@@ -77,10 +79,10 @@ class TracIK:
     name = 'TRAC-IK'
     tasks = ('6-D',)
 
-    def __init__(self, data: dict):
+    def __init__(self, data: dict, scenario: problem.Scenario):
         import pytracik
         self._ik = pytracik.ik
-        self.eps = float(data['position_tolerance']) / math.sqrt(3)
+        self.eps = scenario.position_tolerance / math.sqrt(3)
         self.timeout = float(data['time_budget'])
         self._solver = pytracik.TRAC_IK(str(data['base_frame']), str(data['tip_frame']),
                                         (ROOT / str(data['urdf'])).read_text(), self.timeout,
@@ -105,9 +107,9 @@ class RoboticsToolboxLM:
     name = 'RTB ik_LM'
     tasks = ('3-D', '6-D')
 
-    def __init__(self, data: dict):
-        self.tol = 0.5 * float(data['position_tolerance']) ** 2
-        ratio = (float(data['position_tolerance']) / float(data['orientation_tolerance'])) ** 2
+    def __init__(self, data: dict, scenario: problem.Scenario):
+        self.tol = 0.5 * scenario.position_tolerance ** 2
+        ratio = (scenario.position_tolerance / scenario.orientation_tolerance) ** 2
         self.masks = {'3-D': np.array([1.0, 1, 1, 0, 0, 0]),
                       '6-D': np.array([1.0, 1, 1, ratio, ratio, ratio])}
         self.settings = {'tol': self.tol, 'masks': {k: v.tolist() for k, v in self.masks.items()},
@@ -137,16 +139,19 @@ def robot(data: dict):
         return URDFRobot(str(ROOT / str(data['urdf'])))
 
 
-def run(solver, data: dict, task: str, fk) -> dict:
+def run(solver, data: dict, task: str, fk, scenario: problem.Scenario) -> dict:
     """Solve every target once with ``solver``; return success, violations and times."""
-    seed = data['seed'].astype(float)
+    count = len(data['positions'])
+    seeds = (np.tile(data['seed'].astype(float), (count, 1)) if scenario.seeds == 'home'
+             else data['random_seeds'].astype(float))
     lower, upper = data['lower'], data['upper']
     budget = float(data['time_budget'])
     calls = [solver.prepare(p, r, task) for p, r in zip(data['positions'], data['rotations'])]
-    for arguments in calls[:WARM_UP]:
+    for arguments, seed in zip(calls[:WARM_UP], seeds):
         solver.solve(seed, arguments)
     times, successes, claimed, violations, over_budget = [], 0, 0, 0, 0
-    for arguments, position, rotation in zip(calls, data['positions'], data['rotations']):
+    for arguments, position, rotation, seed in zip(calls, data['positions'], data['rotations'],
+                                                   seeds):
         start = time.perf_counter()
         q = solver.solve(seed, arguments)
         elapsed = time.perf_counter() - start
@@ -159,12 +164,12 @@ def run(solver, data: dict, task: str, fk) -> dict:
         inside = bool(np.all(q >= lower) and np.all(q <= upper))
         violations += not inside
         pose = fk(q)
-        reached = np.linalg.norm(pose[:3, 3] - position) <= data['position_tolerance']
+        reached = np.linalg.norm(pose[:3, 3] - position) <= scenario.position_tolerance
         if task == '6-D':
-            reached &= rotation_angle(pose[:3, :3], rotation) <= data['orientation_tolerance']
+            reached &= rotation_angle(pose[:3, :3], rotation) <= scenario.orientation_tolerance
         successes += bool(reached and inside and elapsed <= budget)
-    count = len(times)
-    return {'solver': solver.name, 'task': task, 'success_rate': successes / count,
+    return {'solver': solver.name, 'task': task, 'scenario': scenario.label,
+            'success_rate': successes / count,
             'claimed_success_rate': claimed / count, 'limit_violations': violations,
             'over_budget': over_budget, 'time_ms': problem.percentiles(np.array(times) * 1e3),
             'settings': solver.settings}
@@ -188,21 +193,21 @@ def main(argv=None) -> dict:
         raise SystemExit(f'Robotics Toolbox FK disagrees with the exported targets by {drift} m')
     machine = problem.machine()
     count = len(data['positions'])
-    print(f"machine: {machine['cpu']}, {machine['cores']} cores; {count} targets, seed "
-          f"{data['seed'].tolist()}, tolerance {float(data['position_tolerance']):g} m / "
-          f"{float(data['orientation_tolerance']):g} rad, budget "
+    print(f"machine: {machine['cpu']}, {machine['cores']} cores; {count} targets, home seed "
+          f"{data['seed'].tolist()} or random seeds, budget "
           f"{float(data['time_budget']) * 1e3:g} ms; FK check {drift:.1e} m")
-    print(f"{'solver':10} {'task':4} {'success':>8} {'claimed':>8} {'viol':>5} {'>budget':>7} "
-          f"{'ms p50':>8} {'ms p90':>8} {'ms p99':>8}")
+    print(f"{'solver':10} {'task':4} {'scenario':22} {'success':>8} {'claimed':>8} {'viol':>5} "
+          f"{'>budget':>7} {'ms p50':>8} {'ms p90':>8} {'ms p99':>8}")
     rows = []
-    for solver_class in (TracIK, RoboticsToolboxLM):
-        solver = solver_class(data)
-        print(f'{solver.name}: {solver.settings}')
+    for solver_class, scenario in itertools.product((TracIK, RoboticsToolboxLM),
+                                                    problem.SCENARIOS):
+        solver = solver_class(data, scenario)
+        print(f'{solver.name}, {scenario.label}: {solver.settings}')
         for task in solver.tasks:
-            row = run(solver, data, task, fk)
+            row = run(solver, data, task, fk, scenario)
             rows.append(row)
             t = row['time_ms']
-            print(f"{row['solver']:10} {task:4} {row['success_rate']:8.1%} "
+            print(f"{row['solver']:10} {task:4} {scenario.label:22} {row['success_rate']:8.1%} "
                   f"{row['claimed_success_rate']:8.1%} {row['limit_violations']:5d} "
                   f"{row['over_budget']:7d} {t['median']:8.3f} {t['p90']:8.3f} {t['p99']:8.3f}")
     print('TRAC-IK 3-D: not run (pytracik has no position-only mode)')

@@ -20,6 +20,7 @@ Run every benchmark of ``make bench``: one combined single-point table, then str
 
 import argparse
 import datetime
+import itertools
 import json
 from pathlib import Path
 import subprocess
@@ -43,6 +44,7 @@ def export_targets(path: Path, count: int) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     np.savez(path, configurations=target_set.configurations, positions=target_set.positions,
              rotations=target_set.rotations, seed=problem.SEED_CONFIGURATION,
+             random_seeds=target_set.seeds,
              lower=arm.lower, upper=arm.upper,
              position_tolerance=problem.POSITION_TOLERANCE,
              orientation_tolerance=problem.ORIENTATION_TOLERANCE,
@@ -70,12 +72,14 @@ def in_bench_venv(script: str, *args) -> None:
 
 
 def combined_table(rows: list) -> list:
-    """Add to every row its median's ratio to the fastest peer's on the same task."""
+    """Add to every row its median's ratio to the fastest peer's on the same task and scenario."""
     table = []
-    for task in ('3-D', '6-D'):
-        peers = [r for r in rows if r['task'] == task and not r['solver'].startswith('ours')]
+    for task, scenario in itertools.product(('3-D', '6-D'),
+                                            [s.label for s in problem.SCENARIOS]):
+        same = [r for r in rows if r['task'] == task and r['scenario'] == scenario]
+        peers = [r for r in same if not r['solver'].startswith('ours')]
         fastest = min(peers, key=lambda r: r['time_ms']['median']) if peers else None
-        for row in (r for r in rows if r['task'] == task):
+        for row in same:
             ratio = row['time_ms']['median'] / fastest['time_ms']['median'] if fastest else None
             table.append({**row, 'fastest_peer': fastest and fastest['solver'],
                           'median_ratio_to_fastest_peer': ratio})
@@ -84,12 +88,13 @@ def combined_table(rows: list) -> list:
 
 def print_table(table: list) -> None:
     """Print the combined single-point table."""
-    print(f"\n{'solver':16} {'task':4} {'success':>8} {'viol':>5} {'ms p50':>8} {'ms p90':>8} "
-          f"{'ms p99':>8} {'p50 / fastest peer':>19}")
+    print(f"\n{'solver':16} {'task':4} {'scenario':22} {'success':>8} {'viol':>5} {'ms p50':>8} "
+          f"{'ms p90':>8} {'ms p99':>8} {'p50 / fastest peer':>19}")
     for row in table:
         t, ratio = row['time_ms'], row['median_ratio_to_fastest_peer']
         shown = '-' if ratio is None else f"{ratio:.2f} ({row['fastest_peer']})"
-        print(f"{row['solver']:16} {row['task']:4} {row['success_rate']:8.1%} "
+        print(f"{row['solver']:16} {row['task']:4} {row['scenario']:22} "
+              f"{row['success_rate']:8.1%} "
               f"{row['limit_violations']:5d} {t['median']:8.3f} {t['p90']:8.3f} "
               f"{t['p99']:8.3f} {shown:>19}")
 
@@ -104,8 +109,8 @@ def main(argv=None) -> dict:
     machine = problem.machine()
     print(f"run_all: {datetime.date.today()}, {machine['cpu']}, {machine['cores']} cores, "
           f"Python {machine['python']}; {args.count} targets, budget "
-          f'{problem.TIME_BUDGET * 1e3:g} ms, tolerance {problem.POSITION_TOLERANCE:g} m / '
-          f'{problem.ORIENTATION_TOLERANCE:g} rad')
+          f'{problem.TIME_BUDGET * 1e3:g} ms, scenarios: '
+          + ', '.join(s.label for s in problem.SCENARIOS))
     targets_path = OUTPUT / 'targets.npz'
     export_targets(targets_path, args.count)
     rows = our_rows(args.count, args.quick)

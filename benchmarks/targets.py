@@ -5,7 +5,10 @@ The benchmark problem set: seeded random reachable PA-10 targets, shared by ever
 
 Targets are the forward kinematics of configurations drawn uniformly inside 90 % of the joint
 limits, so each has an exact solution within the limits. Every benchmark (ours and the peers')
-reads the same set, so their numbers compare like with like.
+reads the same set, so their numbers compare like with like. Each target is solved in every
+scenario: from the home seed or from a seed drawn uniformly over the whole joint range (where a
+service user's arm may be), at the default tolerance or a ten times tighter one; acceptance is
+the scenario's tolerance, checked by forward kinematics.
 """
 
 from dataclasses import dataclass
@@ -30,12 +33,38 @@ TIME_BUDGET = 5e-3           # s per solve
 
 
 @dataclass(frozen=True)
+class Scenario:
+    """Where the solves start and how close they must get."""
+
+    seeds: str                   # 'home' (SEED_CONFIGURATION) or 'random' (TargetSet.seeds)
+    position_tolerance: float    # m
+    orientation_tolerance: float  # rad
+
+    @property
+    def label(self) -> str:
+        return f'{self.seeds} seed, {self.position_tolerance:g} m'
+
+
+SCENARIOS = (Scenario('home', POSITION_TOLERANCE, ORIENTATION_TOLERANCE),
+             Scenario('random', POSITION_TOLERANCE, ORIENTATION_TOLERANCE),
+             Scenario('home', POSITION_TOLERANCE / 10, ORIENTATION_TOLERANCE / 10),
+             Scenario('random', POSITION_TOLERANCE / 10, ORIENTATION_TOLERANCE / 10))
+
+
+@dataclass(frozen=True)
 class TargetSet:
-    """Configurations and the tip poses they reach (positions (N, 3), rotations (N, 3, 3))."""
+    """Configurations, the tip poses they reach, and a random seed for each (N first)."""
 
     configurations: np.ndarray
     positions: np.ndarray
     rotations: np.ndarray
+    seeds: np.ndarray            # uniform over the whole joint range, one per target
+
+    def seeds_for(self, scenario: Scenario) -> np.ndarray:
+        """Return the seed of every target in ``scenario``."""
+        if scenario.seeds == 'home':
+            return np.tile(SEED_CONFIGURATION, (len(self.positions), 1))
+        return self.seeds
 
 
 def make_targets(arm: 'ArmModel', count: int = COUNT, seed: int = RANDOM_SEED) -> TargetSet:
@@ -44,7 +73,8 @@ def make_targets(arm: 'ArmModel', count: int = COUNT, seed: int = RANDOM_SEED) -
     middle, half = (arm.upper + arm.lower) / 2, (arm.upper - arm.lower) / 2 * LIMIT_FRACTION
     configurations = rng.uniform(middle - half, middle + half, size=(count, arm.n))
     poses = np.array([arm.pose(q) for q in configurations])
-    return TargetSet(configurations, poses[:, :3, 3], poses[:, :3, :3])
+    seeds = rng.uniform(arm.lower, arm.upper, size=(count, arm.n))
+    return TargetSet(configurations, poses[:, :3, 3], poses[:, :3, :3], seeds)
 
 
 def machine() -> dict:

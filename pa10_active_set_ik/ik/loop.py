@@ -26,6 +26,9 @@ TipState = Callable[[Array], tuple[Array, Array, Array]]
 # A coupled control period whose step is held by a velocity bound ends when a step lowers the
 # cost by less than this fraction: little is left to gain within the period's velocity budget.
 PERIOD_PROGRESS = 1e-4
+# A solve attempt whose cost has not halved over its last ``plateau`` iterations has stalled
+# (typically at a local minimum with joints at their limits): a restart gets there sooner.
+PLATEAU_FRACTION = 0.5
 # Enum members bound once: a class attribute lookup on an Enum costs more than the test it is for.
 _CONVERGED, _MAX_ITERATIONS, _TIME_BUDGET, _STALLED, _VELOCITY_LIMITED = (
     Status.CONVERGED, Status.MAX_ITERATIONS, Status.TIME_BUDGET, Status.STALLED,
@@ -48,7 +51,7 @@ class Run:
 
 def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
             deadline: float | None, limit: int, period: bool = False,
-            progress_stop: bool = False) -> Run:
+            progress_stop: bool = False, plateau: int = 0) -> Run:
     """
     Up to ``limit`` iterations of ``rule`` from ``q``; ``tip_state(q)`` -> (J, p, R).
 
@@ -58,6 +61,8 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
     the cost (STALLED), or after ``limit`` iterations (MAX_ITERATIONS). ``period``: the bounds
     hold a control period's velocity budget, and a stop at a velocity bound is
     VELOCITY_LIMITED; ``progress_stop`` then also ends the period by PERIOD_PROGRESS.
+    ``plateau`` > 0: also STALLED once the cost has not fallen by PLATEAU_FRACTION over that
+    many iterations.
     """
     evaluate, clock = target.evaluate, time.perf_counter
     jacobian, position, rotation = tip_state(q)
@@ -65,6 +70,7 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
     status, iterations, backtracks = _MAX_ITERATIONS, 0, 0
     proposed_at: Array | None = None
     cases: NDArray[np.int8] | None = None
+    history = [cost]                 # the cost after each iteration, for the plateau stop
     while True:
         if reached:                  # checked first: the last allowed step may reach it
             status = _CONVERGED
@@ -92,6 +98,11 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
         small = progress_stop and cost - trial_cost < PERIOD_PROGRESS * cost
         q, jacobian, cost, reached = trial, trial_jacobian, trial_cost, trial_reached
         position_error, rotation_error = trial_position_error, trial_rotation_error
+        if plateau and not reached:
+            history.append(cost)
+            if iterations >= plateau and cost > PLATEAU_FRACTION * history[-1 - plateau]:
+                status = _STALLED
+                break
         if small and not reached:
             cases = rule.cases(proposed_at)
             if velocity_held(cases):

@@ -49,6 +49,8 @@ from ..exceptions import RequestError
 Array = NDArray[np.float64]
 _COUPLED, _CONVERGED = Method.COUPLED, Status.CONVERGED    # bound once (see loop.py)
 ATTEMPT_ITERATIONS = 30  # 'coupled' solve(): restart from a new seed after this many
+RESTART_SPAN = 0.6       # restart seeds: uniform over the middle 60 % of each joint range
+PLATEAU_ITERATIONS = 3   # ... or once its cost has not halved over this many (loop.py)
 
 
 class ActiveSetIK:
@@ -165,10 +167,13 @@ class ActiveSetIK:
         """
         Coupled iterations from ``q``, restarted from random seeds while progress stalls.
 
-        An attempt that neither converges nor runs out of time within ATTEMPT_ITERATIONS is
-        followed by one from a configuration drawn uniformly inside the limits, by a generator
-        seeded from the request (target and seed), so the same request gives the same answer
-        (unless the time budget cuts the sequence short). Returns the converged attempt, else
+        An attempt that neither converges nor runs out of time within ATTEMPT_ITERATIONS, or
+        whose cost stops falling (a plateau: not halved over PLATEAU_ITERATIONS, typically a
+        local minimum with joints at their limits), is followed by one from a configuration
+        drawn uniformly over the middle RESTART_SPAN of each joint's range, away from the
+        limits where such minima lie, by a generator seeded from the request (target and
+        seed), so the same request gives the same answer (unless the time budget cuts the
+        sequence short). Returns the converged attempt, else
         the lowest-cost one, with the iterations and backtracks of all, and the restarts.
         """
         remaining = self.settings.max_iterations
@@ -176,7 +181,7 @@ class ActiveSetIK:
         restarts, total, backtracks, rng = 0, 0, 0, None
         while True:
             run = iterate(self._rule(target, bounds), self.model.tip_state, target, q, deadline,
-                          min(remaining, ATTEMPT_ITERATIONS))
+                          min(remaining, ATTEMPT_ITERATIONS), plateau=PLATEAU_ITERATIONS)
             total += run.iterations
             backtracks += run.backtracks
             remaining -= run.iterations
@@ -193,7 +198,9 @@ class ActiveSetIK:
             if rng is None:
                 rng = np.random.default_rng(np.frombuffer(target.key() + seed.tobytes(),
                                                           dtype=np.uint32))
-            q = rng.uniform(self.model.lower, self.model.upper)
+            middle = 0.5 * (self.model.upper + self.model.lower)
+            half = RESTART_SPAN * 0.5 * (self.model.upper - self.model.lower)
+            q = rng.uniform(middle - half, middle + half)
             restarts += 1
         best.iterations, best.backtracks = total, backtracks
         return best, restarts

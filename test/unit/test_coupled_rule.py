@@ -74,6 +74,26 @@ def test_same_request_gives_the_same_answer_through_restarts():
     assert not np.array_equal(other_seed.q, first.q)
 
 
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(configurations, configurations, st.sampled_from([0.0, 0.3]))
+def test_reachable_targets_are_solved_from_a_seed_anywhere_in_the_joint_range(
+        q_target, seed, weight):
+    # Seeds anywhere, limits included: the plateau stop and the restarts away from the limits
+    # must reach every reachable target at the tight tolerance (checked by FK here).
+    pose = ARM.pose(q_target)
+    settings = SolverSettings(method='coupled', position_tolerance=1e-5,
+                              orientation_tolerance=1e-4, orientation_weight=weight)
+    rotation = pose[:3, :3] if weight else None
+    result = ActiveSetIK(ARM, settings).solve(pose[:3, 3], seed, rotation)
+    assert result.converged, (result.status, result.iterations, result.restarts)
+    reached = ARM.pose(result.q)
+    assert np.linalg.norm(reached[:3, 3] - pose[:3, 3]) <= 1e-5
+    if weight:
+        turn = reached[:3, :3].T @ pose[:3, :3]
+        assert np.arccos(np.clip((np.trace(turn) - 1) / 2, -1, 1)) <= 1e-4
+    assert ARM.within_limits(result.q)
+
+
 def test_unreachable_target_ends_at_the_closest_point_within_the_limits():
     target = np.array([3.0, 0.0, 0.5])
     result = ActiveSetIK(ARM, dataclasses.replace(COUPLED, max_iterations=400)).solve(

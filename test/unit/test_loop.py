@@ -102,3 +102,24 @@ def test_each_way_to_stop_has_its_status():
     assert held.status == Status.VELOCITY_LIMITED
     assert iterate(Stationary(0.3, velocity_case=True), tip_state, request, q, None, 1000).status \
         == Status.STALLED                   # outside a control period a stall is a stall
+
+
+class Crawl(Gradient):
+    """A rule that creeps: each accepted step removes only a tenth of the error."""
+
+    def propose(self, q, jacobian, cost, position_error, rotation_error):
+        self.proposed += 1
+        return q + 0.05 * np.linalg.solve(A, -position_error)
+
+
+def test_the_plateau_stop_ends_an_attempt_whose_cost_stops_halving():
+    target = np.array([0.3, -0.2, 0.4])
+    request, q = checked_request(SETTINGS, target, None, 'q', np.zeros(3), 3)
+    # The crawl lowers the cost by 1 - 0.95^2 ~ 10 % per iteration: below half over 3.
+    run = iterate(Crawl(0.0), tip_state, request, q, None, 1000, plateau=3)
+    assert run.status == Status.STALLED and run.iterations == 3
+    assert iterate(Crawl(0.0), tip_state, request, q, None, 50).status == Status.MAX_ITERATIONS
+    # Steepest descent with a good step more than halves the cost every 3 iterations here:
+    # the plateau stop leaves it to converge.
+    descent = iterate(Gradient(0.3), tip_state, request, q, None, 1000, plateau=3)
+    assert descent.status == Status.CONVERGED
