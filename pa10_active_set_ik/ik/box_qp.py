@@ -52,6 +52,7 @@ has the figures, and the comparison with the DAQP solver).
 
 from collections.abc import Sequence
 from functools import lru_cache
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -166,37 +167,25 @@ class CoupledStepSolver:
         gram = jacobian.dot(jt) + damping * self._inverse_weights
         return jt.dot(_solve(gram, error)), gram
 
-    def hold(self, jacobian: Array, error: Array, gram: Array, v: Array, joints: list[int],
+    def hold(self, jacobian: Array, error: Array, gram: Array, joints: list[int],
              values: list[float]) -> tuple[Array, list[float]] | None:
         """
-        Return (v', r_A / mu) for the working set {``joints`` at ``values``}, or None if unsafe.
+        Return (v', r_A / mu) for the working set {``joints`` at ``values``}, or None if singular.
 
         The minimiser of phi with d_k = b_k (``values``) for the joints k in A = ``joints``, the
         others free (their bounds are not looked at), is d_F = -v'_F; r_A is phi's gradient
-        there, one value per held joint. ``v`` and ``gram`` are :meth:`unconstrained`'s.
-        Rank-one updates instead of a new m x m system: holding joint k takes its column j out
-        of the current G_i (G_i+1 = G_i - j j^T) and onto the right-hand side
-        (e_i+1 = e_i + j b_k). With w = G_i^-1 j and s = j^T w, below 1 as G_i+1 is positive
-        definite, Sherman-Morrison gives G_i+1^-1 = G_i^-1 + w w^T / (1 - s) and
-        y_i+1 = y_i + c w with c = (b_k + w^T e_i) / (1 - s), so v_i+1 = v_i + c J^T w; each
-        G_i^-1 is G^-1 plus the earlier terms w w^T / (1 - s). Finally r_k / mu = v'_k + b_k.
-        None when some 1 - s < 1e-6: the cancellation would cost more digits than a direct
-        solve of G_F.
+        there, one value per held joint. ``gram`` is :meth:`unconstrained`'s G = J J^T +
+        mu W^-1: holding A takes its columns J_A out of it and onto the right-hand side, so
+        G_F = G - J_A J_A^T, G_F y = e + J_A b_A and v' = J^T y (one m x m solve whatever A);
+        finally r_A / mu = v'_A + b_A.
         """
-        jt, rhs = jacobian.T, error
-        terms: list[tuple[Array, float]] = []
-        for k, value in zip(joints, values):
-            column = jacobian[:, k]
-            w = _solve(gram, column)
-            for earlier, earlier_denominator in terms:
-                w = w + earlier * (earlier.dot(column) / earlier_denominator)
-            denominator = 1.0 - float(column.dot(w))
-            if not denominator >= 1e-6:
-                return None
-            v = v + ((value + w.dot(rhs)) / denominator) * jt.dot(w)
-            rhs = rhs + column * value
-            terms.append((w, denominator))
-        return v, [v[k] + value for k, value in zip(joints, values)]
+        held_columns = jacobian[:, joints]
+        held_values = np.array(values)
+        y = _solve(gram - held_columns.dot(held_columns.T), error + held_columns.dot(held_values))
+        if not math.isfinite(y.dot(y)):
+            return None
+        v = jacobian.T.dot(y)
+        return v, (v[joints] + held_values).tolist()
 
     def _stopped(self, jacobian: Array, error: Array, damping: float, current: Array,
                  side: NDArray[np.int8], passes: int) -> CoupledStep:

@@ -36,8 +36,8 @@ class CoupledRule:
     1. the unconstrained step d = -J^T (J J^T + mu W^-1)^-1 e (one m x m solve): if q + d is
        inside the box, it is the minimiser with no bound held (most steps);
     2. if it leaves the box (at HELD_CROSSINGS joints at most): the joint whose bound it meets
-       first held there, then the joints the re-solved step still takes outside, by rank-one
-       updates (:meth:`.box_qp.CoupledStepSolver.hold`): the minimiser if the free joints stay
+       first held there, then the joints the re-solved step still takes outside, each time by
+       one m x m solve (:meth:`.box_qp.CoupledStepSolver.hold`): the minimiser if the free joints stay
        inside and every held bound's multiplier is >= 0 (most of the other steps).
 
     Otherwise the exact solver runs, from the bounds the unconstrained step crosses (fewer
@@ -150,7 +150,7 @@ class CoupledRule:
         joints: list[int] = [first]
         held_at: list[float] = [float(clamped[first])]
         for _ in range(2):
-            held = self._solver.hold(self._jacobian, self._error, gram, v, joints,
+            held = self._solver.hold(self._jacobian, self._error, gram, joints,
                                      [bound - q[k] for k, bound in zip(joints, held_at)])
             if held is None:
                 return None

@@ -118,7 +118,7 @@ def test_any_warm_start_gives_the_same_step(problem, data):
 
 @settings(max_examples=300, deadline=None)
 @given(problems(), st.data())
-def test_rank_one_held_steps_solve_the_normal_equations_with_the_joints_fixed(problem, data):
+def test_held_steps_solve_the_normal_equations_with_the_joints_fixed(problem, data):
     jacobian, error, weights, damping, lower, upper = problem
     n = len(lower)
     joints = data.draw(st.lists(st.integers(0, n - 1), min_size=1, max_size=min(n, 3),
@@ -128,9 +128,8 @@ def test_rank_one_held_steps_solve_the_normal_equations_with_the_joints_fixed(pr
     v, gram = solver.unconstrained(jacobian, error, damping)
     np.testing.assert_allclose(-v, solver.solve(jacobian, error, damping, np.full(n, -np.inf),
                                                 np.full(n, np.inf)).step)
-    held = solver.hold(jacobian, error, gram, v, joints, bounds)
-    if held is None:          # some 1 - s < 1e-6: the rule takes the exact solver instead
-        return
+    held = solver.hold(jacobian, error, gram, joints, bounds)
+    assert held is not None   # G_F is positive definite: never singular
     # Reference: H_FF d_F = -(g_F + H_FA b) with d_A = b, and r = H d + g.
     hessian, gradient = normal_equations(jacobian, error, weights, damping)
     free = np.ones(n, bool)
