@@ -4,7 +4,7 @@
 
 import math
 
-from hypothesis import given, settings, strategies as st
+from hypothesis import assume, given, settings, strategies as st
 import hypothesis.extra.numpy as hnp
 import numpy as np
 from pa10_active_set_ik import RequestError, SolverSettings
@@ -36,6 +36,8 @@ def test_cost_is_half_the_weighted_squared_errors(position, offset, axis, angle)
     assert cost == pytest.approx(expected, rel=1e-9, abs=1e-12)
     np.testing.assert_allclose(position_error, offset, atol=1e-15)
     assert np.linalg.norm(rotation_error) == pytest.approx(angle, abs=1e-9)
+    # Away from the tolerances' edges, where p + offset - p rounds to either side.
+    assume(abs(np.linalg.norm(offset) - 1e-3) > 1e-12 and abs(angle - 1e-2) > 1e-12)
     assert reached == (np.linalg.norm(offset) <= 1e-3 and angle <= 1e-2)
 
 
