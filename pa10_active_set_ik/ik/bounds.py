@@ -5,8 +5,9 @@ The per-joint bounds on a step, and the one encoding of which of them hold it.
 
 Every iteration of one loop (a solve, or one control period) bounds its step d joint by joint,
 lo_i <= d_i <= hi_i, from the joint limits and, within a control period, from what is left of
-the velocity budget. Both bounds always contain 0, so d = 0 is feasible and a shortened step
-stays inside.
+the period's motion box (velocity, and with acceleration limits, :mod:`.motion_limits`). Both
+bounds always contain 0, so d = 0 is feasible and a shortened step stays inside: a period whose
+motion box excludes standing still starts its iterations inside the box, not at its start.
 
 Which bound holds a joint is a :class:`Side` (an int8 array of them, one per joint, called
 ``held``); the paper's :class:`Case` (which *constraint* is active, as IKStatus reports it)
@@ -53,24 +54,28 @@ class StepBounds:
     iterate stays inside them. ``reach`` (n,) or None: the joint motion allowed, either per
     iteration (``start`` None: -reach <= d <= reach) or over the whole loop from ``start``
     (|q + d - start| <= reach: a control period's velocity budget, shared by its iterations).
+    ``motion`` (lo, hi) instead of ``reach``: the loop's motion from ``start`` is in
+    [lo, hi], which need not contain 0 (:func:`.motion_limits.motion_box`).
     """
 
     def __init__(self, lower: Array, upper: Array, reach: Array | None = None,
-                 start: Array | None = None):
-        """Bound the trials to [lower, upper] and the motion by ``reach`` (all (n,)) or None."""
+                 start: Array | None = None, motion: Interval | None = None):
+        """Bound the trials to [lower, upper] and the motion by ``reach`` or ``motion``."""
         self.lower, self.upper = lower, upper
-        self.reach, self._start = reach, start
-        self._box: Interval | None = (lower, upper) if reach is None else (
-            None if start is None
-            else (np.maximum(lower, start - reach), np.minimum(upper, start + reach)))
-        self._unbounded: Interval | None = None       # velocity() without a reach, once
+        self.motion: Interval | None = (-reach, reach) if reach is not None else motion
+        self._start = start
+        self._box: Interval | None = (lower, upper) if self.motion is None else (
+            None if start is None else (np.maximum(lower, start + self.motion[0]),
+                                        np.minimum(upper, start + self.motion[1])))
+        self._unbounded: Interval | None = None       # velocity() without a motion bound, once
 
     def box(self, q: Array) -> Interval:
         """Return (lower, upper) on the trial q + d: the same bounds, on configurations."""
         if self._box is not None:          # the same for every iteration of the loop
             return self._box
-        assert self.reach is not None
-        return np.maximum(self.lower, q - self.reach), np.minimum(self.upper, q + self.reach)
+        assert self.motion is not None
+        return (np.maximum(self.lower, q + self.motion[0]),
+                np.minimum(self.upper, q + self.motion[1]))
 
     def position(self, q: Array) -> Interval:
         """Return the joint-limit bounds on d at q, which must be inside the limits."""
@@ -79,21 +84,21 @@ class StepBounds:
         return self.lower - q, self.upper - q
 
     def velocity(self, q: Array) -> Interval:
-        """Return the reach bounds on d at q (what is left of a shared budget)."""
-        if self.reach is None:
+        """Return the motion bounds on d at q (what is left of a shared budget)."""
+        if self.motion is None:
             if self._unbounded is None:
                 n = len(self.lower)
                 self._unbounded = np.full(n, -np.inf), np.full(n, np.inf)
             return self._unbounded
         if self._start is None:
-            return -self.reach, self.reach
+            return self.motion
         moved = q - self._start
-        return np.minimum(-self.reach - moved, 0.0), np.maximum(self.reach - moved, 0.0)
+        return np.minimum(self.motion[0] - moved, 0.0), np.maximum(self.motion[1] - moved, 0.0)
 
     def step(self, q: Array) -> Interval:
         """Return (lo, hi): both bounds of every joint as one interval."""
         position = self.position(q)
-        if self.reach is None:
+        if self.motion is None:
             return position
         velocity = self.velocity(q)
         return np.maximum(position[0], velocity[0]), np.minimum(position[1], velocity[1])

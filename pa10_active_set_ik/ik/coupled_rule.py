@@ -111,7 +111,7 @@ class CoupledRule:
         damping = self.damping + self._cost_damping
         q, solver, start = self._q, self._solver, self.held
         lower, upper = self._bounds.box(q)
-        if start is None or self._bounds.reach is None:
+        if start is None or self._bounds.motion is None:
             v, gram = solver.unconstrained(self._jacobian, self._error, damping)
             trial = q - v
             clamped = clip(trial, lower, upper)

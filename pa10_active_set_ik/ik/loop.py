@@ -48,7 +48,7 @@ class Run:
 
 def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
             deadline: float | None, limit: int, period: bool = False,
-            progress_stop: bool = False) -> Run:
+            progress_stop: bool = False, continuous: bool = False) -> Run:
     """
     Up to ``limit`` iterations of ``rule`` from ``q``; ``tip_state(q)`` -> (J, p, R).
 
@@ -58,6 +58,8 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
     the cost (STALLED), or after ``limit`` iterations (MAX_ITERATIONS). ``period``: the bounds
     hold a control period's velocity budget, and a stop at a velocity bound is
     VELOCITY_LIMITED; ``progress_stop`` then also ends the period by PERIOD_PROGRESS.
+    ``continuous``: met tolerances do not end the loop, a step gaining under PERIOD_PROGRESS of
+    the cost does; the status is CONVERGED whenever the tolerances are met at the end.
     """
     evaluate, clock = target.evaluate, time.perf_counter
     jacobian, position, rotation = tip_state(q)
@@ -66,7 +68,7 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
     proposed_at: Array | None = None
     cases: NDArray[np.int8] | None = None
     while True:
-        if reached:                  # checked first: the last allowed step may reach it
+        if reached and not continuous:   # checked first: the last allowed step may reach it
             status = _CONVERGED
             break
         if iterations >= limit:
@@ -89,14 +91,18 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
             status = _STALLED
             break
         rule.accepted()
-        small = progress_stop and cost - trial_cost < PERIOD_PROGRESS * cost
+        small = (progress_stop or continuous) and cost - trial_cost < PERIOD_PROGRESS * cost
         q, jacobian, cost, reached = trial, trial_jacobian, trial_cost, trial_reached
         position_error, rotation_error = trial_position_error, trial_rotation_error
-        if small and not reached:
+        if small and continuous and reached:
+            break
+        if small and progress_stop and not reached:
             cases = rule.cases(proposed_at)
             if velocity_held(cases):
                 status = _VELOCITY_LIMITED      # see PERIOD_PROGRESS
                 break
+    if continuous and reached:
+        status = _CONVERGED
     if status is not _VELOCITY_LIMITED:
         cases = np.zeros(len(q), np.int8) if proposed_at is None else rule.cases(proposed_at)
     assert cases is not None

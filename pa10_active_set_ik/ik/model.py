@@ -65,7 +65,9 @@ class ArmModel:
     Kinematics of the base-to-tip chain of a URDF, in the base frame.
 
     Attributes ``joint_names``, ``lower``, ``upper`` (rad) and ``velocity_limits``
-    (rad/s) come from the URDF and can be overridden with :meth:`with_limits`.
+    (rad/s) come from the URDF and can be overridden with :meth:`with_limits`, which also
+    sets ``acceleration_limits`` and ``deceleration_limits`` (rad/s^2; +inf, none, unless
+    given: a URDF has no acceleration limits).
     """
 
     def __init__(self, model: pin.Model, base_frame: str, tip_frame: str):
@@ -101,6 +103,8 @@ class ArmModel:
         self.lower = np.array(model.lowerPositionLimit, dtype=float)
         self.upper = np.array(model.upperPositionLimit, dtype=float)
         self.velocity_limits = np.array(model.velocityLimit, dtype=float)
+        self.acceleration_limits = np.full(self.n, np.inf)
+        self.deceleration_limits = np.full(self.n, np.inf)
         # The base frame is fixed once the chain is cut above it.
         pin.framesForwardKinematics(model, self._data, pin.neutral(model))
         world_base = self._data.oMf[self._base]
@@ -132,12 +136,17 @@ class ArmModel:
         return cls(model, base_frame, tip_frame)
 
     def with_limits(self, lower: ArrayLike | None = None, upper: ArrayLike | None = None,
-                    velocity_limits: ArrayLike | None = None) -> 'ArmModel':
+                    velocity_limits: ArrayLike | None = None,
+                    acceleration_limits: ArrayLike | None = None,
+                    deceleration_limits: ArrayLike | None = None) -> 'ArmModel':
         """
         Return a copy whose limits are replaced where given (each array of length n).
 
-        Raises ConfigError for wrong lengths, non-finite values, lower >= upper or a velocity
-        limit <= 0.
+        ``deceleration_limits`` bound how fast a joint may slow down; not given, they follow
+        ``acceleration_limits`` when those are given (as in ros2_control), else stay. +inf is
+        no acceleration (deceleration) limit. Raises ConfigError for wrong lengths, non-finite
+        values (but those infinities), lower >= upper or a velocity, acceleration or
+        deceleration limit <= 0.
         """
         new = object.__new__(ArmModel)
         new.__dict__.update(self.__dict__)
@@ -152,7 +161,22 @@ class ArmModel:
             raise ConfigError(f'lower limit must be below upper limit for joints {bad}')
         if np.any(new.velocity_limits <= 0):
             raise ConfigError('velocity limits must be positive')
+        if deceleration_limits is None and acceleration_limits is not None:
+            deceleration_limits = acceleration_limits
+        for name, given in (('acceleration_limits', acceleration_limits),
+                            ('deceleration_limits', deceleration_limits)):
+            limits = getattr(self, name) if given is None else np.asarray(given, dtype=float)
+            if limits.shape != (self.n,) or np.any(np.isnan(limits)) or np.any(limits <= 0):
+                raise ConfigError(f'{name} must be {self.n} values > 0 (inf: none), got '
+                                  f'{np.asarray(limits).tolist()}')
+            setattr(new, name, limits.copy())
         return new
+
+    @property
+    def acceleration_limited(self) -> bool:
+        """Return whether some joint has an acceleration or deceleration limit."""
+        return bool(np.isfinite(self.acceleration_limits).any()
+                    or np.isfinite(self.deceleration_limits).any())
 
     def within_limits(self, q: ArrayLike, tol: float = 0.0) -> bool:
         """Return whether every joint of ``q`` is inside [lower - tol, upper + tol]."""

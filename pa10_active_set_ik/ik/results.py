@@ -52,6 +52,7 @@ class PeriodResult:
     backtracked: bool
     compute_time: float
     status: Status
+    acceleration: NDArray[np.float64]      # rad/s^2: (velocity - the previous period's) / dt
 
 
 @dataclass(frozen=True)
@@ -67,3 +68,4 @@ class TrackResult:
     cases: NDArray[np.int8]
     backtracked: NDArray[np.bool_]
     compute_time: NDArray[np.float64]      # s spent in each period's step_period
+    acceleration: NDArray[np.float64]      # rad/s^2, from the velocity before each period

@@ -17,6 +17,21 @@ class Method(StrEnum):
     COUPLED = 'coupled'
 
 
+class PeriodStop(StrEnum):
+    """
+    What ends a control period's iterations once its tolerances are met.
+
+    TOLERANCE: the paper's rule, "until Error < eps": the arm stands still while the target is
+    within the tolerance. CONTINUOUS: the iterations go on to the period's constrained optimum
+    (a step gaining under loop.PERIOD_PROGRESS of the cost, a stationary point, or the
+    budget), so the arm follows a moving target every period; the tolerances only decide what
+    is reported as converged.
+    """
+
+    TOLERANCE = 'tolerance'
+    CONTINUOUS = 'continuous'
+
+
 @dataclass(frozen=True)
 class SolverSettings:
     """
@@ -24,7 +39,8 @@ class SolverSettings:
 
     ``method='paper'`` takes the per-joint steps of Section 2 (``q_gain``, ``learning_rate``);
     ``method='coupled'`` takes the exact coupled step of :mod:`.coupled_rule` with adapted
-    damping and ignores those two. A method given as a string is turned into a :class:`Method`.
+    damping and ignores those two. A method given as a string is turned into a :class:`Method`,
+    a ``period_stop`` into a :class:`PeriodStop` (it applies to ``step_period`` and ``track``).
     """
 
     method: Method = Method.PAPER
@@ -37,6 +53,7 @@ class SolverSettings:
     max_step: float | None = None
     enforce_limits: bool = True
     orientation_weight: float = 0.0
+    period_stop: PeriodStop = PeriodStop.TOLERANCE
 
     def __post_init__(self) -> None:
         try:
@@ -44,6 +61,12 @@ class SolverSettings:
         except ValueError:
             raise ConfigError(f'method must be one of {tuple(m.value for m in Method)}, '
                               f'got {self.method!r}') from None
+        try:
+            object.__setattr__(self, 'period_stop', PeriodStop(self.period_stop))
+        except ValueError:
+            raise ConfigError('period_stop must be one of '
+                              f'{tuple(p.value for p in PeriodStop)}, got {self.period_stop!r}'
+                              ) from None
         gain = np.asarray(self.q_gain, dtype=float)
         if gain.ndim > 1 or not np.all(np.isfinite(gain)) or np.any(gain <= 0):
             raise ConfigError(f'q_gain must be positive and finite, got {self.q_gain}')

@@ -25,6 +25,12 @@ Choices where the paper is loose:
   continues), and the period no longer spends its compute budget on it. The paper's steps
   keep iterating, as in the paper: each takes eta of the budget that is left, so they reach a
   velocity bound only geometrically, and an early stop would leave the joints short of it.
+* Acceleration limits (``ArmModel.with_limits``; beyond the paper): the period's motion box
+  also bounds the change of velocity from ``velocity``, the previous period's, and keeps every
+  joint able to brake before its position limits (:mod:`.motion_limits`). That box may exclude
+  standing still, so the period's iterations start at the point of the box closest to it (the
+  hardest braking allowed): every bound on an iteration's step then contains 0 again, and both
+  step rules work on it unchanged.
 * Joint 7: with the tip on its axis c_7 = 0 for position-only targets, so it moves only when
   orientation is used.
 """
@@ -38,16 +44,18 @@ from .bounds import StepBounds
 from .coupled_rule import CoupledRule
 from .loop import iterate, Run
 from .model import ArmModel
+from .motion_limits import braking_step, goal_step, motion_box
 from .numerics import clip
 from .paper_rule import PaperRule
 from .results import IKResult, PeriodResult, Status, TrackResult
 from .rule import StepRule
-from .settings import Method, SolverSettings
+from .settings import Method, PeriodStop, SolverSettings
 from .target import checked_request, Target
 from ..exceptions import RequestError
 
 Array = NDArray[np.float64]
 _COUPLED, _CONVERGED = Method.COUPLED, Status.CONVERGED    # bound once (see loop.py)
+_CONTINUOUS = PeriodStop.CONTINUOUS
 ATTEMPT_ITERATIONS = 30  # 'coupled' solve(): restart from a new seed after this many
 
 
@@ -90,15 +98,17 @@ class ActiveSetIK:
 
     def step_period(self, q: ArrayLike, target_position: ArrayLike, dt: float,
                     target_orientation: ArrayLike | None = None,
-                    compute_budget: float | None = None) -> PeriodResult:
+                    compute_budget: float | None = None,
+                    velocity: ArrayLike | None = None) -> PeriodResult:
         """
         One control period of the paper's outer loop, warm-started from ``q``.
 
-        Inner iterations share the velocity budget velocity_limits * dt of the period. With
-        ``method='coupled'`` the first step's exact solve also starts from the bounds held at
-        the last step of the previous call (a joint at its velocity budget tends to stay
-        there): this saves working-set passes, never changes the step, which is the unique
-        minimiser of a strictly convex problem.
+        Inner iterations share the velocity budget velocity_limits * dt of the period and,
+        with acceleration limits, the motion box from ``velocity`` (rad/s, the previous
+        period's; None: at rest). With ``method='coupled'`` the first step's exact solve also
+        starts from the bounds held at the last step of the previous call (a joint at its
+        velocity budget tends to stay there): this saves working-set passes, never changes the
+        step, which is the unique minimiser of a strictly convex problem.
         """
         start_time = time.perf_counter()
         settings = self.settings
@@ -107,28 +117,77 @@ class ActiveSetIK:
         model = self.model
         target, start = checked_request(settings, target_position, target_orientation, 'q', q,
                                         model.n)
-        if settings.enforce_limits:
-            start = clip(start, model.lower, model.upper)
-            bounds = self._bounds(model.velocity_limits * dt, start=start)
-        else:
+        previous = self._velocity(velocity)
+        seed = start
+        if not settings.enforce_limits:
             bounds = self._bounds()
+        elif model.acceleration_limited:
+            start = clip(start, model.lower, model.upper)
+            bounds = StepBounds(model.lower, model.upper, start=start, motion=motion_box(
+                start, previous, dt, model.lower, model.upper, model.velocity_limits,
+                model.acceleration_limits, model.deceleration_limits,
+                self._goal_step(target, start)))
+            seed = clip(start, *bounds.box(start))
+        else:
+            start = seed = clip(start, model.lower, model.upper)
+            bounds = self._bounds(model.velocity_limits * dt, start=start)
         deadline = None if compute_budget is None else start_time + compute_budget
         held = self._period_held
-        if held is not None and (held.shape != start.shape or bounds.reach is None):
+        if held is not None and (held.shape != start.shape or bounds.motion is None):
             held = None
-        run = iterate(self._rule(target, bounds, held), self.model.tip_state, target, start,
+        run = iterate(self._rule(target, bounds, held), self.model.tip_state, target, seed,
                       deadline, settings.max_iterations, period=settings.enforce_limits,
-                      progress_stop=settings.enforce_limits and settings.method is _COUPLED)
+                      progress_stop=settings.enforce_limits and settings.method is _COUPLED,
+                      continuous=settings.period_stop is _CONTINUOUS)
         if run.iterations:
             self._period_held = run.held
-        return PeriodResult(run.q, (run.q - start) / dt, run.position_error,
+        moved = (run.q - start) / dt
+        return PeriodResult(run.q, moved, run.position_error,
                             run.orientation_error, run.status is _CONVERGED,
                             run.iterations, run.cases, run.backtracks > 0,
-                            time.perf_counter() - start_time, run.status)
+                            time.perf_counter() - start_time, run.status,
+                            (moved - previous) / dt)
+
+    def brake(self, q: ArrayLike, velocity: ArrayLike | None, dt: float,
+              target_position: ArrayLike,
+              target_orientation: ArrayLike | None = None) -> PeriodResult:
+        """
+        One control period braking as hard as the deceleration limits allow, towards rest.
+
+        For an arm that must stop (no goal, the end of a path): from a state the motion box
+        admits, the braking step is in it (:mod:`.motion_limits`). Without limits enforced, or
+        without deceleration limits, the arm stops at once. The errors are those to the target.
+        """
+        start_time = time.perf_counter()
+        model, settings = self.model, self.settings
+        target, start = checked_request(settings, target_position, target_orientation, 'q', q,
+                                        model.n)
+        previous = self._velocity(velocity)
+        moved = start
+        if settings.enforce_limits:
+            moved = clip(start + braking_step(previous, model.deceleration_limits, dt) * dt,
+                         model.lower, model.upper)
+        _, position, rotation = model.tip_state(moved)
+        _, reached, position_error, rotation_error = target.evaluate(position, rotation)
+        rate = (moved - start) / dt
+        return PeriodResult(moved, rate, float(np.linalg.norm(position_error)),
+                            0.0 if rotation_error is None else float(
+                                np.linalg.norm(rotation_error)),
+                            bool(reached), 0, np.zeros(model.n, np.int8), False,
+                            time.perf_counter() - start_time,
+                            Status.CONVERGED if reached else Status.STALLED,
+                            (rate - previous) / dt)
 
     def track(self, positions: ArrayLike, dt: float, q0: ArrayLike,
-              orientations: ArrayLike | None = None) -> TrackResult:
-        """Follow one target per control period ``dt`` (the paper's "for t = 1 to t_final")."""
+              orientations: ArrayLike | None = None, velocity0: ArrayLike | None = None,
+              come_to_rest: bool = True) -> TrackResult:
+        """
+        Follow one target per control period ``dt`` (the paper's "for t = 1 to t_final").
+
+        From the joint velocity ``velocity0`` (None: at rest). With acceleration limits and
+        ``come_to_rest``, braking periods (:meth:`brake`, errors to the last target) follow
+        the last target until the arm is at rest, so the result ends at rest.
+        """
         points = np.asarray(positions, dtype=float)
         if points.ndim != 2 or points.shape[1] != 3 or len(points) == 0:
             raise RequestError(f'positions must have shape (T, 3), got {points.shape}')
@@ -136,15 +195,41 @@ class ActiveSetIK:
         if rotations is not None and rotations.shape != (len(points), 3, 3):
             raise RequestError(f'orientations must have shape ({len(points)}, 3, 3), '
                                f'got {rotations.shape}')
-        q = q0
+        q, velocity = q0, velocity0
         periods = []
         for t, position in enumerate(points):
-            period = self.step_period(q, position, dt, None if rotations is None else rotations[t])
+            period = self.step_period(q, position, dt, None if rotations is None else rotations[t],
+                                      velocity=velocity)
             periods.append(period)
-            q = period.q
+            q, velocity = period.q, period.velocity
+        if come_to_rest and self.settings.enforce_limits and self.model.acceleration_limited:
+            last = None if rotations is None else rotations[-1]
+            while np.any(periods[-1].velocity != 0.0):
+                periods.append(self.brake(q, velocity, dt, points[-1], last))
+                q, velocity = periods[-1].q, periods[-1].velocity
         return TrackResult(*(np.array([getattr(p, name) for p in periods]) for name in (
             'q', 'velocity', 'position_error', 'orientation_error', 'converged',
-            'iterations', 'cases', 'backtracked', 'compute_time')))
+            'iterations', 'cases', 'backtracked', 'compute_time', 'acceleration')))
+
+    def _goal_step(self, target: Target, q: Array) -> Array:
+        """Return the joint motion from ``q`` to ``target`` to first order (goal_step)."""
+        jacobian, position, rotation = self.model.tip_state(q)
+        _, _, position_error, rotation_error = target.evaluate(position, rotation)
+        if rotation_error is None:
+            return goal_step(jacobian[:3], position_error)
+        scale = np.sqrt(target.weight)
+        return goal_step(np.vstack((jacobian[:3], scale * jacobian[3:])),
+                         np.concatenate((position_error, scale * rotation_error)))
+
+    def _velocity(self, velocity: ArrayLike | None) -> Array:
+        """Return the previous period's joint velocity as an array; None is rest."""
+        if velocity is None:
+            return np.zeros(self.model.n)
+        array = np.asarray(velocity, dtype=float)
+        if array.shape != (self.model.n,) or not np.all(np.isfinite(array)):
+            raise RequestError(f'velocity must be {self.model.n} finite values (rad/s), got '
+                               f'{array.tolist()}')
+        return array
 
     def _bounds(self, reach: Array | None = None, start: Array | None = None) -> StepBounds:
         """Return the step bounds of one loop: the joint limits if enforced, and ``reach``."""

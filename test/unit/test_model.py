@@ -5,7 +5,7 @@
 import math
 
 import numpy as np
-from pa10_active_set_ik import ArmModel
+from pa10_active_set_ik import ArmModel, ConfigError
 from pa10_active_set_ik.ik.model import packaged_urdf, pose_errors
 import pinocchio as pin
 import pytest
@@ -170,3 +170,17 @@ def test_pose_errors_by_forward_kinematics(arm):
     position_error, orientation_error = pose_errors(arm, q, pose[:3, 3] + [0, 0, 0.01],
                                                     turned)
     assert position_error == pytest.approx(0.01) and orientation_error == pytest.approx(0.1)
+
+
+def test_acceleration_limits_default_to_none_and_deceleration_follows_acceleration():
+    arm = ArmModel.from_urdf()
+    assert np.all(np.isinf(arm.acceleration_limits)) and not arm.acceleration_limited
+    limited = arm.with_limits(acceleration_limits=np.full(7, 4.0))
+    assert limited.acceleration_limited
+    assert np.array_equal(limited.deceleration_limits, np.full(7, 4.0))
+    own = limited.with_limits(deceleration_limits=np.full(7, 8.0))
+    assert np.array_equal(own.acceleration_limits, np.full(7, 4.0))
+    assert np.array_equal(own.deceleration_limits, np.full(7, 8.0))
+    for bad in (np.zeros(7), np.full(7, np.nan), np.ones(6)):
+        with pytest.raises(ConfigError, match='acceleration_limits'):
+            arm.with_limits(acceleration_limits=bad)

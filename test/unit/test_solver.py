@@ -195,3 +195,53 @@ def test_velocity_budget_is_shared_by_the_inner_iterations():
     assert np.all(np.abs(period.q - HOME) <= ARM.velocity_limits * 0.01 + 1e-15)
     assert np.any(np.isclose(np.abs(period.velocity), ARM.velocity_limits))
     assert not period.converged and period.status == 'velocity_limited'
+
+
+ACCELERATIONS = np.array([3.0, 3.0, 6.0, 6.0, 12.0, 12.0, 12.0])
+DECELERATIONS = 2.0 * ACCELERATIONS
+
+
+def within_acceleration(v0, v1, dt, acceleration=ACCELERATIONS, deceleration=DECELERATIONS):
+    """Independently: deceleration bounds a joint slowing down, the acceleration all else."""
+    slowing = (v0 * v1 >= 0.0) & (np.abs(v1) <= np.abs(v0))
+    limit = np.where(slowing, deceleration, acceleration) * dt
+    return bool(np.all(np.abs(v1 - v0) <= limit * (1 + 1e-9) + 1e-12))
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(configurations, st.lists(points, min_size=4, max_size=4),
+       st.sampled_from(['paper', 'coupled']), st.sampled_from(['tolerance', 'continuous']),
+       st.sampled_from([1e-3, 1e-2]))
+def test_step_period_keeps_position_velocity_and_acceleration_limits(
+        q0, goals, method, stop, dt):
+    """Changing goals from rest: every period is inside all three limits, by differences."""
+    arm = ARM.with_limits(acceleration_limits=ACCELERATIONS,
+                          deceleration_limits=DECELERATIONS)
+    ik = ActiveSetIK(arm, SolverSettings(method=method, period_stop=stop, max_iterations=50))
+    q, v = q0, np.zeros(7)
+    for goal in goals:
+        for _ in range(15):
+            result = ik.step_period(q, goal, dt, velocity=v)
+            v1 = (result.q - q) / dt
+            assert np.all(result.q >= arm.lower) and np.all(result.q <= arm.upper)
+            assert np.all(np.abs(v1) <= arm.velocity_limits * (1 + 1e-9))
+            assert within_acceleration(v, v1, dt)
+            q, v = result.q, v1
+    track = ik.track(goals, dt, q, velocity0=v)
+    velocities = np.diff(np.vstack((q, track.q)), axis=0) / dt
+    assert np.array_equal(track.velocity[-1], np.zeros(7))       # ends at rest
+    for before, after in zip(np.vstack((v, velocities[:-1])), velocities):
+        assert within_acceleration(before, after, dt)
+
+
+def test_acceleration_limits_ramp_up_and_stop_at_a_step_target():
+    """From rest to a target 0.3 m away: ramps within the limits, arrives and is at rest."""
+    arm = ARM.with_limits(acceleration_limits=ACCELERATIONS)
+    ik = ActiveSetIK(arm, SolverSettings(method='coupled', period_stop='continuous'))
+    target = arm.position(HOME) + np.array([0.0, 0.3, 0.0])
+    q, v = HOME, np.zeros(7)
+    for _ in range(300):
+        result = ik.step_period(q, target, 0.01, velocity=v)
+        assert within_acceleration(v, result.velocity, 0.01, ACCELERATIONS, ACCELERATIONS)
+        q, v = result.q, result.velocity
+    assert result.position_error < 1e-3 and np.abs(v).max() < 1e-3

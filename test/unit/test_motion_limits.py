@@ -1,0 +1,127 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""motion_limits: the braking bound is the largest stoppable step; the box is never empty."""
+
+from hypothesis import given, settings, strategies as st
+import numpy as np
+from pa10_active_set_ik.ik.motion_limits import (braking_reach, braking_step, motion_box,
+                                                 stopping_distance, unbrakeable,
+                                                 velocity_window)
+
+RELATIVE = 1e-9       # rounding allowance of the independent checks, relative to the limit
+
+
+def braked_distance(d: float, h: float) -> float:
+    """Sum this period's d and every later period's braking by h, one period at a time."""
+    total, k = d, 1
+    while d - k * h > 0.0:
+        total += d - k * h
+        k += 1
+    return total
+
+
+def accelerations_allowed(v0, v1, acceleration, deceleration, dt):
+    """Whether v0 -> v1 is within the limits: deceleration while slowing down, else accel."""
+    slowing = (v0 * v1 >= 0.0) & (np.abs(v1) <= np.abs(v0))
+    limit = np.where(slowing, deceleration, acceleration) * dt
+    return np.abs(v1 - v0) <= limit * (1 + RELATIVE) + 1e-12
+
+
+def can_stop_inside(q, v, dt, lower, upper, deceleration):
+    """Simulate braking hardest from (q, v), period by period, and check the limits."""
+    position, speed = q, v
+    while speed != 0.0:
+        speed = np.sign(speed) * max(0.0, abs(speed) - deceleration * dt)
+        position += speed * dt
+        if not lower - 1e-9 <= position <= upper + 1e-9:
+            return False
+    return True
+
+
+steps = st.floats(0.0, 10.0)
+units = st.floats(1e-3, 1.0)
+
+
+@given(steps, units)
+def test_stopping_distance_is_the_sum_of_the_braking_periods(d, h):
+    assert np.isclose(stopping_distance(np.array([d]), np.array([h]))[0],
+                      braked_distance(d, h), rtol=1e-9, atol=1e-12)
+
+
+@given(st.floats(0.0, 10.0), units)
+def test_braking_reach_is_the_largest_step_that_stops_in_time(r, h):
+    d = braking_reach(np.array([r]), np.array([h]))[0]
+    assert 0.0 <= d <= r
+    assert braked_distance(d, h) <= r * (1 + RELATIVE) + 1e-12
+    longer = d + 1e-6 * max(d, h)
+    assert braked_distance(longer, h) > r
+
+
+def test_without_deceleration_limit_the_reach_is_the_distance():
+    r = np.array([0.0, 0.3, 2.0])
+    assert np.array_equal(braking_reach(r, np.full(3, np.inf)), r)
+    assert np.array_equal(stopping_distance(r, np.full(3, np.inf)), r)
+
+
+@given(st.floats(-5, 5), st.floats(0.1, 50), st.floats(0.1, 50), st.floats(1e-4, 0.1),
+       st.floats(0, 1))
+def test_every_velocity_of_the_window_is_allowed(v0, acceleration, deceleration, dt, u):
+    lo, hi = velocity_window(np.array([v0]), np.array([acceleration]),
+                             np.array([deceleration]), dt)
+    assert lo[0] <= hi[0]
+    for v1 in (lo[0], hi[0], lo[0] + u * (hi[0] - lo[0])):
+        assert accelerations_allowed(v0, v1, acceleration, deceleration, dt)
+
+
+joints = 3
+limits = st.tuples(
+    st.lists(st.floats(-3, -0.01), min_size=joints, max_size=joints),
+    st.lists(st.floats(0.01, 3), min_size=joints, max_size=joints),
+    st.lists(st.floats(0.1, 7), min_size=joints, max_size=joints),
+    st.lists(st.floats(0.5, 100), min_size=joints, max_size=joints),
+    st.lists(st.floats(0.5, 100), min_size=joints, max_size=joints),
+).map(lambda values: tuple(np.array(v) for v in values))
+
+
+@settings(max_examples=200, deadline=None)
+@given(limits, limits, st.sampled_from([1e-3, 2e-3, 1e-2, 0.05]),
+       st.lists(st.floats(0, 1), min_size=3 * 60, max_size=3 * 60), st.integers(1, 59))
+def test_the_box_is_never_empty_from_a_reachable_state(first, second, dt, choices, change):
+    """
+    A random walk from rest through the box, with a limit change accepted only if brakeable.
+
+    Every period: the box is non-empty, holds the braking step, and each of its ends leads
+    to a state inside the position, velocity and acceleration limits (checked independently).
+    """
+    lower, upper, velocity, acceleration, deceleration = first
+    q, v = np.zeros(joints), np.zeros(joints)
+    for k in range(60):
+        if k == change:
+            candidate = second
+            if not unbrakeable(q, v, dt, *candidate[:3], candidate[4]).any():
+                lower, upper, velocity, acceleration, deceleration = candidate
+        for i in range(joints):
+            assert can_stop_inside(q[i], v[i], dt, lower[i], upper[i], deceleration[i])
+        lo, hi = motion_box(q, v, dt, lower, upper, velocity, acceleration, deceleration)
+        lo, hi = np.maximum(lo, lower - q), np.minimum(hi, upper - q)
+        assert np.all(lo <= hi)
+        braked = braking_step(v, deceleration, dt) * dt
+        assert np.all((lo - 1e-12 <= braked) & (braked <= hi + 1e-12))
+        d = lo + np.array(choices[3 * k:3 * k + 3]) * (hi - lo)
+        d = np.where(np.array(choices[3 * k:3 * k + 3]) > 0.9, hi, d)
+        v1 = d / dt
+        assert np.all(np.abs(v1) <= velocity * (1 + RELATIVE))
+        assert np.all(accelerations_allowed(v, v1, acceleration, deceleration, dt))
+        q, v = q + d, v1
+        assert np.all((q >= lower - 1e-12) & (q <= upper + 1e-12))
+
+
+def test_an_unbrakeable_state_is_refused_and_the_box_keeps_position_first():
+    lower, upper = np.array([-1.0]), np.array([1.0])
+    q, v, dt = np.array([0.99]), np.array([1.0]), 0.01
+    slow = np.array([1.0])                    # stops in 0.5 rad: beyond the limit
+    assert unbrakeable(q, v, dt, lower, upper, np.array([2.0]), slow)[0]
+    assert not unbrakeable(q, v, dt, lower, upper, np.array([2.0]), np.array([1000.0]))[0]
+    lo, hi = motion_box(q, v, dt, lower, upper, np.array([2.0]), slow, slow)
+    lo, hi = max(lo[0], -1.99), min(hi[0], 0.01)
+    assert lo <= hi <= 0.01                   # never past the position limit
