@@ -14,21 +14,32 @@
     # Limits in the joint_limits.yaml shape of ros2_control and MoveIt; they override the URDF's.
     # Table 1: position +-177, +-91, +-174, +-137, +-255, +-165, +-360 deg; velocity 1, 1, 2, 2,
     # 2pi, 2pi, 2pi rad/s. Asymmetric limits are allowed.
+    # Acceleration (rad/s^2; beyond the paper): no PA-10 data sheet we know gives them, so
+    # they are an assumption: every joint reaches its Table 1 velocity limit in 0.25 s
+    # (max_acceleration = max_velocity / 0.25 s: 4, 4, 8, 8, 8pi, 8pi, 8pi). Without
+    # has_deceleration_limits/max_deceleration, slowing down uses max_acceleration too.
     joint_limits:
       joint1: {has_position_limits: true, min_position: -3.0892327760, max_position: 3.0892327760,
-               has_velocity_limits: true, max_velocity: 1.0000000000}
+               has_velocity_limits: true, max_velocity: 1.0000000000,
+               has_acceleration_limits: true, max_acceleration: 4.0000000000}
       joint2: {has_position_limits: true, min_position: -1.5882496193, max_position: 1.5882496193,
-               has_velocity_limits: true, max_velocity: 1.0000000000}
+               has_velocity_limits: true, max_velocity: 1.0000000000,
+               has_acceleration_limits: true, max_acceleration: 4.0000000000}
       joint3: {has_position_limits: true, min_position: -3.0368728985, max_position: 3.0368728985,
-               has_velocity_limits: true, max_velocity: 2.0000000000}
+               has_velocity_limits: true, max_velocity: 2.0000000000,
+               has_acceleration_limits: true, max_acceleration: 8.0000000000}
       joint4: {has_position_limits: true, min_position: -2.3911010752, max_position: 2.3911010752,
-               has_velocity_limits: true, max_velocity: 2.0000000000}
+               has_velocity_limits: true, max_velocity: 2.0000000000,
+               has_acceleration_limits: true, max_acceleration: 8.0000000000}
       joint5: {has_position_limits: true, min_position: -4.4505895926, max_position: 4.4505895926,
-               has_velocity_limits: true, max_velocity: 6.2831853072}
+               has_velocity_limits: true, max_velocity: 6.2831853072,
+               has_acceleration_limits: true, max_acceleration: 25.1327412287}
       joint6: {has_position_limits: true, min_position: -2.8797932658, max_position: 2.8797932658,
-               has_velocity_limits: true, max_velocity: 6.2831853072}
+               has_velocity_limits: true, max_velocity: 6.2831853072,
+               has_acceleration_limits: true, max_acceleration: 25.1327412287}
       joint7: {has_position_limits: true, min_position: -6.2831853072, max_position: 6.2831853072,
-               has_velocity_limits: true, max_velocity: 6.2831853072}
+               has_velocity_limits: true, max_velocity: 6.2831853072,
+               has_acceleration_limits: true, max_acceleration: 25.1327412287}
 
     # Solver (the paper's Section 5: q_i = 1, eta = 0.5, squared error 1e-6 = (1e-3 m)^2).
     # coupled measured best for solve_ik, streaming and paths (benchmarks/README.md); paper is
@@ -41,6 +52,7 @@
     max_iterations: 1000            # per control period and per solve_ik call
     orientation_weight: 0.0         # m^2/rad^2; 0 = position only, the paper's cost
     enforce_limits: true            # false = the paper's unconstrained runs
+    period_stop: continuous         # tolerance = the paper's rule (stand still within it)
 
     # Loop.
     control_rate: 100.0             # Hz, up to 1000

@@ -25,7 +25,7 @@ from .ik.model import ArmModel, FrameState
 from .ik.results import IKResult, PeriodResult, Status, TrackResult
 from .ik.rotations import quaternion_to_rotation, rotation_to_quaternion
 from .ik.rule import StepRule
-from .ik.settings import Method, SolverSettings
+from .ik.settings import Method, PeriodStop, SolverSettings
 from .ik.solver import ActiveSetIK
 
 __all__ = [
@@ -39,6 +39,7 @@ __all__ = [
     'Method',
     'ModelError',
     'PeriodResult',
+    'PeriodStop',
     'RequestError',
     'Side',
     'SolverSettings',

@@ -50,6 +50,7 @@ from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
 Interval = tuple[Array, Array]
+ROUNDING = 1e-9        # relative allowance of unbrakeable() for the rounding of dq / dt
 GOAL_DAMPING = 1e-4     # m^2 (task units squared); keeps goal_step finite near singularities
 
 
@@ -145,5 +146,7 @@ def unbrakeable(q: Array, v0: Array, dt: float, lower: Array, upper: Array,
     ahead = np.where(v0 >= 0.0, upper - q, q - lower)
     braked = np.abs(braking_step(v0, deceleration, dt)) * dt
     # B3's sum is the stopping distance of the braking step, S(|v1*| dt) (module docstring).
-    return ((q < lower) | (q > upper) | (np.abs(v0) > velocity_limits)
-            | (stopping_distance(braked, h) > ahead))
+    # A velocity dq / dt of a period at its limit can round past it (and past the braking
+    # bound) by a few ulps.
+    return ((q < lower) | (q > upper) | (np.abs(v0) > velocity_limits * (1.0 + ROUNDING))
+            | (stopping_distance(braked, h) > ahead + ROUNDING * np.abs(ahead)))

@@ -17,7 +17,7 @@ import yaml
 
 from ..exceptions import ConfigError, ModelError
 from ..ik.model import ArmModel, DEFAULT_BASE_FRAME, DEFAULT_TIP_FRAME, PACKAGE, packaged_file
-from ..ik.settings import Method, SolverSettings
+from ..ik.settings import Method, PeriodStop, SolverSettings
 from ..ik.solver import ActiveSetIK
 
 NODE_NAME = 'pa10_ik'
@@ -88,6 +88,10 @@ SETTINGS_SPECS = (
          'SCHED_FIFO priority of the control loop thread (needs CAP_SYS_NICE or an rtprio '
          "limit; ros2_control's default); 0 = normal scheduling", read_only=True,
          bounds=(0, MAX_THREAD_PRIORITY)),
+    Spec('period_stop', 'continuous',
+         'what ends a control period once the tolerances are met: continuous (the arm follows '
+         "a moving target every period) or tolerance (the paper's rule: it stands still "
+         'while within them)', constraints='one of: ' + ', '.join(PeriodStop)),
 )
 
 
@@ -106,6 +110,14 @@ def joint_specs(model: ArmModel) -> tuple:
                  'use max_velocity instead of the URDF limit'),
             Spec(prefix + 'max_velocity', float(model.velocity_limits[i]),
                  'rad/s; velocity limit, > 0'),
+        ]
+        specs += [
+            Spec(prefix + 'has_acceleration_limits', False,
+                 'limit the acceleration to max_acceleration (a URDF has none)'),
+            Spec(prefix + 'max_acceleration', math.inf, 'rad/s^2; acceleration limit, > 0'),
+            Spec(prefix + 'has_deceleration_limits', False,
+                 'limit slowing down to max_deceleration instead of max_acceleration'),
+            Spec(prefix + 'max_deceleration', math.inf, 'rad/s^2; deceleration limit, > 0'),
         ]
     return tuple(specs)
 
@@ -161,7 +173,7 @@ def build_config(values, urdf: ArmModel) -> NodeConfig:
     if names != urdf.joint_names:
         raise ConfigError(f'joint_names {list(names)} must be the joints from '
                           f'{urdf.base_frame} to {urdf.tip_frame}: {list(urdf.joint_names)}')
-    model = urdf.with_limits(*_limits(values, urdf))
+    model = urdf.with_limits(*_limits(values, urdf), *_acceleration_limits(values, urdf))
     n = model.n
 
     gain = _floats(values, 'q_gain')
@@ -177,7 +189,7 @@ def build_config(values, urdf: ArmModel) -> NodeConfig:
         position_tolerance=values['position_tolerance'],
         orientation_tolerance=values['orientation_tolerance'],
         max_iterations=values['max_iterations'], enforce_limits=values['enforce_limits'],
-        orientation_weight=values['orientation_weight'])
+        orientation_weight=values['orientation_weight'], period_stop=values['period_stop'])
     rate = values['control_rate']
     _check(0 < rate <= MAX_CONTROL_RATE, f'control_rate must be in (0, {MAX_CONTROL_RATE}] Hz',
            rate)
@@ -218,6 +230,21 @@ def _limits(values, urdf: ArmModel):
             _check(math.isfinite(velocity[i]) and velocity[i] > 0,
                    f'{prefix}max_velocity must be positive (rad/s)', velocity[i])
     return lower, upper, velocity
+
+
+def _acceleration_limits(values, urdf: ArmModel):
+    """Acceleration and deceleration limits (+inf: none); deceleration defaults to acceleration."""
+    acceleration, deceleration = np.full(urdf.n, math.inf), np.full(urdf.n, math.inf)
+    for i, joint in enumerate(urdf.joint_names):
+        prefix = f'joint_limits.{joint}.'
+        for kind, limits in (('acceleration', acceleration), ('deceleration', deceleration)):
+            if values[f'{prefix}has_{kind}_limits']:
+                limits[i] = values[f'{prefix}max_{kind}']
+                _check(limits[i] > 0, f'{prefix}max_{kind} must be positive (rad/s^2)',
+                       limits[i])
+        if not values[prefix + 'has_deceleration_limits']:
+            deceleration[i] = acceleration[i]
+    return acceleration, deceleration
 
 
 def _floats(values, name) -> np.ndarray:

@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: Apache-2.0
 """ROS messages to the core's arrays and back: plain functions, no node state."""
 
-from builtin_interfaces.msg import Duration
+from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import PoseStamped
 import numpy as np
 from numpy.typing import NDArray
@@ -71,6 +71,18 @@ def time_budget(timeout: Duration) -> float | None:
     return seconds if seconds > 0 else None
 
 
+def period_stamp(epoch_ns: int, period: float, index: int) -> Time:
+    """
+    Return the nominal end of control period ``index``: epoch + (index + 1) whole periods.
+
+    ``epoch_ns`` is the start of period 0 on the node's clock. A JointState's position is
+    where the arm is at the end of its period and its velocity that period's dq / dt, so the
+    stamp is that end; periods are whole nanoseconds, so stamps differ by whole periods.
+    """
+    nanoseconds = epoch_ns + (index + 1) * round(period * 1e9)
+    return Time(sec=nanoseconds // 10**9, nanosec=nanoseconds % 10**9)
+
+
 def joint_state(report: CycleReport, names: list[str], header: Header) -> JointState:
     """Return the JointState of one control period."""
     return JointState(header=header, name=names, position=report.q.tolist(),
@@ -90,11 +102,19 @@ def ik_status(report: CycleReport, names: list[str], header: Header, overruns: i
 
 def joint_trajectory(plan: TrackResult, names: list[str], period: float,
                      header: Header) -> JointTrajectory:
-    """Return a solved path as ros2_control's joint_trajectory_controller takes it."""
+    """
+    Return a solved path as ros2_control's joint_trajectory_controller takes it.
+
+    Point k ends period k + 1; its velocity is that period's dq / dt and its acceleration the
+    change from the previous point's velocity (from the state the path was solved from).
+    """
     trajectory = JointTrajectory(header=header, joint_names=names)
-    for k, (q, velocity) in enumerate(zip(plan.q, plan.velocity)):
-        nanoseconds = round((k + 1) * period * 1e9)     # sample k ends period k + 1
+    period_ns = round(period * 1e9)
+    for k, (q, velocity, acceleration) in enumerate(zip(plan.q, plan.velocity,
+                                                         plan.acceleration)):
+        nanoseconds = (k + 1) * period_ns
         trajectory.points.append(JointTrajectoryPoint(
             positions=q.tolist(), velocities=velocity.tolist(),
+            accelerations=acceleration.tolist(),
             time_from_start=Duration(sec=nanoseconds // 10**9, nanosec=nanoseconds % 10**9)))
     return trajectory

@@ -161,11 +161,14 @@ class IKNode(Node):
         """Run one control cycle per period; ``ik_status.overruns`` counts skipped periods."""
         try:
             self._raise_priority(self._tracker.config.thread_priority)
-            schedule = PeriodSchedule(self._tracker.config.period)   # control_rate: read-only
+            period = self._tracker.config.period             # control_rate: read-only
+            schedule = PeriodSchedule(period)
+            epoch = self.get_clock().now().nanoseconds - round(
+                (schedule.clock() - schedule.start) * 1e9)
             while not self._stopping.wait(schedule.delay()):
                 self._overruns += schedule.begin()
                 report = self._tracker.cycle()
-                header = Header(stamp=self.get_clock().now().to_msg())
+                header = Header(stamp=conversions.period_stamp(epoch, period, schedule.current))
                 self._joint_states.publish(conversions.joint_state(report, self._names, header))
                 self._status.publish(conversions.ik_status(report, self._names, header,
                                                            self._overruns))

@@ -10,10 +10,16 @@ the configuration consistent under one lock that is never held while solving. Th
 * Only the control loop (:meth:`GoalTracker.cycle`) moves the joint state.
 * A newer goal of any kind replaces the current one at once; a path being solved stops.
 * A period whose result would follow a path or a configuration that arrived while it was
-  being computed is dropped (the arm holds for that period): those were checked against, or
+  being computed is dropped (the arm brakes for that period): those were checked against, or
   solved from, the state as it was when they arrived.
-* A configuration whose limits exclude the current state is refused (the arm would jump);
-  one that arrives while a solved path plays stops the path, which was solved with the old.
+* The joint velocity carries across periods and goals: a newer goal starts from the arm's
+  motion, and with no goal (idle, or while a path is solved) the arm brakes to rest as hard
+  as the deceleration limits allow (at once without them). A path is solved from the state
+  it starts from: one that moved while the path was solved (braking) solves it again.
+* A configuration whose limits exclude the current state is refused (the arm would jump), and
+  so is one under which the moving arm could not brake within its limits, or moves faster
+  than they allow; one that arrives while a solved path plays stops the path, which was
+  solved with the old.
 """
 
 from dataclasses import dataclass, fields, replace
@@ -26,6 +32,8 @@ from numpy.typing import NDArray
 from .config import NodeConfig, outside_limits
 from ..exceptions import ConfigError
 from ..ik.model import pose_errors
+from ..ik.motion_limits import braking_step, unbrakeable
+from ..ik.numerics import clip
 from ..ik.results import TrackResult
 
 Array = NDArray[np.float64]
@@ -95,6 +103,32 @@ def check_state(config: NodeConfig, q: Array, what: str) -> None:
         raise ConfigError(f'{what}: {outside}')
 
 
+def check_motion(config: NodeConfig, q: Array, velocity: Array) -> None:
+    """Refuse limits under which the moving arm is too fast or cannot brake before a limit."""
+    model = config.model
+    if not config.settings.enforce_limits:
+        return
+    joints = np.flatnonzero(unbrakeable(q, velocity, config.period, model.lower, model.upper,
+                                        model.velocity_limits, model.deceleration_limits))
+    if len(joints):
+        i = joints[0]
+        raise ConfigError(f'{model.joint_names[i]} moves at {velocity[i]:.6g} rad/s: beyond '
+                          'the new max_velocity, or unable to stop before its position limit '
+                          'with the new max_deceleration; change them when it is slower')
+
+
+def braked(config: NodeConfig, q: Array, velocity: Array) -> tuple[Array, Array]:
+    """Return the state after one period braking as hard as allowed (q itself at rest)."""
+    if not np.any(velocity):
+        return q, velocity
+    if not config.settings.enforce_limits:
+        return q, np.zeros_like(velocity)
+    model = config.model
+    moved = clip(q + braking_step(velocity, model.deceleration_limits, config.period)
+                 * config.period, model.lower, model.upper)
+    return moved, (moved - q) / config.period
+
+
 class GoalTracker:
     """The state ik_node runs on, shared by its threads (see the module docstring)."""
 
@@ -103,6 +137,7 @@ class GoalTracker:
         self._lock = threading.Lock()
         self._config = config
         self._q = config.initial_positions.copy()
+        self._velocity = np.zeros_like(self._q)     # rad/s of the last period
         self._goal = IDLE
         self._path_index = 0
         self._errors = (0.0, 0.0, False)     # position, orientation error, converged
@@ -126,6 +161,11 @@ class GoalTracker:
         return self._q
 
     @property
+    def velocity(self) -> Array:
+        """Return the joint velocity of the last period (not to be modified)."""
+        return self._velocity
+
+    @property
     def message(self) -> str:
         """Return why the last target was rejected or not reached, if it was."""
         return self._message
@@ -134,6 +174,7 @@ class GoalTracker:
         """Run with ``config`` from the next cycle on; ConfigError if it excludes the state."""
         with self._lock:
             check_state(config, self._q, 'the current joint state (move it first)')
+            check_motion(config, self._q, self._velocity)
             self._config = config
             if self._goal.mode == Mode.PATH and self._goal.plan is not None:
                 self._goal = IDLE
@@ -159,14 +200,14 @@ class GoalTracker:
         """
         while True:
             with self._lock:
-                config, q0 = self._config, self._q
-            plan = self._solve_path(goal, config, q0, targets, rotations)
+                config, q0, v0 = self._config, self._q, self._velocity
+            plan = self._solve_path(goal, config, q0, v0, targets, rotations)
             with self._lock:
-                if self._goal is not goal or plan is None:
+                if self._goal is not goal:
                     return None
-                if self._config is not config:
+                if plan is None or self._config is not config or self._q is not q0:
                     continue
-                self._goal = Goal(Mode.PATH, plan=plan, path_length=len(targets))
+                self._goal = Goal(Mode.PATH, plan=plan, path_length=len(plan.q))
                 self._path_index = 0
                 return plan
 
@@ -174,15 +215,16 @@ class GoalTracker:
         """Run one control period: step towards the goal, or play the path's next sample."""
         with self._lock:
             config, goal, q, index = self._config, self._goal, self._q, self._path_index
+            previous = self._velocity
         if self._ik_config is not config:
             self._ik, self._ik_config = config.make_solver(), config
-        velocity = np.zeros_like(q)
         report = {}
         stalled = False
         if goal.mode in (Mode.POINT, Mode.POSE):
             assert goal.position is not None
             result = self._ik.step_period(q, goal.position, config.period, goal.rotation,
-                                          compute_budget=config.cycle_budget)
+                                          compute_budget=config.cycle_budget,
+                                          velocity=previous)
             moved, velocity = result.q, result.velocity
             errors = (result.position_error, result.orientation_error, result.converged)
             report = {'iterations': int(result.iterations),
@@ -200,14 +242,15 @@ class GoalTracker:
                       'backtracked': bool(plan.backtracked[index]),
                       'compute_time': float(plan.compute_time[index]),
                       'cases': tuple(plan.cases[index].tolist()), 'path_index': index}
-        else:     # idle, or a path being solved: hold
-            moved, errors = q, self._errors
+        else:     # idle, or a path being solved: brake to rest
+            (moved, velocity), errors = braked(config, q, previous), self._errors
         with self._lock:
             current = self._goal
             if self._config is not config or (current is not goal and current.mode == Mode.PATH):
-                moved, velocity, errors = q, np.zeros_like(q), self._errors
+                (moved, velocity), errors = braked(self._config, q, previous), self._errors
+                self._q, self._velocity = moved, velocity
             else:
-                self._q, self._errors = moved, errors
+                self._q, self._velocity, self._errors = moved, velocity, errors
                 if current is goal and goal.plan is not None:
                     self._path_index = index + 1
                     if self._path_index == len(goal.plan.q):
@@ -260,16 +303,22 @@ class GoalTracker:
         return SolveOutcome(success, message, result.q, position_error, orientation_error,
                             int(result.iterations))
 
-    def _solve_path(self, goal: Goal, config: NodeConfig, q0: Array, targets: Array,
+    def _solve_path(self, goal: Goal, config: NodeConfig, q0: Array, v0: Array, targets: Array,
                     rotations: Array | None) -> TrackResult | None:
-        """Run the solver's track() in chunks; None as soon as ``goal`` is superseded."""
+        """
+        Run the solver's track() from (q0, v0) in chunks, ending at rest.
+
+        None as soon as ``goal`` is superseded or the arm has moved from q0.
+        """
         ik, chunks = config.make_solver(), []
         for start in range(0, len(targets), PATH_CHUNK):
-            if self._goal is not goal:
+            if self._goal is not goal or self._q is not q0:
                 return None
             part = slice(start, start + PATH_CHUNK)
             chunks.append(ik.track(targets[part], config.period,
                                    chunks[-1].q[-1] if chunks else q0,
-                                   None if rotations is None else rotations[part]))
+                                   None if rotations is None else rotations[part],
+                                   velocity0=chunks[-1].velocity[-1] if chunks else v0,
+                                   come_to_rest=start + PATH_CHUNK >= len(targets)))
         return TrackResult(*(np.concatenate([getattr(chunk, field.name) for chunk in chunks])
                              for field in fields(TrackResult)))

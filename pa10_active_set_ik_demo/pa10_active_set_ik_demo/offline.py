@@ -14,16 +14,22 @@ does when a ``nav_msgs/Path`` arrives: one sample per control period from the in
 import numpy as np
 from pa10_active_set_ik.ros.config import load_config, NodeConfig
 
-from .paper_tasks import CONTROL_PERIOD, path_positions, path_times, Run
+from .paper_tasks import CONTROL_PERIOD, JOINTS, path_positions, path_times, Run
 from .series import Series
 
 
 def run_overrides(run: Run, start) -> dict:
-    """Parameters a run sets on top of the packaged YAML (see online.path_message)."""
+    """
+    Parameters a run sets on top of the packaged YAML (see online.path_message).
+
+    The paper's runs take the paper's setting: its stopping rule, no acceleration limits.
+    """
     return {'method': 'paper', 'enforce_limits': run.enforce_limits,
             'initial_positions': [float(v) for v in start],
             'control_rate': 1.0 / CONTROL_PERIOD,
-            'path_default_period': CONTROL_PERIOD}
+            'path_default_period': CONTROL_PERIOD,
+            'period_stop': 'tolerance',
+            **{f'joint_limits.{joint}.has_acceleration_limits': False for joint in JOINTS}}
 
 
 def node_config(overrides: dict | None = None) -> NodeConfig:

@@ -38,6 +38,7 @@ CIRCLE_CENTRE = np.array([0.2, 0.2])        # m, in x-y
 CIRCLE_RADIUS = 0.4                         # m
 CIRCLE_HEIGHT = 0.7                         # m
 TASKS = ('line', 'circle')
+JOINTS = tuple(f'joint{i}' for i in range(1, 8))      # the PA-10's, as config/pa10.yaml names them
 START_TOLERANCE = 1e-6                      # m; the arm starts on the path, not 1 mm off it
 START_ITERATIONS = 100_000
 

@@ -22,7 +22,8 @@ def braked_distance(d: float, h: float) -> float:
 
 def accelerations_allowed(v0, v1, acceleration, deceleration, dt):
     """Whether v0 -> v1 is within the limits: deceleration while slowing down, else accel."""
-    slowing = (v0 * v1 >= 0.0) & (np.abs(v1) <= np.abs(v0))
+    # Slowing down includes stopping: a velocity of rounding size past zero is a stop.
+    slowing = ((v0 * v1 >= 0.0) | (np.abs(v1) < 1e-9)) & (np.abs(v1) <= np.abs(v0))
     limit = np.where(slowing, deceleration, acceleration) * dt
     return np.abs(v1 - v0) <= limit * (1 + RELATIVE) + 1e-12
 

@@ -47,3 +47,16 @@ def test_a_cycle_that_starts_early_runs_its_own_period():
     clock.ms += 9.9999                              # woken a little before the deadline
     assert schedule.begin() == 0
     assert abs(schedule.delay() - 0.0100001) < 1e-9
+
+
+def test_the_current_period_index_counts_skipped_periods():
+    clock = FakeClock()
+    schedule = PeriodSchedule(0.010, clock)
+    assert schedule.current == -1 and schedule.start == 5.0
+    schedule.begin()
+    assert schedule.current == 0
+    clock.ms += 35                                  # late: periods 1 and 2 are skipped
+    assert schedule.begin() == 2 and schedule.current == 3
+    clock.ms += 6
+    schedule.begin()
+    assert schedule.current == 4

@@ -203,7 +203,8 @@ DECELERATIONS = 2.0 * ACCELERATIONS
 
 def within_acceleration(v0, v1, dt, acceleration=ACCELERATIONS, deceleration=DECELERATIONS):
     """Independently: deceleration bounds a joint slowing down, the acceleration all else."""
-    slowing = (v0 * v1 >= 0.0) & (np.abs(v1) <= np.abs(v0))
+    # Slowing down includes stopping: a velocity of rounding size past zero is a stop.
+    slowing = ((v0 * v1 >= 0.0) | (np.abs(v1) < 1e-9)) & (np.abs(v1) <= np.abs(v0))
     limit = np.where(slowing, deceleration, acceleration) * dt
     return bool(np.all(np.abs(v1 - v0) <= limit * (1 + 1e-9) + 1e-12))
 

@@ -3,6 +3,7 @@
 """The goal tracker without ROS: goals, precedence, parameter swaps and solve_ik."""
 
 import threading
+import time
 
 import numpy as np
 from pa10_active_set_ik import ConfigError
@@ -16,21 +17,27 @@ HOME = CONFIG.initial_positions
 REACHABLE = MODEL.position(HOME + np.array([0.3, -0.2, 0.2, 0.3, 0.1, -0.2, 0.0]))
 
 
-def assert_inside(report, previous_q):
-    """Position and velocity limits, and velocity = dq / dt, recomputed from the report."""
+def assert_inside(report, previous_q, previous_velocity, model=MODEL):
+    """Position, velocity and acceleration limits, and velocity = dq / dt, from the report."""
     q = report.q
-    assert np.all(q >= MODEL.lower) and np.all(q <= MODEL.upper)
-    np.testing.assert_allclose(report.velocity, (q - previous_q) / CONFIG.period, atol=1e-9)
-    assert np.all(np.abs(q - previous_q) <= MODEL.velocity_limits * CONFIG.period + 1e-12)
+    assert np.all(q >= model.lower) and np.all(q <= model.upper)
+    velocity = (q - previous_q) / CONFIG.period
+    np.testing.assert_allclose(report.velocity, velocity, atol=1e-9)
+    assert np.all(np.abs(velocity) <= model.velocity_limits * (1 + 1e-9))
+    change = np.abs(velocity - previous_velocity) / CONFIG.period
+    slowing = (((velocity * previous_velocity >= 0) | (np.abs(velocity) < 1e-9))
+               & (np.abs(velocity) <= np.abs(previous_velocity)))
+    limit = np.where(slowing, model.deceleration_limits, model.acceleration_limits)
+    assert np.all(change <= limit * (1 + 1e-9) + 1e-9), (change, limit)
 
 
-def run(tracker, cycles):
-    reports, q = [], tracker.q.copy()
+def run(tracker, cycles, model=MODEL):
+    reports, q, velocity = [], tracker.q.copy(), tracker.velocity.copy()
     for _ in range(cycles):
         report = tracker.cycle()
-        assert_inside(report, q)
+        assert_inside(report, q, velocity, model)
         reports.append(report)
-        q = report.q
+        q, velocity = report.q, (report.q - q) / CONFIG.period
     return reports
 
 
@@ -67,10 +74,11 @@ def test_a_path_plays_its_samples_in_order_then_the_arm_rests():
     held = run(tracker, 3)                            # solving: the arm holds
     assert all(np.array_equal(r.q, HOME) and r.mode == Mode.PATH for r in held)
     plan = tracker.plan_path(goal, targets, None)
-    assert plan is not None and len(plan.q) == len(targets)
-    reports = run(tracker, len(targets))
-    assert [r.path_index for r in reports] == list(range(len(targets)))
+    assert plan is not None and len(plan.q) >= len(targets)     # then braking to rest
+    reports = run(tracker, len(plan.q))
+    assert [r.path_index for r in reports] == list(range(len(plan.q)))
     np.testing.assert_array_equal(np.array([r.q for r in reports]), plan.q)
+    np.testing.assert_array_equal(reports[-1].velocity, np.zeros(MODEL.n))
     assert tracker.goal is IDLE
     assert run(tracker, 1)[0].mode == Mode.IDLE
 
@@ -125,12 +133,57 @@ def test_a_period_computed_across_a_parameter_change_is_dropped():
         return result
 
     solver.step_period = step_then_reconfigure
-    before = tracker.q.copy()
+    before, moving = tracker.q.copy(), tracker.velocity.copy()
     report = tracker.cycle()
-    np.testing.assert_array_equal(report.q, before)
-    np.testing.assert_array_equal(report.velocity, np.zeros(MODEL.n))
-    np.testing.assert_array_equal(tracker.q, before)
-    assert run(tracker, 1)[0].q.tolist() != before.tolist()    # the next period moves again
+    braked = np.sign(moving) * np.maximum(0, np.abs(moving)
+                                          - MODEL.deceleration_limits * CONFIG.period)
+    np.testing.assert_allclose(report.velocity, braked, atol=1e-9)     # braked, not followed
+    np.testing.assert_allclose(report.q, before + braked * CONFIG.period, atol=1e-12)
+    np.testing.assert_array_equal(tracker.q, report.q)
+    assert run(tracker, 1)[0].q.tolist() != report.q.tolist()    # the next period moves again
+
+
+def test_a_moving_arm_preempted_or_told_to_idle_ramps_within_the_limits_to_rest():
+    tracker = GoalTracker(CONFIG)
+    tracker.follow(Goal(Mode.POINT, REACHABLE))
+    run(tracker, 20)
+    assert np.abs(tracker.velocity).max() > 0.1
+    tracker.follow(Goal(Mode.POINT, MODEL.position(HOME)))         # a newer goal: reverse
+    run(tracker, 20)
+    tracker.follow(IDLE)
+    reports = run(tracker, 100)
+    np.testing.assert_array_equal(reports[-1].velocity, np.zeros(MODEL.n))
+
+
+def test_a_path_sent_to_a_moving_arm_is_solved_from_where_it_comes_to_rest():
+    tracker = GoalTracker(CONFIG)
+    tracker.follow(Goal(Mode.POINT, REACHABLE))
+    run(tracker, 20)
+    targets = np.linspace(MODEL.position(HOME), REACHABLE, 30)
+    goal = Goal(Mode.PATH, path_length=len(targets))
+    tracker.follow(goal)
+    planner = threading.Thread(target=tracker.plan_path, args=(goal, targets, None))
+    planner.start()
+    reports = []
+    while planner.is_alive():           # brakes while the path is solved (again once at rest)
+        reports += run(tracker, 1)
+        time.sleep(1e-3)
+    np.testing.assert_array_equal(tracker.velocity, np.zeros(MODEL.n))
+    reports += run(tracker, 40)         # then plays it
+    assert any(r.path_index > 0 for r in reports)
+
+
+def test_limits_the_moving_arm_cannot_brake_within_are_refused_with_the_joint():
+    tracker = GoalTracker(CONFIG)
+    tracker.follow(Goal(Mode.POINT, REACHABLE))
+    run(tracker, 15)
+    moving = int(np.argmax(np.abs(tracker.velocity)))
+    joint = MODEL.joint_names[moving]
+    slower = {f'joint_limits.{joint}.has_velocity_limits': True,
+              f'joint_limits.{joint}.max_velocity': abs(tracker.velocity[moving]) / 2}
+    with pytest.raises(ConfigError, match=joint):
+        tracker.reconfigure(load_config(overrides=slower))
+    assert tracker.config is CONFIG
 
 
 def test_solve_ik_answers_without_moving_the_arm():
