@@ -110,8 +110,8 @@ def joint_trajectory(plan: TrackResult, names: list[str], period: float,
     """
     trajectory = JointTrajectory(header=header, joint_names=names)
     period_ns = round(period * 1e9)
-    for k, (q, velocity, acceleration) in enumerate(zip(plan.q, plan.velocity,
-                                                         plan.acceleration)):
+    points = zip(plan.q, plan.velocity, plan.acceleration)
+    for k, (q, velocity, acceleration) in enumerate(points):
         nanoseconds = (k + 1) * period_ns
         trajectory.points.append(JointTrajectoryPoint(
             positions=q.tolist(), velocities=velocity.tolist(),
