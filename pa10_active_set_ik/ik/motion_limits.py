@@ -50,6 +50,7 @@ from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
 Interval = tuple[Array, Array]
+BRAKING_MARGIN = 1e-10  # rad (m); see braking_reach
 ROUNDING = 1e-9        # relative allowance of unbrakeable() for the rounding of dq / dt
 GOAL_DAMPING = 1e-4     # m^2 (task units squared); keeps goal_step finite near singularities
 
@@ -79,8 +80,14 @@ def stopping_distance(d: Array, h: Array) -> Array:
 
 
 def braking_reach(r: Array, h: Array) -> Array:
-    """Return the largest d >= 0 with S(d) <= r (Eq. B2), for h = b dt^2 > 0 (or +inf)."""
-    r = np.maximum(r, 0.0)
+    """
+    Return the largest d >= 0 with S(d) <= r (Eq. B2), for h = b dt^2 > 0 (or +inf).
+
+    With a deceleration limit, r is shortened by BRAKING_MARGIN first: the velocities dq / dt
+    of the periods that follow are rounded, and the braking they add up to must not round
+    onto the limit.
+    """
+    r = np.maximum(np.where(np.isfinite(h), r - BRAKING_MARGIN, r), 0.0)
     ratio = r / h
     m = np.floor((np.sqrt(1.0 + 8.0 * ratio) - 1.0) / 2.0)
     # The rounded square root may be one off: step m to the largest h m (m + 1) / 2 <= r.
@@ -109,13 +116,19 @@ def goal_step(jacobian: Array, error: Array, damping: float = GOAL_DAMPING) -> A
 
 def motion_box(q: Array, v0: Array, dt: float, lower: Array, upper: Array,
                velocity_limits: Array, acceleration: Array, deceleration: Array,
-               goal: Array | None = None) -> Interval:
+               goal: Array | None = None, goal_velocity: Array | None = None) -> Interval:
     """
     Return the bounds (lo, hi) on this period's d from the velocity, acceleration and braking.
 
-    ``goal`` (:func:`goal_step`): brake towards the target as towards a position limit at
-    q + goal, last (G, after B), so that the arm stops at a target rather than passing it by
-    its stopping distance and oscillating about it (a per-period optimum cannot foresee that).
+    ``goal`` (:func:`goal_step`), moving at ``goal_velocity`` w (rad/s; None: at rest): brake
+    towards the target as towards a position limit that moves with it, last (G, after B), so
+    that the arm stops at a target rather than passing it by its stopping distance and
+    oscillating about it (a per-period optimum cannot foresee that). Relative to the target
+    the joint moves d - w dt and must stop within the distance g to it, S(d - w dt) <= g:
+
+        d <= w dt + d_max(g)   for g > 0,     d >= w dt - d_max(-g)   for g < 0       (G)
+
+    so an arm that follows a moving target is not held back by it.
 
     The box is built inside the position limits (P n V first, then A, then B, see the module
     docstring), so that the caller's StepBounds, which adds them, keeps it non-empty; an end
@@ -129,8 +142,10 @@ def motion_box(q: Array, v0: Array, dt: float, lower: Array, upper: Array,
     box = narrowed(box, (window[0] * dt, window[1] * dt))
     lo, hi = narrowed(box, (-braking_reach(q - lower, h), braking_reach(upper - q, h)))
     if goal is not None:
-        lo, hi = narrowed((lo, hi), (np.where(goal < 0.0, -braking_reach(-goal, h), -np.inf),
-                                     np.where(goal > 0.0, braking_reach(goal, h), np.inf)))
+        follow = 0.0 if goal_velocity is None else goal_velocity * dt
+        lo, hi = narrowed((lo, hi), (
+            np.where(goal < 0.0, follow - braking_reach(-goal, h), -np.inf),
+            np.where(goal > 0.0, follow + braking_reach(goal, h), np.inf)))
     return np.where(lo <= position[0], -np.inf, lo), np.where(hi >= position[1], np.inf, hi)
 
 

@@ -57,6 +57,7 @@ Array = NDArray[np.float64]
 _COUPLED, _CONVERGED = Method.COUPLED, Status.CONVERGED    # bound once (see loop.py)
 _CONTINUOUS = PeriodStop.CONTINUOUS
 ATTEMPT_ITERATIONS = 30  # 'coupled' solve(): restart from a new seed after this many
+SETTLE_PERIODS = 200     # track(): periods onto the last target before braking to rest
 
 
 class ActiveSetIK:
@@ -71,6 +72,8 @@ class ActiveSetIK:
         self.settings = settings or SolverSettings()
         # step_period's warm start: the held bounds of the last period's last step.
         self._period_held: NDArray[np.int8] | None = None
+        # The target of the last acceleration-limited period: how fast the target moves.
+        self._period_target: Target | None = None
 
     def solve(self, target_position: ArrayLike, seed: ArrayLike,
               target_orientation: ArrayLike | None = None,
@@ -123,10 +126,10 @@ class ActiveSetIK:
             bounds = self._bounds()
         elif model.acceleration_limited:
             start = clip(start, model.lower, model.upper)
+            goal, goal_velocity = self._goal_motion(target, start, dt)
             bounds = StepBounds(model.lower, model.upper, start=start, motion=motion_box(
                 start, previous, dt, model.lower, model.upper, model.velocity_limits,
-                model.acceleration_limits, model.deceleration_limits,
-                self._goal_step(target, start)))
+                model.acceleration_limits, model.deceleration_limits, goal, goal_velocity))
             seed = clip(start, *bounds.box(start))
         else:
             start = seed = clip(start, model.lower, model.upper)
@@ -185,8 +188,9 @@ class ActiveSetIK:
         Follow one target per control period ``dt`` (the paper's "for t = 1 to t_final").
 
         From the joint velocity ``velocity0`` (None: at rest). With acceleration limits and
-        ``come_to_rest``, braking periods (:meth:`brake`, errors to the last target) follow
-        the last target until the arm is at rest, so the result ends at rest.
+        ``come_to_rest``, periods towards the last target follow until it is reached slowly
+        enough to stop in one period (at most SETTLE_PERIODS of them), then braking periods
+        (:meth:`brake`) until the arm is at rest, so the result ends at rest.
         """
         points = np.asarray(positions, dtype=float)
         if points.ndim != 2 or points.shape[1] != 3 or len(points) == 0:
@@ -195,7 +199,7 @@ class ActiveSetIK:
         if rotations is not None and rotations.shape != (len(points), 3, 3):
             raise RequestError(f'orientations must have shape ({len(points)}, 3, 3), '
                                f'got {rotations.shape}')
-        q, velocity = q0, velocity0
+        q, velocity = q0, self._velocity(velocity0)
         periods = []
         for t, position in enumerate(points):
             period = self.step_period(q, position, dt, None if rotations is None else rotations[t],
@@ -204,22 +208,52 @@ class ActiveSetIK:
             q, velocity = period.q, period.velocity
         if come_to_rest and self.settings.enforce_limits and self.model.acceleration_limited:
             last = None if rotations is None else rotations[-1]
-            while np.any(periods[-1].velocity != 0.0):
+            stop = self.model.deceleration_limits * dt      # a period can stop from this
+            for _ in range(SETTLE_PERIODS):       # on to the last target, braking onto it
+                if periods[-1].converged and np.all(np.abs(velocity) <= stop):
+                    break
+                periods.append(self.step_period(q, points[-1], dt, last, velocity=velocity))
+                q, velocity = periods[-1].q, periods[-1].velocity
+            while np.any(velocity):
                 periods.append(self.brake(q, velocity, dt, points[-1], last))
                 q, velocity = periods[-1].q, periods[-1].velocity
         return TrackResult(*(np.array([getattr(p, name) for p in periods]) for name in (
             'q', 'velocity', 'position_error', 'orientation_error', 'converged',
             'iterations', 'cases', 'backtracked', 'compute_time', 'acceleration')))
 
-    def _goal_step(self, target: Target, q: Array) -> Array:
-        """Return the joint motion from ``q`` to ``target`` to first order (goal_step)."""
+    def _goal_motion(self, target: Target, q: Array, dt: float) -> tuple[Array, Array]:
+        """
+        Return the joint motion from ``q`` to ``target`` and how fast the target moves.
+
+        Both to first order (:func:`.motion_limits.goal_step`): the second from the change of
+        the target since the last call (at rest the first time), J^+ (p_d - p_d,last) / dt,
+        clamped to the velocity limits, which a target that jumps (a new goal) exceeds for one
+        period. Taken from the targets, not from the joints: an arm moving in its null space
+        must not read that as a target it follows.
+        """
         jacobian, position, rotation = self.model.tip_state(q)
+        last, self._period_target = self._period_target, target
+        error = self._task_error(target, position, rotation)
+        if target.weight:
+            scale = np.sqrt(target.weight)
+            jacobian = np.vstack((jacobian[:3], scale * jacobian[3:]))
+        else:
+            jacobian = jacobian[:3]
+        goal = goal_step(jacobian, error)
+        if last is None or last.weight != target.weight or (last.rotation is None) != (
+                target.rotation is None):
+            return goal, np.zeros_like(goal)
+        moved = goal_step(jacobian, error - self._task_error(last, position, rotation)) / dt
+        limits = self.model.velocity_limits
+        return goal, clip(moved, -limits, limits)
+
+    @staticmethod
+    def _task_error(target: Target, position: Array, rotation: Array) -> Array:
+        """Return the task error of a tip pose, orientation scaled by sqrt(weight) if used."""
         _, _, position_error, rotation_error = target.evaluate(position, rotation)
         if rotation_error is None:
-            return goal_step(jacobian[:3], position_error)
-        scale = np.sqrt(target.weight)
-        return goal_step(np.vstack((jacobian[:3], scale * jacobian[3:])),
-                         np.concatenate((position_error, scale * rotation_error)))
+            return position_error
+        return np.concatenate((position_error, np.sqrt(target.weight) * rotation_error))
 
     def _velocity(self, velocity: ArrayLike | None) -> Array:
         """Return the previous period's joint velocity as an array; None is rest."""

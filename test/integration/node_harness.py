@@ -227,15 +227,52 @@ def pose(position, frame_id: str = '') -> PoseStamped:
 
 def stream_until_reached(client: Client, model: ArmModel, position, tolerance: float,
                          timeout: float = 20.0) -> JointState:
-    """Stream ``position`` on target_point until the joint state reaches it; return that."""
+    """Stream ``position`` on target_point until the joint state reaches it at rest."""
     deadline = time.monotonic() + timeout
     while True:
         client.points.publish(point(position))    # best effort: repeat, as a stream does
         state = client.joint_states.wait_for()
         reached = model.position(np.array(state.position))
-        if np.linalg.norm(reached - position) <= tolerance:
+        if np.linalg.norm(reached - position) <= tolerance and not np.any(state.velocity):
             return state
         assert time.monotonic() < deadline, f'{position} not reached: at {reached}'
+
+
+def stamp_ns(msg) -> int:
+    """Return a header stamp in integer nanoseconds."""
+    return msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+
+
+def assert_stream_within_limits(model: ArmModel, joint_states, period: float) -> int:
+    """
+    Check every consecutive pair of JointStates by finite differences; return the gaps.
+
+    Stamps are whole periods apart (more than one where the loop skipped periods, which
+    move nothing); each message's velocity is its period's dq / dt, which over consecutive
+    stamps is dq / dstamp; positions, those velocities and their changes per period stay in
+    the position, velocity and acceleration (deceleration while slowing down) limits.
+    """
+    period_ns, gaps = round(period * 1e9), 0
+    assert_within_limits(model, joint_states)
+    previous_velocity = np.array(joint_states[0].velocity)
+    for before, after in zip(joint_states, joint_states[1:]):
+        periods, remainder = divmod(stamp_ns(after) - stamp_ns(before), period_ns)
+        assert remainder == 0 and periods >= 1, (stamp_ns(before), stamp_ns(after))
+        gaps += periods > 1
+        moved = np.array(after.position) - np.array(before.position)
+        velocity = moved / period
+        if periods == 1:
+            np.testing.assert_allclose(moved / ((stamp_ns(after) - stamp_ns(before)) * 1e-9),
+                                       velocity, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(after.velocity, velocity, rtol=1e-6, atol=1e-6)
+        assert np.all(np.abs(velocity) <= model.velocity_limits * (1 + 1e-9)), velocity
+        change = np.abs(velocity - previous_velocity) / period
+        slowing = (((velocity * previous_velocity >= 0) | (np.abs(velocity) < 1e-9))
+                   & (np.abs(velocity) <= np.abs(previous_velocity)))
+        limit = np.where(slowing, model.deceleration_limits, model.acceleration_limits)
+        assert np.all(change <= limit * (1 + 1e-6) + 1e-6), (change, limit)
+        previous_velocity = velocity
+    return gaps
 
 
 def assert_within_limits(model: ArmModel, joint_states, tol: float = 1e-9):
