@@ -58,8 +58,9 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
     the cost (STALLED), or after ``limit`` iterations (MAX_ITERATIONS). ``period``: the bounds
     hold a control period's velocity budget, and a stop at a velocity bound is
     VELOCITY_LIMITED; ``progress_stop`` then also ends the period by PERIOD_PROGRESS.
-    ``continuous``: met tolerances do not end the loop, a step gaining under PERIOD_PROGRESS of
-    the cost does; the status is CONVERGED whenever the tolerances are met at the end.
+    ``continuous``: met tolerances do not end the loop, a cost below ``target.settled_cost``
+    (well inside them) or a step gaining under PERIOD_PROGRESS of the cost does; the status is
+    CONVERGED whenever the tolerances are met at the end.
     """
     evaluate, clock = target.evaluate, time.perf_counter
     jacobian, position, rotation = tip_state(q)
@@ -68,8 +69,8 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
     proposed_at: Array | None = None
     cases: NDArray[np.int8] | None = None
     while True:
-        if reached and not continuous:   # checked first: the last allowed step may reach it
-            status = _CONVERGED
+        if reached and (not continuous or cost <= target.settled_cost):   # checked first:
+            status = _CONVERGED                             # the last allowed step may reach it
             break
         if iterations >= limit:
             break

@@ -19,6 +19,7 @@ Array = NDArray[np.float64]
 Evaluation = tuple[float, bool, Array, Array | None]
 _EYE3 = np.eye(3)
 _ROTATION_TOLERANCE = 1e-6 + 1e-5 * _EYE3   # np.allclose(R R^T, I, atol=1e-6), elementwise
+SETTLED_FRACTION = 0.01     # of the tolerances: where a continuous period has nothing to gain
 
 
 class Target:
@@ -34,6 +35,10 @@ class Target:
         self._rotation_t = None if rotation is None else np.ascontiguousarray(rotation.T)
         self._position_tolerance = settings.position_tolerance ** 2
         self._orientation_tolerance = settings.orientation_tolerance ** 2
+        # PeriodStop.CONTINUOUS ends a period below this cost: well inside the tolerances.
+        self.settled_cost = 0.5 * SETTLED_FRACTION ** 2 * (
+            self._position_tolerance
+            + (0.0 if rotation is None else self.weight * self._orientation_tolerance))
 
     def key(self) -> bytes:
         """Return the target's bytes (position, and rotation when used), to seed restarts."""

@@ -8,8 +8,8 @@ import time
 
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point, PoseStamped
-from node_harness import assert_within_limits, ik_client, IKNodeProcess, packaged_model, \
-    packaged_parameters, point, pose, stream_until_reached
+from node_harness import assert_stream_within_limits, assert_within_limits, ik_client, \
+    IKNodeProcess, packaged_model, packaged_parameters, point, pose, stream_until_reached
 import numpy as np
 from pa10_active_set_ik import rotation_to_quaternion
 from pa10_active_set_ik.ros.node import STREAMING_QOS
@@ -71,9 +71,21 @@ def test_target_point_converges_inside_the_limits(client):
     assert np.linalg.norm(tip(final) - target) <= TOLERANCE
     received = client.joint_states.messages()
     assert len(received) > 10
-    assert_within_limits(MODEL, received)
-    stamps = [msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec for msg in received]
-    assert np.all(np.diff(stamps) > 0)
+    assert_stream_within_limits(MODEL, received, PERIOD)
+
+
+def test_a_step_target_preempted_mid_motion_ramps_within_every_limit(client):
+    """Start from rest, reverse mid-motion, stop: every message checked by differences."""
+    go_to(client, MODEL.position(REACHABLE_Q))
+    client.joint_states.clear()
+    far = MODEL.position(REACHABLE_Q) + np.array([0.0, 0.3, 0.0])
+    client.points.publish(point(far))
+    client.joint_states.wait_for(lambda msg: np.abs(msg.velocity).max() > 0.3)
+    go_to(client, MODEL.position(REACHABLE_Q))      # preempts the moving arm; ends at rest
+    received = client.joint_states.messages()
+    assert_stream_within_limits(MODEL, received, PERIOD)
+    accelerations = np.diff([msg.velocity for msg in received], axis=0) / PERIOD
+    assert np.abs(accelerations).max() > 0.5 * MODEL.acceleration_limits.min()   # it ramped
 
 
 def test_bad_streaming_targets_are_rejected_and_the_goal_is_kept(client):

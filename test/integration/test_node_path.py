@@ -7,8 +7,8 @@ import math
 from builtin_interfaces.msg import Time
 from nav_msgs.msg import Path
 import node_harness
-from node_harness import assert_within_limits, packaged_model, packaged_parameters, point, pose, \
-    stream_until_reached
+from node_harness import assert_stream_within_limits, packaged_model, packaged_parameters, \
+    point, pose, stream_until_reached
 import numpy as np
 from pa10_active_set_ik_interfaces.msg import IKStatus
 
@@ -43,24 +43,35 @@ def test_the_papers_straight_line_is_tracked_inside_the_limits(client):
     client.joint_states.clear()
     client.paths.publish(line_path(41, duration=4.0))
     trajectory = client.trajectories.wait_for(timeout=30.0)
-    samples = round(4.0 / PERIOD) + 1
-    assert len(trajectory.points) == samples
+    path_samples = round(4.0 / PERIOD) + 1
+    samples = len(trajectory.points)          # the path's, then the periods that stop the arm
+    assert path_samples <= samples <= path_samples + 100
     assert list(trajectory.joint_names) == PARAMETERS['joint_names']
     times = np.array([seconds(p.time_from_start) for p in trajectory.points])
     assert np.all(np.diff(times) > 0)
     np.testing.assert_allclose(times, PERIOD * np.arange(1, samples + 1), atol=1e-9)
     planned = np.array([p.positions for p in trajectory.points])
     velocities = np.array([p.velocities for p in trajectory.points])
+    accelerations = np.array([p.accelerations for p in trajectory.points])
     assert np.all(planned >= MODEL.lower) and np.all(planned <= MODEL.upper)
-    assert np.all(np.abs(velocities) <= MODEL.velocity_limits + 1e-9)
-    # Tracked to the paper's accuracy: every sample is on the line, where it should be then.
-    line = LINE_START + np.linspace(0, 1, samples)[:, None] * (LINE_END - LINE_START)
+    # Velocities and accelerations are the differences of the points, from rest to rest.
+    start = np.array(client.joint_states.messages()[0].position)
+    differences = np.diff(np.vstack((start, planned)), axis=0) / PERIOD
+    np.testing.assert_allclose(velocities, differences, atol=1e-9)
+    changes = np.diff(np.vstack((np.zeros(MODEL.n), differences)), axis=0) / PERIOD
+    np.testing.assert_allclose(accelerations, changes, atol=1e-6)
+    assert np.all(np.abs(differences) <= MODEL.velocity_limits * (1 + 1e-9))
+    assert np.all(np.abs(changes) <= MODEL.acceleration_limits * (1 + 1e-9) + 1e-6)
+    np.testing.assert_array_equal(velocities[-1], np.zeros(MODEL.n))
+    # Tracked to the paper's accuracy once the arm, starting from rest, is up to speed.
+    line = LINE_START + np.linspace(0, 1, path_samples)[:, None] * (LINE_END - LINE_START)
     errors = np.linalg.norm([MODEL.position(q) - p for q, p in zip(planned, line)], axis=1)
-    assert errors.max() <= 2 * TOLERANCE, errors.max()
+    assert errors[50:].max() <= 2 * TOLERANCE, errors[50:].max()
+    assert np.linalg.norm(MODEL.position(planned[-1]) - LINE_END) <= TOLERANCE
     # The node streams exactly the trajectory it published, one sample per period.
     client.status.wait_for(lambda s: s.mode == IKStatus.MODE_IDLE, timeout=20.0)
     received = client.joint_states.messages()
-    assert_within_limits(MODEL, received)
+    assert_stream_within_limits(MODEL, received, PERIOD)
     streamed = np.array([msg.position for msg in received])
     assert any(np.array_equal(streamed[k:k + samples], planned) for k in range(len(streamed)))
     progress = [s.path_index for s in client.status.messages()
@@ -73,7 +84,11 @@ def test_unstamped_path_is_spaced_by_the_default_period(client):
     client.paths.publish(line_path(30))
     trajectory = client.trajectories.wait_for(timeout=30.0)
     step = PARAMETERS['path_default_period']
-    assert len(trajectory.points) == round(29 * step / PERIOD) + 1
+    samples = len(trajectory.points)      # the path's, then those that stop the arm at rest
+    assert round(29 * step / PERIOD) + 1 <= samples <= round(29 * step / PERIOD) + 301
+    assert not np.any(trajectory.points[-1].velocities)
+    client.status.wait_for(lambda s: s.mode == IKStatus.MODE_PATH and s.path_length == samples
+                           and s.path_index == samples - 1, timeout=20.0)
     client.status.wait_for(lambda s: s.mode == IKStatus.MODE_IDLE, timeout=20.0)
 
 
