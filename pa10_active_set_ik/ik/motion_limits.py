@@ -48,9 +48,12 @@ forbid it.
 import numpy as np
 from numpy.typing import NDArray
 
+from .numerics import clip, solve
+
 Array = NDArray[np.float64]
 Interval = tuple[Array, Array]
 BRAKING_MARGIN = 1e-10  # rad (m); see braking_reach
+_HUGE = 1e300          # stands for an infinite h = b dt^2 in braking_reach
 ROUNDING = 1e-9        # relative allowance of unbrakeable() for the rounding of dq / dt
 GOAL_DAMPING = 1e-4     # m^2 (task units squared); keeps goal_step finite near singularities
 
@@ -61,22 +64,25 @@ def velocity_window(v0: Array, acceleration: Array, deceleration: Array,
     Return the interval of v1 the acceleration limits allow after v0 (A).
 
     Slowing down (v1 between 0 and v0) is bounded by ``deceleration``, anything else
-    (speeding up, reversing) by ``acceleration``, as ros2_control's limiters do. Slowing by
-    the full deceleration when a reversal is within reach of the acceleration too joins both.
+    (speeding up, reversing) by ``acceleration``, as ros2_control's limiters do. A reversal
+    is allowed only where slowing to zero is (b dt >= |v0|), and then by min(a, b): the window
+    is one interval inside the allowed set, exact unless b < a while reversing.
     """
     up, down = acceleration * dt, deceleration * dt
     magnitude = np.abs(v0)
     # Towards zero: slow down by up to b dt; past zero only if b dt reaches it.
-    towards = np.where(magnitude > down, magnitude - down, np.minimum(0.0, magnitude - up))
+    towards = np.maximum(magnitude - down, np.minimum(0.0, magnitude - up))
     away = magnitude + up
-    positive = v0 >= 0.0
-    return np.where(positive, towards, -away), np.where(positive, away, -towards)
+    sign = np.copysign(1.0, v0)
+    lo, hi = sign * towards, sign * away
+    return np.minimum(lo, hi), np.maximum(lo, hi)
 
 
 def stopping_distance(d: Array, h: Array) -> Array:
     """Return S(d) of Eq. (B1) for d >= 0 and h = b dt^2 > 0 (+inf: no deceleration limit)."""
+    h = np.minimum(h, _HUGE)
     m = np.floor(d / h)
-    return (m + 1.0) * d - _triangle_times(m, h)
+    return (m + 1.0) * d - m * (m + 1.0) / 2.0 * h
 
 
 def braking_reach(r: Array, h: Array) -> Array:
@@ -87,31 +93,32 @@ def braking_reach(r: Array, h: Array) -> Array:
     of the periods that follow are rounded, and the braking they add up to must not round
     onto the limit.
     """
-    r = np.maximum(np.where(np.isfinite(h), r - BRAKING_MARGIN, r), 0.0)
+    finite = h < np.inf
+    r = np.maximum(r - BRAKING_MARGIN * finite, 0.0)
+    h = np.minimum(h, _HUGE)        # no deceleration limit: m = 0 and d_max = r, without nan
     ratio = r / h
     m = np.floor((np.sqrt(1.0 + 8.0 * ratio) - 1.0) / 2.0)
     # The rounded square root may be one off: step m to the largest h m (m + 1) / 2 <= r.
-    m = np.where(m * (m + 1.0) / 2.0 > ratio, m - 1.0, m)
-    m = np.where((m + 1.0) * (m + 2.0) / 2.0 <= ratio, m + 1.0, m)
-    return r / (m + 1.0) + _triangle_times(m, h) / (m + 1.0)
-
-
-def _triangle_times(m: Array, h: Array) -> Array:
-    """Return h m (m + 1) / 2, and 0 for m = 0 also where h is infinite (0 * inf is nan)."""
-    return np.multiply(m * (m + 1.0) / 2.0, h, out=np.zeros_like(m), where=m > 0.0)
+    m -= m * (m + 1.0) / 2.0 > ratio
+    m += (m + 1.0) * (m + 2.0) / 2.0 <= ratio
+    return (r + m * (m + 1.0) / 2.0 * h) / (m + 1.0)
 
 
 def narrowed(box: Interval, bound: Interval) -> Interval:
     """Return ``bound`` clipped into ``box``: their intersection, or the nearest end of box."""
     lo, hi = box
-    return np.clip(bound[0], lo, hi), np.clip(bound[1], lo, hi)
+    return clip(bound[0], lo, hi), clip(bound[1], lo, hi)
 
 
-def goal_step(jacobian: Array, error: Array, damping: float = GOAL_DAMPING) -> Array:
-    """Return the joint motion to the target to first order: -J^T (J J^T + damping I)^-1 e."""
+def goal_step(jacobian: Array, errors: Array, damping: float = GOAL_DAMPING) -> Array:
+    """
+    Return the joint motion to the target to first order: -J^T (J J^T + damping I)^-1 e.
+
+    ``errors`` (m,) or (k, m): k task errors at once, for k motions (k, n).
+    """
     gram = jacobian @ jacobian.T
-    gram[np.diag_indices_from(gram)] += damping
-    return -jacobian.T @ np.linalg.solve(gram, error)
+    gram.flat[::len(gram) + 1] += damping
+    return -solve(gram, errors) @ jacobian
 
 
 def motion_box(q: Array, v0: Array, dt: float, lower: Array, upper: Array,
@@ -140,12 +147,14 @@ def motion_box(q: Array, v0: Array, dt: float, lower: Array, upper: Array,
     h = deceleration * dt * dt
     box = narrowed(position, (-reach, reach))
     box = narrowed(box, (window[0] * dt, window[1] * dt))
-    lo, hi = narrowed(box, (-braking_reach(q - lower, h), braking_reach(upper - q, h)))
+    n = len(q)
+    ahead = (q - lower, upper - q) if goal is None else (q - lower, upper - q, np.abs(goal))
+    braking = braking_reach(np.concatenate(ahead), np.concatenate((h,) * len(ahead)))
+    lo, hi = narrowed(box, (-braking[:n], braking[n:2 * n]))
     if goal is not None:
         follow = 0.0 if goal_velocity is None else goal_velocity * dt
-        lo, hi = narrowed((lo, hi), (
-            np.where(goal < 0.0, follow - braking_reach(-goal, h), -np.inf),
-            np.where(goal > 0.0, follow + braking_reach(goal, h), np.inf)))
+        lo, hi = narrowed((lo, hi), (np.where(goal < 0.0, follow - braking[2 * n:], -np.inf),
+                                     np.where(goal > 0.0, follow + braking[2 * n:], np.inf)))
     return np.where(lo <= position[0], -np.inf, lo), np.where(hi >= position[1], np.inf, hi)
 
 

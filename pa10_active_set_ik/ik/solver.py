@@ -234,18 +234,17 @@ class ActiveSetIK:
         jacobian, position, rotation = self.model.tip_state(q)
         last, self._period_target = self._period_target, target
         error = self._task_error(target, position, rotation)
-        if target.weight:
-            scale = np.sqrt(target.weight)
-            jacobian = np.vstack((jacobian[:3], scale * jacobian[3:]))
-        else:
+        if target.rotation is None:
             jacobian = jacobian[:3]
-        goal = goal_step(jacobian, error)
+        else:
+            jacobian = np.vstack((jacobian[:3], np.sqrt(target.weight) * jacobian[3:]))
         if last is None or last.weight != target.weight or (last.rotation is None) != (
                 target.rotation is None):
-            return goal, np.zeros_like(goal)
-        moved = goal_step(jacobian, error - self._task_error(last, position, rotation)) / dt
+            return goal_step(jacobian, error), np.zeros(self.model.n)
+        moved = error - self._task_error(last, position, rotation)
+        goal, follow = goal_step(jacobian, np.concatenate((error, moved)).reshape(2, -1))
         limits = self.model.velocity_limits
-        return goal, clip(moved, -limits, limits)
+        return goal, clip(follow / dt, -limits, limits)
 
     @staticmethod
     def _task_error(target: Target, position: Array, rotation: Array) -> Array:

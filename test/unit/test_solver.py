@@ -246,3 +246,36 @@ def test_acceleration_limits_ramp_up_and_stop_at_a_step_target():
         assert within_acceleration(v, result.velocity, 0.01, ACCELERATIONS, ACCELERATIONS)
         q, v = result.q, result.velocity
     assert result.position_error < 1e-3 and np.abs(v).max() < 1e-3
+
+
+@pytest.mark.parametrize('method', ['coupled', 'paper'])
+@pytest.mark.parametrize('accelerations', [np.full(7, np.inf), ACCELERATIONS])
+def test_continuous_tracking_moves_every_period_at_the_paths_speed(method, accelerations):
+    """A slow line, 0.2 mm per 10 ms period: the tolerance (1 mm) must not stop the arm."""
+    arm = ARM.with_limits(acceleration_limits=accelerations)
+    start = arm.position(HOME)
+    path = start + np.arange(1, 201)[:, None] * np.array([2e-4, 0.0, 0.0])
+    ik = ActiveSetIK(arm, SolverSettings(method=method, position_tolerance=1e-3,
+                                         period_stop='continuous'))
+    track = ik.track(path, 0.01, HOME, come_to_rest=False)
+    tips = np.array([arm.position(q) for q in np.vstack((HOME, track.q))])
+    speed = np.linalg.norm(np.diff(tips, axis=0), axis=1) / 0.01
+    assert np.mean(~np.diff(np.vstack((HOME, track.q)), axis=0).any(axis=1)) <= 0.01
+    assert np.all(np.abs(speed[20:] / 0.02 - 1.0) <= 0.1)       # once up to speed
+    tolerance_rule = ActiveSetIK(arm, SolverSettings(method=method, position_tolerance=1e-3))
+    assert track.position_error.max() <= tolerance_rule.track(
+        path, 0.01, HOME, come_to_rest=False).position_error.max() + 1e-9
+
+
+def test_acceleration_limits_with_orientation_weighted_point_and_pose_targets():
+    """A point target while orientation is weighted has 3 task rows; a pose target 6."""
+    arm = ARM.with_limits(acceleration_limits=ACCELERATIONS)
+    ik = ActiveSetIK(arm, SolverSettings(method='coupled', orientation_weight=0.5,
+                                         period_stop='continuous'))
+    goal = arm.pose(HOME + 0.3)
+    q, v = HOME, None
+    for rotation in (None, goal[:3, :3]):
+        for _ in range(400):
+            result = ik.step_period(q, goal[:3, 3], 0.01, rotation, velocity=v)
+            q, v = result.q, result.velocity
+        assert result.converged
