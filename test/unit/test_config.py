@@ -58,3 +58,20 @@ def test_invalid_values_name_the_parameter(changes, message):
 def test_unknown_tip_frame_is_a_config_error():
     with pytest.raises(ConfigError, match="unknown frame 'hand'"):
         load_model(defaults(tip_frame='hand'))
+
+
+def test_acceleration_limits_follow_ros2_control_and_are_validated():
+    config = build_config(defaults(joint_limits__joint1__has_acceleration_limits=True,
+                                   joint_limits__joint1__max_acceleration=4.0,
+                                   joint_limits__joint2__has_acceleration_limits=True,
+                                   joint_limits__joint2__max_acceleration=4.0,
+                                   joint_limits__joint2__has_deceleration_limits=True,
+                                   joint_limits__joint2__max_deceleration=9.0), URDF)
+    assert config.model.acceleration_limits[:3].tolist() == [4.0, 4.0, math.inf]
+    assert config.model.deceleration_limits[:3].tolist() == [4.0, 9.0, math.inf]
+    for kind in ('acceleration', 'deceleration'):
+        with pytest.raises(ConfigError, match=f'joint_limits.joint3.max_{kind} must be positive'):
+            build_config(defaults(**{f'joint_limits__joint3__has_{kind}_limits': True,
+                                     f'joint_limits__joint3__max_{kind}': 0.0}), URDF)
+    with pytest.raises(ConfigError, match='period_stop must be one of'):
+        build_config(defaults(period_stop='never'), URDF)

@@ -86,14 +86,18 @@ limits = st.tuples(
 
 @settings(max_examples=200, deadline=None)
 @given(limits, limits, st.sampled_from([1e-3, 2e-3, 1e-2, 0.05]),
-       st.lists(st.floats(0, 1), min_size=3 * 60, max_size=3 * 60), st.integers(1, 59))
-def test_the_box_is_never_empty_from_a_reachable_state(first, second, dt, choices, change):
+       st.lists(st.floats(0, 1), min_size=3 * 60, max_size=3 * 60), st.integers(1, 59),
+       st.lists(st.floats(-1, 1), min_size=2 * joints, max_size=2 * joints))
+def test_the_box_is_never_empty_from_a_reachable_state(first, second, dt, choices, change,
+                                                       goals):
     """
     A random walk from rest through the box, with a limit change accepted only if brakeable.
 
-    Every period: the box is non-empty, holds the braking step, and each of its ends leads
-    to a state inside the position, velocity and acceleration limits (checked independently).
+    Every period: the box is non-empty and holds the braking step; with a goal to brake
+    towards (moving), it is still non-empty, and each point of it leads to a state inside the
+    position, velocity and acceleration limits (checked independently).
     """
+    goal, goal_velocity = np.array(goals[:joints]), 2 * np.array(goals[joints:])
     lower, upper, velocity, acceleration, deceleration = first
     q, v = np.zeros(joints), np.zeros(joints)
     for k in range(60):
@@ -108,6 +112,10 @@ def test_the_box_is_never_empty_from_a_reachable_state(first, second, dt, choice
         assert np.all(lo <= hi)
         braked = braking_step(v, deceleration, dt) * dt
         assert np.all((lo - 1e-12 <= braked) & (braked <= hi + 1e-12))
+        lo, hi = motion_box(q, v, dt, lower, upper, velocity, acceleration, deceleration,
+                            goal - q, goal_velocity)
+        lo, hi = np.maximum(lo, lower - q), np.minimum(hi, upper - q)
+        assert np.all(lo <= hi)
         d = lo + np.array(choices[3 * k:3 * k + 3]) * (hi - lo)
         d = np.where(np.array(choices[3 * k:3 * k + 3]) > 0.9, hi, d)
         v1 = d / dt
