@@ -51,7 +51,7 @@ class Run:
 
 def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
             deadline: float | None, limit: int, period: bool = False,
-            progress_stop: bool = False, plateau: int = 0) -> Run:
+            progress_stop: bool = False, continuous: bool = False, plateau: int = 0) -> Run:
     """
     Up to ``limit`` iterations of ``rule`` from ``q``; ``tip_state(q)`` -> (J, p, R).
 
@@ -61,6 +61,9 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
     the cost (STALLED), or after ``limit`` iterations (MAX_ITERATIONS). ``period``: the bounds
     hold a control period's velocity budget, and a stop at a velocity bound is
     VELOCITY_LIMITED; ``progress_stop`` then also ends the period by PERIOD_PROGRESS.
+    ``continuous``: met tolerances do not end the loop, a cost below ``target.settled_cost``
+    (well inside them) or a step gaining under PERIOD_PROGRESS of the cost does; the status is
+    CONVERGED whenever the tolerances are met at the end.
     ``plateau`` > 0: also STALLED once the cost has not fallen by PLATEAU_FRACTION over that
     many iterations.
     """
@@ -72,8 +75,8 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
     cases: NDArray[np.int8] | None = None
     history = [cost]                 # the cost after each iteration, for the plateau stop
     while True:
-        if reached:                  # checked first: the last allowed step may reach it
-            status = _CONVERGED
+        if reached and (not continuous or cost <= target.settled_cost):   # checked first:
+            status = _CONVERGED                             # the last allowed step may reach it
             break
         if iterations >= limit:
             break
@@ -95,7 +98,7 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
             status = _STALLED
             break
         rule.accepted()
-        small = progress_stop and cost - trial_cost < PERIOD_PROGRESS * cost
+        small = (progress_stop or continuous) and cost - trial_cost < PERIOD_PROGRESS * cost
         q, jacobian, cost, reached = trial, trial_jacobian, trial_cost, trial_reached
         position_error, rotation_error = trial_position_error, trial_rotation_error
         if plateau and not reached:
@@ -103,11 +106,15 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
             if iterations >= plateau and cost > PLATEAU_FRACTION * history[-1 - plateau]:
                 status = _STALLED
                 break
-        if small and not reached:
+        if small and continuous and reached:
+            break
+        if small and progress_stop and not reached:
             cases = rule.cases(proposed_at)
             if velocity_held(cases):
                 status = _VELOCITY_LIMITED      # see PERIOD_PROGRESS
                 break
+    if continuous and reached:
+        status = _CONVERGED
     if status is not _VELOCITY_LIMITED:
         cases = np.zeros(len(q), np.int8) if proposed_at is None else rule.cases(proposed_at)
     assert cases is not None
