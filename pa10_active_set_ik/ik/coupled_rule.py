@@ -8,6 +8,7 @@ from numpy.typing import NDArray
 from .bounds import StepBounds
 from .box_qp import CoupledStepSolver, LOWER, step_solver, UPPER
 from .numerics import clip
+from .posture import Posture, PostureStage
 from .rule import MIN_STEP_SQUARED
 
 Array = NDArray[np.float64]
@@ -49,6 +50,11 @@ class CoupledRule:
 
     ``bounds`` is the loop's :class:`.bounds.StepBounds`. Measurements behind the constants
     and the fast paths are in benchmarks/README.md.
+
+    ``posture`` (:mod:`.posture`): the second, lexicographic stage moves each trial towards
+    the rest configuration in the null space of the task, within the same box; with
+    ``in_steps`` False only :meth:`refine` (at a converged point) uses it. A trial whose
+    posture part raises the cost is retried without it first.
     """
 
     # Dividing by 3 rather than 10 rejects a third as many steps (fewer cost evaluations).
@@ -66,7 +72,8 @@ class CoupledRule:
     HELD_CROSSINGS = 2
 
     def __init__(self, orientation_weight: float, n: int, bounds: StepBounds,
-                 held: NDArray[np.int8] | None = None):
+                 held: NDArray[np.int8] | None = None, posture: Posture | None = None,
+                 in_steps: bool = True):
         self._position = step_solver(0.0)
         self._pose = step_solver(orientation_weight) if orientation_weight else self._position
         self._n = n
@@ -78,10 +85,34 @@ class CoupledRule:
         self._solver: CoupledStepSolver = self._position
         self._jacobian = self._error = self._q = _NOTHING
         self._cost_damping = 0.0
+        self._posture = None if posture is None else PostureStage(posture)
+        self._posture_in_steps = in_steps and posture is not None
+        # The primary trial under a posture trial (None: a stationary point), if it has one.
+        self._primary: Array | None = None
+        self._posture_part = False
+        self._refining = False
 
     def propose(self, q: Array, jacobian: Array, cost: float, position_error: Array,
                 rotation_error: Array | None) -> Array | None:
         """Return q + d for the coupled step d within the bounds, or None if d < MIN_STEP."""
+        self._problem(q, jacobian, cost, position_error, rotation_error)
+        trial = self._trial()
+        if self._posture_in_steps:
+            return self._with_posture(trial)
+        return trial
+
+    def refine(self, q: Array, jacobian: Array, cost: float, position_error: Array,
+               rotation_error: Array | None) -> Array | None:
+        """Return the coupled step plus the posture step from a converged q, or None."""
+        if self._posture is None:
+            return None
+        self._problem(q, jacobian, cost, position_error, rotation_error)
+        self._refining = True
+        return self._with_posture(self._trial(), refining=True)
+
+    def _problem(self, q: Array, jacobian: Array, cost: float, position_error: Array,
+                 rotation_error: Array | None) -> None:
+        """Set the step problem of one iteration at q."""
         if rotation_error is None:
             self._solver, self._jacobian = self._position, jacobian[:3]
             self._error, factor = position_error, self.POSITION_CHAN_FACTOR
@@ -90,10 +121,15 @@ class CoupledRule:
             self._error = np.concatenate((position_error, rotation_error))
             factor = self.CHAN_FACTOR
         self._q, self._cost_damping = q, factor * cost
-        return self._trial()
 
     def retry(self) -> Array | None:
         """Return the trial re-solved with more damping after a cost rise, or None to give up."""
+        if self._refining:
+            assert self._posture is not None
+            return self._posture.shrink()
+        if self._posture_part:        # without the posture part first
+            self._posture_part = False
+            return self._primary
         self.damping *= self.DAMPING_UP
         return None if self.damping > self.MAX_DAMPING else self._trial()
 
@@ -101,10 +137,26 @@ class CoupledRule:
         """Record an accepted step: less damping, and its held bounds as the next warm start."""
         self.damping = max(self.damping / self.DAMPING_DOWN, self.MIN_DAMPING)
         self.held = self._trial_held
+        if self._refining:
+            assert self._posture is not None
+            self._posture.accepted()
+            self._refining = False
 
     def cases(self, q: Array) -> NDArray[np.int8]:
         """Return the active constraint of each joint at the last step (from q), as ``Case``."""
         return self._bounds.cases(self._trial_held, q)
+
+    def _with_posture(self, trial: Array | None, refining: bool = False) -> Array | None:
+        """Return ``trial`` (None: q) moved by the posture step; without one, ``trial`` or None."""
+        assert self._posture is not None
+        q = self._q
+        primary = q if trial is None else trial
+        held = None if self._trial_held is None else self._trial_held != 0
+        moved = self._posture.propose(self._jacobian, q, primary, held, *self._bounds.box(q))
+        self._primary, self._posture_part = trial, moved is not None
+        if moved is None:
+            return None if refining else trial
+        return moved
 
     def _trial(self) -> Array | None:
         """Return q + d for the current damping (fast paths first), or None if d < MIN_STEP."""

@@ -48,7 +48,7 @@ class Run:
 
 def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
             deadline: float | None, limit: int, period: bool = False,
-            progress_stop: bool = False) -> Run:
+            progress_stop: bool = False, refine: int = 0, ceiling: float = 0.0) -> Run:
     """
     Up to ``limit`` iterations of ``rule`` from ``q``; ``tip_state(q)`` -> (J, p, R).
 
@@ -58,6 +58,12 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
     the cost (STALLED), or after ``limit`` iterations (MAX_ITERATIONS). ``period``: the bounds
     hold a control period's velocity budget, and a stop at a velocity bound is
     VELOCITY_LIMITED; ``progress_stop`` then also ends the period by PERIOD_PROGRESS.
+
+    ``refine``: a loop that meets the tolerances before its ``refine``-th iteration goes on
+    with the rule's posture steps (:meth:`.rule.StepRule.refine`) until then; a posture trial
+    is taken only if it still meets the tolerances and its cost is no higher than the current
+    one or than ``ceiling``; the loop is CONVERGED when the rule has none left (or at the
+    deadline).
     """
     evaluate, clock = target.evaluate, time.perf_counter
     jacobian, position, rotation = tip_state(q)
@@ -67,26 +73,31 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
     cases: NDArray[np.int8] | None = None
     while True:
         if reached:                  # checked first: the last allowed step may reach it
-            status = _CONVERGED
-            break
-        if iterations >= limit:
-            break
-        if deadline is not None and clock() >= deadline:
-            status = _TIME_BUDGET
-            break
-        trial = rule.propose(q, jacobian, cost, position_error, rotation_error)
+            if iterations >= refine or (deadline is not None and clock() >= deadline):
+                status = _CONVERGED
+                break
+            trial = rule.refine(q, jacobian, cost, position_error, rotation_error)
+        else:
+            if iterations >= limit:
+                break
+            if deadline is not None and clock() >= deadline:
+                status = _TIME_BUDGET
+                break
+            trial = rule.propose(q, jacobian, cost, position_error, rotation_error)
         iterations += 1
         proposed_at = q
         while trial is not None:
             trial_jacobian, position, rotation = tip_state(trial)
             trial_cost, trial_reached, trial_position_error, trial_rotation_error = (
                 evaluate(position, rotation))
-            if trial_cost <= cost:
+            if trial_cost <= cost and (trial_reached or not reached):
+                break
+            if reached and trial_reached and trial_cost <= ceiling:
                 break
             backtracks += 1
             trial = rule.retry()
         if trial is None:        # a (constrained) stationary point, or no descent left
-            status = _STALLED
+            status = _CONVERGED if reached else _STALLED
             break
         rule.accepted()
         small = progress_stop and cost - trial_cost < PERIOD_PROGRESS * cost

@@ -8,6 +8,12 @@ orientation; Eq. 20), solves every joint's 1-D problem under its bounds (:mod:`.
 and proposes theta + eta dtheta. The paper's Lyapunov argument (Section 4) holds only to first
 order, so a step that would raise J is halved until it does not; a shortened step stays inside
 the bounds because every bound contains zero.
+
+With a posture (:mod:`.posture`) the trial also carries the null-space posture step of
+theta + eta dtheta, with the joints whose dtheta is clipped held: the paper's per-joint
+Kuhn-Tucker step stays the primary step, unchanged to first order in the task. What this gives
+up: the whole step is no longer a per-joint solution (the posture part couples the joints),
+and the cases reported describe the primary step only.
 """
 
 import numpy as np
@@ -15,6 +21,7 @@ from numpy.typing import NDArray
 
 from .active_set import clipped_step, joint_steps
 from .bounds import StepBounds
+from .posture import Posture, PostureStage
 from .rule import MIN_STEP_SQUARED
 from .settings import SolverSettings
 from ..exceptions import ConfigError
@@ -30,7 +37,8 @@ class PaperRule:
     # Per-joint steps: no working set to carry into the next period.
     held: NDArray[np.int8] | None = None
 
-    def __init__(self, settings: SolverSettings, weight: float, n: int, bounds: StepBounds):
+    def __init__(self, settings: SolverSettings, weight: float, n: int, bounds: StepBounds,
+                 posture: Posture | None = None, in_steps: bool = True):
         self.gain = np.asarray(settings.q_gain, dtype=float)
         if self.gain.ndim and self.gain.shape != (n,):
             raise ConfigError(f'q_gain must be one value or {n}, got {self.gain.shape[0]}')
@@ -40,6 +48,11 @@ class PaperRule:
         # The last proposal: c, its per-joint steps dtheta, and where it was proposed from.
         self.gradient = self.direction = self.q = _NOTHING
         self.eta = self.learning_rate
+        self._posture = None if posture is None else PostureStage(posture)
+        self._posture_in_steps = in_steps and posture is not None
+        self._primary: Array | None = None    # the trial under a posture trial
+        self._posture_part = False
+        self._refining = False
 
     def propose(self, q: Array, jacobian: Array, cost: float, position_error: Array,
                 rotation_error: Array | None) -> Array | None:
@@ -48,19 +61,55 @@ class PaperRule:
             gradient += self.weight * (jacobian[3:].T @ rotation_error)
         self.gradient = gradient
         self.direction = clipped_step(gradient, self.gain, *self.bounds.step(q))   # Eqs. 8-15
-        if self.direction.dot(self.direction) < MIN_STEP_SQUARED:
-            return None
         self.q, self.eta = q, self.learning_rate
-        return self.bounds.clamp(q + self.eta * self.direction)                    # Eq. (4)
+        trial = (None if self.direction.dot(self.direction) < MIN_STEP_SQUARED
+                 else self.bounds.clamp(q + self.eta * self.direction))            # Eq. (4)
+        if self._posture_in_steps:
+            return self._with_posture(jacobian, rotation_error, trial)
+        return trial
+
+    def refine(self, q: Array, jacobian: Array, cost: float, position_error: Array,
+               rotation_error: Array | None) -> Array | None:
+        """Return the paper's step plus the posture step from a converged q, or None."""
+        if self._posture is None:
+            return None
+        in_steps, self._posture_in_steps = self._posture_in_steps, False
+        trial = self.propose(q, jacobian, cost, position_error, rotation_error)
+        self._posture_in_steps = in_steps
+        self._refining = True
+        return self._with_posture(jacobian, rotation_error, trial, refining=True)
 
     def retry(self) -> Array | None:
+        if self._refining:
+            assert self._posture is not None
+            return self._posture.shrink()
+        if self._posture_part:        # without the posture part first
+            self._posture_part = False
+            return self._primary
         self.eta *= 0.5
         if self.eta < MIN_ETA:
             return None
         return self.bounds.clamp(self.q + self.eta * self.direction)
 
     def accepted(self) -> None:
-        pass
+        if self._refining:
+            assert self._posture is not None
+            self._posture.accepted()
+            self._refining = False
+
+    def _with_posture(self, jacobian: Array, rotation_error: Array | None,
+                      trial: Array | None, refining: bool = False) -> Array | None:
+        """Return ``trial`` (None: q) moved by the posture step; without one, ``trial`` or None."""
+        assert self._posture is not None
+        q = self.q
+        task = jacobian[:3] if rotation_error is None else jacobian
+        held = self.direction != -self.gradient / self.gain        # clipped by a bound
+        moved = self._posture.propose(task, q, q if trial is None else trial, held,
+                                      *self.bounds.box(q))
+        self._primary, self._posture_part = trial, moved is not None
+        if moved is None:
+            return None if refining else trial
+        return moved
 
     def cases(self, q: Array) -> NDArray[np.int8]:
         position, velocity = self.bounds.position(q), self.bounds.velocity(q)

@@ -16,8 +16,9 @@ class StepRule(Protocol):
     """
     How one loop turns the current iterate into a trial configuration within its bounds.
 
-    The loop calls :meth:`propose` once per iteration, :meth:`retry` after each trial that
-    would raise the cost, and :meth:`accepted` when it takes a trial.
+    The loop calls :meth:`propose` once per iteration (:meth:`refine` once the target is met,
+    see :func:`.loop.iterate`), :meth:`retry` after each trial that would raise the cost, and
+    :meth:`accepted` when it takes a trial.
     """
 
     held: NDArray[np.int8] | None
@@ -27,6 +28,12 @@ class StepRule(Protocol):
                 position_error: NDArray[np.float64],
                 rotation_error: NDArray[np.float64] | None) -> NDArray[np.float64] | None:
         """Return the trial q + d, d within the bounds, or None at a stationary point."""
+        ...
+
+    def refine(self, q: NDArray[np.float64], jacobian: NDArray[np.float64], cost: float,
+               position_error: NDArray[np.float64],
+               rotation_error: NDArray[np.float64] | None) -> NDArray[np.float64] | None:
+        """Return a trial from a converged ``q`` towards the posture, or None if none is left."""
         ...
 
     def retry(self) -> NDArray[np.float64] | None:

@@ -25,6 +25,12 @@ class SolverSettings:
     ``method='paper'`` takes the per-joint steps of Section 2 (``q_gain``, ``learning_rate``);
     ``method='coupled'`` takes the exact coupled step of :mod:`.coupled_rule` with adapted
     damping and ignores those two. A method given as a string is turned into a :class:`Method`.
+
+    ``posture_weight`` in [0, 1] (0: off, the paper) turns on the secondary objective of
+    :mod:`.posture`: the joints the target leaves free move towards ``rest_positions`` (rad, one
+    per joint; None: the middle of the joint limits) in the task's null space, by this fraction
+    of the way per iteration in control periods; ``solve`` then returns the converged solution
+    slid to where the posture prefers it.
     """
 
     method: Method = Method.PAPER
@@ -37,6 +43,8 @@ class SolverSettings:
     max_step: float | None = None
     enforce_limits: bool = True
     orientation_weight: float = 0.0
+    posture_weight: float = 0.0
+    rest_positions: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         try:
@@ -61,6 +69,14 @@ class SolverSettings:
                  'max_step must be positive or None', self.max_step)
         _require(self.orientation_weight >= 0, 'orientation_weight must be >= 0',
                  self.orientation_weight)
+        _require(0 <= self.posture_weight <= 1, 'posture_weight must be in [0, 1]',
+                 self.posture_weight)
+        if self.rest_positions is not None:
+            rest = np.asarray(self.rest_positions, dtype=float)
+            _require(rest.ndim == 1 and bool(np.all(np.isfinite(rest))),
+                     'rest_positions must be a list of finite numbers or None',
+                     self.rest_positions)
+            object.__setattr__(self, 'rest_positions', tuple(rest.tolist()))
 
     @classmethod
     def paper(cls, **changes: object) -> 'SolverSettings':

@@ -26,9 +26,18 @@ Choices where the paper is loose:
   keep iterating, as in the paper: each takes eta of the budget that is left, so they reach a
   velocity bound only geometrically, and an early stop would leave the joints short of it.
 * Joint 7: with the tip on its axis c_7 = 0 for position-only targets, so it moves only when
-  orientation is used.
+  orientation is used, or towards its rest position with ``posture_weight`` > 0.
+* Posture (beyond the paper, :mod:`.posture`): in a control period every step carries the
+  null-space posture step, and a period that starts converged takes one posture step, which
+  keeps it converged and does not raise the cost unless it stays below COST_FLOOR times the
+  squared position tolerance (the rounding of a joint that does not move the tip). ``solve``
+  converges as without it, then slides the solution towards the rest configuration by
+  null-space steps that keep it within the tolerances (the cost may rise there, never past
+  them), until the posture step is negligible, the iterations run out or the deadline: the
+  same request gives the same answer (unless the time budget cuts it short).
 """
 
+import math
 import time
 
 import numpy as np
@@ -40,11 +49,12 @@ from .loop import iterate, Run
 from .model import ArmModel
 from .numerics import clip
 from .paper_rule import PaperRule
+from .posture import COST_FLOOR, Posture
 from .results import IKResult, PeriodResult, Status, TrackResult
 from .rule import StepRule
 from .settings import Method, SolverSettings
 from .target import checked_request, Target
-from ..exceptions import RequestError
+from ..exceptions import ConfigError, RequestError
 
 Array = NDArray[np.float64]
 _COUPLED, _CONVERGED = Method.COUPLED, Status.CONVERGED    # bound once (see loop.py)
@@ -84,6 +94,9 @@ class ActiveSetIK:
             run = iterate(self._rule(target, bounds), model.tip_state, target, q, deadline,
                           settings.max_iterations)
             restarts = 0
+        posture = self._posture(1.0)
+        if posture is not None and run.status is _CONVERGED:
+            run = self._settled(run, target, bounds, deadline, posture)
         return IKResult(run.q, run.status is _CONVERGED, run.position_error,
                         run.orientation_error, run.iterations, run.status, run.backtracks,
                         seed_clamped, run.cases, restarts)
@@ -116,9 +129,12 @@ class ActiveSetIK:
         held = self._period_held
         if held is not None and (held.shape != start.shape or bounds.reach is None):
             held = None
-        run = iterate(self._rule(target, bounds, held), self.model.tip_state, target, start,
-                      deadline, settings.max_iterations, period=settings.enforce_limits,
-                      progress_stop=settings.enforce_limits and settings.method is _COUPLED)
+        posture = self._posture(settings.posture_weight)
+        run = iterate(self._rule(target, bounds, held, posture), self.model.tip_state, target,
+                      start, deadline, settings.max_iterations, period=settings.enforce_limits,
+                      progress_stop=settings.enforce_limits and settings.method is _COUPLED,
+                      refine=0 if posture is None else 1,
+                      ceiling=COST_FLOOR * settings.position_tolerance ** 2)
         if run.iterations:
             self._period_held = run.held
         return PeriodResult(run.q, (run.q - start) / dt, run.position_error,
@@ -153,12 +169,39 @@ class ActiveSetIK:
         n = self.model.n
         return StepBounds(np.full(n, -np.inf), np.full(n, np.inf), reach, start)
 
-    def _rule(self, target: Target, bounds: StepBounds,
-              held: NDArray[np.int8] | None = None) -> StepRule:
+    def _rule(self, target: Target, bounds: StepBounds, held: NDArray[np.int8] | None = None,
+              posture: Posture | None = None, in_steps: bool = True) -> StepRule:
         """Return a fresh step rule of the settings' method for one loop."""
         if self.settings.method is _COUPLED:
-            return CoupledRule(target.weight, self.model.n, bounds, held)
-        return PaperRule(self.settings, target.weight, self.model.n, bounds)
+            return CoupledRule(target.weight, self.model.n, bounds, held, posture, in_steps)
+        return PaperRule(self.settings, target.weight, self.model.n, bounds, posture, in_steps)
+
+    def _posture(self, gain: float) -> Posture | None:
+        """Return the settings' posture objective with ``gain``, or None if it is off."""
+        settings, model = self.settings, self.model
+        if not settings.posture_weight:
+            return None
+        if settings.rest_positions is None:
+            return Posture(0.5 * (model.lower + model.upper), gain)
+        if len(settings.rest_positions) != model.n:
+            raise ConfigError(f'rest_positions must have {model.n} values (one per joint), '
+                              f'got {len(settings.rest_positions)}')
+        return Posture(settings.rest_positions, gain)
+
+    def _settled(self, run: Run, target: Target, bounds: StepBounds, deadline: float | None,
+                 posture: Posture) -> Run:
+        """Return the converged ``run`` slid by posture steps within the tolerances."""
+        remaining = self.settings.max_iterations - run.iterations
+        if remaining <= 0:
+            return run
+        settled = iterate(self._rule(target, bounds, posture=posture, in_steps=False),
+                          self.model.tip_state, target, run.q, deadline, remaining,
+                          refine=remaining, ceiling=math.inf)
+        settled.iterations += run.iterations
+        settled.backtracks += run.backtracks
+        if not settled.iterations > run.iterations:
+            settled.cases = run.cases
+        return settled
 
     def _restarted(self, q: Array, target: Target, bounds: StepBounds, deadline: float | None,
                    seed: Array) -> tuple[Run, int]:

@@ -1,0 +1,141 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+r"""
+The secondary objective of the free joints: a rest posture, approached in the task's null space.
+
+A position target leaves 4 of the PA-10's 7 joints free, a pose 1; nothing in the primary cost
+decides what they do, so on a repeated path they drift. The posture stage is a second,
+lexicographic least-squares problem after each primary step d1 (with the joints H whose bound
+holds d1)::
+
+    minimise    1/2 ||d - d_p||^2,          d_p = gain (rest - q)
+    subject to  J d = J d1,   d_H = d1_H,   lower <= q + d <= upper
+
+so the linearised task motion J d is exactly the primary step's, the held joints stay where the
+primary step put them, and every bound of the loop (joint limits, the period's velocity
+budget) still holds. For delta = d - d1 and g = d_p - d1 it is the projection of g onto the
+polytope {J delta = 0, delta_H = 0, lo <= delta <= hi} with lo = lower - (q + d1) <= 0 <= hi.
+
+Solved by the primal active-set method for bounds (as :mod:`.box_qp`): hold a working set A of
+joints at bounds c_A (and H at 0); on the others S the minimiser is
+
+    delta_S = g_S - J_S^T y,    (J_S J_S^T) y = J_S g_S + J_A c_A,
+
+an m x m system (3 or 6 rows) built with masks; it satisfies J delta = 0 exactly (up to
+rounding and a 1e-13 regularisation, checked). A candidate that leaves the box is walked to
+the first bound, which joins A; at an inside candidate a held joint whose multiplier
+side_k (g_k - c_k - (J^T y)_k) is negative leaves A. Every iterate satisfies the constraints
+and lowers the objective, so an early stop (at most m free joints, a singular J_S, the pass
+limit) still returns a valid step.
+"""
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .box_qp import _first_blocking, _outside
+from .numerics import clip, solve
+
+Array = NDArray[np.float64]
+# A step whose J delta exceeds this (relative to |g|) is a numerically singular J_S: not taken.
+NULL_SPACE_RESIDUAL = 1e-9
+# The Gram matrix is regularised by this times its trace, so that a singular J_S gives a
+# finite answer that the residual test then refuses (a regular one moves by ~1e-12 relative).
+SINGULAR = 1e-13
+# A posture step shorter than this (2-norm, rad) is no step: the posture is where it can be.
+MIN_POSTURE_STEP = 1e-9
+# A control period's posture step at a converged point may raise the cost J only up to this
+# times the squared position tolerance (1e-6 of the tolerance's cost: 1e-3 of its distance).
+COST_FLOOR = 5e-7
+# The scale of a posture step below which a rule gives it up (after 10 halvings).
+MIN_SCALE = 1e-3
+
+
+class Posture:
+    """A rest configuration and the fraction ``gain`` of the way to it asked per iteration."""
+
+    def __init__(self, rest: ArrayLike, gain: float):
+        """Take the rest configuration (n,) and the gain in (0, 1]."""
+        self.rest = np.asarray(rest, dtype=float)
+        self.gain = float(gain)
+
+    def step(self, jacobian: Array, q: Array, trial: Array, held: NDArray[np.bool_] | None,
+             lower: Array, upper: Array) -> Array:
+        """
+        Return delta: the posture's change to the primary trial q + d1 (see the module docstring).
+
+        ``jacobian`` (m, n) is the task's, ``held`` marks H (None: none), [``lower``,
+        ``upper``] is the box on configurations, which must contain ``trial``.
+        """
+        n = len(q)
+        goal = self.gain * (self.rest - q) - (trial - q)
+        lo, hi = lower - trial, upper - trial
+        free = np.ones(n, bool) if held is None else np.logical_not(held)
+        side = np.zeros(n, np.int8)
+        values = np.zeros(n)               # delta on the working set, 0 elsewhere
+        current = np.zeros(n)              # feasible: delta = 0
+        m, jt = jacobian.shape[0], jacobian.T
+        identity = np.eye(m)
+        scale = NULL_SPACE_RESIDUAL * (1.0 + float(np.sqrt(goal.dot(goal))))
+        for _ in range(4 * n + 4):
+            if np.count_nonzero(free) <= m:     # no null space left on S
+                break
+            gram = (jacobian * free).dot(jt)
+            gram += (SINGULAR * np.trace(gram) + 1e-300) * identity   # finite if J_S is singular
+            y = solve(gram, jacobian.dot(free * goal + values))
+            candidate = free * (goal - jt.dot(y)) + values
+            residual = jacobian.dot(candidate)
+            if not residual.dot(residual) <= scale * scale:     # also NaN: singular J_S
+                break
+            if _outside(candidate, lo, hi):
+                k, bound, alpha, bound_side = _first_blocking(current, candidate, lo, hi)
+                current += alpha * (candidate - current)
+                current[k] = values[k] = bound
+                side[k] = bound_side
+                free[k] = False
+                continue
+            current = candidate
+            pull = side * (goal - values - jt.dot(y))     # multipliers of the held bounds
+            leaving = int(pull.argmin())
+            if pull[leaving] >= 0.0:
+                break
+            side[leaving] = 0
+            free[leaving] = True
+            values[leaving] = 0.0
+        return current
+
+
+class PostureStage:
+    """
+    The posture part of a rule's trial: proposed after the primary step, scaled on failure.
+
+    A posture step scaled by s in (0, 1] is still a valid one (the box contains 0 and the
+    constraints are linear). The scale halves after each cost rise (or a trial past the
+    tolerances), doubles back towards 1 after each taken trial, and below MIN_SCALE the stage
+    gives up; it lasts one loop, like its rule.
+    """
+
+    def __init__(self, posture: Posture):
+        """Act towards ``posture``."""
+        self.posture = posture
+        self.scale = 1.0
+        self._primary = self._delta = self._lower = self._upper = np.empty(0)
+
+    def propose(self, jacobian: Array, q: Array, primary: Array,
+                held: NDArray[np.bool_] | None, lower: Array, upper: Array) -> Array | None:
+        """Return the primary trial plus the posture step, or None if that step is negligible."""
+        delta = self.posture.step(jacobian, q, primary, held, lower, upper)
+        if delta.dot(delta) < MIN_POSTURE_STEP ** 2:
+            return None
+        self._primary, self._delta, self._lower, self._upper = primary, delta, lower, upper
+        return clip(primary + self.scale * delta, lower, upper)
+
+    def shrink(self) -> Array | None:
+        """Return the trial with half the posture step's scale, or None below MIN_SCALE."""
+        self.scale *= 0.5
+        if self.scale < MIN_SCALE:
+            return None
+        return clip(self._primary + self.scale * self._delta, self._lower, self._upper)
+
+    def accepted(self) -> None:
+        """Record a taken posture trial: the next may be longer."""
+        self.scale = min(1.0, 2.0 * self.scale)
