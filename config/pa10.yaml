@@ -42,6 +42,10 @@
     orientation_weight: 0.0         # m^2/rad^2; 0 = position only, the paper's cost
     enforce_limits: true            # false = the paper's unconstrained runs
 
+    # Posture (beyond the paper): the joints a target leaves free move towards rest_positions
+    # (rad, one per joint; empty or not given = initial_positions) in the target's null space.
+    posture_weight: 0.0             # 0 = off (the paper); 0.05-0.3 make repeated paths repeat
+
     # Loop.
     control_rate: 100.0             # Hz, up to 1000
     initial_positions: [0.0, 0.5, 0.0, 1.2, 0.0, 0.5, 0.0]   # rad

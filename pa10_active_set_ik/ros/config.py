@@ -8,7 +8,7 @@ The node declares one ROS parameter per :class:`Spec` and turns the values into 
 so that the same rules, and the same messages, apply to a YAML file and to ``ros2 param set``.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import math
 from pathlib import Path
 
@@ -36,6 +36,7 @@ class Spec:
     read_only: bool = False
     bounds: tuple | None = None     # inclusive (low, high) of a scalar number
     constraints: str = ''
+    dynamic_typing: bool = False    # an empty list default (rclpy would type it a byte array)
 
 
 ROBOT_SPECS = (
@@ -88,6 +89,18 @@ SETTINGS_SPECS = (
          'SCHED_FIFO priority of the control loop thread (needs CAP_SYS_NICE or an rtprio '
          "limit; ros2_control's default); 0 = normal scheduling", read_only=True,
          bounds=(0, MAX_THREAD_PRIORITY)),
+)
+
+
+POSTURE_SPECS = (
+    Spec('posture_weight', 0.0,
+         'fraction of the way to rest_positions the joints the target leaves free move per '
+         'solver iteration, in the null space of the target; 0 = off (the paper)',
+         bounds=(0.0, 1.0)),
+    Spec('rest_positions', [],
+         'rad; the posture the free joints return to, one per joint; empty = initial_positions',
+         constraints='empty or len(joint_names) values, inside the position limits while '
+         'enforce_limits is true', dynamic_typing=True),
 )
 
 
@@ -178,6 +191,7 @@ def build_config(values, urdf: ArmModel) -> NodeConfig:
         orientation_tolerance=values['orientation_tolerance'],
         max_iterations=values['max_iterations'], enforce_limits=values['enforce_limits'],
         orientation_weight=values['orientation_weight'])
+    settings = replace(settings, **_posture(values, initial, model, settings.enforce_limits))
     rate = values['control_rate']
     _check(0 < rate <= MAX_CONTROL_RATE, f'control_rate must be in (0, {MAX_CONTROL_RATE}] Hz',
            rate)
@@ -218,6 +232,22 @@ def _limits(values, urdf: ArmModel):
             _check(math.isfinite(velocity[i]) and velocity[i] > 0,
                    f'{prefix}max_velocity must be positive (rad/s)', velocity[i])
     return lower, upper, velocity
+
+
+def _posture(values, initial: np.ndarray, model: ArmModel, enforce_limits: bool) -> dict:
+    """Return the posture settings: the weight, and the rest (empty: the initial positions)."""
+    weight = values['posture_weight']
+    _check(0 <= weight <= 1, 'posture_weight must be in [0, 1]', weight)
+    if not len(values['rest_positions']):       # initial_positions, checked by the tracker
+        return {'posture_weight': float(weight), 'rest_positions': tuple(initial.tolist())}
+    rest = _floats(values, 'rest_positions')
+    if len(rest) != model.n:
+        raise ConfigError(f'rest_positions must be empty or have {model.n} values (one per '
+                          f'joint of joint_names), got {len(rest)}')
+    outside = enforce_limits and outside_limits(model, rest)
+    if outside:
+        raise ConfigError(f'rest_positions: {outside}')
+    return {'posture_weight': float(weight), 'rest_positions': tuple(rest.tolist())}
 
 
 def _floats(values, name) -> np.ndarray:
@@ -270,7 +300,7 @@ def load_config(parameters_file: Path | None = None, overrides: dict | None = No
     robot = {spec.name: given.get(spec.name, spec.default) for spec in ROBOT_SPECS}
     urdf = load_model(robot)
     values = {**robot, **{spec.name: given.get(spec.name, spec.default)
-                          for spec in joint_specs(urdf) + SETTINGS_SPECS}}
+                          for spec in joint_specs(urdf) + SETTINGS_SPECS + POSTURE_SPECS}}
     return build_config(values, urdf)
 
 

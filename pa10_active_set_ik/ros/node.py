@@ -38,8 +38,8 @@ from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory
 
 from . import conversions
-from .config import build_config, joint_specs, load_model, NODE_NAME, ROBOT_SPECS, \
-    SETTINGS_SPECS
+from .config import build_config, joint_specs, load_model, NODE_NAME, POSTURE_SPECS, \
+    ROBOT_SPECS, SETTINGS_SPECS
 from .paths import path_times, resample
 from .schedule import PeriodSchedule
 from .tracker import Goal, GoalTracker, IDLE, Mode
@@ -92,7 +92,7 @@ class IKNode(Node):
     def _declare_parameters(self):
         robot = self._declare(ROBOT_SPECS)
         urdf = load_model(robot)
-        values = {**robot, **self._declare(joint_specs(urdf) + SETTINGS_SPECS)}
+        values = {**robot, **self._declare(joint_specs(urdf) + SETTINGS_SPECS + POSTURE_SPECS)}
         return urdf, values, build_config(values, urdf)
 
     def _declare(self, specs) -> dict:
@@ -100,6 +100,7 @@ class IKNode(Node):
         for spec in specs:
             descriptor = ParameterDescriptor(description=spec.description,
                                              read_only=spec.read_only,
+                                             dynamic_typing=spec.dynamic_typing,
                                              additional_constraints=spec.constraints)
             if spec.bounds and isinstance(spec.bounds[0], int):
                 descriptor.integer_range = [IntegerRange(

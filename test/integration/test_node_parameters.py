@@ -6,15 +6,18 @@ import copy
 import math
 import pathlib
 
+from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import PoseStamped
 import node_harness
-from node_harness import ik_client, IKNodeProcess, packaged_model, packaged_parameters, point, \
-    pose, wait_until, write_parameters
+from node_harness import assert_within_limits, ik_client, IKNodeProcess, packaged_model, \
+    packaged_parameters, point, pose, wait_until, write_parameters
 import numpy as np
 from pa10_active_set_ik import rotation_to_quaternion
 from pa10_active_set_ik.ik.model import packaged_urdf
 from pa10_active_set_ik_interfaces.msg import IKStatus
+from pa10_active_set_ik_interfaces.srv import SolveIK
 import pytest
+from sensor_msgs.msg import JointState
 
 MODEL = packaged_model()
 PACKAGED = packaged_parameters()
@@ -59,6 +62,9 @@ INVALID_FILES = {
         'initial_positions: joint2 = 2 rad is outside'),
     'integer_for_double': (changed(learning_rate=1), 'learning_rate'),
     'thread_priority_range': (changed(thread_priority=100), 'thread_priority'),
+    'posture_weight_range': (changed(posture_weight=1.5), 'posture_weight'),
+    'rest_positions_length': (
+        changed(rest_positions=[0.0] * 3), 'rest_positions must be empty or have 7 values'),
     'robot_description_text': (
         changed(robot_description='<robot name="broken"><link name="a"></robot>'),
         'robot_description/base_frame/tip_frame: cannot parse the URDF text'),
@@ -108,6 +114,8 @@ def set_parameters(client, **values):
       'joint_limits__joint4__max_position': 2.0},
      'the current joint state (move it first): joint4'),
     ({'position_tolerance': -1.0}, 'position_tolerance must be positive'),
+    ({'rest_positions': [0.0] * 6}, 'rest_positions must be empty or have 7 values'),
+    ({'rest_positions': [0.0, 0.0, 0.0, 3.0, 0.0, 0.0, 0.0]}, 'rest_positions: joint4'),
 ])
 def test_invalid_run_time_set_is_rejected_with_a_reason(client, values, reason):
     result = set_parameters(client, **values)
@@ -148,6 +156,52 @@ def test_orientation_weight_set_at_run_time_makes_target_pose_6d(client):
         lambda s: s.mode == IKStatus.MODE_POSE and s.converged, timeout=30.0)
     assert status.orientation_error <= PACKAGED['orientation_tolerance']
     assert not math.isnan(status.position_error)
+
+
+def test_posture_set_at_run_time_turns_joint_7_to_its_rest_on_a_held_target(tmp_path):
+    rest = list(PACKAGED['initial_positions'])
+    rest[6] = 0.8
+    # A namespace of its own: the module's node publishes joint_states too.
+    process = IKNodeProcess(tmp_path / 'ik_node.log', '-r', '__ns:=/posture',
+                            params_file=write_parameters(tmp_path / 'posture.yaml',
+                                                         changed(rest_positions=rest)))
+    client = ik_client(process, 'posture')
+    try:
+        start = np.array(client.joint_states.wait_for().position)
+        target = MODEL.position(start)
+        client.joint_states.clear()
+        for _ in range(30):          # posture_weight 0 (the packaged default): joint 7 stays
+            client.points.publish(point(target))
+            assert client.joint_states.wait_for().position[6] == start[6]
+        assert client.set_parameters('posture/pa10_ik', {'posture_weight': 0.3}).successful
+        states = []
+        while abs(client.joint_states.wait_for().position[6] - 0.8) > 1e-6:
+            client.points.publish(point(target))
+            states = client.joint_states.messages()
+            assert len(states) < 2000, 'joint 7 did not reach its rest value'
+        # Every message, recomputed here: on the target, inside the limits, no joint faster
+        # than its limit over the control periods between two stamps (stamps jitter).
+        for msg in states:
+            q = np.array(msg.position)
+            assert np.linalg.norm(MODEL.position(q) - target) <= PACKAGED['position_tolerance']
+        assert_within_limits(MODEL, states)
+        for before, after in zip(states, states[1:]):
+            dt = ((after.header.stamp.sec - before.header.stamp.sec)
+                  + 1e-9 * (after.header.stamp.nanosec - before.header.stamp.nanosec))
+            periods = max(1, round(dt * PACKAGED['control_rate']))
+            motion = np.abs(np.array(after.position) - np.array(before.position))
+            assert np.all(motion <= MODEL.velocity_limits * periods / PACKAGED['control_rate']
+                          * (1 + 1e-9))
+        # solve_ik answers with the solution the posture prefers: joint 7 at its rest value.
+        request = SolveIK.Request(target=pose(target), timeout=Duration(sec=2))
+        request.seed = JointState(name=PACKAGED['joint_names'],
+                                  position=list(PACKAGED['initial_positions']))
+        response = client.call(SolveIK, 'posture/solve_ik', request)
+        assert response.success, response.message
+        assert abs(response.solution.position[6] - 0.8) < 1e-6
+    finally:
+        client.close()
+        process.stop()
 
 
 def fifo_threads(pid: int) -> dict:

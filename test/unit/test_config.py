@@ -7,15 +7,16 @@ import re
 
 import numpy as np
 from pa10_active_set_ik import ArmModel, ConfigError
-from pa10_active_set_ik.ros.config import build_config, joint_specs, load_model, ROBOT_SPECS, \
-    SETTINGS_SPECS
+from pa10_active_set_ik.ros.config import build_config, joint_specs, load_model, POSTURE_SPECS, \
+    ROBOT_SPECS, SETTINGS_SPECS
 import pytest
 
 URDF = ArmModel.from_urdf()
 
 
 def defaults(**changes) -> dict:
-    values = {spec.name: spec.default for spec in ROBOT_SPECS + joint_specs(URDF) + SETTINGS_SPECS}
+    specs = ROBOT_SPECS + joint_specs(URDF) + SETTINGS_SPECS + POSTURE_SPECS
+    values = {spec.name: spec.default for spec in specs}
     return {**values, **{name.replace('__', '.'): value for name, value in changes.items()}}
 
 
@@ -49,10 +50,24 @@ def test_joint_limits_override_the_urdf_only_where_enabled():
     ({'service_time_budget': -1.0}, 'service_time_budget must be a positive'),
     ({'max_iterations': 0}, 'max_iterations must be at least 1'),
     ({'orientation_weight': -0.1}, 'orientation_weight must be >= 0'),
+    ({'posture_weight': 1.5}, 'posture_weight must be in [0, 1]'),
+    ({'rest_positions': [0.0] * 6}, 'rest_positions must be empty or have 7 values'),
+    ({'rest_positions': [0.0, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0]},
+     'rest_positions: joint2 = 2 rad is outside'),
+    ({'rest_positions': [0.0] * 6 + [math.nan]}, 'rest_positions must be a list of finite'),
 ])
 def test_invalid_values_name_the_parameter(changes, message):
     with pytest.raises(ConfigError, match=re.escape(message)):
         build_config(defaults(**changes), URDF)
+
+
+def test_the_posture_rests_at_the_initial_positions_unless_given():
+    config = build_config(defaults(posture_weight=0.2, initial_positions=[0.1] * 7), URDF)
+    assert config.settings.posture_weight == 0.2
+    assert config.settings.rest_positions == (0.1,) * 7
+    given = build_config(defaults(rest_positions=[0, 0, 0, 1, 0, 0, 0]), URDF)    # integers
+    assert given.settings.rest_positions == (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+    assert given.settings.posture_weight == 0.0          # off by default: the paper
 
 
 def test_unknown_tip_frame_is_a_config_error():
