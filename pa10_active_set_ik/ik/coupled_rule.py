@@ -124,9 +124,13 @@ class CoupledRule:
 
     def retry(self) -> Array | None:
         """Return the trial re-solved with more damping after a cost rise, or None to give up."""
-        if self._refining:
+        if self._refining:      # a shorter posture step, then none: the primary step alone
             assert self._posture is not None
-            return self._posture.shrink()
+            trial = self._posture.shrink()
+            if trial is None and self._posture_part:
+                self._posture_part = False
+                return self._posture.closer(self._primary)
+            return trial
         if self._posture_part:        # without the posture part first
             self._posture_part = False
             return self._primary
@@ -147,16 +151,18 @@ class CoupledRule:
         return self._bounds.cases(self._trial_held, q)
 
     def _with_posture(self, trial: Array | None, refining: bool = False) -> Array | None:
-        """Return ``trial`` (None: q) moved by the posture step; without one, ``trial`` or None."""
+        """Return ``trial`` (None: from q) moved by the posture step, or ``trial`` without one."""
         assert self._posture is not None
         q = self._q
         primary = q if trial is None else trial
         held = None if self._trial_held is None else self._trial_held != 0
-        moved = self._posture.propose(self._jacobian, q, primary, held, *self._bounds.box(q))
+        moved = self._posture.propose(self._jacobian, q, primary, held, *self._bounds.box(q),
+                                      descent=refining)
         self._primary, self._posture_part = trial, moved is not None
-        if moved is None:
-            return None if refining else trial
-        return moved
+        if moved is not None:
+            return moved
+        # At a converged point, the primary step alone only if it does not undo the posture.
+        return self._posture.closer(trial) if refining else trial
 
     def _trial(self) -> Array | None:
         """Return q + d for the current damping (fast paths first), or None if d < MIN_STEP."""

@@ -80,9 +80,13 @@ class PaperRule:
         return self._with_posture(jacobian, rotation_error, trial, refining=True)
 
     def retry(self) -> Array | None:
-        if self._refining:
+        if self._refining:      # a shorter posture step, then none: the primary step alone
             assert self._posture is not None
-            return self._posture.shrink()
+            trial = self._posture.shrink()
+            if trial is None and self._posture_part:
+                self._posture_part = False
+                return self._posture.closer(self._primary)
+            return trial
         if self._posture_part:        # without the posture part first
             self._posture_part = False
             return self._primary
@@ -99,17 +103,18 @@ class PaperRule:
 
     def _with_posture(self, jacobian: Array, rotation_error: Array | None,
                       trial: Array | None, refining: bool = False) -> Array | None:
-        """Return ``trial`` (None: q) moved by the posture step; without one, ``trial`` or None."""
+        """Return ``trial`` (None: from q) moved by the posture step, or ``trial`` without one."""
         assert self._posture is not None
         q = self.q
         task = jacobian[:3] if rotation_error is None else jacobian
         held = self.direction != -self.gradient / self.gain        # clipped by a bound
         moved = self._posture.propose(task, q, q if trial is None else trial, held,
-                                      *self.bounds.box(q))
+                                      *self.bounds.box(q), descent=refining)
         self._primary, self._posture_part = trial, moved is not None
-        if moved is None:
-            return None if refining else trial
-        return moved
+        if moved is not None:
+            return moved
+        # At a converged point, the primary step alone only if it does not undo the posture.
+        return self._posture.closer(trial) if refining else trial
 
     def cases(self, q: Array) -> NDArray[np.int8]:
         position, velocity = self.bounds.position(q), self.bounds.velocity(q)

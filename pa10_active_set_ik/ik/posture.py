@@ -111,7 +111,9 @@ class PostureStage:
     A posture step scaled by s in (0, 1] is still a valid one (the box contains 0 and the
     constraints are linear). The scale halves after each cost rise (or a trial past the
     tolerances), doubles back towards 1 after each taken trial, and below MIN_SCALE the stage
-    gives up; it lasts one loop, like its rule.
+    gives up; it lasts one loop, like its rule. A ``descent`` trial (a posture step at a
+    converged point) must also bring q closer to the rest: the linearised step may overshoot
+    along a curved self-motion, so it is halved until it does.
     """
 
     def __init__(self, posture: Posture):
@@ -119,23 +121,41 @@ class PostureStage:
         self.posture = posture
         self.scale = 1.0
         self._primary = self._delta = self._lower = self._upper = np.empty(0)
+        self._descent, self._distance = False, 0.0
 
     def propose(self, jacobian: Array, q: Array, primary: Array,
-                held: NDArray[np.bool_] | None, lower: Array, upper: Array) -> Array | None:
-        """Return the primary trial plus the posture step, or None if that step is negligible."""
+                held: NDArray[np.bool_] | None, lower: Array, upper: Array,
+                descent: bool = False) -> Array | None:
+        """Return the primary trial plus the posture step, or None if there is none to take."""
+        away = q - self.posture.rest
+        self._descent, self._distance = descent, float(away.dot(away))
         delta = self.posture.step(jacobian, q, primary, held, lower, upper)
         if delta.dot(delta) < MIN_POSTURE_STEP ** 2:
             return None
         self._primary, self._delta, self._lower, self._upper = primary, delta, lower, upper
-        return clip(primary + self.scale * delta, lower, upper)
+        return self._trial()
 
     def shrink(self) -> Array | None:
         """Return the trial with half the posture step's scale, or None below MIN_SCALE."""
         self.scale *= 0.5
-        if self.scale < MIN_SCALE:
+        return self._trial()
+
+    def closer(self, trial: Array | None) -> Array | None:
+        """Return ``trial`` if it is closer to the rest than the last proposal's q, else None."""
+        if trial is None:
             return None
-        return clip(self._primary + self.scale * self._delta, self._lower, self._upper)
+        away = trial - self.posture.rest
+        return trial if away.dot(away) < self._distance else None
 
     def accepted(self) -> None:
         """Record a taken posture trial: the next may be longer."""
         self.scale = min(1.0, 2.0 * self.scale)
+
+    def _trial(self) -> Array | None:
+        """Return the primary trial plus the scaled posture step, halved until it descends."""
+        while self.scale >= MIN_SCALE:
+            trial = clip(self._primary + self.scale * self._delta, self._lower, self._upper)
+            if not self._descent or self.closer(trial) is not None:
+                return trial
+            self.scale *= 0.5
+        return None

@@ -34,8 +34,9 @@ def cost(q, position, rotation, weight):
     error = pose[:3, 3] - position
     value = 0.5 * error @ error
     if rotation is not None and weight:
-        relative = pose[:3, :3] @ rotation.T
-        angle = np.arccos(np.clip((np.trace(relative) - 1) / 2, -1, 1))
+        # |R - I|_F = 2 sqrt(2) sin(angle / 2): accurate near 0, where arccos is not.
+        chord = np.linalg.norm(pose[:3, :3] @ rotation.T - np.eye(3)) / (2 * np.sqrt(2))
+        angle = 2 * np.arcsin(min(chord, 1.0))
         value += 0.5 * weight * angle ** 2
     return value
 
