@@ -51,10 +51,11 @@ class CoupledRule:
     ``bounds`` is the loop's :class:`.bounds.StepBounds`. Measurements behind the constants
     and the fast paths are in benchmarks/README.md.
 
-    ``posture`` (:mod:`.posture`): the second, lexicographic stage moves each trial towards
-    the rest configuration in the null space of the task, within the same box; with
-    ``in_steps`` False only :meth:`refine` (at a converged point) uses it. A trial whose
-    posture part raises the cost is retried without it first.
+    ``posture`` (:mod:`.posture`): the second, lexicographic stage moves the trials towards
+    the rest configuration in the null space of the task, within the same box, until one such
+    trial is taken (one posture step per loop: per control period); with ``in_steps`` False
+    only :meth:`refine` (at a converged point) uses it. A trial whose posture part raises the
+    cost is retried without it first.
     """
 
     # Dividing by 3 rather than 10 rejects a third as many steps (fewer cost evaluations).
@@ -145,6 +146,8 @@ class CoupledRule:
             assert self._posture is not None
             self._posture.accepted()
             self._refining = False
+        elif self._posture_part:        # one posture step per loop
+            self._posture_in_steps = False
 
     def cases(self, q: Array) -> NDArray[np.int8]:
         """Return the active constraint of each joint at the last step (from q), as ``Case``."""

@@ -100,6 +100,8 @@ class PaperRule:
             assert self._posture is not None
             self._posture.accepted()
             self._refining = False
+        elif self._posture_part:        # one posture step per loop
+            self._posture_in_steps = False
 
     def _with_posture(self, jacobian: Array, rotation_error: Array | None,
                       trial: Array | None, refining: bool = False) -> Array | None:

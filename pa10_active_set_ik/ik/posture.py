@@ -22,12 +22,15 @@ joints at bounds c_A (and H at 0); on the others S the minimiser is
     delta_S = g_S - J_S^T y,    (J_S J_S^T) y = J_S g_S + J_A c_A,
 
 an m x m system (3 or 6 rows) built with masks; it satisfies J delta = 0 exactly (up to
-rounding and a 1e-13 regularisation, checked). A candidate that leaves the box is walked to
-the first bound, which joins A; at an inside candidate a held joint whose multiplier
+rounding and a 1e-13 relative regularisation, checked). A candidate that leaves the box is
+walked to the first bound, which joins A; at an inside candidate a held joint whose multiplier
 side_k (g_k - c_k - (J^T y)_k) is negative leaves A. Every iterate satisfies the constraints
 and lowers the objective, so an early stop (at most m free joints, a singular J_S, the pass
 limit) still returns a valid step.
 """
+
+from functools import lru_cache
+import math
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -38,8 +41,9 @@ from .numerics import clip, solve
 Array = NDArray[np.float64]
 # A step whose J delta exceeds this (relative to |g|) is a numerically singular J_S: not taken.
 NULL_SPACE_RESIDUAL = 1e-9
-# The Gram matrix is regularised by this times its trace, so that a singular J_S gives a
-# finite answer that the residual test then refuses (a regular one moves by ~1e-12 relative).
+# The Gram matrix's diagonal is scaled by 1 + this, so that a singular J_S gives a finite
+# answer that the residual test then refuses; relative per row, so that a regular one, however
+# its rows are scaled, moves by ~1e-13 relative.
 SINGULAR = 1e-13
 # A posture step shorter than this (2-norm, rad) is no step: the posture is where it can be.
 MIN_POSTURE_STEP = 1e-9
@@ -51,12 +55,14 @@ MIN_SCALE = 1e-3
 
 
 class Posture:
-    """A rest configuration and the fraction ``gain`` of the way to it asked per iteration."""
+    """A rest configuration and the fraction ``gain`` of the way to it asked per step."""
 
     def __init__(self, rest: ArrayLike, gain: float):
         """Take the rest configuration (n,) and the gain in (0, 1]."""
         self.rest = np.asarray(rest, dtype=float)
         self.gain = float(gain)
+        self._pull = self.gain * self.rest          # gain rest, once
+        self._keep = 1.0 - self.gain
 
     def step(self, jacobian: Array, q: Array, trial: Array, held: NDArray[np.bool_] | None,
              lower: Array, upper: Array) -> Array:
@@ -66,25 +72,28 @@ class Posture:
         ``jacobian`` (m, n) is the task's, ``held`` marks H (None: none), [``lower``,
         ``upper``] is the box on configurations, which must contain ``trial``.
         """
-        n = len(q)
-        goal = self.gain * (self.rest - q) - (trial - q)
+        goal = self._keep * q + self._pull - trial         # gain (rest - q) - (trial - q)
+        jt = jacobian.T
+        tolerance = NULL_SPACE_RESIDUAL * (1.0 + math.sqrt(goal.dot(goal)))
+        if held is None:          # most steps: the projection of g alone is inside the box
+            candidate = goal - jt.dot(solve(_regularised(jacobian.dot(jt)), jacobian.dot(goal)))
+            if not _outside(trial + candidate, lower, upper) and _exact(jacobian, candidate,
+                                                                        tolerance):
+                return candidate
         lo, hi = lower - trial, upper - trial
+        n = len(q)
         free = np.ones(n, bool) if held is None else np.logical_not(held)
         side = np.zeros(n, np.int8)
         values = np.zeros(n)               # delta on the working set, 0 elsewhere
         current = np.zeros(n)              # feasible: delta = 0
-        m, jt = jacobian.shape[0], jacobian.T
-        identity = np.eye(m)
-        scale = NULL_SPACE_RESIDUAL * (1.0 + float(np.sqrt(goal.dot(goal))))
+        m = jacobian.shape[0]
         for _ in range(4 * n + 4):
             if np.count_nonzero(free) <= m:     # no null space left on S
                 break
-            gram = (jacobian * free).dot(jt)
-            gram += (SINGULAR * np.trace(gram) + 1e-300) * identity   # finite if J_S is singular
-            y = solve(gram, jacobian.dot(free * goal + values))
+            y = solve(_regularised((jacobian * free).dot(jt)),
+                      jacobian.dot(free * goal + values))
             candidate = free * (goal - jt.dot(y)) + values
-            residual = jacobian.dot(candidate)
-            if not residual.dot(residual) <= scale * scale:     # also NaN: singular J_S
+            if not _exact(jacobian, candidate, tolerance):       # a singular J_S
                 break
             if _outside(candidate, lo, hi):
                 k, bound, alpha, bound_side = _first_blocking(current, candidate, lo, hi)
@@ -102,6 +111,24 @@ class Posture:
             free[leaving] = True
             values[leaving] = 0.0
         return current
+
+
+def _regularised(gram: Array) -> Array:
+    """Return the Gram matrix with its diagonal scaled by 1 + SINGULAR (plus 1e-300)."""
+    scale, tiny = _regularisers(len(gram))
+    return gram * scale + tiny
+
+
+@lru_cache(maxsize=8)
+def _regularisers(m: int) -> tuple[Array, Array]:
+    """Return the factors of :func:`_regularised` for m rows: 1 + SINGULAR I, 1e-300 I."""
+    return 1.0 + SINGULAR * np.eye(m), 1e-300 * np.eye(m)
+
+
+def _exact(jacobian: Array, delta: Array, tolerance: float) -> bool:
+    """Return whether |J delta| <= tolerance (False for NaN): the step is in the null space."""
+    residual = jacobian.dot(delta)
+    return bool(residual.dot(residual) <= tolerance * tolerance)
 
 
 class PostureStage:
@@ -127,8 +154,10 @@ class PostureStage:
                 held: NDArray[np.bool_] | None, lower: Array, upper: Array,
                 descent: bool = False) -> Array | None:
         """Return the primary trial plus the posture step, or None if there is none to take."""
-        away = q - self.posture.rest
-        self._descent, self._distance = descent, float(away.dot(away))
+        if descent:
+            away = q - self.posture.rest
+            self._distance = float(away.dot(away))
+        self._descent = descent
         delta = self.posture.step(jacobian, q, primary, held, lower, upper)
         if delta.dot(delta) < MIN_POSTURE_STEP ** 2:
             return None
@@ -154,7 +183,8 @@ class PostureStage:
     def _trial(self) -> Array | None:
         """Return the primary trial plus the scaled posture step, halved until it descends."""
         while self.scale >= MIN_SCALE:
-            trial = clip(self._primary + self.scale * self._delta, self._lower, self._upper)
+            step = self._delta if self.scale == 1.0 else self.scale * self._delta
+            trial = clip(self._primary + step, self._lower, self._upper)
             if not self._descent or self.closer(trial) is not None:
                 return trial
             self.scale *= 0.5

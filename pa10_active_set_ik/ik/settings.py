@@ -29,8 +29,8 @@ class SolverSettings:
     ``posture_weight`` in [0, 1] (0: off, the paper) turns on the secondary objective of
     :mod:`.posture`: the joints the target leaves free move towards ``rest_positions`` (rad, one
     per joint; None: the middle of the joint limits) in the task's null space, by this fraction
-    of the way per iteration in control periods; ``solve`` then returns the converged solution
-    slid to where the posture prefers it.
+    of the way per control period; ``solve`` then returns the converged solution slid to where
+    the posture prefers it.
     """
 
     method: Method = Method.PAPER

@@ -27,14 +27,15 @@ Choices where the paper is loose:
   velocity bound only geometrically, and an early stop would leave the joints short of it.
 * Joint 7: with the tip on its axis c_7 = 0 for position-only targets, so it moves only when
   orientation is used, or towards its rest position with ``posture_weight`` > 0.
-* Posture (beyond the paper, :mod:`.posture`): in a control period every step carries the
-  null-space posture step, and a period that starts converged takes one posture step, which
-  keeps it converged and does not raise the cost unless it stays below COST_FLOOR times the
-  squared position tolerance (the rounding of a joint that does not move the tip). ``solve``
-  converges as without it, then slides the solution towards the rest configuration by
-  null-space steps that keep it within the tolerances (the cost may rise there, never past
-  them), until the posture step is negligible, the iterations run out or the deadline: the
-  same request gives the same answer (unless the time budget cuts it short).
+* Posture (beyond the paper, :mod:`.posture`): a control period takes one null-space posture
+  step, with its first step that the cost test accepts; a period that starts converged takes
+  it alone, which keeps it converged and does not raise the cost unless it stays below
+  COST_FLOOR times the squared position tolerance (the rounding of a joint that does not move
+  the tip). ``solve`` converges as without it, then slides the solution towards the rest
+  configuration by null-space steps that keep it within the tolerances (the cost may rise
+  there, never past them) and bring it closer to the rest, until none is left, the iterations
+  run out or the deadline: the same request gives the same answer (unless the time budget
+  cuts it short).
 """
 
 import math

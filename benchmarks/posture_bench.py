@@ -1,0 +1,209 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""
+Posture benchmark: repeatable cycles with ``posture_weight``, and the primary task unaffected.
+
+1. Repeatability: closed paths (circles in three planes, a figure-eight) tracked by the
+   library's ``track()`` at 100 Hz for LAPS laps, position-only and full pose (the start
+   orientation held), with the posture off and at WEIGHT towards the start configuration.
+   Per run: the largest joint difference between the start of lap k and of lap 2 over all
+   k <= LAPS (target < 0.1 deg), each joint's drift from lap 2 to lap LAPS, and the laps whose
+   largest tracking error exceeds the first lap's by more than 1 nm (target: none). The
+   library's default tolerance 1e-4 m, every start solved onto the path's first point.
+2. The paper's circle (the slow constrained setting of the demo, 10 s) repeated 5 laps with
+   the packaged node configuration, both methods: no lap worse than the first.
+3. Primary task: single-point success on the shared target set (benchmarks/targets.py, budget
+   5 ms; success by forward kinematics) and the streaming runs of stream_bench.py (tracking
+   error, p99 per period) with the posture at WEIGHT against off, in the same run. Targets:
+   success and tracking error within 1 %, p99 at 1 kHz within +20 %.
+
+    scripts/with_env.sh python benchmarks/posture_bench.py [--laps N] [--count N] [--json PATH]
+"""
+
+import argparse
+import dataclasses
+from pathlib import Path
+import sys
+
+import numpy as np
+from pa10_active_set_ik import ActiveSetIK, ArmModel, Method, SolverSettings
+from pa10_active_set_ik.ros.config import load_config
+from pa10_active_set_ik_demo.paper_tasks import path_positions, Run, SLOW, start_configuration
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import solve_bench  # noqa: E402  (the benchmarks folder is not a package)
+import stream_bench  # noqa: E402
+import targets as problem  # noqa: E402
+
+WEIGHT = 0.1
+LAPS = 20
+RATE = 100.0                          # Hz, the node's default
+HOME = problem.SEED_CONFIGURATION
+REPEAT_DEG = 0.1                      # target: lap-start difference to lap 2
+WORSE_M = 1e-9                        # a lap "exceeds" the first by more than this
+# name: (lap time s, point on the path at phase a in [0, 2 pi)); the yz circle in 8 s, as in
+# 4 s joint 1's velocity limit binds for the held orientation.
+PATHS = {
+    'circle_yz': (8.0, lambda a: np.array([0.6, 0.2 * np.sin(a), 0.5 + 0.2 * np.cos(a)])),
+    'circle_xz': (4.0, lambda a: np.array([0.6 + 0.15 * np.cos(a), 0.0, 0.5 + 0.15 * np.sin(a)])),
+    'circle_xy': (4.0, lambda a: np.array([0.6 + 0.15 * np.cos(a), 0.15 * np.sin(a), 0.3])),
+    'eight_yz': (4.0, lambda a: np.array([0.6, 0.2 * np.sin(a), 0.6 + 0.1 * np.sin(2 * a)])),
+}
+
+
+def lap_targets(name: str) -> np.ndarray:
+    """Return one lap of path ``name`` sampled at RATE (the first point not repeated)."""
+    period, point = PATHS[name]
+    samples = int(round(period * RATE))
+    return np.array([point(2 * np.pi * k / samples) for k in range(samples)])
+
+
+def laps_summary(q: np.ndarray, errors: np.ndarray, per_lap: int) -> dict:
+    """Return lap-start differences to lap 2, per-joint drift and the laps worse than lap 1."""
+    laps = len(q) // per_lap
+    starts = q[::per_lap][:laps]
+    worst = errors.reshape(laps, per_lap).max(axis=1)
+    difference = np.degrees(np.abs(starts - starts[1]).max(axis=1))
+    return {'lap_start_deg_vs_lap2': float(difference[2:].max()),
+            'lap_start_q': starts.tolist(),
+            'drift_lap2_to_last_deg': np.degrees(starts[-1] - starts[1]).round(3).tolist(),
+            'lap_error_max_m': worst.tolist(),
+            'laps_worse_than_first': int(np.count_nonzero(worst[1:] > worst[0] + WORSE_M))}
+
+
+def repeatability(arm: ArmModel, laps: int) -> list:
+    """Track every path for ``laps`` laps, position-only and full pose, posture off and on."""
+    rows = []
+    for name in PATHS:
+        lap = lap_targets(name)
+        start = ActiveSetIK(arm, SolverSettings(method='coupled', position_tolerance=1e-7)
+                            ).solve(lap[0], HOME).q
+        targets = np.tile(lap, (laps, 1))
+        for full_pose in (False, True):
+            rotations = (np.repeat(arm.pose(start)[None, :3, :3], len(targets), axis=0)
+                         if full_pose else None)
+            for weight in (0.0, WEIGHT):
+                settings = SolverSettings(method='coupled', posture_weight=weight,
+                                          rest_positions=tuple(start),
+                                          orientation_weight=1.0 if full_pose else 0.0)
+                track = ActiveSetIK(arm, settings).track(targets, 1.0 / RATE, start, rotations)
+                summary = laps_summary(track.q, track.position_error, len(lap))
+                rows.append({'path': name, 'full_pose': full_pose, 'posture_weight': weight,
+                             'lap_time_s': PATHS[name][0], **summary})
+    return rows
+
+
+def paper_circle(laps: int = 5) -> list:
+    """Repeat the demo's slow constrained circle ``laps`` times with the packaged config."""
+    rows = []
+    run = Run('circle', SLOW, True)
+    for method in Method:
+        for weight in (0.0, WEIGHT):
+            config = load_config(overrides={'method': method, 'posture_weight': weight})
+            start = start_configuration(config.model, run)
+            lap = path_positions(run)[:-1]           # the last sample closes the circle
+            track = config.make_solver().track(np.tile(lap, (laps, 1)), config.period, start)
+            summary = laps_summary(track.q, track.position_error, len(lap))
+            rows.append({'method': method, 'posture_weight': weight, 'laps': laps, **summary})
+    return rows
+
+
+def single_point(arm: ArmModel, count: int) -> list:
+    """Return solve_bench's success on the shared targets with the posture off and on."""
+    target_set = problem.make_targets(arm, count)
+    rows = []
+    for full_pose in (False, True):
+        base = solve_bench.settings_for('coupled', full_pose, problem.TIME_BUDGET)
+        for weight in (0.0, WEIGHT):
+            settings = dataclasses.replace(base, posture_weight=weight, rest_positions=tuple(HOME))
+            result = solve_bench.run(arm, settings, target_set, full_pose)
+            rows.append({'full_pose': full_pose, 'posture_weight': weight, **result})
+    return rows
+
+
+def streaming(duration: float) -> list:
+    """Return stream_bench's point runs at 1 kHz and 100 Hz with the posture off and on."""
+    rows = []
+    base = load_config()
+    start = start_configuration(base.model, Run('circle', SLOW, True))
+    for rate in stream_bench.RATES:
+        for task in ('circle', 'nearby'):
+            for weight in (0.0, WEIGHT):
+                config = load_config(overrides={'control_rate': rate, 'posture_weight': weight})
+                targets = (stream_bench.nearby_targets(config.model, start, rate, duration)
+                           if task == 'nearby'
+                           else stream_bench.path_targets(task, rate, duration))
+                result = stream_bench.run(config.make_solver(), targets, start, config.period,
+                                          config.cycle_budget)
+                rows.append({'rate_hz': rate, 'target': task, 'posture_weight': weight,
+                             **result})
+    return rows
+
+
+def ratio(off: float, on: float) -> float:
+    """Return on / off (1 when both are 0)."""
+    return on / off if off else (1.0 if on == off else float('inf'))
+
+
+def main(argv=None) -> dict:
+    """Run the three parts; print their tables, write JSON."""
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--laps', type=int, default=LAPS)
+    parser.add_argument('--count', type=int, default=problem.COUNT)
+    parser.add_argument('--duration', type=float, default=SLOW.duration, help='s per stream')
+    parser.add_argument('--json', type=Path, default=Path('bench_output/posture_bench.json'))
+    args = parser.parse_args(argv)
+    arm = ArmModel.from_urdf()
+    print(f"machine: {problem.machine()['cpu']}, load {stream_bench.load()}; posture weight "
+          f'{WEIGHT:g} against 0, {args.laps} laps at {RATE:g} Hz')
+    print(f"{'path':10} {'pose':5} {'weight':>6} {'lap-start vs lap 2 deg':>22} "
+          f"{'laps > lap 1':>12} {'lap 1 err m':>11}  drift lap 2 -> {args.laps}, deg")
+    laps = repeatability(arm, args.laps)
+    for r in laps:
+        print(f"{r['path']:10} {str(r['full_pose']):5} {r['posture_weight']:6g} "
+              f"{r['lap_start_deg_vs_lap2']:22.4f} {r['laps_worse_than_first']:12d} "
+              f"{r['lap_error_max_m'][0]:11.3e}  {r['drift_lap2_to_last_deg']}")
+    on = [r for r in laps if r['posture_weight']]
+    met = sum(r['lap_start_deg_vs_lap2'] < REPEAT_DEG and not r['laps_worse_than_first']
+              for r in on)
+    print(f'repeatability targets met with the posture: {met} of {len(on)} runs')
+    paper = paper_circle()
+    for r in paper:
+        print(f"paper circle x5, {r['method']}, weight {r['posture_weight']:g}: lap max error m "
+              f"{np.round(r['lap_error_max_m'], 6).tolist()}, laps worse than the first "
+              f"{r['laps_worse_than_first']}, drift {r['drift_lap2_to_last_deg']} deg")
+    points = single_point(arm, args.count)
+    for r in points:
+        print(f"single point {'pose' if r['full_pose'] else 'position':8} weight "
+              f"{r['posture_weight']:g}: success {r['success_rate']:.1%}, violations "
+              f"{r['limit_violations']}, ms p50 {r['time_ms']['median']:.3f} "
+              f"p99 {r['time_ms']['p99']:.3f}")
+    streams = streaming(args.duration)
+    print(f"{'Hz':>5} {'target':6} {'weight':>6} {'us p50':>7} {'us p99':>7} {'err max m':>9} "
+          f"{'err rms m':>9}")
+    for r in streams:
+        print(f"{r['rate_hz']:5.0f} {r['target']:6} {r['posture_weight']:6g} "
+              f"{r['time_us']['median']:7.1f} {r['time_us']['p99']:7.1f} "
+              f"{r['error_m']['max']:9.3e} {r['error_m']['rms']:9.3e}")
+    ratios = {}
+    for full_pose in (False, True):
+        off, on = (r['success_rate'] for r in points if r['full_pose'] == full_pose)
+        ratios['success_' + ('pose' if full_pose else 'position')] = ratio(off, on)
+    for rate in stream_bench.RATES:
+        for task in ('circle', 'nearby'):
+            off, on = (r for r in streams if r['rate_hz'] == rate and r['target'] == task)
+            prefix = f'{task}_{rate:g}hz'
+            ratios[prefix + '_error_rms'] = ratio(off['error_m']['rms'], on['error_m']['rms'])
+            ratios[prefix + '_error_max'] = ratio(off['error_m']['max'], on['error_m']['max'])
+            ratios[prefix + '_p99'] = ratio(off['time_us']['p99'], on['time_us']['p99'])
+    print('ratios posture on / off: ' + ', '.join(f'{k} {v:.4f}' for k, v in ratios.items()))
+    payload = {'machine': problem.machine(), 'weight': WEIGHT, 'repeatability': laps,
+               'paper_circle': paper, 'single_point': points, 'streaming': streams,
+               'ratios': ratios}
+    problem.write_json(args.json, payload)
+    print(f'wrote {args.json}')
+    return payload
+
+
+if __name__ == '__main__':
+    main()
