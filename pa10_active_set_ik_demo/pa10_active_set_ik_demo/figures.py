@@ -14,6 +14,9 @@ Sizes are fixed (no tight bounding box) so that every file has a known pixel siz
 The figures are built with matplotlib's object API (``Figure``, no pyplot): PNG files are
 rendered by Agg whatever backend the user's matplotlib is configured with, no display is
 needed, and no global figure state is left behind.
+
+One more figure, :func:`write_laps_figure`: the configuration at the start of each lap of the
+circle repeated (:mod:`.repeated`), per joint, with the posture objective off and on.
 """
 
 from functools import lru_cache
@@ -28,7 +31,8 @@ import pinocchio as pin
 from .metrics import Summary
 
 DPI = 100
-SIZES = {'configuration': (12, 6), 'angles': (12, 8), 'velocities': (12, 8), 'error': (10, 5)}
+SIZES = {'configuration': (12, 6), 'angles': (12, 8), 'velocities': (12, 8), 'error': (10, 5),
+         'laps': (12, 8)}
 COLOURS = {'unconstrained': 'tab:red', 'constrained': 'tab:blue'}
 LIMIT_STYLE = {'color': 'black', 'linestyle': '--', 'linewidth': 1.0}
 BAND_STYLE = {'color': 'tab:red', 'alpha': 0.12, 'linewidth': 0}
@@ -175,3 +179,32 @@ def _per_joint(pair, kind, values, lower, upper, unit, quantity, title, director
         files.append(_save(figure, directory / f'{run.task}_{run.setting.name}_{run.mode}_'
                                                f'{kind}.png'))
     return files
+
+
+def write_laps_figure(runs: list, model: ArmModel, path: Path) -> Path:
+    """Draw each joint's lap-start angle over the laps of ``runs`` (posture off, then on)."""
+    figure = _figure('laps')
+    figure.suptitle(f'circle, slow setting, repeated {len(runs[0].starts)} laps: '
+                    'configuration at the start of each lap')
+    panels = figure.subplots(4, 2, sharex=True).ravel()
+    laps = np.arange(1, len(runs[0].starts) + 1)
+    colours = ('tab:red', 'tab:blue')
+    for run, colour in zip(runs, colours):
+        label = (f'posture_weight {run.posture_weight:g}'
+                 + (' (off, the paper)' if not run.posture_weight else ''))
+        for joint, axes in enumerate(panels[:model.n]):
+            axes.plot(laps, np.degrees(run.starts[:, joint]), 'o-', color=colour,
+                      markersize=3, linewidth=1.2, label=label)
+        panels[model.n].semilogy(laps, run.worst_error * 1e3, 'o-', color=colour,
+                                 markersize=3, linewidth=1.2, label=label)
+    for joint, axes in enumerate(panels[:model.n]):
+        axes.set_ylabel(f'joint {joint + 1} (deg)')
+        axes.grid(True, alpha=0.3)
+    errors = panels[model.n]
+    errors.set_ylabel('largest error in the lap (mm)')
+    errors.grid(True, alpha=0.3)
+    errors.legend(loc='best', fontsize='small')
+    for axes in panels[-2:]:
+        axes.set_xlabel('lap')
+        axes.xaxis.set_tick_params(labelbottom=True)
+    return _save(figure, path)

@@ -24,10 +24,11 @@ import time
 
 import numpy as np
 
-from .figures import write_figures
+from .figures import write_figures, write_laps_figure
 from .metrics import summarise
 from .offline import node_config, offline_series, run_overrides
 from .paper_tasks import all_runs, FAST, start_configuration
+from .repeated import repeated_laps, REPEATED_WEIGHT, write_laps_csv
 from .report import markdown, summary_json
 from .series import write_csv
 
@@ -118,6 +119,10 @@ def main(argv=None) -> int:
     figures = []
     for pair in zip(summaries[::2], summaries[1::2]):
         figures += write_figures(pair, model, output / 'figures')
+    print('repeating the slow circle, posture off and on', flush=True)
+    laps = [repeated_laps(weight) for weight in (0.0, REPEATED_WEIGHT)]
+    write_laps_csv(laps, output / 'series' / 'circle_repeated_laps.csv')
+    figures.append(write_laps_figure(laps, model, output / 'figures' / 'circle_repeated_laps.png'))
     print('\n' + table)
     print(f'paper_demo: wrote {output}/results.md, summary.json, {len(series)} series/*.csv, '
           f'{len(figures)} figures/*.png in {time.monotonic() - began:.0f} s')

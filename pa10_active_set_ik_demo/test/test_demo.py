@@ -32,7 +32,7 @@ UNCONSTRAINED = [run for run in RUNS if run.endswith('_unconstrained')]
 PERIOD = 0.01          # s: the demo's control period
 SLACK = 1e-9           # rad, rad/s: what the demo counts as rounding at a limit
 FIGURE_SIZES = {'configuration': (1200, 600), 'angles': (1200, 800),
-                'velocities': (1200, 800), 'error': (1000, 500)}
+                'velocities': (1200, 800), 'error': (1000, 500), 'laps': (1200, 800)}
 DEMO_TIMEOUT = 600     # s; a stuck run fails the fixture instead of hanging the suite
 
 
@@ -221,13 +221,38 @@ def test_the_cost_never_rises_within_a_period(online):
 def test_figures_are_written_with_their_pixel_sizes(online):
     directory, _ = online
     figures = sorted((directory / 'figures').glob('*.png'))
-    assert len(figures) == 24
+    assert len(figures) == 25
     for figure in figures:
         header = figure.read_bytes()[:24]
         assert header[:8] == b'\x89PNG\r\n\x1a\n', figure
         kind = figure.stem.rsplit('_', 1)[1]
         assert struct.unpack('>II', header[16:24]) == FIGURE_SIZES[kind], figure
         assert figure.stat().st_size > 20_000, figure
+
+
+def test_the_repeated_circle_returns_to_its_lap_start_only_with_the_posture(online):
+    directory, _ = online
+    with open(directory / 'series' / 'circle_repeated_laps.csv', newline='') as stream:
+        rows = list(csv.DictReader(stream))
+    runs = {}
+    for row in rows:
+        runs.setdefault(float(row['posture_weight']), []).append(row)
+    assert sorted(runs) == [0.0, 0.1] and all(len(laps) == 20 for laps in runs.values())
+    lower, upper, _ = yaml_limits()
+    model = ArmModel.from_urdf()
+    lap = np.linspace(0.0, 2 * np.pi, 1001)[:-1]
+    circle = np.column_stack([0.2 + 0.4 * np.cos(lap), 0.2 + 0.4 * np.sin(lap),
+                              np.full(len(lap), 0.7)])
+    starts, errors = {}, {}
+    for weight, laps in runs.items():
+        q = np.array([[float(row[f'q{i}']) for i in range(1, 8)] for row in laps])
+        assert np.all(q >= lower) and np.all(q <= upper)
+        # How far each lap's first configuration is from the circle's first point, recomputed.
+        errors[weight] = np.linalg.norm([model.position(c) - circle[0] for c in q], axis=1)
+        starts[weight] = np.degrees(np.abs(q - q[1]).max(axis=1))
+    assert np.all(errors[0.1] <= yaml_parameters()['position_tolerance'])
+    assert starts[0.1][2:].max() < 0.1          # repeats from lap 2 on
+    assert starts[0.0][2:].max() > 1.0          # drifts without the posture
 
 
 def test_online_and_offline_give_the_same_numbers(online, offline):
