@@ -147,7 +147,8 @@ class CoupledStepSolver:
                 t = (v + values) * side
                 leaving = int(t.argmax())
                 worst = t[leaving]
-                if worst <= 0.0 or worst <= 1e-12 * (1.0 / damping + abs(t).max()):
+                # Negligible against the scale of v = J^T y (|e| / mu): rounding, not a pull.
+                if worst <= 0.0 or worst <= 1e-12 * (abs(error).max() / damping + abs(t).max()):
                     return CoupledStep(current, side, -damping * t, passes, True)
                 side[leaving] = FREE
                 free[leaving] = True

@@ -51,7 +51,8 @@ class Run:
 
 def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
             deadline: float | None, limit: int, period: bool = False,
-            progress_stop: bool = False, continuous: bool = False, plateau: int = 0) -> Run:
+            progress_stop: bool = False, continuous: bool = False, plateau: int = 0,
+            refine: int = 0, ceiling: float = 0.0) -> Run:
     """
     Up to ``limit`` iterations of ``rule`` from ``q``; ``tip_state(q)`` -> (J, p, R).
 
@@ -66,6 +67,12 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
     CONVERGED whenever the tolerances are met at the end.
     ``plateau`` > 0: also STALLED once the cost has not fallen by PLATEAU_FRACTION over that
     many iterations.
+
+    ``refine``: a loop that meets the tolerances (settled, if ``continuous``) before its
+    ``refine``-th iteration goes on with the rule's posture steps (:meth:`.rule.StepRule.refine`)
+    until then; a posture trial is taken only if it still meets the tolerances and its cost is
+    no higher than the current one or than ``ceiling``; the loop is CONVERGED when the rule has
+    none left (or at the deadline).
     """
     evaluate, clock = target.evaluate, time.perf_counter
     jacobian, position, rotation = tip_state(q)
@@ -76,26 +83,31 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
     history = [cost]                 # the cost after each iteration, for the plateau stop
     while True:
         if reached and (not continuous or cost <= target.settled_cost):   # checked first:
-            status = _CONVERGED                             # the last allowed step may reach it
-            break
-        if iterations >= limit:
-            break
-        if deadline is not None and clock() >= deadline:
-            status = _TIME_BUDGET
-            break
-        trial = rule.propose(q, jacobian, cost, position_error, rotation_error)
+            if iterations >= refine or (deadline is not None and clock() >= deadline):
+                status = _CONVERGED                         # the last allowed step may reach it
+                break
+            trial = rule.refine(q, jacobian, cost, position_error, rotation_error)
+        else:
+            if iterations >= limit:
+                break
+            if deadline is not None and clock() >= deadline:
+                status = _TIME_BUDGET
+                break
+            trial = rule.propose(q, jacobian, cost, position_error, rotation_error)
         iterations += 1
         proposed_at = q
         while trial is not None:
             trial_jacobian, position, rotation = tip_state(trial)
             trial_cost, trial_reached, trial_position_error, trial_rotation_error = (
                 evaluate(position, rotation))
-            if trial_cost <= cost:
+            if trial_cost <= cost and (trial_reached or not reached):
+                break
+            if reached and trial_reached and trial_cost <= ceiling:
                 break
             backtracks += 1
             trial = rule.retry()
         if trial is None:        # a (constrained) stationary point, or no descent left
-            status = _STALLED
+            status = _CONVERGED if reached else _STALLED
             break
         rule.accepted()
         small = (progress_stop or continuous) and cost - trial_cost < PERIOD_PROGRESS * cost

@@ -41,6 +41,12 @@ class SolverSettings:
     ``method='coupled'`` takes the exact coupled step of :mod:`.coupled_rule` with adapted
     damping and ignores those two. A method given as a string is turned into a :class:`Method`,
     a ``period_stop`` into a :class:`PeriodStop` (it applies to ``step_period`` and ``track``).
+
+    ``posture_weight`` in [0, 1] (0: off, the paper) turns on the secondary objective of
+    :mod:`.posture`: the joints the target leaves free move towards ``rest_positions`` (rad, one
+    per joint; None: the middle of the joint limits) in the task's null space, by this fraction
+    of the way per control period; ``solve`` then returns the converged solution slid to where
+    the posture prefers it.
     """
 
     method: Method = Method.PAPER
@@ -54,6 +60,8 @@ class SolverSettings:
     enforce_limits: bool = True
     orientation_weight: float = 0.0
     period_stop: PeriodStop = PeriodStop.TOLERANCE
+    posture_weight: float = 0.0
+    rest_positions: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         try:
@@ -84,6 +92,14 @@ class SolverSettings:
                  'max_step must be positive or None', self.max_step)
         _require(self.orientation_weight >= 0, 'orientation_weight must be >= 0',
                  self.orientation_weight)
+        _require(0 <= self.posture_weight <= 1, 'posture_weight must be in [0, 1]',
+                 self.posture_weight)
+        if self.rest_positions is not None:
+            rest = np.asarray(self.rest_positions, dtype=float)
+            _require(rest.ndim == 1 and bool(np.all(np.isfinite(rest))),
+                     'rest_positions must be a list of finite numbers or None',
+                     self.rest_positions)
+            object.__setattr__(self, 'rest_positions', tuple(rest.tolist()))
 
     @classmethod
     def paper(cls, **changes: object) -> 'SolverSettings':

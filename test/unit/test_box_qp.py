@@ -4,7 +4,7 @@
 
 import itertools
 
-from hypothesis import given, settings, strategies as st
+from hypothesis import example, given, settings, strategies as st
 from hypothesis.extra import numpy as hnp
 import numpy as np
 from pa10_active_set_ik.ik.box_qp import CoupledStepSolver, LOWER, UPPER
@@ -148,8 +148,13 @@ def test_held_steps_solve_the_normal_equations_with_the_joints_fixed(problem, da
                                atol=1e-8 * scale * (1.0 + damping))
 
 
+TINY = 1.17549435e-38     # a problem at this scale once passed a negative multiplier as zero
+
+
 @settings(max_examples=200, deadline=None)
 @given(problems(), st.integers(1, 3))
+@example((np.array([[-1.5, -1.0], [-1.0, -1.0]]), np.array([TINY, 0.0]), np.array([1.0, 1.0]),
+          0.01, np.array([-TINY, -TINY]), np.array([0.0, 0.0])), 2)
 def test_pass_limit_keeps_a_feasible_step_no_worse_than_zero(problem, limit):
     jacobian, error, weights, damping, lower, upper = problem
     result = CoupledStepSolver(weights).solve(jacobian, error, damping, lower, upper,

@@ -1,0 +1,191 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+r"""
+The secondary objective of the free joints: a rest posture, approached in the task's null space.
+
+A position target leaves 4 of the PA-10's 7 joints free, a pose 1; nothing in the primary cost
+decides what they do, so on a repeated path they drift. The posture stage is a second,
+lexicographic least-squares problem after each primary step d1 (with the joints H whose bound
+holds d1)::
+
+    minimise    1/2 ||d - d_p||^2,          d_p = gain (rest - q)
+    subject to  J d = J d1,   d_H = d1_H,   lower <= q + d <= upper
+
+so the linearised task motion J d is exactly the primary step's, the held joints stay where the
+primary step put them, and every bound of the loop (joint limits, the period's velocity
+budget) still holds. For delta = d - d1 and g = d_p - d1 it is the projection of g onto the
+polytope {J delta = 0, delta_H = 0, lo <= delta <= hi} with lo = lower - (q + d1) <= 0 <= hi.
+
+Solved by the primal active-set method for bounds (as :mod:`.box_qp`): hold a working set A of
+joints at bounds c_A (and H at 0); on the others S the minimiser is
+
+    delta_S = g_S - J_S^T y,    (J_S J_S^T) y = J_S g_S + J_A c_A,
+
+an m x m system (3 or 6 rows) built with masks; it satisfies J delta = 0 exactly (up to
+rounding and a 1e-13 relative regularisation, checked). A candidate that leaves the box is
+walked to the first bound, which joins A; at an inside candidate a held joint whose multiplier
+side_k (g_k - c_k - (J^T y)_k) is negative leaves A. Every iterate satisfies the constraints
+and lowers the objective, so an early stop (at most m free joints, a singular J_S, the pass
+limit) still returns a valid step.
+"""
+
+from functools import lru_cache
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .box_qp import _first_blocking, _outside
+from .numerics import clip, solve
+
+Array = NDArray[np.float64]
+# A step whose J delta exceeds this (relative to |g|) is a numerically singular J_S: not taken.
+NULL_SPACE_RESIDUAL = 1e-9
+# The Gram matrix's diagonal is scaled by 1 + this, so that a singular J_S gives a finite
+# answer that the residual test then refuses; relative per row, so that a regular one, however
+# its rows are scaled, moves by ~1e-13 relative.
+SINGULAR = 1e-13
+# A posture step shorter than this (2-norm, rad) is no step: the posture is where it can be.
+MIN_POSTURE_STEP = 1e-9
+# A control period's posture step at a converged point may raise the cost J only up to this
+# times the squared position tolerance (1e-6 of the tolerance's cost: 1e-3 of its distance).
+COST_FLOOR = 5e-7
+# The scale of a posture step below which a rule gives it up (after 10 halvings).
+MIN_SCALE = 1e-3
+
+
+class Posture:
+    """A rest configuration and the fraction ``gain`` of the way to it asked per step."""
+
+    def __init__(self, rest: ArrayLike, gain: float):
+        """Take the rest configuration (n,) and the gain in (0, 1]."""
+        self.rest = np.asarray(rest, dtype=float)
+        self.gain = float(gain)
+        self._pull = self.gain * self.rest          # gain rest, once
+        self._keep = 1.0 - self.gain
+
+    def step(self, jacobian: Array, q: Array, trial: Array, held: NDArray[np.bool_] | None,
+             lower: Array, upper: Array) -> Array:
+        """
+        Return delta: the posture's change to the primary trial q + d1 (see the module docstring).
+
+        ``jacobian`` (m, n) is the task's, ``held`` marks H (None: none), [``lower``,
+        ``upper``] is the box on configurations, which must contain ``trial``.
+        """
+        goal = self._keep * q + self._pull - trial         # gain (rest - q) - (trial - q)
+        jt = jacobian.T
+        tolerance = NULL_SPACE_RESIDUAL * (1.0 + math.sqrt(goal.dot(goal)))
+        if held is None:          # most steps: the projection of g alone is inside the box
+            candidate = goal - jt.dot(solve(_regularised(jacobian.dot(jt)), jacobian.dot(goal)))
+            if not _outside(trial + candidate, lower, upper) and _exact(jacobian, candidate,
+                                                                        tolerance):
+                return candidate
+        lo, hi = lower - trial, upper - trial
+        n = len(q)
+        free = np.ones(n, bool) if held is None else np.logical_not(held)
+        side = np.zeros(n, np.int8)
+        values = np.zeros(n)               # delta on the working set, 0 elsewhere
+        current = np.zeros(n)              # feasible: delta = 0
+        m = jacobian.shape[0]
+        for _ in range(4 * n + 4):
+            if np.count_nonzero(free) <= m:     # no null space left on S
+                break
+            y = solve(_regularised((jacobian * free).dot(jt)),
+                      jacobian.dot(free * goal + values))
+            candidate = free * (goal - jt.dot(y)) + values
+            if not _exact(jacobian, candidate, tolerance):       # a singular J_S
+                break
+            if _outside(candidate, lo, hi):
+                k, bound, alpha, bound_side = _first_blocking(current, candidate, lo, hi)
+                current += alpha * (candidate - current)
+                current[k] = values[k] = bound
+                side[k] = bound_side
+                free[k] = False
+                continue
+            current = candidate
+            pull = side * (goal - values - jt.dot(y))     # multipliers of the held bounds
+            leaving = int(pull.argmin())
+            if pull[leaving] >= 0.0:
+                break
+            side[leaving] = 0
+            free[leaving] = True
+            values[leaving] = 0.0
+        return current
+
+
+def _regularised(gram: Array) -> Array:
+    """Return the Gram matrix with its diagonal scaled by 1 + SINGULAR (plus 1e-300)."""
+    scale, tiny = _regularisers(len(gram))
+    return gram * scale + tiny
+
+
+@lru_cache(maxsize=8)
+def _regularisers(m: int) -> tuple[Array, Array]:
+    """Return the factors of :func:`_regularised` for m rows: 1 + SINGULAR I, 1e-300 I."""
+    return 1.0 + SINGULAR * np.eye(m), 1e-300 * np.eye(m)
+
+
+def _exact(jacobian: Array, delta: Array, tolerance: float) -> bool:
+    """Return whether |J delta| <= tolerance (False for NaN): the step is in the null space."""
+    residual = jacobian.dot(delta)
+    return bool(residual.dot(residual) <= tolerance * tolerance)
+
+
+class PostureStage:
+    """
+    The posture part of a rule's trial: proposed after the primary step, scaled on failure.
+
+    A posture step scaled by s in (0, 1] is still a valid one (the box contains 0 and the
+    constraints are linear). The scale halves after each cost rise (or a trial past the
+    tolerances), doubles back towards 1 after each taken trial, and below MIN_SCALE the stage
+    gives up; it lasts one loop, like its rule. A ``descent`` trial (a posture step at a
+    converged point) must also bring q closer to the rest: the linearised step may overshoot
+    along a curved self-motion, so it is halved until it does.
+    """
+
+    def __init__(self, posture: Posture):
+        """Act towards ``posture``."""
+        self.posture = posture
+        self.scale = 1.0
+        self._primary = self._delta = self._lower = self._upper = np.empty(0)
+        self._descent, self._distance = False, 0.0
+
+    def propose(self, jacobian: Array, q: Array, primary: Array,
+                held: NDArray[np.bool_] | None, lower: Array, upper: Array,
+                descent: bool = False) -> Array | None:
+        """Return the primary trial plus the posture step, or None if there is none to take."""
+        if descent:
+            away = q - self.posture.rest
+            self._distance = float(away.dot(away))
+        self._descent = descent
+        delta = self.posture.step(jacobian, q, primary, held, lower, upper)
+        if delta.dot(delta) < MIN_POSTURE_STEP ** 2:
+            return None
+        self._primary, self._delta, self._lower, self._upper = primary, delta, lower, upper
+        return self._trial()
+
+    def shrink(self) -> Array | None:
+        """Return the trial with half the posture step's scale, or None below MIN_SCALE."""
+        self.scale *= 0.5
+        return self._trial()
+
+    def closer(self, trial: Array | None) -> Array | None:
+        """Return ``trial`` if it is closer to the rest than the last proposal's q, else None."""
+        if trial is None:
+            return None
+        away = trial - self.posture.rest
+        return trial if away.dot(away) < self._distance else None
+
+    def accepted(self) -> None:
+        """Record a taken posture trial: the next may be longer."""
+        self.scale = min(1.0, 2.0 * self.scale)
+
+    def _trial(self) -> Array | None:
+        """Return the primary trial plus the scaled posture step, halved until it descends."""
+        while self.scale >= MIN_SCALE:
+            step = self._delta if self.scale == 1.0 else self.scale * self._delta
+            trial = clip(self._primary + step, self._lower, self._upper)
+            if not self._descent or self.closer(trial) is not None:
+                return trial
+            self.scale *= 0.5
+        return None
