@@ -113,7 +113,7 @@ class CoupledStepSolver:
         if held is None or not np.count_nonzero(held):
             # Unconstrained step first: with no bound in the way it is the answer.
             candidate = -self.unconstrained(jacobian, error, damping)[0]
-            if not _outside(candidate, lower, upper):
+            if not outside(candidate, lower, upper):
                 return CoupledStep(candidate, np.zeros(n, np.int8), np.zeros(n), 1, True)
             passes = 1
             if passes >= limit:
@@ -133,9 +133,9 @@ class CoupledStepSolver:
             v = jt.dot(_solve((jacobian * free).dot(jt) + regulariser,
                               error + jacobian.dot(values)))
             candidate = values - free * v
-            if _outside(candidate, lower, upper):
+            if outside(candidate, lower, upper):
                 # Walk towards the candidate until the first free joint meets a bound.
-                k, bound, alpha, bound_side = _first_blocking(current, candidate, lower, upper)
+                k, bound, alpha, bound_side = first_blocking(current, candidate, lower, upper)
                 current += alpha * (candidate - current)
                 current[k] = values[k] = bound
                 side[k] = bound_side
@@ -207,13 +207,13 @@ def step_solver(orientation_weight: float) -> CoupledStepSolver:
     return CoupledStepSolver((1.0, 1.0, 1.0) + rotation)
 
 
-def _outside(d: Array, lower: Array, upper: Array) -> bool:
+def outside(d: Array, lower: Array, upper: Array) -> bool:
     """Return whether an entry of d leaves [lower, upper] (a bytes search: the cheapest any)."""
     return b'\x01' in ((d > upper) | (d < lower)).tobytes()
 
 
-def _first_blocking(current: Array, candidate: Array, lower: Array,
-                    upper: Array) -> tuple[int, float, float, int]:
+def first_blocking(current: Array, candidate: Array, lower: Array,
+                   upper: Array) -> tuple[int, float, float, int]:
     """Return index, bound, step fraction and side of the first bound met towards candidate."""
     best = (-1, 0.0, 2.0, FREE)
     for i, (c, t, lo, hi) in enumerate(zip(current.tolist(), candidate.tolist(),

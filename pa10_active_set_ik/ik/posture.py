@@ -35,7 +35,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .box_qp import _first_blocking, _outside
+from .box_qp import first_blocking, outside
 from .numerics import clip, solve
 
 Array = NDArray[np.float64]
@@ -77,8 +77,8 @@ class Posture:
         tolerance = NULL_SPACE_RESIDUAL * (1.0 + math.sqrt(goal.dot(goal)))
         if held is None:          # most steps: the projection of g alone is inside the box
             candidate = goal - jt.dot(solve(_regularised(jacobian.dot(jt)), jacobian.dot(goal)))
-            if not _outside(trial + candidate, lower, upper) and _exact(jacobian, candidate,
-                                                                        tolerance):
+            if not outside(trial + candidate, lower, upper) and _exact(jacobian, candidate,
+                                                                       tolerance):
                 return candidate
         lo, hi = lower - trial, upper - trial
         n = len(q)
@@ -95,8 +95,8 @@ class Posture:
             candidate = free * (goal - jt.dot(y)) + values
             if not _exact(jacobian, candidate, tolerance):       # a singular J_S
                 break
-            if _outside(candidate, lo, hi):
-                k, bound, alpha, bound_side = _first_blocking(current, candidate, lo, hi)
+            if outside(candidate, lo, hi):
+                k, bound, alpha, bound_side = first_blocking(current, candidate, lo, hi)
                 current += alpha * (candidate - current)
                 current[k] = values[k] = bound
                 side[k] = bound_side

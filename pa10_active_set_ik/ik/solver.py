@@ -240,9 +240,15 @@ class ActiveSetIK:
             'q', 'velocity', 'position_error', 'orientation_error', 'converged',
             'iterations', 'cases', 'backtracked', 'compute_time', 'acceleration')))
 
-    def _goal_motion(self, target: Target, q: Array, dt: float) -> tuple[Array, Array]:
+    def _goal_motion(self, target: Target, q: Array,
+                     dt: float) -> tuple[Array | None, Array | None]:
         """
         Return the joint motion from ``q`` to ``target`` and how fast the target moves.
+
+        (None, None) when ``q`` already meets the target's tolerances: goal braking keeps the
+        arm from passing a target it approaches, and at the target it would hold every joint
+        whose share of the (rounding-sized) remaining error is not exactly zero, the motion
+        in the task's null space (the posture's) included; the limits still bound that motion.
 
         Both to first order (:func:`.motion_limits.goal_step`): the second from the change of
         the target since the last call (at rest the first time), J^+ (p_d - p_d,last) / dt,
@@ -252,6 +258,8 @@ class ActiveSetIK:
         """
         jacobian, position, rotation = self.model.tip_state(q)
         last, self._period_target = self._period_target, target
+        if target.evaluate(position, rotation)[1]:
+            return None, None
         error = self._task_error(target, position, rotation)
         if target.rotation is None:
             jacobian = jacobian[:3]
