@@ -9,8 +9,10 @@ so that the same rules, and the same messages, apply to a YAML file and to ``ros
 """
 
 from dataclasses import dataclass
+import difflib
 import math
 from pathlib import Path
+import sys
 
 import numpy as np
 import yaml
@@ -24,6 +26,20 @@ NODE_NAME = 'pa10_ik'
 EXECUTABLE = 'ik_node'
 MAX_CONTROL_RATE = 1000.0  # Hz
 MAX_THREAD_PRIORITY = 99   # Linux SCHED_FIFO
+MAX_WEIGHT = 1e6           # largest q_gain and orientation_weight
+MAX_SECONDS = 3600.0       # largest path_default_period and service_time_budget
+# Relative slack at a range's ends, rclpy's Node.PARAM_REL_TOL: a limit written with fewer digits
+# than the URDF's counts as the URDF's.
+RANGE_TOLERANCE = 1e-6
+# Parameters every rclpy node declares itself.
+ROS_PARAMETERS = ('use_sim_time', 'start_type_description_service')
+# Keys of ros2_control's and MoveIt's joint_limits.yaml that this node does not use; accepted
+# under a joint's entry so that such a file can be pasted.
+UNUSED_JOINT_LIMIT_KEYS = (
+    'has_acceleration_limits', 'max_acceleration', 'has_deceleration_limits',
+    'max_deceleration', 'has_jerk_limits', 'max_jerk', 'has_effort_limits', 'max_effort',
+    'angle_wraparound', 'has_soft_limits', 'k_position', 'k_velocity', 'soft_lower_limit',
+    'soft_upper_limit')
 
 
 @dataclass(frozen=True)
@@ -55,20 +71,21 @@ SETTINGS_SPECS = (
          'solver method: coupled (measured best for solve_ik, streaming and paths) or paper '
          "(the paper's per-joint steps)", constraints='one of: ' + ', '.join(Method)),
     Spec('q_gain', [1.0], 'method paper: weights q_i > 0 of the joint steps, one for all joints '
-         'or one each', constraints='1 or len(joint_names) values, each > 0'),
+         'or one each', bounds=(0.0, MAX_WEIGHT),
+         constraints='1 or len(joint_names) values, each > 0'),
     Spec('learning_rate', 0.5, 'method paper: step size eta of each iteration (paper: 0.5)',
-         constraints='0 < value <= 1'),
+         bounds=(0.0, 1.0), constraints='0 < value <= 1'),
     Spec('position_tolerance', 1e-3,
          'm; converged below this tip position error (paper: squared error 1e-6)',
-         constraints='> 0'),
+         bounds=(0.0, 1.0), constraints='0 < value <= 1'),
     Spec('orientation_tolerance', 1e-3,
          'rad; converged below this orientation error, when orientation is used',
-         constraints='> 0'),
+         bounds=(0.0, math.pi), constraints='0 < value <= pi'),
     Spec('max_iterations', 1000, 'inner iterations per control period and per solve_ik call',
          bounds=(1, 1_000_000)),
     Spec('orientation_weight', 0.0,
          'm^2/rad^2; weight of the orientation error; 0 = position only (the paper)',
-         constraints='>= 0'),
+         bounds=(0.0, MAX_WEIGHT)),
     Spec('enforce_limits', True,
          "keep every joint within its position and velocity limits; false = the paper's "
          'unconstrained runs'),
@@ -79,11 +96,11 @@ SETTINGS_SPECS = (
          constraints='inside the position limits while enforce_limits is true'),
     Spec('cycle_budget_fraction', 0.5,
          'share of the control period the solver may spend in one period',
-         constraints='0 < value <= 1'),
+         bounds=(0.0, 1.0), constraints='0 < value <= 1'),
     Spec('path_default_period', 0.01, 's; spacing of target_path poses whose stamps are all equal',
-         constraints='> 0'),
+         bounds=(0.0, MAX_SECONDS), constraints='0 < value'),
     Spec('service_time_budget', 0.05, 's; solve_ik time budget when the request gives none',
-         constraints='> 0'),
+         bounds=(0.0, MAX_SECONDS), constraints='0 < value'),
     Spec('thread_priority', 50,
          'SCHED_FIFO priority of the control loop thread (needs CAP_SYS_NICE or an rtprio '
          "limit; ros2_control's default); 0 = normal scheduling", read_only=True,
@@ -92,20 +109,31 @@ SETTINGS_SPECS = (
 
 
 def joint_specs(model: ArmModel) -> tuple:
-    """Specs of ``joint_names`` and of ``joint_limits.<joint>.*``, defaulting to the URDF."""
+    """
+    Specs of ``joint_names`` and of ``joint_limits.<joint>.*``, defaulting to the URDF.
+
+    Their bounds are the URDF's limits: a configured limit may tighten them, never loosen them.
+    """
     specs = [Spec('joint_names', list(model.joint_names),
                   'joints from base_frame to tip_frame, in URDF order', read_only=True)]
     for i, joint in enumerate(model.joint_names):
         prefix = f'joint_limits.{joint}.'
+        positions = float(model.lower[i]), float(model.upper[i])
+        within = f"{joint}'s URDF limits: a configured limit may tighten them, not loosen them"
+        velocity = urdf_velocity_limit(model, i)
         specs += [
             Spec(prefix + 'has_position_limits', False,
                  'use min_position/max_position instead of the URDF limits'),
-            Spec(prefix + 'min_position', float(model.lower[i]), 'rad; lower position limit'),
-            Spec(prefix + 'max_position', float(model.upper[i]), 'rad; upper position limit'),
+            Spec(prefix + 'min_position', float(model.lower[i]), 'rad; lower position limit',
+                 bounds=positions, constraints=within),
+            Spec(prefix + 'max_position', float(model.upper[i]), 'rad; upper position limit',
+                 bounds=positions, constraints=within),
             Spec(prefix + 'has_velocity_limits', False,
                  'use max_velocity instead of the URDF limit'),
             Spec(prefix + 'max_velocity', float(model.velocity_limits[i]),
-                 'rad/s; velocity limit, > 0'),
+                 'rad/s; velocity limit, > 0', bounds=(0.0, velocity),
+                 constraints=f"0 < value; the top is {joint}'s URDF limit: a configured "
+                 'limit may tighten it, not loosen it'),
         ]
     return tuple(specs)
 
@@ -162,6 +190,8 @@ def build_config(values, urdf: ArmModel) -> NodeConfig:
         raise ConfigError(f'joint_names {list(names)} must be the joints from '
                           f'{urdf.base_frame} to {urdf.tip_frame}: {list(urdf.joint_names)}')
     model = urdf.with_limits(*_limits(values, urdf))
+    for spec in SETTINGS_SPECS:
+        _check_range(spec, values[spec.name])
     n = model.n
 
     gain = _floats(values, 'q_gain')
@@ -178,19 +208,13 @@ def build_config(values, urdf: ArmModel) -> NodeConfig:
         orientation_tolerance=values['orientation_tolerance'],
         max_iterations=values['max_iterations'], enforce_limits=values['enforce_limits'],
         orientation_weight=values['orientation_weight'])
-    rate = values['control_rate']
-    _check(0 < rate <= MAX_CONTROL_RATE, f'control_rate must be in (0, {MAX_CONTROL_RATE}] Hz',
-           rate)
-    fraction = values['cycle_budget_fraction']
-    _check(0 < fraction <= 1, 'cycle_budget_fraction must be in (0, 1]', fraction)
+    fraction = values['cycle_budget_fraction']     # its range, rate and priority: checked above
+    _check(fraction > 0, 'cycle_budget_fraction must be in (0, 1]', fraction)
     for name in ('path_default_period', 'service_time_budget'):
         _check(values[name] > 0, f'{name} must be a positive number of seconds', values[name])
-    priority = values['thread_priority']
-    _check(0 <= priority <= MAX_THREAD_PRIORITY,
-           f'thread_priority must be 0 (normal scheduling) to {MAX_THREAD_PRIORITY}', priority)
-    return NodeConfig(model, settings, float(rate), initial, float(fraction),
+    return NodeConfig(model, settings, float(values['control_rate']), initial, float(fraction),
                       float(values['path_default_period']), float(values['service_time_budget']),
-                      int(priority))
+                      int(values['thread_priority']))
 
 
 def outside_limits(model: ArmModel, q) -> str:
@@ -203,21 +227,89 @@ def outside_limits(model: ArmModel, q) -> str:
             f'{model.upper[i]:.6g}]')
 
 
+def urdf_velocity_limit(urdf: ArmModel, i: int) -> float:
+    """Return the URDF's velocity limit of joint ``i``; the largest float if it gives none."""
+    limit = float(urdf.velocity_limits[i])
+    return limit if math.isfinite(limit) and limit > 0 else sys.float_info.max
+
+
 def _limits(values, urdf: ArmModel):
-    """Joint limits: the URDF's, replaced where joint_limits.<joint>.has_*_limits is true."""
+    """
+    Joint limits: the URDF's, replaced where joint_limits.<joint>.has_*_limits is true.
+
+    A configured limit may tighten the URDF's, never loosen it (every joint_limits value is
+    checked, used or not, as rclpy checks its range); one within RANGE_TOLERANCE beyond the
+    URDF's is the URDF's.
+    """
+    for spec in joint_specs(urdf):
+        _check_range(spec, values[spec.name])
     lower, upper, velocity = urdf.lower.copy(), urdf.upper.copy(), urdf.velocity_limits.copy()
     for i, joint in enumerate(urdf.joint_names):
         prefix = f'joint_limits.{joint}.'
         if values[prefix + 'has_position_limits']:
-            lower[i], upper[i] = values[prefix + 'min_position'], values[prefix + 'max_position']
+            lower[i] = max(values[prefix + 'min_position'], urdf.lower[i])
+            upper[i] = min(values[prefix + 'max_position'], urdf.upper[i])
             if not (math.isfinite(lower[i]) and math.isfinite(upper[i]) and lower[i] < upper[i]):
                 raise ConfigError(f'{prefix}min_position ({lower[i]}) must be below '
                                   f'{prefix}max_position ({upper[i]}), both finite')
         if values[prefix + 'has_velocity_limits']:
-            velocity[i] = values[prefix + 'max_velocity']
+            velocity[i] = min(values[prefix + 'max_velocity'], urdf_velocity_limit(urdf, i))
             _check(math.isfinite(velocity[i]) and velocity[i] > 0,
                    f'{prefix}max_velocity must be positive (rad/s)', velocity[i])
     return lower, upper, velocity
+
+
+def range_error(spec: Spec, value) -> str:
+    """Say why a value (or an element of a list) is outside ``spec.bounds``; '' if inside."""
+    if spec.bounds is None or isinstance(value, (bool, str)):
+        return ''
+    low, high = spec.bounds
+    tolerance = 0 if isinstance(low, int) else RANGE_TOLERANCE
+    for element in (value if isinstance(value, (list, tuple)) else [value]):
+        if not low - tolerance * abs(low) <= element <= high + tolerance * abs(high):  # or NaN
+            extra = f' ({spec.constraints})' if spec.constraints else ''
+            return f'{spec.name} = {value} is outside [{low:.10g}, {high:.10g}]{extra}'
+    return ''
+
+
+def _check_range(spec: Spec, value):
+    message = range_error(spec, value)
+    if message:
+        raise ConfigError(message)
+
+
+def unknown_parameters(given, urdf: ArmModel) -> str:
+    """
+    Name each parameter in ``given`` that this node does not have, with the closest one it has.
+
+    '' if there are none. Unused keys of ros2_control's joint_limits.yaml are known (see
+    UNUSED_JOINT_LIMIT_KEYS), under the URDF's joints only.
+    """
+    names = [spec.name for spec in ROBOT_SPECS + joint_specs(urdf) + SETTINGS_SPECS]
+    known = {*names, *ROS_PARAMETERS, *(f'joint_limits.{joint}.{key}' for joint in
+                                        urdf.joint_names for key in UNUSED_JOINT_LIMIT_KEYS)}
+    joints = [f'joint_limits.{joint}' for joint in urdf.joint_names]
+    unknown: dict = {}       # name -> closest; an unknown joint once, not once per key
+    for name in given:
+        if name in known:
+            continue
+        entry = '.'.join(name.split('.')[:2])
+        if name.startswith('joint_limits.') and entry not in joints:
+            unknown[entry] = difflib.get_close_matches(entry, joints, 1, 0.0)[0]
+        else:
+            unknown[name] = difflib.get_close_matches(name, names, 1, 0.0)[0]
+    return ', '.join(f'{name} (did you mean {unknown[name]}?)' for name in sorted(unknown))
+
+
+def parameters_file_error(args) -> str:
+    """Say why a ``--params-file`` among command-line ``args`` cannot be read; '' if none."""
+    for flag, path in zip(args, args[1:]):
+        if flag == '--params-file':
+            try:
+                yaml.safe_load(Path(path).read_text())
+            except (OSError, yaml.YAMLError) as error:
+                return f'--params-file {path}: ' + ' '.join(str(error).split())
+    return ''
 
 
 def _floats(values, name) -> np.ndarray:
@@ -269,6 +361,9 @@ def load_config(parameters_file: Path | None = None, overrides: dict | None = No
              **(overrides or {})}
     robot = {spec.name: given.get(spec.name, spec.default) for spec in ROBOT_SPECS}
     urdf = load_model(robot)
+    unknown = unknown_parameters(given, urdf)
+    if unknown:
+        raise ConfigError(f'unknown parameters: {unknown}')
     values = {**robot, **{spec.name: given.get(spec.name, spec.default)
                           for spec in joint_specs(urdf) + SETTINGS_SPECS}}
     return build_config(values, urdf)

@@ -38,8 +38,8 @@ from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory
 
 from . import conversions
-from .config import build_config, joint_specs, load_model, NODE_NAME, ROBOT_SPECS, \
-    SETTINGS_SPECS
+from .config import build_config, joint_specs, load_model, NODE_NAME, parameters_file_error, \
+    range_error, ROBOT_SPECS, ROS_PARAMETERS, SETTINGS_SPECS, unknown_parameters
 from .paths import path_times, resample
 from .schedule import PeriodSchedule
 from .tracker import Goal, GoalTracker, IDLE, Mode
@@ -56,7 +56,8 @@ class IKNode(Node):
     """Streams JointState towards the newest target, tracks paths and answers solve_ik."""
 
     def __init__(self):
-        super().__init__(NODE_NAME)
+        # rclpy declares what a --params-file or -p gave: their names are checked against ours.
+        super().__init__(NODE_NAME, automatically_declare_parameters_from_overrides=True)
         try:
             self._urdf, self._values, config = self._declare_parameters()
             self._tracker = GoalTracker(config)
@@ -90,12 +91,25 @@ class IKNode(Node):
     # Parameters -------------------------------------------------------------------------
 
     def _declare_parameters(self):
-        robot = self._declare(ROBOT_SPECS)
+        given = self._given_parameters()
+        robot = self._declare(ROBOT_SPECS, given)
         urdf = load_model(robot)
-        values = {**robot, **self._declare(joint_specs(urdf) + SETTINGS_SPECS)}
+        unknown = unknown_parameters(given, urdf)
+        if unknown:
+            raise ConfigError(f'unknown parameters: {unknown}')
+        values = {**robot, **self._declare(joint_specs(urdf) + SETTINGS_SPECS, given)}
         return urdf, values, build_config(values, urdf)
 
-    def _declare(self, specs) -> dict:
+    def _given_parameters(self) -> dict:
+        """Return the overrides rclpy declared (name -> value), undeclared for _declare."""
+        names = [name for name in self.list_parameters([], 0).names
+                 if name not in ROS_PARAMETERS]
+        given = {name: self.get_parameter(name).value for name in names}
+        for name in names:
+            self.undeclare_parameter(name)
+        return given
+
+    def _declare(self, specs, given: dict) -> dict:
         values = {}
         for spec in specs:
             descriptor = ParameterDescriptor(description=spec.description,
@@ -110,7 +124,10 @@ class IKNode(Node):
             try:
                 values[spec.name] = self.declare_parameter(
                     spec.name, spec.default, descriptor).value
-            except (InvalidParameterTypeException, InvalidParameterValueException) as error:
+            except InvalidParameterValueException as error:    # outside the descriptor's range
+                raise ConfigError(range_error(spec, given.get(spec.name))
+                                  or f'{spec.name}: {error.args[0]}') from error
+            except InvalidParameterTypeException as error:
                 raise ConfigError(f'{spec.name}: {error.args[0]}') from error
         return values
 
@@ -289,6 +306,11 @@ def main(args=None):
     """Run ik_node until Ctrl-C (exit 0); invalid parameters or a failed control loop exit 1."""
     # Ctrl-C raises KeyboardInterrupt here instead of shutting the context down under the
     # callbacks that are still running; SIGTERM keeps rclpy's handler.
+    args = sys.argv if args is None else args
+    error = parameters_file_error(args)
+    if error:      # rcl would fail inside rclpy.init with a traceback and less precision
+        rclpy.logging.get_logger(NODE_NAME).fatal(f'invalid parameters: {error}')
+        return 1
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.SIGTERM)
     # A thread waiting for the GIL gets it within SWITCH_INTERVAL: the control loop starts on
     # time while a solve_ik call computes.

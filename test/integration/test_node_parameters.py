@@ -41,7 +41,8 @@ INVALID_FILES = {
     'initial_positions_length': (
         changed(initial_positions=[0.0] * 6), 'initial_positions must have 7 values'),
     'q_gain_length': (changed(q_gain=[1.0, 2.0]), 'q_gain must have 1 or 7 values'),
-    'q_gain_not_positive': (changed(q_gain=[-1.0]), 'q_gain must be positive'),
+    'q_gain_not_positive': (changed(q_gain=[0.0]), 'q_gain must be positive'),
+    'q_gain_range': (changed(q_gain=[-1.0]), 'q_gain = [-1.0] is outside [0, 1000000]'),
     'velocity_not_positive': (
         changed(joint_limits__joint3__max_velocity=0.0),
         'joint_limits.joint3.max_velocity must be positive'),
@@ -62,6 +63,24 @@ INVALID_FILES = {
     'robot_description_text': (
         changed(robot_description='<robot name="broken"><link name="a"></robot>'),
         'robot_description/base_frame/tip_frame: cannot parse the URDF text'),
+    'velocity_looser_than_urdf': (
+        changed(joint_limits__joint1__max_velocity=5.0),
+        'joint_limits.joint1.max_velocity = 5.0 is outside [0, 1] (0 < value; the top is '
+        "joint1's URDF limit: a configured limit may tighten it, not loosen it)"),
+    'position_looser_than_urdf': (
+        changed(joint_limits__joint4__min_position=-3.1, joint_limits__joint4__max_position=3.1),
+        'joint_limits.joint4.min_position = -3.1 is outside [-2.391101075, 2.391101075] '
+        "(joint4's URDF limits"),
+    'unknown_names': (
+        {**changed(learning_rat=0.8), 'joint_limits': {
+            **PACKAGED['joint_limits'], 'jiont3': {'max_velocity': 1.0},
+            'joint1': {**PACKAGED['joint_limits']['joint1'], 'max_velocty': 0.1}}},
+        'unknown parameters: joint_limits.jiont3 (did you mean joint_limits.joint3?), '
+        'joint_limits.joint1.max_velocty (did you mean joint_limits.joint1.max_velocity?), '
+        'learning_rat (did you mean learning_rate?)'),
+    'malformed_yaml': (
+        '/**:\n  ros__parameters:\n    learning_rate: [0.5\n    method: coupled\n',
+        'while parsing a flow sequence'),
 }
 
 
@@ -69,10 +88,14 @@ INVALID_FILES = {
 def failed_starts(tmp_path_factory):
     """Start ik_node once per invalid file, all at once; return name -> (exit code, output)."""
     folder = tmp_path_factory.mktemp('invalid')
-    processes = {
-        name: IKNodeProcess(folder / f'{name}.log',
-                            params_file=write_parameters(folder / f'{name}.yaml', parameters))
-        for name, (parameters, _) in INVALID_FILES.items()}
+    processes = {}
+    for name, (parameters, _) in INVALID_FILES.items():
+        path = folder / f'{name}.yaml'
+        if isinstance(parameters, str):
+            path.write_text(parameters)
+        else:
+            write_parameters(path, parameters)
+        processes[name] = IKNodeProcess(folder / f'{name}.log', params_file=path)
     try:
         return {name: (process.wait(), process.output()) for name, process in processes.items()}
     finally:
@@ -95,7 +118,14 @@ def set_parameters(client, **values):
 
 
 @pytest.mark.parametrize('values, reason', [
-    ({'learning_rate': 1.5}, 'learning_rate must be in (0, 1]'),
+    ({'learning_rate': 1.5}, 'learning_rate out of range Min: 0.0, Max: 1.0, value: 1.5'),
+    ({'learning_rate': 0.0}, 'learning_rate must be in (0, 1]'),
+    ({'joint_limits__joint1__has_velocity_limits': True,
+      'joint_limits__joint1__max_velocity': 5.0},
+     'joint_limits.joint1.max_velocity out of range Min: 0.0, Max: 1.0, value: 5.0'),
+    ({'joint_limits__joint4__has_position_limits': True,
+      'joint_limits__joint4__min_position': -3.1},
+     'joint_limits.joint4.min_position out of range Min: -2.3911010752, Max: 2.3911010752'),
     ({'q_gain': [1, 2, 3]}, 'q_gain must have 1 or 7 values'),
     ({'method': 'fastest'}, 'method must be one of'),
     ({'control_rate': 50.0}, 'read-only'),
@@ -107,7 +137,8 @@ def set_parameters(client, **values):
       'joint_limits__joint4__min_position': 1.5,
       'joint_limits__joint4__max_position': 2.0},
      'the current joint state (move it first): joint4'),
-    ({'position_tolerance': -1.0}, 'position_tolerance must be positive'),
+    ({'position_tolerance': -1.0}, 'position_tolerance out of range Min: 0.0'),
+    ({'position_tolerance': 0.0}, 'position_tolerance must be positive'),
 ])
 def test_invalid_run_time_set_is_rejected_with_a_reason(client, values, reason):
     result = set_parameters(client, **values)

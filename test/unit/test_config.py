@@ -5,11 +5,14 @@
 import math
 import re
 
+from hypothesis import assume, given, strategies as st
 import numpy as np
 from pa10_active_set_ik import ArmModel, ConfigError
-from pa10_active_set_ik.ros.config import build_config, joint_specs, load_model, ROBOT_SPECS, \
-    SETTINGS_SPECS
+from pa10_active_set_ik.ros.config import build_config, joint_specs, load_config, load_model, \
+    packaged_parameters_file, parameters_file_error, read_parameters_file, ROBOT_SPECS, \
+    SETTINGS_SPECS, unknown_parameters
 import pytest
+import yaml
 
 URDF = ArmModel.from_urdf()
 
@@ -41,14 +44,17 @@ def test_joint_limits_override_the_urdf_only_where_enabled():
     ({'joint_limits__joint1__has_velocity_limits': True,
       'joint_limits__joint1__max_velocity': -1.0}, 'joint_limits.joint1.max_velocity'),
     ({'joint_limits__joint1__has_position_limits': True,
-      'joint_limits__joint1__min_position': math.nan}, 'both finite'),
-    ({'q_gain': [1.0, math.inf]}, 'q_gain must be a list of finite numbers'),
+      'joint_limits__joint1__min_position': math.nan},
+     'joint_limits.joint1.min_position = nan is outside'),
+    ({'q_gain': [1.0, math.inf]}, 'q_gain = [1.0, inf] is outside [0, 1000000]'),
     ({'q_gain': [0.0]}, 'q_gain must be positive'),
     ({'cycle_budget_fraction': 0.0}, 'cycle_budget_fraction must be in (0, 1]'),
     ({'path_default_period': 0.0}, 'path_default_period must be a positive'),
-    ({'service_time_budget': -1.0}, 'service_time_budget must be a positive'),
-    ({'max_iterations': 0}, 'max_iterations must be at least 1'),
-    ({'orientation_weight': -0.1}, 'orientation_weight must be >= 0'),
+    ({'service_time_budget': -1.0}, 'service_time_budget = -1.0 is outside [0, 3600]'),
+    ({'service_time_budget': 0.0}, 'service_time_budget must be a positive'),
+    ({'max_iterations': 0}, 'max_iterations = 0 is outside [1, 1000000]'),
+    ({'orientation_weight': -0.1}, 'orientation_weight = -0.1 is outside [0, 1000000]'),
+    ({'learning_rate': 1.5}, 'learning_rate = 1.5 is outside [0, 1] (0 < value <= 1)'),
 ])
 def test_invalid_values_name_the_parameter(changes, message):
     with pytest.raises(ConfigError, match=re.escape(message)):
@@ -58,3 +64,70 @@ def test_invalid_values_name_the_parameter(changes, message):
 def test_unknown_tip_frame_is_a_config_error():
     with pytest.raises(ConfigError, match="unknown frame 'hand'"):
         load_model(defaults(tip_frame='hand'))
+
+
+@pytest.mark.parametrize('changes, message', [
+    ({'joint_limits__joint1__has_velocity_limits': True,
+      'joint_limits__joint1__max_velocity': 5.0},
+     "joint_limits.joint1.max_velocity = 5.0 is outside [0, 1] (0 < value; the top is joint1's "
+     'URDF limit'),
+    ({'joint_limits__joint4__has_position_limits': True,
+      'joint_limits__joint4__min_position': -3.1, 'joint_limits__joint4__max_position': 3.1},
+     'joint_limits.joint4.min_position = -3.1 is outside [-2.391101075, 2.391101075] '
+     "(joint4's URDF limits: a configured limit may tighten them, not loosen them)"),
+    ({'joint_limits__joint6__max_position': 3.0},       # checked even while not used
+     'joint_limits.joint6.max_position = 3.0 is outside'),
+])
+def test_a_limit_looser_than_the_urdf_is_refused_naming_joint_value_and_urdf_limit(
+        changes, message):
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        build_config(defaults(**changes), URDF)
+
+
+@given(st.integers(0, 6), st.floats(0.0, 1.0), st.floats(0.0, 1.0), st.floats(0.01, 1.0))
+def test_limits_within_the_urdf_are_taken_as_given(joint, low, high, fraction):
+    assume(low + high < 1.99)     # a non-empty interval inside the URDF's
+    name = f'joint_limits.{URDF.joint_names[joint]}.'
+    lower = URDF.lower[joint] + low * (URDF.upper[joint] - URDF.lower[joint]) / 2
+    upper = URDF.upper[joint] - high * (URDF.upper[joint] - URDF.lower[joint]) / 2
+    velocity = fraction * URDF.velocity_limits[joint]
+    values = {**defaults(), name + 'has_position_limits': True, name + 'min_position': lower,
+              name + 'max_position': upper, name + 'has_velocity_limits': True,
+              name + 'max_velocity': velocity}
+    model = build_config(values, URDF).model
+    assert (model.lower[joint], model.upper[joint]) == (lower, upper)
+    assert model.velocity_limits[joint] == velocity
+
+
+def test_a_limit_rounded_beyond_the_urdf_within_the_tolerance_is_the_urdfs():
+    values = defaults(joint_limits__joint5__has_velocity_limits=True,
+                      joint_limits__joint5__max_velocity=URDF.velocity_limits[4] * (1 + 1e-7))
+    assert build_config(values, URDF).model.velocity_limits[4] == URDF.velocity_limits[4]
+
+
+def test_unknown_names_are_named_with_the_closest_known_one(tmp_path):
+    path = tmp_path / 'typos.yaml'
+    path.write_text(yaml.safe_dump({'/**': {'ros__parameters': {
+        'learning_rat': 0.8, 'use_sim_time': False,
+        'joint_limits': {'joint1': {'max_velocty': 0.1, 'max_acceleration': 5.0},
+                         'jiont2': {'max_velocity': 0.1, 'max_position': 1.0}}}}}))
+    with pytest.raises(ConfigError) as error:
+        load_config(path)
+    assert str(error.value) == (
+        'unknown parameters: joint_limits.jiont2 (did you mean joint_limits.joint2?), '
+        'joint_limits.joint1.max_velocty (did you mean joint_limits.joint1.max_velocity?), '
+        'learning_rat (did you mean learning_rate?)')
+
+
+def test_the_packaged_file_has_no_unknown_name():
+    assert unknown_parameters(read_parameters_file(packaged_parameters_file()), URDF) == ''
+
+
+def test_malformed_yaml_is_one_line_with_its_position(tmp_path):
+    path = tmp_path / 'bad.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    learning_rate: [0.5\n    method: coupled\n')
+    message = parameters_file_error(['ik_node', '--ros-args', '--params-file', str(path)])
+    assert message.startswith(f'--params-file {path}: while parsing') and 'line 3' in message
+    assert '\n' not in message
+    assert parameters_file_error(['ik_node', '--ros-args', '--params-file',
+                                  str(packaged_parameters_file())]) == ''
