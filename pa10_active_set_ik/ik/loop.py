@@ -23,13 +23,14 @@ from .target import Target
 
 Array = NDArray[np.float64]
 TipState = Callable[[Array], tuple[Array, Array, Array]]
+ShouldStop = Callable[[], bool]
 # A coupled control period whose step is held by a velocity bound ends when a step lowers the
 # cost by less than this fraction: little is left to gain within the period's velocity budget.
 PERIOD_PROGRESS = 1e-4
 # Enum members bound once: a class attribute lookup on an Enum costs more than the test it is for.
-_CONVERGED, _MAX_ITERATIONS, _TIME_BUDGET, _STALLED, _VELOCITY_LIMITED = (
+_CONVERGED, _MAX_ITERATIONS, _TIME_BUDGET, _STALLED, _VELOCITY_LIMITED, _INTERRUPTED = (
     Status.CONVERGED, Status.MAX_ITERATIONS, Status.TIME_BUDGET, Status.STALLED,
-    Status.VELOCITY_LIMITED)
+    Status.VELOCITY_LIMITED, Status.INTERRUPTED)
 
 
 @dataclass
@@ -48,15 +49,16 @@ class Run:
 
 def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
             deadline: float | None, limit: int, period: bool = False,
-            progress_stop: bool = False) -> Run:
+            progress_stop: bool = False, should_stop: ShouldStop | None = None) -> Run:
     """
     Up to ``limit`` iterations of ``rule`` from ``q``; ``tip_state(q)`` -> (J, p, R).
 
     A trial is accepted only if its cost is no higher than the current one; otherwise the rule
     retries with a safer step. The loop ends when the target's tolerances are met
-    (CONVERGED), at the deadline (TIME_BUDGET), at a stationary point or when no retry lowers
-    the cost (STALLED), or after ``limit`` iterations (MAX_ITERATIONS). ``period``: the bounds
-    hold a control period's velocity budget, and a stop at a velocity bound is
+    (CONVERGED), at the deadline (TIME_BUDGET), when ``should_stop()`` is true before an
+    iteration (INTERRUPTED: a caller shutting down), at a stationary point or when no retry
+    lowers the cost (STALLED), or after ``limit`` iterations (MAX_ITERATIONS). ``period``: the
+    bounds hold a control period's velocity budget, and a stop at a velocity bound is
     VELOCITY_LIMITED; ``progress_stop`` then also ends the period by PERIOD_PROGRESS.
     """
     evaluate, clock = target.evaluate, time.perf_counter
@@ -73,6 +75,9 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
             break
         if deadline is not None and clock() >= deadline:
             status = _TIME_BUDGET
+            break
+        if should_stop is not None and should_stop():
+            status = _INTERRUPTED
             break
         trial = rule.propose(q, jacobian, cost, position_error, rotation_error)
         iterations += 1

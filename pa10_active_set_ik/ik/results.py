@@ -15,6 +15,7 @@ class Status(StrEnum):
     CONVERGED = 'converged'            # the tolerances are met
     MAX_ITERATIONS = 'max_iterations'  # the iteration limit ended it first
     TIME_BUDGET = 'time_budget'        # the time budget ended it first
+    INTERRUPTED = 'interrupted'        # the caller's should_stop() ended it first
     STALLED = 'stalled'                # a (constrained) stationary point: no descent left
     # A control period ended short of the target with a velocity bound holding the step: no
     # descent left within the period's budget, or, for 'coupled', steps gaining under

@@ -36,7 +36,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .bounds import StepBounds
 from .coupled_rule import CoupledRule
-from .loop import iterate, Run
+from .loop import iterate, Run, ShouldStop
 from .model import ArmModel
 from .numerics import clip
 from .paper_rule import PaperRule
@@ -49,6 +49,7 @@ from ..exceptions import RequestError
 Array = NDArray[np.float64]
 _COUPLED, _CONVERGED = Method.COUPLED, Status.CONVERGED    # bound once (see loop.py)
 ATTEMPT_ITERATIONS = 30  # 'coupled' solve(): restart from a new seed after this many
+_CUT_SHORT = (Status.TIME_BUDGET, Status.INTERRUPTED)    # no restart after these
 
 
 class ActiveSetIK:
@@ -66,8 +67,13 @@ class ActiveSetIK:
 
     def solve(self, target_position: ArrayLike, seed: ArrayLike,
               target_orientation: ArrayLike | None = None,
-              time_budget: float | None = None) -> IKResult:
-        """One IK query from ``seed``: iterate until converged, stalled or out of budget."""
+              time_budget: float | None = None,
+              should_stop: ShouldStop | None = None) -> IKResult:
+        """
+        One IK query from ``seed``: iterate until converged, stalled or out of budget.
+
+        ``should_stop()``, asked before every iteration, ends the solve early (INTERRUPTED).
+        """
         settings, model = self.settings, self.model
         target, start = checked_request(settings, target_position, target_orientation, 'seed',
                                         seed, model.n)
@@ -79,10 +85,10 @@ class ActiveSetIK:
         bounds = self._bounds(None if settings.max_step is None
                               else np.full(model.n, settings.max_step))
         if settings.method is _COUPLED:
-            run, restarts = self._restarted(q, target, bounds, deadline, start)
+            run, restarts = self._restarted(q, target, bounds, deadline, start, should_stop)
         else:
             run = iterate(self._rule(target, bounds), model.tip_state, target, q, deadline,
-                          settings.max_iterations)
+                          settings.max_iterations, should_stop=should_stop)
             restarts = 0
         return IKResult(run.q, run.status is _CONVERGED, run.position_error,
                         run.orientation_error, run.iterations, run.status, run.backtracks,
@@ -90,7 +96,8 @@ class ActiveSetIK:
 
     def step_period(self, q: ArrayLike, target_position: ArrayLike, dt: float,
                     target_orientation: ArrayLike | None = None,
-                    compute_budget: float | None = None) -> PeriodResult:
+                    compute_budget: float | None = None,
+                    should_stop: ShouldStop | None = None) -> PeriodResult:
         """
         One control period of the paper's outer loop, warm-started from ``q``.
 
@@ -98,7 +105,7 @@ class ActiveSetIK:
         ``method='coupled'`` the first step's exact solve also starts from the bounds held at
         the last step of the previous call (a joint at its velocity budget tends to stay
         there): this saves working-set passes, never changes the step, which is the unique
-        minimiser of a strictly convex problem.
+        minimiser of a strictly convex problem. ``should_stop`` as in :meth:`solve`.
         """
         start_time = time.perf_counter()
         settings = self.settings
@@ -118,7 +125,8 @@ class ActiveSetIK:
             held = None
         run = iterate(self._rule(target, bounds, held), self.model.tip_state, target, start,
                       deadline, settings.max_iterations, period=settings.enforce_limits,
-                      progress_stop=settings.enforce_limits and settings.method is _COUPLED)
+                      progress_stop=settings.enforce_limits and settings.method is _COUPLED,
+                      should_stop=should_stop)
         if run.iterations:
             self._period_held = run.held
         return PeriodResult(run.q, (run.q - start) / dt, run.position_error,
@@ -127,8 +135,13 @@ class ActiveSetIK:
                             time.perf_counter() - start_time, run.status)
 
     def track(self, positions: ArrayLike, dt: float, q0: ArrayLike,
-              orientations: ArrayLike | None = None) -> TrackResult:
-        """Follow one target per control period ``dt`` (the paper's "for t = 1 to t_final")."""
+              orientations: ArrayLike | None = None,
+              should_stop: ShouldStop | None = None) -> TrackResult:
+        """
+        Follow one target per control period ``dt`` (the paper's "for t = 1 to t_final").
+
+        Once ``should_stop()`` is true, every remaining period ends before its first iteration.
+        """
         points = np.asarray(positions, dtype=float)
         if points.ndim != 2 or points.shape[1] != 3 or len(points) == 0:
             raise RequestError(f'positions must have shape (T, 3), got {points.shape}')
@@ -139,7 +152,9 @@ class ActiveSetIK:
         q = q0
         periods = []
         for t, position in enumerate(points):
-            period = self.step_period(q, position, dt, None if rotations is None else rotations[t])
+            period = self.step_period(q, position, dt,
+                                      None if rotations is None else rotations[t],
+                                      should_stop=should_stop)
             periods.append(period)
             q = period.q
         return TrackResult(*(np.array([getattr(p, name) for p in periods]) for name in (
@@ -161,7 +176,7 @@ class ActiveSetIK:
         return PaperRule(self.settings, target.weight, self.model.n, bounds)
 
     def _restarted(self, q: Array, target: Target, bounds: StepBounds, deadline: float | None,
-                   seed: Array) -> tuple[Run, int]:
+                   seed: Array, should_stop: ShouldStop | None) -> tuple[Run, int]:
         """
         Coupled iterations from ``q``, restarted from random seeds while progress stalls.
 
@@ -176,7 +191,7 @@ class ActiveSetIK:
         restarts, total, backtracks, rng = 0, 0, 0, None
         while True:
             run = iterate(self._rule(target, bounds), self.model.tip_state, target, q, deadline,
-                          min(remaining, ATTEMPT_ITERATIONS))
+                          min(remaining, ATTEMPT_ITERATIONS), should_stop=should_stop)
             total += run.iterations
             backtracks += run.backtracks
             remaining -= run.iterations
@@ -186,9 +201,8 @@ class ActiveSetIK:
             if best is None or (target.cost(run.position_error, run.orientation_error)
                                 < target.cost(best.position_error, best.orientation_error)):
                 best = run
-            if run.status == Status.TIME_BUDGET or remaining <= 0:
-                best.status = (Status.TIME_BUDGET if run.status == Status.TIME_BUDGET
-                               else Status.MAX_ITERATIONS)
+            if run.status in _CUT_SHORT or remaining <= 0:
+                best.status = run.status if run.status in _CUT_SHORT else Status.MAX_ITERATIONS
                 break
             if rng is None:
                 rng = np.random.default_rng(np.frombuffer(target.key() + seed.tobytes(),

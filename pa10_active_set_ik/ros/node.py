@@ -8,14 +8,21 @@ A thin adapter over :class:`.tracker.GoalTracker`: it declares the parameters (r
 
 Threads: the control loop has one of its own; it starts a cycle at the start of every control
 period (:mod:`.schedule`; an rclpy timer does not hold 1 kHz: the executor's Python keeps the
-GIL) and publishes joint_states and ik_status itself. A SingleThreadedExecutor in the main
-thread takes the targets, paths, solve_ik calls and parameter changes (a MultiThreadedExecutor
+GIL) and publishes joint_states and ik_status itself. A SingleThreadedExecutor in a thread of
+its own takes the targets, paths, solve_ik calls and parameter changes (a MultiThreadedExecutor
 measured worse: its per-callback Python takes the GIL from the control loop); a solve_ik call
 delays the intake of newer targets, never the control loop. A path is solved in a thread of
 its own, so that a newer goal can stop it at once.
+
+The main thread only waits for SIGINT or SIGTERM (its handlers set a flag: a handler that
+raised could land inside rclpy's conversion of a message, and one that took a lock could
+deadlock). It then stops the node whatever the other threads are doing: a solve_ik search or
+a path solve ends at its next iteration, and an executor still busy (receiving a large path)
+is left behind, a daemon thread, after SHUTDOWN_WAIT.
 """
 
 import os
+import signal
 import sys
 import threading
 
@@ -29,6 +36,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+import rclpy.logging
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -42,7 +50,7 @@ from .config import build_config, joint_specs, load_model, NODE_NAME, parameters
     range_error, ROBOT_SPECS, ROS_PARAMETERS, SETTINGS_SPECS, unknown_parameters
 from .paths import path_times, resample
 from .schedule import PeriodSchedule
-from .tracker import Goal, GoalTracker, IDLE, Mode
+from .tracker import Goal, GoalTracker, Mode
 from ..exceptions import ConfigError, IKError, RequestError
 
 STREAMING_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -50,12 +58,13 @@ GOAL_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 THROTTLE = 1.0              # s between two warnings about rejected input
 WAKE_PERIOD = 0.1           # s between two overrun checks on the executor
 SWITCH_INTERVAL = 2e-4      # s a thread waits for the GIL before it asks for it (Python: 5 ms)
+SHUTDOWN_WAIT = 0.3         # s the executor and a path solve get to finish when the node stops
 
 
 class IKNode(Node):
     """Streams JointState towards the newest target, tracks paths and answers solve_ik."""
 
-    def __init__(self):
+    def __init__(self, should_stop=None):
         # rclpy declares what a --params-file or -p gave: their names are checked against ours.
         super().__init__(NODE_NAME, automatically_declare_parameters_from_overrides=True)
         try:
@@ -66,6 +75,7 @@ class IKNode(Node):
             self.destroy_node()
             raise
         self._names = list(config.model.joint_names)
+        self._should_stop = should_stop      # true once the process is stopping
         self._stopping = threading.Event()
         self._control_thread = threading.Thread(target=self._control_loop, name='control')
         self._planner = None         # the thread solving the newest path
@@ -166,13 +176,18 @@ class IKNode(Node):
         """Start the control loop in a thread of its own."""
         self._control_thread.start()
 
-    def stop(self):
-        """Drop the goal, stop a path being solved and the control loop after its cycle."""
-        self._tracker.follow(IDLE)
+    def stop(self) -> bool:
+        """
+        Hold from now on, stop a path being solved and the control loop after its cycle.
+
+        Returns whether both ended within SHUTDOWN_WAIT.
+        """
+        self._tracker.close()
         self._stopping.set()
-        for thread in (self._control_thread, self._planner):
-            if thread is not None and thread.is_alive():
-                thread.join()
+        threads = [t for t in (self._control_thread, self._planner) if t is not None]
+        for thread in threads:
+            thread.join(SHUTDOWN_WAIT)
+        return not any(thread.is_alive() for thread in threads)
 
     def _control_loop(self):
         """Run one control cycle per period; ``ik_status.overruns`` counts skipped periods."""
@@ -215,8 +230,7 @@ class IKNode(Node):
         """
         Warn, at most once per THROTTLE, when the control loop has skipped periods.
 
-        An executor timer: Python takes Ctrl-C in the main thread between two bytecodes, so its
-        period also bounds how long the executor may wait when no message arrives.
+        An executor timer, so that the warning comes from the executor's thread, not the loop's.
         """
         if self._overruns > self._reported_overruns:
             self._reported_overruns = self._overruns
@@ -261,7 +275,7 @@ class IKNode(Node):
             return
         goal = Goal(Mode.PATH, path_length=len(targets))
         self._tracker.follow(goal)
-        self._planner = threading.Thread(target=self._plan_path, name='path',
+        self._planner = threading.Thread(target=self._plan_path, name='path', daemon=True,
                                          args=(goal, targets, rotations, len(msg.poses)))
         self._planner.start()
 
@@ -289,7 +303,7 @@ class IKNode(Node):
             response.position_error = response.orientation_error = float('nan')
             return response
         outcome = self._tracker.solve_ik(position, rotation, seed, budget,
-                                         request.use_orientation)
+                                         request.use_orientation, self._should_stop)
         response.success, response.message = outcome.success, outcome.message
         response.solution.header.stamp = self.get_clock().now().to_msg()
         response.solution.position = outcome.q.tolist()
@@ -302,34 +316,76 @@ class IKNode(Node):
         return self._tracker.config.model.base_frame
 
 
+class StopRequest:
+    """SIGINT and SIGTERM set it: a plain flag, which a signal handler may set at any moment."""
+
+    def __init__(self):
+        self.requested = False
+
+    def __call__(self) -> bool:
+        return self.requested
+
+    def handle(self, signum, frame):
+        self.requested = True
+
+
 def main(args=None):
-    """Run ik_node until Ctrl-C (exit 0); invalid parameters or a failed control loop exit 1."""
-    # Ctrl-C raises KeyboardInterrupt here instead of shutting the context down under the
-    # callbacks that are still running; SIGTERM keeps rclpy's handler.
+    """Run ik_node until SIGINT or SIGTERM (exit 0); invalid parameters or a failed loop exit 1."""
     args = sys.argv if args is None else args
+    logger = rclpy.logging.get_logger(NODE_NAME)
     error = parameters_file_error(args)
     if error:      # rcl would fail inside rclpy.init with a traceback and less precision
-        rclpy.logging.get_logger(NODE_NAME).fatal(f'invalid parameters: {error}')
+        logger.fatal(f'invalid parameters: {error}')
         return 1
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.SIGTERM)
+    stop = StopRequest()
+    # Installed explicitly, so also where SIGINT was inherited as ignored (`ik_node &` in a
+    # script, ros2 launch's children), where Python leaves it ignored.
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, stop.handle)
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except RuntimeError as error:      # rcl's: other bad --ros-args
+        logger.fatal(f'cannot start: {error}')
+        return 1
     # A thread waiting for the GIL gets it within SWITCH_INTERVAL: the control loop starts on
-    # time while a solve_ik call computes.
+    # time while a solve_ik call computes, and the main thread while a message is converted.
     sys.setswitchinterval(SWITCH_INTERVAL)
     try:
-        node = IKNode()
+        node = IKNode(stop)
     except ConfigError:
         rclpy.try_shutdown()
         return 1
     executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    spinner = threading.Thread(target=_spin, args=(executor, stop), name='executor', daemon=True)
+    node.start()
+    spinner.start()
+    while not stop.requested and spinner.is_alive():
+        spinner.join(WAKE_PERIOD)      # a signal's handler runs meanwhile
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        # Stopping already; Python's finalisation would restore the default action (death).
+        signal.signal(signum, signal.SIG_IGN)
+    stopped = node.stop()
+    executor.shutdown(SHUTDOWN_WAIT)
+    spinner.join(SHUTDOWN_WAIT)
+    code = 1 if node.failed else 0
+    if not stopped or spinner.is_alive():
+        # A thread still in rclpy's or Pinocchio's C++ code (converting a large message) would
+        # abort the interpreter's finalisation when it is stopped there: leave without it.
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return code
+
+
+def _spin(executor: SingleThreadedExecutor, stop: StopRequest):
+    """Run the executor; what it raises once the node is stopping is not a failure."""
     try:
-        executor.add_node(node)
-        node.start()
         executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.stop()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 1 if node.failed else 0
+    except ExternalShutdownException:
+        pass           # the control loop failed and shut ROS down
+    except Exception:
+        if not stop.requested:
+            raise

@@ -14,6 +14,7 @@ the configuration consistent under one lock that is never held while solving. Th
   solved from, the state as it was when they arrived.
 * A configuration whose limits exclude the current state is refused (the arm would jump);
   one that arrives while a solved path plays stops the path, which was solved with the old.
+* Once closed (the node is stopping), it follows no goal any more.
 """
 
 from dataclasses import dataclass, fields, replace
@@ -25,6 +26,7 @@ from numpy.typing import NDArray
 
 from .config import NodeConfig, outside_limits
 from ..exceptions import ConfigError
+from ..ik.loop import ShouldStop
 from ..ik.model import pose_errors
 from ..ik.results import TrackResult
 
@@ -107,6 +109,7 @@ class GoalTracker:
         self._path_index = 0
         self._errors = (0.0, 0.0, False)     # position, orientation error, converged
         self._message = ''
+        self._closed = False
         self._ik, self._ik_config = config.make_solver(), config
         self._service_ik, self._service_config = config.make_solver(), config
 
@@ -143,7 +146,13 @@ class GoalTracker:
     def follow(self, goal: Goal) -> None:
         """Follow ``goal`` (a point, a pose, a path to be solved, or IDLE) from now on."""
         with self._lock:
-            self._goal, self._path_index, self._message = goal, 0, ''
+            if not self._closed:
+                self._goal, self._path_index, self._message = goal, 0, ''
+
+    def close(self) -> None:
+        """Hold from now on: a path being solved stops, newer goals are ignored."""
+        with self._lock:
+            self._goal, self._closed = IDLE, True
 
     def reject(self, message: str) -> None:
         """Record why an input was refused, for ik_status.message."""
@@ -220,9 +229,12 @@ class GoalTracker:
                            goal.mode, path_length=goal.path_length, message=message, **report)
 
     def solve_ik(self, position: Array, rotation: Array | None, seed: Array | None,
-                 time_budget: float | None, use_orientation: bool) -> SolveOutcome:
+                 time_budget: float | None, use_orientation: bool,
+                 should_stop: ShouldStop | None = None) -> SolveOutcome:
         """
         Answer one solve_ik request, from ``seed`` (None: the joint state); never moves the arm.
+
+        ``should_stop()`` true ends the search early (the node is stopping).
 
         ``time_budget`` None: the configured service_time_budget. Trusts nothing: the answer
         is checked by forward kinematics and against the limits before it is a success.
@@ -240,7 +252,7 @@ class GoalTracker:
         ik.settings = settings
         result = ik.solve(position, current if seed is None else seed, rotation,
                           time_budget=config.service_time_budget if time_budget is None
-                          else time_budget)
+                          else time_budget, should_stop=should_stop)
         position_error, orientation_error = pose_errors(ik.model, result.q, position, rotation)
         reached = position_error <= settings.position_tolerance and (
             rotation is None or orientation_error <= settings.orientation_tolerance)
@@ -264,12 +276,18 @@ class GoalTracker:
                     rotations: Array | None) -> TrackResult | None:
         """Run the solver's track() in chunks; None as soon as ``goal`` is superseded."""
         ik, chunks = config.make_solver(), []
+
+        def superseded() -> bool:
+            return self._goal is not goal
+
         for start in range(0, len(targets), PATH_CHUNK):
-            if self._goal is not goal:
+            if superseded():
                 return None
             part = slice(start, start + PATH_CHUNK)
             chunks.append(ik.track(targets[part], config.period,
                                    chunks[-1].q[-1] if chunks else q0,
-                                   None if rotations is None else rotations[part]))
+                                   None if rotations is None else rotations[part], superseded))
+        if superseded():
+            return None
         return TrackResult(*(np.concatenate([getattr(chunk, field.name) for chunk in chunks])
                              for field in fields(TrackResult)))

@@ -63,12 +63,17 @@ def wait_until(condition, timeout: float = 10.0, what: str = 'condition'):
 class IKNodeProcess:
     """``ik_node --ros-args --params-file ... <ros_args>`` as a subprocess."""
 
-    def __init__(self, log: pathlib.Path, *ros_args: str, params_file: pathlib.Path = PARAMS_FILE):
+    def __init__(self, log: pathlib.Path, *ros_args: str, params_file: pathlib.Path = PARAMS_FILE,
+                 ignore_sigint: bool = False):
+        """``ignore_sigint``: start with SIGINT ignored, as a shell's background job does."""
         self.log = log
         command = [str(EXECUTABLE), '--ros-args', '--params-file', str(params_file), *ros_args]
         with open(log, 'w') as output:
-            self.process = subprocess.Popen(command, stdout=output, stderr=subprocess.STDOUT,
-                                            env={**os.environ, 'PYTHONUNBUFFERED': '1'})
+            self.process = subprocess.Popen(
+                command, stdout=output, stderr=subprocess.STDOUT,
+                env={**os.environ, 'PYTHONUNBUFFERED': '1'},
+                preexec_fn=(lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+                if ignore_sigint else None)
 
     def output(self) -> str:
         return self.log.read_text()

@@ -56,4 +56,4 @@ def test_status_and_method_are_enums_that_read_as_their_names():
     result = ActiveSetIK(MODEL, settings).solve([0.3, 0.2, 0.6], [0, 0.5, 0, 1.2, 0, 0.5, 0])
     assert result.status is Status.CONVERGED and f'{result.status}' == 'converged'
     assert {str(status) for status in Status} == {
-        'converged', 'max_iterations', 'time_budget', 'stalled', 'velocity_limited'}
+        'converged', 'max_iterations', 'time_budget', 'interrupted', 'stalled', 'velocity_limited'}

@@ -150,6 +150,28 @@ def test_time_budget_stops_the_solve():
     assert result.status in ('time_budget', 'stalled')
 
 
+@given(st.integers(0, 40), st.sampled_from(['coupled', 'paper']))
+def test_should_stop_ends_a_solve_before_the_next_iteration(allowed, method):
+    asked = []
+
+    def should_stop():                  # true once ``allowed`` iterations have started
+        asked.append(None)
+        return len(asked) > allowed
+
+    ik = ActiveSetIK(ARM, SolverSettings(method=method, max_iterations=10 ** 9))
+    result = ik.solve([3.0, 3.0, 3.0], HOME, should_stop=should_stop)     # unreachable
+    assert result.status == 'interrupted' and not result.converged
+    assert result.iterations <= allowed
+    assert ARM.within_limits(result.q)
+
+
+def test_should_stop_ends_every_remaining_period_of_a_track():
+    ik = ActiveSetIK(ARM, SolverSettings(method='paper'))
+    targets = np.linspace([0.3, 0.2, 0.6], [0.5, -0.2, 0.4], 50)
+    track = ik.track(targets, 0.01, HOME, should_stop=lambda: True)
+    assert np.all(track.iterations == 0) and np.all(track.q == HOME)
+
+
 @pytest.mark.parametrize('target, seed, message', [
     ([0, 0, np.nan], HOME, 'target position must be finite'),
     ([0, 0, np.inf], HOME, 'target position must be finite'),

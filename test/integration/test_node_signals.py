@@ -1,0 +1,174 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""
+SIGINT and SIGTERM stop ik_node with exit 0 and no traceback, whatever it is doing.
+
+Each test starts its own ik_node and signals it at one moment: idle, streaming, while a large
+path is received, solved or played, while a long solve_ik computes, with SIGINT inherited as
+ignored (as for ``ik_node &`` in a script), and with a second signal on the first. The bound
+on the exit is ros2 launch's: it sends SIGKILL 5 s after SIGTERM (the latency itself is a
+figure of benchmarks/service_bench.py, not a test).
+"""
+
+import signal
+import threading
+import time
+
+from nav_msgs.msg import Path
+from node_harness import ik_client, IKNodeProcess, packaged_parameters, point, pose, \
+    write_parameters
+import numpy as np
+from pa10_active_set_ik_interfaces.msg import IKStatus
+from pa10_active_set_ik_interfaces.srv import SolveIK
+import pytest
+
+LAUNCH_SIGKILL_AFTER = 5.0      # s; ros2 launch's sigterm_timeout
+HOME = np.array([0.0, 0.5, 0.0, 1.2, 0.0, 0.5, 0.0])
+
+
+def start(tmp_path, ignore_sigint=False, **changes):
+    """Start ik_node (packaged parameters with ``changes``) and connect a client to it."""
+    parameters = {**packaged_parameters(), **changes}
+    process = IKNodeProcess(tmp_path / 'ik_node.log',
+                            params_file=write_parameters(tmp_path / 'p.yaml', parameters),
+                            ignore_sigint=ignore_sigint)
+    return process, ik_client(process)
+
+
+def assert_clean_stop(process, *signals, gap: float = 0.05):
+    """Send ``signals`` ``gap`` s apart; then exit 0 within LAUNCH_SIGKILL_AFTER, no traceback."""
+    for k, signum in enumerate(signals):
+        if k:
+            time.sleep(gap)
+        process.process.send_signal(signum)
+    try:
+        code = process.process.wait(LAUNCH_SIGKILL_AFTER)
+    except Exception:
+        process.stop()
+        raise AssertionError(f'still running {LAUNCH_SIGKILL_AFTER} s after {signals}:\n'
+                             f'{process.output()}')
+    output = process.output()
+    assert code == 0 and 'Traceback' not in output and 'Error' not in output, \
+        f'exit {code}:\n{output}'
+
+
+def line_path(count: int) -> Path:
+    path = Path()
+    for s in np.linspace(0.0, 1.0, count):
+        path.poses.append(pose([0.3 + 0.2 * s, 0.2 - 0.3 * s, 0.6 - 0.1 * s]))
+    return path
+
+
+@pytest.fixture
+def stopped(tmp_path):
+    """Yield a list to which a test adds (process, client) pairs; close and kill them after."""
+    started = []
+    yield started
+    for process, client in started:
+        client.close()
+        process.stop()
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_idle(tmp_path, stopped, signum):
+    process, client = start(tmp_path)
+    stopped.append((process, client))
+    assert_clean_stop(process, signum)
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_streaming(tmp_path, stopped, signum):
+    process, client = start(tmp_path)
+    stopped.append((process, client))
+    for k in range(20):
+        client.points.publish(point([0.4, 0.2 + 0.01 * k, 0.6]))
+        time.sleep(0.01)
+    client.status.wait_for(lambda s: s.mode == IKStatus.MODE_POINT)
+    running = threading.Event()
+
+    def stream():
+        while not running.is_set():
+            client.points.publish(point([0.4, -0.2, 0.6]))
+            time.sleep(0.005)
+
+    streamer = threading.Thread(target=stream)
+    streamer.start()
+    try:
+        assert_clean_stop(process, signum)
+    finally:
+        running.set()
+        streamer.join()
+
+
+@pytest.mark.parametrize('signum, delay', [
+    (signal.SIGINT, 0.1), (signal.SIGTERM, 0.3), (signal.SIGINT, 0.6)])
+def test_while_a_large_path_is_received(tmp_path, stopped, signum, delay):
+    process, client = start(tmp_path)
+    stopped.append((process, client))
+    path = line_path(50_000)
+    client.paths.publish(path)
+    time.sleep(delay)        # the node deserialises, unpacks and resamples it meanwhile
+    assert_clean_stop(process, signum)
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_while_a_path_is_solved(tmp_path, stopped, signum):
+    process, client = start(tmp_path, method='paper')
+    stopped.append((process, client))
+    client.paths.publish(line_path(20_000))
+    client.status.wait_for(lambda s: s.mode == IKStatus.MODE_PATH, timeout=20.0)
+    assert not client.trajectories.messages()        # still being solved
+    assert_clean_stop(process, signum)
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_while_a_path_is_played(tmp_path, stopped, signum):
+    process, client = start(tmp_path)
+    stopped.append((process, client))
+    client.paths.publish(line_path(500))
+    client.trajectories.wait_for(timeout=30.0)
+    client.status.wait_for(lambda s: s.mode == IKStatus.MODE_PATH and s.path_index > 10)
+    assert_clean_stop(process, signum)
+
+
+def long_solve(client):
+    """Start a solve_ik call that would compute for 30 s: unreachable, 10^6 iterations."""
+    request = SolveIK.Request()
+    request.target = pose([3.0, 3.0, 3.0])
+    request.timeout.sec = 30
+    service = client.node.create_client(SolveIK, 'solve_ik')
+    assert service.wait_for_service(10.0)
+    future = service.call_async(request)
+    time.sleep(1.0)          # computing by now
+    assert not future.done()
+    return future
+
+
+@pytest.mark.parametrize('signals', [
+    (signal.SIGINT,), (signal.SIGTERM,), (signal.SIGINT, signal.SIGINT),
+    (signal.SIGTERM, signal.SIGINT)])
+def test_while_solve_ik_computes_the_solve_is_interrupted(tmp_path, stopped, signals):
+    process, client = start(tmp_path, max_iterations=1_000_000)
+    stopped.append((process, client))
+    future = long_solve(client)
+    assert_clean_stop(process, *signals)
+    if future.done():        # answered before the node left the graph
+        assert not future.result().success and 'interrupted' in future.result().message
+
+
+@pytest.mark.parametrize('gap', [0.0, 0.2])
+def test_a_second_signal_at_any_moment_of_the_stop(tmp_path, stopped, gap):
+    process, client = start(tmp_path)
+    stopped.append((process, client))
+    client.paths.publish(line_path(5_000))
+    assert_clean_stop(process, signal.SIGTERM, signal.SIGINT, gap=gap)
+
+
+def test_sigint_inherited_as_ignored(tmp_path, stopped):
+    # A background job of a non-interactive shell (`ik_node &`) starts with SIGINT ignored;
+    # ros2 launch still stops it with SIGINT.
+    process, client = start(tmp_path, ignore_sigint=True)
+    stopped.append((process, client))
+    ignored = open(f'/proc/{process.process.pid}/status').read()
+    assert 'SigIgn' in ignored
+    assert_clean_stop(process, signal.SIGINT)
