@@ -14,6 +14,8 @@ Run every benchmark of ``make bench``: one combined single-point table, then str
 5. Run the streaming benchmarks, each printing its table and writing its JSON:
    benchmarks/stream_bench.py (per-period compute time of the library at 1 kHz and 100 Hz) and
    benchmarks/ros_bench.py (the installed ik_node at 1 kHz over loopback DDS).
+6. Run benchmarks/service_bench.py (solve_ik under 20 concurrent clients against a trivial
+   service) and benchmarks/signal_bench.py (exit times after SIGINT / SIGTERM).
 
     scripts/with_env.sh python benchmarks/run_all.py [--count N] [--quick]
 """
@@ -127,6 +129,12 @@ def main(argv=None) -> dict:
     stream_bench.main(['--json', str(OUTPUT / 'stream_bench.json')])
     print('\nstreaming, ROS level (benchmarks/ros_bench.py)')
     ros_bench.main(['--json', str(OUTPUT / 'ros_bench.json')])
+    import service_bench
+    import signal_bench
+    print('\nsolve_ik under 20 concurrent clients (benchmarks/service_bench.py)')
+    service_bench.main(['--json', str(OUTPUT / 'service_bench.json')])
+    print('\nexit after SIGINT / SIGTERM (benchmarks/signal_bench.py)')
+    signal_bench.main(['--json', str(OUTPUT / 'signal_bench.json')])
     return payload
 
 

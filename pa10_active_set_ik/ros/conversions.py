@@ -26,14 +26,25 @@ def check_frame(frame_id: str, base_frame: str) -> None:
                            'does not transform between frames')
 
 
-def unpack_pose(msg: PoseStamped, base_frame: str) -> tuple[Array, Array]:
-    """Return the position (3,) and rotation (3, 3) of a PoseStamped in the base frame."""
+def unpack_pose(msg: PoseStamped, base_frame: str,
+                orientation: bool = True) -> tuple[Array, Array | None]:
+    """
+    Return the position (3,) and rotation (3, 3) of a PoseStamped in the base frame.
+
+    ``orientation`` False: the quaternion is not used, so only checked to be finite, and the
+    rotation is None.
+    """
     check_frame(msg.header.frame_id, base_frame)
     p, o = msg.pose.position, msg.pose.orientation
     position = np.array([p.x, p.y, p.z])
     if not np.all(np.isfinite(position)):
         raise RequestError(f'position not finite: {position.tolist()}')
-    return position, quaternion_to_rotation([o.x, o.y, o.z, o.w])
+    quaternion = [o.x, o.y, o.z, o.w]
+    if orientation:
+        return position, quaternion_to_rotation(quaternion)
+    if not np.all(np.isfinite(quaternion)):
+        raise RequestError(f'orientation not finite: {quaternion}')
+    return position, None
 
 
 def stamp_seconds(msg: PoseStamped) -> float:

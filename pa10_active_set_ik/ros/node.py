@@ -55,6 +55,9 @@ from ..exceptions import ConfigError, IKError, RequestError
 
 STREAMING_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 GOAL_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+# Requests and responses queue this deep: at the default 10, a burst of concurrent calls drops
+# some unanswered (benchmarks/service_bench.py). Otherwise the services' default profile.
+SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 THROTTLE = 1.0              # s between two warnings about rejected input
 WAKE_PERIOD = 0.1           # s between two overrun checks on the executor
 SWITCH_INTERVAL = 2e-4      # s a thread waits for the GIL before it asks for it (Python: 5 ms)
@@ -89,7 +92,7 @@ class IKNode(Node):
         self.create_subscription(Point, 'target_point', self._on_point, STREAMING_QOS)
         self.create_subscription(PoseStamped, 'target_pose', self._on_pose, STREAMING_QOS)
         self.create_subscription(Path, 'target_path', self._on_path, GOAL_QOS)
-        self.create_service(SolveIK, 'solve_ik', self._on_solve_ik)
+        self.create_service(SolveIK, 'solve_ik', self._on_solve_ik, qos_profile=SERVICE_QOS)
         self.add_pre_set_parameters_callback(self._accept_integers_as_doubles)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.create_timer(WAKE_PERIOD, self._report_overruns)
@@ -190,23 +193,32 @@ class IKNode(Node):
         return not any(thread.is_alive() for thread in threads)
 
     def _control_loop(self):
-        """Run one control cycle per period; ``ik_status.overruns`` counts skipped periods."""
+        """
+        Run one control cycle per period; ``ik_status.overruns`` counts skipped periods.
+
+        The periods count from the end of the first cycle, whose one-off costs (the first
+        publications, the executor starting beside it) are not the loop being late.
+        """
         try:
             self._raise_priority(self._tracker.config.thread_priority)
+            self._cycle()
             schedule = PeriodSchedule(self._tracker.config.period)   # control_rate: read-only
+            schedule.begin()
             while not self._stopping.wait(schedule.delay()):
                 self._overruns += schedule.begin()
-                report = self._tracker.cycle()
-                header = Header(stamp=self.get_clock().now().to_msg())
-                self._joint_states.publish(conversions.joint_state(report, self._names, header))
-                self._status.publish(conversions.ik_status(report, self._names, header,
-                                                           self._overruns))
+                self._cycle()
         except Exception:
             if not self.context.ok():
                 return        # SIGTERM shut ROS down during this cycle: main() is stopping
             self.failed = True
             self.context.try_shutdown()     # a bug: stop the node rather than fall silent
             raise
+
+    def _cycle(self):
+        report = self._tracker.cycle()
+        header = Header(stamp=self.get_clock().now().to_msg())
+        self._joint_states.publish(conversions.joint_state(report, self._names, header))
+        self._status.publish(conversions.ik_status(report, self._names, header, self._overruns))
 
     def _raise_priority(self, priority: int):
         """
@@ -295,7 +307,8 @@ class IKNode(Node):
     def _on_solve_ik(self, request, response):
         response.solution.name = self._names
         try:
-            position, rotation = conversions.unpack_pose(request.target, self._base_frame())
+            position, rotation = conversions.unpack_pose(request.target, self._base_frame(),
+                                                         request.use_orientation)
             seed = conversions.seed_positions(request.seed, self._names)
             budget = conversions.time_budget(request.timeout)
         except IKError as error:

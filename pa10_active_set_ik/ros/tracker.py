@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from .config import NodeConfig, outside_limits
 from ..exceptions import ConfigError
+from ..ik.bounds import Case
 from ..ik.loop import ShouldStop
 from ..ik.model import pose_errors
 from ..ik.results import TrackResult
@@ -95,6 +96,23 @@ def check_state(config: NodeConfig, q: Array, what: str) -> None:
     outside = config.settings.enforce_limits and config.outside_limits(q)
     if outside:
         raise ConfigError(f'{what}: {outside}')
+
+
+def path_end_message(plan: TrackResult, names) -> str:
+    """Say why a path ended off its last pose, from its last sample; '' if it ended on it."""
+    if plan.converged[-1]:
+        return ''
+    cases = plan.cases[-1].tolist()
+    held = [name for name, case in zip(names, cases) if case in (Case.VELOCITY, Case.BOTH)]
+    stopped = [name for name, case in zip(names, cases) if case in (Case.POSITION, Case.BOTH)]
+    if held:
+        reason = f'the velocity limits of {", ".join(held)} held the arm back'
+    elif stopped:
+        reason = f'the position limits of {", ".join(stopped)} keep the arm from it'
+    else:
+        reason = 'it is out of reach; the arm is at the closest point found'
+    return (f'path ended {plan.position_error[-1]:.4g} m, {plan.orientation_error[-1]:.4g} rad '
+            f'from its last pose: {reason}')
 
 
 class GoalTracker:
@@ -221,6 +239,7 @@ class GoalTracker:
                     self._path_index = index + 1
                     if self._path_index == len(goal.plan.q):
                         self._goal = IDLE
+                        self._message = path_end_message(goal.plan, config.model.joint_names)
                 if current is goal and stalled:
                     self._message = (f'target not reached: {errors[0]:.4g} m away at the closest '
                                      'point found')

@@ -12,7 +12,7 @@ from node_harness import assert_within_limits, ik_client, IKNodeProcess, package
     packaged_parameters, point, pose, stream_until_reached
 import numpy as np
 from pa10_active_set_ik import rotation_to_quaternion
-from pa10_active_set_ik.ros.node import STREAMING_QOS
+from pa10_active_set_ik.ros.node import SERVICE_QOS, STREAMING_QOS
 from pa10_active_set_ik_interfaces.msg import IKStatus
 from pa10_active_set_ik_interfaces.srv import SolveIK
 import pytest
@@ -174,6 +174,57 @@ def test_solve_ik_with_orientation(client):
     assert np.linalg.norm(reached[:3, 3] - target[:3, 3]) <= TOLERANCE
     angle = math.acos(np.clip((np.trace(reached[:3, :3].T @ target[:3, :3]) - 1) / 2, -1, 1))
     assert angle <= PARAMETERS['orientation_tolerance'] + 1e-9
+
+
+def test_solve_ik_checks_an_unused_orientation_only_for_finiteness(client):
+    request = SolveIK.Request(target=pose(MODEL.position(REACHABLE_Q)), timeout=Duration(sec=2))
+    request.target.pose.orientation.w = 0.0            # a zero quaternion, not used
+    response = client.call(SolveIK, 'solve_ik', request)
+    assert response.success, response.message
+    request.target.pose.orientation.x = math.inf
+    response = client.call(SolveIK, 'solve_ik', request)
+    assert not response.success and 'orientation not finite' in response.message
+    request.use_orientation = True
+    request.target.pose.orientation.x = 0.0
+    response = client.call(SolveIK, 'solve_ik', request)
+    assert not response.success and 'non-zero norm' in response.message
+
+
+def test_solve_ik_normalises_a_quaternion_whose_norm_overflows(client):
+    target = MODEL.pose(REACHABLE_Q)
+    request = SolveIK.Request(target=pose(target[:3, 3]), use_orientation=True,
+                              timeout=Duration(sec=2))
+    request.seed = JointState(name=PARAMETERS['joint_names'],
+                              position=(REACHABLE_Q + 0.2).tolist())
+    quaternion = rotation_to_quaternion(target[:3, :3])
+    x, y, z, w = quaternion / np.max(np.abs(quaternion)) * 1.7e308     # norm > float max
+    orientation = request.target.pose.orientation
+    orientation.x, orientation.y, orientation.z, orientation.w = x, y, z, w
+    response = client.call(SolveIK, 'solve_ik', request)
+    assert response.success, response.message
+    assert response.orientation_error <= PARAMETERS['orientation_tolerance']
+
+
+def test_no_solve_ik_call_is_lost_in_bursts_of_concurrent_calls(client):
+    # 20 clients call at once, again and again: the service's queues take every request.
+    # (The clients' own response queues are deep, as a client that cares must make them.)
+    clients = [client.node.create_client(SolveIK, 'solve_ik', qos_profile=SERVICE_QOS)
+               for _ in range(20)]
+    request = SolveIK.Request(target=pose(MODEL.position(REACHABLE_Q)))
+    try:
+        for each in clients:
+            assert each.wait_for_service(10.0)
+        for burst in range(15):
+            futures = [each.call_async(request) for each in clients]
+            deadline = time.monotonic() + 5.0
+            while not all(f.done() for f in futures) and time.monotonic() < deadline:
+                time.sleep(0.002)
+            lost = sum(not f.done() for f in futures)
+            assert not lost, f'burst {burst}: {lost} of {len(clients)} calls lost'
+            assert all(f.result().success for f in futures)
+    finally:
+        for each in clients:
+            client.node.destroy_client(each)
 
 
 def test_solve_ik_does_not_move_the_streamed_state(client):

@@ -11,10 +11,12 @@ import node_harness
 from node_harness import ik_client, IKNodeProcess, packaged_model, packaged_parameters, point, \
     pose, wait_until, write_parameters
 import numpy as np
-from pa10_active_set_ik import rotation_to_quaternion
+from pa10_active_set_ik import ArmModel, rotation_to_quaternion
 from pa10_active_set_ik.ik.model import packaged_urdf
 from pa10_active_set_ik_interfaces.msg import IKStatus
 import pytest
+from rcl_interfaces.msg import ParameterType
+from rcl_interfaces.srv import DescribeParameters, ListParameters
 
 MODEL = packaged_model()
 PACKAGED = packaged_parameters()
@@ -235,3 +237,27 @@ def test_robot_description_text_takes_precedence_over_the_file(tmp_path):
     finally:
         client.close()
         process.stop()
+
+
+def test_every_numeric_parameter_describes_its_range(client):
+    names = client.call(ListParameters, 'pa10_ik/list_parameters',
+                        ListParameters.Request()).result.names
+    descriptors = client.call(DescribeParameters, 'pa10_ik/describe_parameters',
+                              DescribeParameters.Request(names=names)).descriptors
+    numeric = {d.name: d for d in descriptors
+               if d.type in (ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER)}
+    assert 'learning_rate' in numeric and 'joint_limits.joint1.max_velocity' in numeric
+    for name, descriptor in numeric.items():
+        ranges = (descriptor.floating_point_range
+                  if descriptor.type == ParameterType.PARAMETER_DOUBLE
+                  else descriptor.integer_range)
+        assert len(ranges) == 1, f'{name}: no range'
+    urdf = ArmModel.from_urdf()          # the joint limits' ranges are the URDF's limits
+    for i, joint in enumerate(urdf.joint_names):
+        for key, (low, high) in {'min_position': (urdf.lower[i], urdf.upper[i]),
+                                 'max_position': (urdf.lower[i], urdf.upper[i]),
+                                 'max_velocity': (0.0, urdf.velocity_limits[i])}.items():
+            (limits,) = numeric[f'joint_limits.{joint}.{key}'].floating_point_range
+            assert (limits.from_value, limits.to_value) == (low, high)
+    q_gain = next(d for d in descriptors if d.name == 'q_gain')
+    assert len(q_gain.floating_point_range) == 1

@@ -103,3 +103,18 @@ def test_a_streaming_target_replaces_a_running_path(client):
     client.points.publish(point(here))
     status = client.status.wait_for(lambda s: s.mode != IKStatus.MODE_PATH, timeout=5.0)
     assert status.mode == IKStatus.MODE_POINT
+
+
+def test_a_path_that_ends_off_its_last_pose_says_why_in_ik_status(client):
+    # The line, then 1 s at a point 3 m away: out of reach.
+    path = line_path(11, duration=1.0)
+    far = pose([3.0, 0.0, 0.5])
+    far.header.stamp = Time(sec=102)
+    path.poses.append(far)
+    client.paths.publish(path)
+    trajectory = client.trajectories.wait_for(timeout=30.0)
+    status = client.status.wait_for(lambda s: s.mode == IKStatus.MODE_IDLE, timeout=20.0)
+    last = np.array(trajectory.points[-1].positions)
+    error = np.linalg.norm(MODEL.position(last) - [3.0, 0.0, 0.5])    # recomputed here
+    assert status.message.startswith(f'path ended {error:.4g} m'), status.message
+    assert status.message.endswith('it is out of reach; the arm is at the closest point found')

@@ -4,6 +4,7 @@
 
 import math
 
+from hypothesis import given, strategies as st
 import numpy as np
 from pa10_active_set_ik import quaternion_to_rotation, rotation_to_quaternion
 import pytest
@@ -16,6 +17,25 @@ def test_quaternion_round_trip_and_validation():
                                                   [math.sin(2 * half), math.cos(2 * half)]])
     np.testing.assert_allclose(rotation_to_quaternion(rotation),
                                [0, 0, math.sin(half), math.cos(half)])
-    for bad in ([0, 0, 0, 0], [0, 0, float('nan'), 1], [1, 0, 0]):
+    for bad in ([0, 0, 0, 0], [0, 0, float('nan'), 1], [1, 0, 0], [1e-7, 0, 0, 0]):
         with pytest.raises(ValueError, match='quaternion'):
             quaternion_to_rotation(bad)
+    with pytest.raises(ValueError, match='non-zero norm'):
+        quaternion_to_rotation([0, 0, 0, 0])
+    with pytest.raises(ValueError, match='finite'):
+        quaternion_to_rotation([0, 0, float('inf'), 1])
+
+
+@given(st.lists(st.floats(-1, 1), min_size=4, max_size=4).filter(
+    lambda q: np.linalg.norm(q) > 1e-3), st.floats(-2, 307))
+def test_a_quaternion_of_any_finite_scale_gives_the_same_rotation(unit, exponent):
+    # Beyond about 1e154 its norm overflows a float: it is normalised, not refused as zero.
+    rotation = quaternion_to_rotation(unit)
+    np.testing.assert_allclose(quaternion_to_rotation(np.array(unit) * 10.0 ** exponent),
+                               rotation, atol=1e-12)
+    np.testing.assert_allclose(rotation @ rotation.T, np.eye(3), atol=1e-12)
+
+
+def test_a_quaternion_whose_norm_overflows_is_normalised():
+    rotation = quaternion_to_rotation([1e308, 1e308, 0, 0])
+    np.testing.assert_allclose(rotation, quaternion_to_rotation([1, 1, 0, 0]))

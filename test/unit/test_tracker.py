@@ -150,3 +150,43 @@ def test_solve_ik_reports_a_clamped_seed():
     seed[1] = MODEL.upper[1] + 0.5
     outcome = tracker.solve_ik(REACHABLE, None, seed, None, use_orientation=False)
     assert outcome.message.endswith('the seed was outside the limits and was clamped')
+
+
+def play_path(tracker, targets):
+    goal = Goal(Mode.PATH, path_length=len(targets))
+    tracker.follow(goal)
+    plan = tracker.plan_path(goal, targets, None)
+    return plan, run(tracker, len(targets))
+
+
+def test_a_path_that_ends_on_its_last_pose_leaves_no_message():
+    plan, reports = play_path(GoalTracker(CONFIG), np.linspace(MODEL.position(HOME), REACHABLE,
+                                                               100))
+    assert plan.converged[-1] and reports[-1].message == ''
+
+
+def test_a_path_that_ends_off_its_last_pose_says_why():
+    start = MODEL.position(HOME)
+    # Out of reach: 3 m away, for 4 s.
+    plan, reports = play_path(GoalTracker(CONFIG), np.repeat([[3.0, 0.0, 0.5]], 400, axis=0))
+    error = np.linalg.norm(MODEL.position(plan.q[-1]) - [3.0, 0.0, 0.5])
+    assert reports[-1].message.startswith(f'path ended {error:.4g} m')
+    assert reports[-1].message.endswith('it is out of reach; the arm is at the closest point '
+                                        'found')
+    # Too fast: a jump of joint 1 by 1 rad within 3 periods, at 1 rad/s.
+    far = MODEL.position(HOME + np.array([1.0, 0, 0, 0, 0, 0, 0]))
+    tracker = GoalTracker(CONFIG)
+    plan, reports = play_path(tracker, np.linspace(start, far, 3))
+    assert not plan.converged[-1]
+    assert 'the velocity limits of joint1' in reports[-1].message and \
+        reports[-1].message.endswith('held the arm back')
+    assert tracker.message == reports[-1].message        # until the next goal
+
+
+def test_a_closed_tracker_holds_and_ignores_newer_goals():
+    tracker = GoalTracker(CONFIG)
+    tracker.follow(Goal(Mode.POINT, REACHABLE))
+    tracker.close()
+    tracker.follow(Goal(Mode.POINT, REACHABLE))
+    assert tracker.goal is IDLE
+    assert all(np.array_equal(r.q, HOME) for r in run(tracker, 3))
