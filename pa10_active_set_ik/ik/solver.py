@@ -52,7 +52,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .bounds import StepBounds
 from .coupled_rule import CoupledRule
-from .loop import iterate, Run
+from .loop import iterate, Run, ShouldStop
 from .model import ArmModel
 from .motion_limits import braking_step, goal_step, motion_box
 from .numerics import clip
@@ -71,6 +71,7 @@ ATTEMPT_ITERATIONS = 30  # 'coupled' solve(): restart from a new seed after this
 RESTART_SPAN = 0.6       # restart seeds: uniform over the middle 60 % of each joint range
 PLATEAU_ITERATIONS = 3   # ... or once its cost has not halved over this many (loop.py)
 SETTLE_PERIODS = 200     # track(): periods onto the last target before braking to rest
+_CUT_SHORT = (Status.TIME_BUDGET, Status.INTERRUPTED)    # no restart after these
 
 
 class ActiveSetIK:
@@ -90,8 +91,13 @@ class ActiveSetIK:
 
     def solve(self, target_position: ArrayLike, seed: ArrayLike,
               target_orientation: ArrayLike | None = None,
-              time_budget: float | None = None) -> IKResult:
-        """One IK query from ``seed``: iterate until converged, stalled or out of budget."""
+              time_budget: float | None = None,
+              should_stop: ShouldStop | None = None) -> IKResult:
+        """
+        One IK query from ``seed``: iterate until converged, stalled or out of budget.
+
+        ``should_stop()``, asked before every iteration, ends the solve early (INTERRUPTED).
+        """
         settings, model = self.settings, self.model
         target, start = checked_request(settings, target_position, target_orientation, 'seed',
                                         seed, model.n)
@@ -103,10 +109,10 @@ class ActiveSetIK:
         bounds = self._bounds(None if settings.max_step is None
                               else np.full(model.n, settings.max_step))
         if settings.method is _COUPLED:
-            run, restarts = self._restarted(q, target, bounds, deadline, start)
+            run, restarts = self._restarted(q, target, bounds, deadline, start, should_stop)
         else:
             run = iterate(self._rule(target, bounds), model.tip_state, target, q, deadline,
-                          settings.max_iterations)
+                          settings.max_iterations, should_stop=should_stop)
             restarts = 0
         posture = self._posture(1.0)
         if posture is not None and run.status is _CONVERGED:
@@ -118,7 +124,8 @@ class ActiveSetIK:
     def step_period(self, q: ArrayLike, target_position: ArrayLike, dt: float,
                     target_orientation: ArrayLike | None = None,
                     compute_budget: float | None = None,
-                    velocity: ArrayLike | None = None) -> PeriodResult:
+                    velocity: ArrayLike | None = None,
+                    should_stop: ShouldStop | None = None) -> PeriodResult:
         """
         One control period of the paper's outer loop, warm-started from ``q``.
 
@@ -127,7 +134,8 @@ class ActiveSetIK:
         period's; None: at rest). With ``method='coupled'`` the first step's exact solve also
         starts from the bounds held at the last step of the previous call (a joint at its
         velocity budget tends to stay there): this saves working-set passes, never changes the
-        step, which is the unique minimiser of a strictly convex problem.
+        step, which is the unique minimiser of a strictly convex problem. ``should_stop`` as in
+        :meth:`solve`.
         """
         start_time = time.perf_counter()
         settings = self.settings
@@ -160,7 +168,8 @@ class ActiveSetIK:
                       progress_stop=settings.enforce_limits and settings.method is _COUPLED,
                       continuous=settings.period_stop is _CONTINUOUS,
                       refine=0 if posture is None else 1,
-                      ceiling=COST_FLOOR * settings.position_tolerance ** 2)
+                      ceiling=COST_FLOOR * settings.position_tolerance ** 2,
+                      should_stop=should_stop)
         if run.iterations:
             self._period_held = run.held
         moved = (run.q - start) / dt
@@ -202,14 +211,16 @@ class ActiveSetIK:
 
     def track(self, positions: ArrayLike, dt: float, q0: ArrayLike,
               orientations: ArrayLike | None = None, velocity0: ArrayLike | None = None,
-              come_to_rest: bool = True) -> TrackResult:
+              come_to_rest: bool = True,
+              should_stop: ShouldStop | None = None) -> TrackResult:
         """
         Follow one target per control period ``dt`` (the paper's "for t = 1 to t_final").
 
         From the joint velocity ``velocity0`` (None: at rest). With acceleration limits and
         ``come_to_rest``, periods towards the last target follow until it is reached slowly
         enough to stop in one period (at most SETTLE_PERIODS of them), then braking periods
-        (:meth:`brake`) until the arm is at rest, so the result ends at rest.
+        (:meth:`brake`) until the arm is at rest, so the result ends at rest. Once
+        ``should_stop()`` is true, every remaining period ends before its first iteration.
         """
         points = np.asarray(positions, dtype=float)
         if points.ndim != 2 or points.shape[1] != 3 or len(points) == 0:
@@ -221,8 +232,9 @@ class ActiveSetIK:
         q, velocity = q0, self._velocity(velocity0)
         periods = []
         for t, position in enumerate(points):
-            period = self.step_period(q, position, dt, None if rotations is None else rotations[t],
-                                      velocity=velocity)
+            period = self.step_period(q, position, dt,
+                                      None if rotations is None else rotations[t],
+                                      velocity=velocity, should_stop=should_stop)
             periods.append(period)
             q, velocity = period.q, period.velocity
         if come_to_rest and self.settings.enforce_limits and self.model.acceleration_limited:
@@ -333,7 +345,7 @@ class ActiveSetIK:
         return settled
 
     def _restarted(self, q: Array, target: Target, bounds: StepBounds, deadline: float | None,
-                   seed: Array) -> tuple[Run, int]:
+                   seed: Array, should_stop: ShouldStop | None) -> tuple[Run, int]:
         """
         Coupled iterations from ``q``, restarted from random seeds while progress stalls.
 
@@ -351,7 +363,8 @@ class ActiveSetIK:
         restarts, total, backtracks, rng = 0, 0, 0, None
         while True:
             run = iterate(self._rule(target, bounds), self.model.tip_state, target, q, deadline,
-                          min(remaining, ATTEMPT_ITERATIONS), plateau=PLATEAU_ITERATIONS)
+                          min(remaining, ATTEMPT_ITERATIONS), plateau=PLATEAU_ITERATIONS,
+                          should_stop=should_stop)
             total += run.iterations
             backtracks += run.backtracks
             remaining -= run.iterations
@@ -361,9 +374,8 @@ class ActiveSetIK:
             if best is None or (target.cost(run.position_error, run.orientation_error)
                                 < target.cost(best.position_error, best.orientation_error)):
                 best = run
-            if run.status == Status.TIME_BUDGET or remaining <= 0:
-                best.status = (Status.TIME_BUDGET if run.status == Status.TIME_BUDGET
-                               else Status.MAX_ITERATIONS)
+            if run.status in _CUT_SHORT or remaining <= 0:
+                best.status = run.status if run.status in _CUT_SHORT else Status.MAX_ITERATIONS
                 break
             if rng is None:
                 rng = np.random.default_rng(np.frombuffer(target.key() + seed.tobytes(),

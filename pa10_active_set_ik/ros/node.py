@@ -8,14 +8,21 @@ A thin adapter over :class:`.tracker.GoalTracker`: it declares the parameters (r
 
 Threads: the control loop has one of its own; it starts a cycle at the start of every control
 period (:mod:`.schedule`; an rclpy timer does not hold 1 kHz: the executor's Python keeps the
-GIL) and publishes joint_states and ik_status itself. A SingleThreadedExecutor in the main
-thread takes the targets, paths, solve_ik calls and parameter changes (a MultiThreadedExecutor
+GIL) and publishes joint_states and ik_status itself. A SingleThreadedExecutor in a thread of
+its own takes the targets, paths, solve_ik calls and parameter changes (a MultiThreadedExecutor
 measured worse: its per-callback Python takes the GIL from the control loop); a solve_ik call
 delays the intake of newer targets, never the control loop. A path is solved in a thread of
 its own, so that a newer goal can stop it at once.
+
+The main thread only waits for SIGINT or SIGTERM (its handlers set a flag: a handler that
+raised could land inside rclpy's conversion of a message, and one that took a lock could
+deadlock). It then stops the node whatever the other threads are doing: a solve_ik search or
+a path solve ends at its next iteration, and an executor still busy (receiving a large path)
+is left behind, a daemon thread, after SHUTDOWN_WAIT.
 """
 
 import os
+import signal
 import sys
 import threading
 
@@ -29,6 +36,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+import rclpy.logging
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -38,25 +46,30 @@ from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory
 
 from . import conversions
-from .config import build_config, joint_specs, load_model, NODE_NAME, POSTURE_SPECS, \
-    ROBOT_SPECS, SETTINGS_SPECS
+from .config import build_config, joint_specs, load_model, NODE_NAME, parameters_file_error, \
+    POSTURE_SPECS, range_error, ROBOT_SPECS, ROS_PARAMETERS, SETTINGS_SPECS, unknown_parameters
 from .paths import path_times, resample
 from .schedule import PeriodSchedule
-from .tracker import Goal, GoalTracker, IDLE, Mode
+from .tracker import Goal, GoalTracker, Mode
 from ..exceptions import ConfigError, IKError, RequestError
 
 STREAMING_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 GOAL_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+# Requests and responses queue this deep: at the default 10, a burst of concurrent calls drops
+# some unanswered (benchmarks/service_bench.py). Otherwise the services' default profile.
+SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 THROTTLE = 1.0              # s between two warnings about rejected input
 WAKE_PERIOD = 0.1           # s between two overrun checks on the executor
 SWITCH_INTERVAL = 2e-4      # s a thread waits for the GIL before it asks for it (Python: 5 ms)
+SHUTDOWN_WAIT = 0.3         # s the executor and a path solve get to finish when the node stops
 
 
 class IKNode(Node):
     """Streams JointState towards the newest target, tracks paths and answers solve_ik."""
 
-    def __init__(self):
-        super().__init__(NODE_NAME)
+    def __init__(self, should_stop=None):
+        # rclpy declares what a --params-file or -p gave: their names are checked against ours.
+        super().__init__(NODE_NAME, automatically_declare_parameters_from_overrides=True)
         try:
             self._urdf, self._values, config = self._declare_parameters()
             self._tracker = GoalTracker(config)
@@ -65,6 +78,7 @@ class IKNode(Node):
             self.destroy_node()
             raise
         self._names = list(config.model.joint_names)
+        self._should_stop = should_stop      # true once the process is stopping
         self._stopping = threading.Event()
         self._control_thread = threading.Thread(target=self._control_loop, name='control')
         self._planner = None         # the thread solving the newest path
@@ -78,7 +92,7 @@ class IKNode(Node):
         self.create_subscription(Point, 'target_point', self._on_point, STREAMING_QOS)
         self.create_subscription(PoseStamped, 'target_pose', self._on_pose, STREAMING_QOS)
         self.create_subscription(Path, 'target_path', self._on_path, GOAL_QOS)
-        self.create_service(SolveIK, 'solve_ik', self._on_solve_ik)
+        self.create_service(SolveIK, 'solve_ik', self._on_solve_ik, qos_profile=SERVICE_QOS)
         self.add_pre_set_parameters_callback(self._accept_integers_as_doubles)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.create_timer(WAKE_PERIOD, self._report_overruns)
@@ -90,12 +104,26 @@ class IKNode(Node):
     # Parameters -------------------------------------------------------------------------
 
     def _declare_parameters(self):
-        robot = self._declare(ROBOT_SPECS)
+        given = self._given_parameters()
+        robot = self._declare(ROBOT_SPECS, given)
         urdf = load_model(robot)
-        values = {**robot, **self._declare(joint_specs(urdf) + SETTINGS_SPECS + POSTURE_SPECS)}
+        unknown = unknown_parameters(given, urdf)
+        if unknown:
+            raise ConfigError(f'unknown parameters: {unknown}')
+        values = {**robot, **self._declare(joint_specs(urdf) + SETTINGS_SPECS + POSTURE_SPECS,
+                                           given)}
         return urdf, values, build_config(values, urdf)
 
-    def _declare(self, specs) -> dict:
+    def _given_parameters(self) -> dict:
+        """Return the overrides rclpy declared (name -> value), undeclared for _declare."""
+        names = [name for name in self.list_parameters([], 0).names
+                 if name not in ROS_PARAMETERS]
+        given = {name: self.get_parameter(name).value for name in names}
+        for name in names:
+            self.undeclare_parameter(name)
+        return given
+
+    def _declare(self, specs, given: dict) -> dict:
         values = {}
         for spec in specs:
             descriptor = ParameterDescriptor(description=spec.description,
@@ -111,7 +139,10 @@ class IKNode(Node):
             try:
                 values[spec.name] = self.declare_parameter(
                     spec.name, spec.default, descriptor).value
-            except (InvalidParameterTypeException, InvalidParameterValueException) as error:
+            except InvalidParameterValueException as error:    # outside the descriptor's range
+                raise ConfigError(range_error(spec, given.get(spec.name))
+                                  or f'{spec.name}: {error.args[0]}') from error
+            except InvalidParameterTypeException as error:
                 raise ConfigError(f'{spec.name}: {error.args[0]}') from error
         return values
 
@@ -150,35 +181,51 @@ class IKNode(Node):
         """Start the control loop in a thread of its own."""
         self._control_thread.start()
 
-    def stop(self):
-        """Drop the goal, stop a path being solved and the control loop after its cycle."""
-        self._tracker.follow(IDLE)
+    def stop(self) -> bool:
+        """
+        Hold from now on, stop a path being solved and the control loop after its cycle.
+
+        Returns whether both ended within SHUTDOWN_WAIT.
+        """
+        self._tracker.close()
         self._stopping.set()
-        for thread in (self._control_thread, self._planner):
-            if thread is not None and thread.is_alive():
-                thread.join()
+        threads = [t for t in (self._control_thread, self._planner) if t is not None]
+        for thread in threads:
+            thread.join(SHUTDOWN_WAIT)
+        return not any(thread.is_alive() for thread in threads)
 
     def _control_loop(self):
-        """Run one control cycle per period; ``ik_status.overruns`` counts skipped periods."""
+        """
+        Run one control cycle per period; ``ik_status.overruns`` counts skipped periods.
+
+        The periods count from the end of the first cycle, whose one-off costs (the first
+        publications, the executor starting beside it) are not the loop being late.
+        """
         try:
             self._raise_priority(self._tracker.config.thread_priority)
             period = self._tracker.config.period             # control_rate: read-only
+            report = self._tracker.cycle()
             schedule = PeriodSchedule(period)
             epoch = self.get_clock().now().nanoseconds - round(
                 (schedule.clock() - schedule.start) * 1e9)
+            schedule.begin()                    # the cycle just run is period 0
+            self._publish(report, conversions.period_stamp(epoch, period, schedule.current))
             while not self._stopping.wait(schedule.delay()):
                 self._overruns += schedule.begin()
-                report = self._tracker.cycle()
-                header = Header(stamp=conversions.period_stamp(epoch, period, schedule.current))
-                self._joint_states.publish(conversions.joint_state(report, self._names, header))
-                self._status.publish(conversions.ik_status(report, self._names, header,
-                                                           self._overruns))
+                self._publish(self._tracker.cycle(),
+                              conversions.period_stamp(epoch, period, schedule.current))
         except Exception:
             if not self.context.ok():
                 return        # SIGTERM shut ROS down during this cycle: main() is stopping
             self.failed = True
             self.context.try_shutdown()     # a bug: stop the node rather than fall silent
             raise
+
+    def _publish(self, report, stamp):
+        """Publish one control period's joint_states and ik_status, stamped at its end."""
+        header = Header(stamp=stamp)
+        self._joint_states.publish(conversions.joint_state(report, self._names, header))
+        self._status.publish(conversions.ik_status(report, self._names, header, self._overruns))
 
     def _raise_priority(self, priority: int):
         """
@@ -202,8 +249,7 @@ class IKNode(Node):
         """
         Warn, at most once per THROTTLE, when the control loop has skipped periods.
 
-        An executor timer: Python takes Ctrl-C in the main thread between two bytecodes, so its
-        period also bounds how long the executor may wait when no message arrives.
+        An executor timer, so that the warning comes from the executor's thread, not the loop's.
         """
         if self._overruns > self._reported_overruns:
             self._reported_overruns = self._overruns
@@ -248,7 +294,7 @@ class IKNode(Node):
             return
         goal = Goal(Mode.PATH, path_length=len(targets))
         self._tracker.follow(goal)
-        self._planner = threading.Thread(target=self._plan_path, name='path',
+        self._planner = threading.Thread(target=self._plan_path, name='path', daemon=True,
                                          args=(goal, targets, rotations, len(msg.poses)))
         self._planner.start()
 
@@ -268,7 +314,8 @@ class IKNode(Node):
     def _on_solve_ik(self, request, response):
         response.solution.name = self._names
         try:
-            position, rotation = conversions.unpack_pose(request.target, self._base_frame())
+            position, rotation = conversions.unpack_pose(request.target, self._base_frame(),
+                                                         request.use_orientation)
             seed = conversions.seed_positions(request.seed, self._names)
             budget = conversions.time_budget(request.timeout)
         except IKError as error:
@@ -276,7 +323,7 @@ class IKNode(Node):
             response.position_error = response.orientation_error = float('nan')
             return response
         outcome = self._tracker.solve_ik(position, rotation, seed, budget,
-                                         request.use_orientation)
+                                         request.use_orientation, self._should_stop)
         response.success, response.message = outcome.success, outcome.message
         response.solution.header.stamp = self.get_clock().now().to_msg()
         response.solution.position = outcome.q.tolist()
@@ -289,29 +336,76 @@ class IKNode(Node):
         return self._tracker.config.model.base_frame
 
 
+class StopRequest:
+    """SIGINT and SIGTERM set it: a plain flag, which a signal handler may set at any moment."""
+
+    def __init__(self):
+        self.requested = False
+
+    def __call__(self) -> bool:
+        return self.requested
+
+    def handle(self, signum, frame):
+        self.requested = True
+
+
 def main(args=None):
-    """Run ik_node until Ctrl-C (exit 0); invalid parameters or a failed control loop exit 1."""
-    # Ctrl-C raises KeyboardInterrupt here instead of shutting the context down under the
-    # callbacks that are still running; SIGTERM keeps rclpy's handler.
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.SIGTERM)
+    """Run ik_node until SIGINT or SIGTERM (exit 0); invalid parameters or a failed loop exit 1."""
+    args = sys.argv if args is None else args
+    logger = rclpy.logging.get_logger(NODE_NAME)
+    error = parameters_file_error(args)
+    if error:      # rcl would fail inside rclpy.init with a traceback and less precision
+        logger.fatal(f'invalid parameters: {error}')
+        return 1
+    stop = StopRequest()
+    # Installed explicitly, so also where SIGINT was inherited as ignored (`ik_node &` in a
+    # script, ros2 launch's children), where Python leaves it ignored.
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, stop.handle)
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except RuntimeError as error:      # rcl's: other bad --ros-args
+        logger.fatal(f'cannot start: {error}')
+        return 1
     # A thread waiting for the GIL gets it within SWITCH_INTERVAL: the control loop starts on
-    # time while a solve_ik call computes.
+    # time while a solve_ik call computes, and the main thread while a message is converted.
     sys.setswitchinterval(SWITCH_INTERVAL)
     try:
-        node = IKNode()
+        node = IKNode(stop)
     except ConfigError:
         rclpy.try_shutdown()
         return 1
     executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    spinner = threading.Thread(target=_spin, args=(executor, stop), name='executor', daemon=True)
+    node.start()
+    spinner.start()
+    while not stop.requested and spinner.is_alive():
+        spinner.join(WAKE_PERIOD)      # a signal's handler runs meanwhile
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        # Stopping already; Python's finalisation would restore the default action (death).
+        signal.signal(signum, signal.SIG_IGN)
+    stopped = node.stop()
+    executor.shutdown(SHUTDOWN_WAIT)
+    spinner.join(SHUTDOWN_WAIT)
+    code = 1 if node.failed else 0
+    if not stopped or spinner.is_alive():
+        # A thread still in rclpy's or Pinocchio's C++ code (converting a large message) would
+        # abort the interpreter's finalisation when it is stopped there: leave without it.
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return code
+
+
+def _spin(executor: SingleThreadedExecutor, stop: StopRequest):
+    """Run the executor; what it raises once the node is stopping is not a failure."""
     try:
-        executor.add_node(node)
-        node.start()
         executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.stop()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 1 if node.failed else 0
+    except ExternalShutdownException:
+        pass           # the control loop failed and shut ROS down
+    except Exception:
+        if not stop.requested:
+            raise

@@ -20,6 +20,7 @@ the configuration consistent under one lock that is never held while solving. Th
   so is one under which the moving arm could not brake within its limits, or moves faster
   than they allow; one that arrives while a solved path plays stops the path, which was
   solved with the old.
+* Once closed (the node is stopping), it follows no goal any more.
 """
 
 from dataclasses import dataclass, fields, replace
@@ -31,6 +32,8 @@ from numpy.typing import NDArray
 
 from .config import NodeConfig, outside_limits
 from ..exceptions import ConfigError
+from ..ik.bounds import Case
+from ..ik.loop import ShouldStop
 from ..ik.model import pose_errors
 from ..ik.motion_limits import braking_step, unbrakeable
 from ..ik.numerics import clip
@@ -129,6 +132,23 @@ def braked(config: NodeConfig, q: Array, velocity: Array) -> tuple[Array, Array]
     return moved, (moved - q) / config.period
 
 
+def path_end_message(plan: TrackResult, names) -> str:
+    """Say why a path ended off its last pose, from its last sample; '' if it ended on it."""
+    if plan.converged[-1]:
+        return ''
+    cases = plan.cases[-1].tolist()
+    held = [name for name, case in zip(names, cases) if case in (Case.VELOCITY, Case.BOTH)]
+    stopped = [name for name, case in zip(names, cases) if case in (Case.POSITION, Case.BOTH)]
+    if held:
+        reason = f'the velocity limits of {", ".join(held)} held the arm back'
+    elif stopped:
+        reason = f'the position limits of {", ".join(stopped)} keep the arm from it'
+    else:
+        reason = 'it is out of reach; the arm is at the closest point found'
+    return (f'path ended {plan.position_error[-1]:.4g} m, {plan.orientation_error[-1]:.4g} rad '
+            f'from its last pose: {reason}')
+
+
 class GoalTracker:
     """The state ik_node runs on, shared by its threads (see the module docstring)."""
 
@@ -142,6 +162,7 @@ class GoalTracker:
         self._path_index = 0
         self._errors = (0.0, 0.0, False)     # position, orientation error, converged
         self._message = ''
+        self._closed = False
         self._ik, self._ik_config = config.make_solver(), config
         self._service_ik, self._service_config = config.make_solver(), config
 
@@ -184,7 +205,13 @@ class GoalTracker:
     def follow(self, goal: Goal) -> None:
         """Follow ``goal`` (a point, a pose, a path to be solved, or IDLE) from now on."""
         with self._lock:
-            self._goal, self._path_index, self._message = goal, 0, ''
+            if not self._closed:
+                self._goal, self._path_index, self._message = goal, 0, ''
+
+    def close(self) -> None:
+        """Hold from now on: a path being solved stops, newer goals are ignored."""
+        with self._lock:
+            self._goal, self._closed = IDLE, True
 
     def reject(self, message: str) -> None:
         """Record why an input was refused, for ik_status.message."""
@@ -255,6 +282,7 @@ class GoalTracker:
                     self._path_index = index + 1
                     if self._path_index == len(goal.plan.q):
                         self._goal = IDLE
+                        self._message = path_end_message(goal.plan, config.model.joint_names)
                 if current is goal and stalled:
                     self._message = (f'target not reached: {errors[0]:.4g} m away at the closest '
                                      'point found')
@@ -263,9 +291,12 @@ class GoalTracker:
                            goal.mode, path_length=goal.path_length, message=message, **report)
 
     def solve_ik(self, position: Array, rotation: Array | None, seed: Array | None,
-                 time_budget: float | None, use_orientation: bool) -> SolveOutcome:
+                 time_budget: float | None, use_orientation: bool,
+                 should_stop: ShouldStop | None = None) -> SolveOutcome:
         """
         Answer one solve_ik request, from ``seed`` (None: the joint state); never moves the arm.
+
+        ``should_stop()`` true ends the search early (the node is stopping).
 
         ``time_budget`` None: the configured service_time_budget. Trusts nothing: the answer
         is checked by forward kinematics and against the limits before it is a success.
@@ -283,7 +314,7 @@ class GoalTracker:
         ik.settings = settings
         result = ik.solve(position, current if seed is None else seed, rotation,
                           time_budget=config.service_time_budget if time_budget is None
-                          else time_budget)
+                          else time_budget, should_stop=should_stop)
         position_error, orientation_error = pose_errors(ik.model, result.q, position, rotation)
         reached = position_error <= settings.position_tolerance and (
             rotation is None or orientation_error <= settings.orientation_tolerance)
@@ -311,14 +342,21 @@ class GoalTracker:
         None as soon as ``goal`` is superseded or the arm has moved from q0.
         """
         ik, chunks = config.make_solver(), []
+
+        def superseded() -> bool:
+            return self._goal is not goal
+
         for start in range(0, len(targets), PATH_CHUNK):
-            if self._goal is not goal or self._q is not q0:
+            if superseded() or self._q is not q0:
                 return None
             part = slice(start, start + PATH_CHUNK)
             chunks.append(ik.track(targets[part], config.period,
                                    chunks[-1].q[-1] if chunks else q0,
                                    None if rotations is None else rotations[part],
                                    velocity0=chunks[-1].velocity[-1] if chunks else v0,
-                                   come_to_rest=start + PATH_CHUNK >= len(targets)))
+                                   come_to_rest=start + PATH_CHUNK >= len(targets),
+                                   should_stop=superseded))
+        if superseded():
+            return None
         return TrackResult(*(np.concatenate([getattr(chunk, field.name) for chunk in chunks])
                              for field in fields(TrackResult)))
