@@ -3,15 +3,18 @@ project(pa10_active_set_ik_interfaces)
 
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
+find_package(action_msgs REQUIRED)
 find_package(builtin_interfaces REQUIRED)
 find_package(geometry_msgs REQUIRED)
+find_package(nav_msgs REQUIRED)
 find_package(sensor_msgs REQUIRED)
 find_package(std_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/IKStatus.msg"
   "srv/SolveIK.srv"
-  DEPENDENCIES builtin_interfaces geometry_msgs sensor_msgs std_msgs
+  "action/FollowPath.action"
+  DEPENDENCIES action_msgs builtin_interfaces geometry_msgs nav_msgs sensor_msgs std_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

@@ -3,15 +3,17 @@
 <package format="3">
   <name>pa10_active_set_ik_interfaces</name>
   <version>0.1.0</version>
-  <description>Messages and services of the pa10_active_set_ik inverse kinematics node.</description>
+  <description>Messages, services and actions of the pa10_active_set_ik inverse kinematics node.</description>
   <maintainer email="maintainers@pa10-active-set-ik.invalid">pa10_active_set_ik maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <buildtool_depend>ament_cmake</buildtool_depend>
   <buildtool_depend>rosidl_default_generators</buildtool_depend>
 
+  <depend>action_msgs</depend>
   <depend>builtin_interfaces</depend>
   <depend>geometry_msgs</depend>
+  <depend>nav_msgs</depend>
   <depend>sensor_msgs</depend>
   <depend>std_msgs</depend>
 
