@@ -37,8 +37,8 @@ class CoupledRule:
        inside the box, it is the minimiser with no bound held (most steps);
     2. if it leaves the box (at HELD_CROSSINGS joints at most): the joint whose bound it meets
        first held there, then the joints the re-solved step still takes outside, each time by
-       one m x m solve (:meth:`.box_qp.CoupledStepSolver.hold`): the minimiser if the free joints stay
-       inside and every held bound's multiplier is >= 0 (most of the other steps).
+       one m x m solve (:meth:`.box_qp.CoupledStepSolver.hold`): the minimiser if the free
+       joints stay inside and every held bound's multiplier is >= 0 (most of the other steps).
 
     Otherwise the exact solver runs, from the bounds the unconstrained step crosses (fewer
     passes than from the last step's working set, or the union of both). Within a control
