@@ -12,7 +12,8 @@ GIL) and publishes joint_states and ik_status itself. A SingleThreadedExecutor i
 thread takes the targets, paths, solve_ik calls and parameter changes (a MultiThreadedExecutor
 measured worse: its per-callback Python takes the GIL from the control loop); a solve_ik call
 delays the intake of newer targets, never the control loop. A path is solved in a thread of
-its own, so that a newer goal can stop it at once.
+its own ahead of its playback (:mod:`.path_plan`), so that the arm starts at once and a newer
+goal can stop the solver at once.
 """
 
 import os
@@ -40,6 +41,8 @@ from trajectory_msgs.msg import JointTrajectory
 from . import conversions
 from .config import build_config, joint_specs, load_model, NODE_NAME, ROBOT_SPECS, \
     SETTINGS_SPECS
+from .follow_path import FollowPathServer
+from .path_plan import PathOutcome
 from .paths import path_times, resample
 from .schedule import PeriodSchedule
 from .tracker import Goal, GoalTracker, IDLE, Mode
@@ -67,7 +70,7 @@ class IKNode(Node):
         self._names = list(config.model.joint_names)
         self._stopping = threading.Event()
         self._control_thread = threading.Thread(target=self._control_loop, name='control')
-        self._planner = None         # the thread solving the newest path
+        self._planner = None         # the thread waiting to publish the newest trajectory
         self.failed = False          # the control loop stopped on an exception
         self._overruns = 0           # control periods skipped because the loop was late
         self._reported_overruns = 0
@@ -79,6 +82,7 @@ class IKNode(Node):
         self.create_subscription(PoseStamped, 'target_pose', self._on_pose, STREAMING_QOS)
         self.create_subscription(Path, 'target_path', self._on_path, GOAL_QOS)
         self.create_service(SolveIK, 'solve_ik', self._on_solve_ik)
+        self._follow_path = FollowPathServer(self, self._tracker, self._reject)
         self.add_pre_set_parameters_callback(self._accept_integers_as_doubles)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.create_timer(WAKE_PERIOD, self._report_overruns)
@@ -165,6 +169,7 @@ class IKNode(Node):
             while not self._stopping.wait(schedule.delay()):
                 self._overruns += schedule.begin()
                 report = self._tracker.cycle()
+                self._follow_path.cycled(report)
                 header = Header(stamp=self.get_clock().now().to_msg())
                 self._joint_states.publish(conversions.joint_state(report, self._names, header))
                 self._status.publish(conversions.ik_status(report, self._names, header,
@@ -229,35 +234,49 @@ class IKNode(Node):
         self._tracker.follow(Goal(Mode.POSE, position, rotation))
 
     def _on_path(self, msg: Path):
-        config = self._tracker.config
         try:
-            if not msg.poses:
-                raise RequestError('the path has no poses')
-            conversions.check_frame(msg.header.frame_id, config.model.base_frame)
-            poses = [conversions.unpack_pose(pose, config.model.base_frame) for pose in msg.poses]
-            times = path_times([conversions.stamp_seconds(pose) for pose in msg.poses],
-                               config.path_default_period)
-            targets, rotations = resample(times, [p for p, _ in poses],
-                                          np.array([r for _, r in poses]), config.period)
+            targets, rotations = self.path_targets(msg)
         except IKError as error:
             self._reject('target_path', str(error))
             return
-        goal = Goal(Mode.PATH, path_length=len(targets))
-        self._tracker.follow(goal)
-        self._planner = threading.Thread(target=self._plan_path, name='path',
-                                         args=(goal, targets, rotations, len(msg.poses)))
-        self._planner.start()
+        self.start_path(targets, rotations, len(msg.poses))
 
-    def _plan_path(self, goal: Goal, targets, rotations, poses: int):
-        """Solve an accepted path beside the executor, then publish it as a trajectory."""
-        plan = self._tracker.plan_path(goal, targets, rotations)
-        if plan is None:
-            return        # superseded by a newer goal
+    def path_targets(self, msg: Path):
+        """Check a path and resample it to one target per control period (RequestError)."""
+        config = self._tracker.config
+        if not msg.poses:
+            raise RequestError('the path has no poses')
+        conversions.check_frame(msg.header.frame_id, config.model.base_frame)
+        poses = [conversions.unpack_pose(pose, config.model.base_frame) for pose in msg.poses]
+        times = path_times([conversions.stamp_seconds(pose) for pose in msg.poses],
+                           config.path_default_period)
+        return resample(times, [p for p, _ in poses], np.array([r for _, r in poses]),
+                        config.period)
+
+    def start_path(self, targets, rotations, poses: int, use_orientation: bool | None = None):
+        """Follow a checked path from the next period; joint_trajectory once it is solved."""
+        goal = self._tracker.follow_path(targets, rotations, use_orientation)
+        self._planner = threading.Thread(target=self._publish_trajectory, name='trajectory',
+                                         args=(goal, poses))
+        self._planner.start()
+        return goal
+
+    def _publish_trajectory(self, goal: Goal, poses: int):
+        """Publish a path as a trajectory once the solver has finished all of it."""
+        plan = goal.plan
+        plan.join()
+        if plan.error is not None or plan.outcome not in (None, PathOutcome.SUCCEEDED):
+            return        # superseded, canceled or failed while it was being solved
         header = Header(stamp=self.get_clock().now().to_msg())
+        result = plan.result()
         self._trajectory.publish(conversions.joint_trajectory(
-            plan, self._names, self._tracker.config.period, header))
-        self.get_logger().info(f'path accepted: {poses} poses, {len(targets)} periods, '
-                               f'final error {plan.position_error[-1]:.3g} m')
+            result, self._names, self._tracker.config.period, header))
+        self.get_logger().info(f'path solved: {poses} poses, {plan.length} periods, '
+                               f'final error {result.position_error[-1]:.3g} m, '
+                               f'solver lead at least {plan.min_lead} samples')
+        if plan.catch_ups:
+            self.get_logger().warning(f'path playback caught up with the solver: held '
+                                      f'{plan.catch_ups} periods waiting for samples')
 
     # solve_ik ---------------------------------------------------------------------------
 

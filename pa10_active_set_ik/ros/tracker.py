@@ -8,15 +8,18 @@ different threads; they share this object, which keeps the joint state, the curr
 the configuration consistent under one lock that is never held while solving. The rules:
 
 * Only the control loop (:meth:`GoalTracker.cycle`) moves the joint state.
-* A newer goal of any kind replaces the current one at once; a path being solved stops.
+* A newer goal of any kind replaces the current one at once; a path's solver stops, and the
+  path's outcome says it was preempted.
+* A path plays while it is still being solved (:mod:`.path_plan`): from the first period after
+  it is followed, one solved sample per period; a period whose sample is not solved yet holds.
 * A period whose result would follow a path or a configuration that arrived while it was
   being computed is dropped (the arm holds for that period): those were checked against, or
   solved from, the state as it was when they arrived.
 * A configuration whose limits exclude the current state is refused (the arm would jump);
-  one that arrives while a solved path plays stops the path, which was solved with the old.
+  one that arrives while a path plays stops the path, which was solved with the old.
 """
 
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from enum import IntEnum
 import threading
 
@@ -24,14 +27,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .config import NodeConfig, outside_limits
+from .path_plan import PathOutcome, PathPlan
 from ..exceptions import ConfigError
 from ..ik.model import pose_errors
-from ..ik.results import TrackResult
 
 Array = NDArray[np.float64]
 SERVICE_ORIENTATION_WEIGHT = 1.0   # m^2/rad^2 for use_orientation while orientation_weight = 0
 STALLED_STEP = 1e-9         # rad; a period moving less than this has stopped
-PATH_CHUNK = 10             # path samples solved between two checks for a newer goal
 
 
 class Mode(IntEnum):
@@ -50,7 +52,7 @@ class Goal:
     mode: Mode
     position: Array | None = None
     rotation: Array | None = None
-    plan: TrackResult | None = None    # Mode.PATH; None while the path is being solved
+    plan: PathPlan | None = None       # Mode.PATH
     path_length: int = 0
 
 
@@ -135,40 +137,56 @@ class GoalTracker:
         with self._lock:
             check_state(config, self._q, 'the current joint state (move it first)')
             self._config = config
-            if self._goal.mode == Mode.PATH and self._goal.plan is not None:
-                self._goal = IDLE
+            if self._goal.plan is not None:
                 self._message = ('path stopped: it was solved with the previous parameters; '
                                  'send it again')
+                self._goal.plan.end(PathOutcome.ABORTED, self._message)
+                self._goal = IDLE
 
     def follow(self, goal: Goal) -> None:
-        """Follow ``goal`` (a point, a pose, a path to be solved, or IDLE) from now on."""
+        """Follow ``goal`` (a point, a pose, or IDLE) from now on."""
         with self._lock:
-            self._goal, self._path_index, self._message = goal, 0, ''
+            self._replace(goal)
+
+    def follow_path(self, targets: Array, rotations: Array | None,
+                    use_orientation: bool | None = None) -> Goal:
+        """
+        Follow a path of one target per control period, solved from the state it starts in.
+
+        ``use_orientation`` None: the orientation counts as ``orientation_weight`` says; True
+        with a zero weight weighs it as solve_ik does; False ignores ``rotations``.
+        """
+        if use_orientation is False:
+            rotations = None
+        config = self._config
+        while True:
+            ik = config.make_solver()     # outside the lock: it copies the model
+            if use_orientation and config.settings.orientation_weight == 0:
+                ik.settings = replace(config.settings,
+                                      orientation_weight=SERVICE_ORIENTATION_WEIGHT)
+            with self._lock:
+                if self._config is config:
+                    plan = PathPlan(ik, targets, rotations, config.period, self._q)
+                    goal = Goal(Mode.PATH, plan=plan, path_length=len(targets))
+                    self._replace(goal)
+                    break
+                config = self._config
+        plan.start()
+        return goal
+
+    def cancel(self, goal: Goal) -> bool:
+        """Stop the path of ``goal`` if it is still followed; the arm comes to rest."""
+        with self._lock:
+            if self._goal is not goal or goal.plan is None:
+                return False
+            goal.plan.end(PathOutcome.CANCELED, 'canceled')
+            self._goal, self._path_index = IDLE, 0
+            return True
 
     def reject(self, message: str) -> None:
         """Record why an input was refused, for ik_status.message."""
         with self._lock:
             self._message = message
-
-    def plan_path(self, goal: Goal, targets: Array, rotations: Array | None) -> TrackResult | None:
-        """
-        Solve the path of ``goal`` (followed with :meth:`follow`) and play it from the next cycle.
-
-        Returns the plan, or None as soon as a newer goal replaces ``goal``. A configuration
-        that changes while the path is solved restarts the solve with it.
-        """
-        while True:
-            with self._lock:
-                config, q0 = self._config, self._q
-            plan = self._solve_path(goal, config, q0, targets, rotations)
-            with self._lock:
-                if self._goal is not goal or plan is None:
-                    return None
-                if self._config is not config:
-                    continue
-                self._goal = Goal(Mode.PATH, plan=plan, path_length=len(targets))
-                self._path_index = 0
-                return plan
 
     def cycle(self) -> CycleReport:
         """Run one control period: step towards the goal, or play the path's next sample."""
@@ -179,6 +197,7 @@ class GoalTracker:
         velocity = np.zeros_like(q)
         report = {}
         stalled = False
+        sample = None
         if goal.mode in (Mode.POINT, Mode.POSE):
             assert goal.position is not None
             result = self._ik.step_period(q, goal.position, config.period, goal.rotation,
@@ -192,15 +211,18 @@ class GoalTracker:
             stalled = (not result.converged
                        and np.max(np.abs(result.q - q), initial=0.0) < STALLED_STEP)
         elif goal.plan is not None:
-            plan = goal.plan
-            moved, velocity = plan.q[index], plan.velocity[index]
-            errors = (float(plan.position_error[index]), float(plan.orientation_error[index]),
-                      bool(plan.converged[index]))
-            report = {'iterations': int(plan.iterations[index]),
-                      'backtracked': bool(plan.backtracked[index]),
-                      'compute_time': float(plan.compute_time[index]),
-                      'cases': tuple(plan.cases[index].tolist()), 'path_index': index}
-        else:     # idle, or a path being solved: hold
+            sample = goal.plan.take(index, config.cycle_budget)
+            if sample is None:     # playback caught up with the solver, or the plan is over
+                moved, errors = q, self._errors
+            else:
+                moved, velocity = sample.q, sample.velocity
+                errors = (sample.position_error, sample.orientation_error, sample.converged)
+                report = {'iterations': int(sample.iterations),
+                          'backtracked': bool(sample.backtracked),
+                          'compute_time': float(sample.compute_time),
+                          'cases': tuple(sample.cases.tolist())}
+            report['path_index'] = index
+        else:     # idle: hold
             moved, errors = q, self._errors
         with self._lock:
             current = self._goal
@@ -209,9 +231,8 @@ class GoalTracker:
             else:
                 self._q, self._errors = moved, errors
                 if current is goal and goal.plan is not None:
-                    self._path_index = index + 1
-                    if self._path_index == len(goal.plan.q):
-                        self._goal = IDLE
+                    self._path_index = index + (sample is not None)
+                    self._end_if_played(goal.plan)
                 if current is goal and stalled:
                     self._message = (f'target not reached: {errors[0]:.4g} m away at the closest '
                                      'point found')
@@ -260,16 +281,19 @@ class GoalTracker:
         return SolveOutcome(success, message, result.q, position_error, orientation_error,
                             int(result.iterations))
 
-    def _solve_path(self, goal: Goal, config: NodeConfig, q0: Array, targets: Array,
-                    rotations: Array | None) -> TrackResult | None:
-        """Run the solver's track() in chunks; None as soon as ``goal`` is superseded."""
-        ik, chunks = config.make_solver(), []
-        for start in range(0, len(targets), PATH_CHUNK):
-            if self._goal is not goal:
-                return None
-            part = slice(start, start + PATH_CHUNK)
-            chunks.append(ik.track(targets[part], config.period,
-                                   chunks[-1].q[-1] if chunks else q0,
-                                   None if rotations is None else rotations[part]))
-        return TrackResult(*(np.concatenate([getattr(chunk, field.name) for chunk in chunks])
-                             for field in fields(TrackResult)))
+    def _end_if_played(self, plan: PathPlan) -> None:
+        """After the plan's last sample (the lock held), the arm rests: the path is over."""
+        if plan.finished and self._path_index >= plan.solved:
+            if plan.error is None:
+                plan.end(PathOutcome.SUCCEEDED)
+            else:
+                self._message = f'path stopped: the solver failed ({plan.error})'
+                plan.end(PathOutcome.ABORTED, self._message)
+            self._goal = IDLE
+
+    def _replace(self, goal: Goal) -> None:
+        """Make ``goal`` the one followed (the lock held); a path it replaces is preempted."""
+        if self._goal.plan is not None and goal is not self._goal:
+            self._goal.plan.end(PathOutcome.PREEMPTED,
+                                f'preempted by a newer {goal.mode.name.lower()} goal')
+        self._goal, self._path_index, self._message = goal, 0, ''

@@ -2,11 +2,10 @@
 # SPDX-License-Identifier: Apache-2.0
 """The goal tracker without ROS: goals, precedence, parameter swaps and solve_ik."""
 
-import threading
-
 import numpy as np
 from pa10_active_set_ik import ConfigError
 from pa10_active_set_ik.ros.config import load_config
+from pa10_active_set_ik.ros.path_plan import PathOutcome
 from pa10_active_set_ik.ros.tracker import Goal, GoalTracker, IDLE, Mode
 import pytest
 
@@ -62,32 +61,39 @@ def test_an_unreachable_point_ends_with_a_message():
 def test_a_path_plays_its_samples_in_order_then_the_arm_rests():
     tracker = GoalTracker(CONFIG)
     targets = np.linspace(MODEL.position(HOME), REACHABLE, 25)
-    goal = Goal(Mode.PATH, path_length=len(targets))
-    tracker.follow(goal)
-    held = run(tracker, 3)                            # solving: the arm holds
-    assert all(np.array_equal(r.q, HOME) and r.mode == Mode.PATH for r in held)
-    plan = tracker.plan_path(goal, targets, None)
-    assert plan is not None and len(plan.q) == len(targets)
-    reports = run(tracker, len(targets))
-    assert [r.path_index for r in reports] == list(range(len(targets)))
-    np.testing.assert_array_equal(np.array([r.q for r in reports]), plan.q)
+    goal = tracker.follow_path(targets, None)
+    reports = run(tracker, len(targets) + 5)
+    # A period that waits for its sample holds and repeats the index; the last one played it.
+    played = {r.path_index: r for r in reports if r.mode == Mode.PATH}
+    assert sorted(played)[:len(targets)] == list(range(len(targets)))
+    expected = CONFIG.make_solver().track(targets, CONFIG.period, HOME)
+    np.testing.assert_array_equal(np.array([played[k].q for k in range(len(targets))]),
+                                  expected.q)
+    assert goal.plan.outcome == PathOutcome.SUCCEEDED
     assert tracker.goal is IDLE
     assert run(tracker, 1)[0].mode == Mode.IDLE
 
 
-def test_a_newer_goal_stops_a_path_being_solved():
+def test_a_newer_goal_stops_a_path_being_solved_and_preempts_it():
     tracker = GoalTracker(CONFIG)
-    targets = np.linspace(MODEL.position(HOME), REACHABLE, 2000)
-    goal = Goal(Mode.PATH, path_length=len(targets))
-    tracker.follow(goal)
-    outcome = []
-    solver = threading.Thread(target=lambda: outcome.append(
-        tracker.plan_path(goal, targets, None)))
-    solver.start()
+    targets = np.linspace(MODEL.position(HOME), REACHABLE, 20000)
+    goal = tracker.follow_path(targets, None)
     tracker.follow(Goal(Mode.POINT, REACHABLE))
-    solver.join(10.0)
-    assert outcome == [None]
+    goal.plan.join(10.0)
+    assert goal.plan.finished and goal.plan.solved < len(targets)
+    assert goal.plan.outcome == PathOutcome.PREEMPTED and 'point' in goal.plan.reason
     assert tracker.goal.mode == Mode.POINT
+
+
+def test_cancel_stops_the_path_and_the_arm_holds():
+    tracker = GoalTracker(CONFIG)
+    targets = np.linspace(MODEL.position(HOME), REACHABLE, 200)
+    goal = tracker.follow_path(targets, None)
+    run(tracker, 10)
+    assert tracker.cancel(goal) and not tracker.cancel(goal)
+    assert goal.plan.outcome == PathOutcome.CANCELED
+    held = run(tracker, 3)
+    assert all(r.mode == Mode.IDLE and not r.velocity.any() for r in held)
 
 
 def test_limits_that_exclude_the_joint_state_are_refused():
@@ -100,16 +106,15 @@ def test_limits_that_exclude_the_joint_state_are_refused():
     assert tracker.config is CONFIG
 
 
-def test_new_parameters_stop_a_solved_path_with_a_message():
+def test_new_parameters_stop_a_path_with_a_message():
     tracker = GoalTracker(CONFIG)
     targets = np.linspace(MODEL.position(HOME), REACHABLE, 20)
-    goal = Goal(Mode.PATH, path_length=len(targets))
-    tracker.follow(goal)
-    tracker.plan_path(goal, targets, None)
+    goal = tracker.follow_path(targets, None)
     run(tracker, 5)
     tracker.reconfigure(load_config(overrides={'learning_rate': 0.4}))
     assert tracker.goal is IDLE
     assert 'previous parameters' in tracker.message
+    assert goal.plan.outcome == PathOutcome.ABORTED and 'previous parameters' in goal.plan.reason
 
 
 def test_a_period_computed_across_a_parameter_change_is_dropped():

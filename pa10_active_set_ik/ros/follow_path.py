@@ -1,0 +1,150 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""
+The follow_path action of ik_node: accept or reject, feedback, cancel, result.
+
+A goal is checked as a target_path is; once accepted it is followed at once (the path plays
+while it is still being solved, :mod:`.path_plan`), and rclpy's execute callback runs only
+when the path has ended, to send the result. So the single-threaded executor never blocks
+nor spins on a running goal: a timer publishes its feedback every FEEDBACK_PERIOD, and the
+control loop wakes the executor through a guard condition when a path ends.
+"""
+
+from dataclasses import dataclass
+import time
+
+from builtin_interfaces.msg import Duration
+from pa10_active_set_ik_interfaces.action import FollowPath
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+
+from .path_plan import PathOutcome
+from .tracker import CycleReport, Goal, GoalTracker
+from ..exceptions import IKError
+
+FEEDBACK_PERIOD = 0.1       # s between two feedback messages of a running goal (10 Hz)
+
+
+@dataclass
+class Run:
+    """One accepted goal: its action handle and the tracker goal that carries its plan."""
+
+    handle: object
+    goal: Goal
+    accepted_at: float          # time.monotonic()
+    canceled_at: int = -1       # control cycle of the cancel; -1: not canceled
+    woken: bool = False         # the control loop has reported the end
+
+
+def duration(seconds: float) -> Duration:
+    """Return a Duration of ``seconds`` (>= 0)."""
+    nanoseconds = round(seconds * 1e9)
+    return Duration(sec=nanoseconds // 10**9, nanosec=nanoseconds % 10**9)
+
+
+class FollowPathServer:
+    """The action server beside the node's topics; runs in the node's executor."""
+
+    def __init__(self, node, tracker: GoalTracker, reject):
+        self._node, self._tracker, self._reject = node, tracker, reject
+        self._runs: dict[bytes, Run] = {}
+        self._ended: dict[bytes, Run] = {}
+        self._checked: dict[int, tuple] = {}     # id(goal message) -> its resampled targets
+        self._current: Run | None = None
+        self._last: CycleReport | None = None    # the control loop's latest period
+        self._cycles = 0
+        self._wake = node.create_guard_condition(self._update)
+        node.create_timer(FEEDBACK_PERIOD, self._update)
+        ActionServer(node, FollowPath, 'follow_path', self._finish,
+                     goal_callback=self._on_goal, handle_accepted_callback=self._on_accepted,
+                     cancel_callback=self._on_cancel)
+
+    def cycled(self, report: CycleReport) -> None:
+        """Take the period the control loop just ran (its thread): wake the executor at an end."""
+        self._last, self._cycles = report, self._cycles + 1
+        run = self._current
+        if run is not None and not run.woken and run.goal.plan.outcome is not None:
+            run.woken = True
+            self._wake.trigger()
+
+    def _on_goal(self, request) -> GoalResponse:
+        try:
+            targets, rotations = self._node.path_targets(request.path)
+        except IKError as error:
+            self._reject('follow_path', str(error))
+            return GoalResponse.REJECT
+        self._checked[id(request)] = (targets, rotations)
+        return GoalResponse.ACCEPT
+
+    def _on_accepted(self, handle) -> None:
+        request = handle.request
+        targets, rotations = self._checked.pop(id(request))
+        goal = self._node.start_path(targets, rotations, len(request.path.poses),
+                                     request.use_orientation)
+        run = Run(handle, goal, time.monotonic())
+        self._runs[bytes(handle.goal_id.uuid)] = self._current = run
+
+    def _on_cancel(self, handle) -> CancelResponse:
+        run = self._runs.get(bytes(handle.goal_id.uuid))
+        if run is None or not self._tracker.cancel(run.goal):
+            return CancelResponse.REJECT
+        run.canceled_at = self._cycles
+        return CancelResponse.ACCEPT
+
+    def _update(self) -> None:
+        """Publish the running goal's feedback; send the results of the goals that ended."""
+        for uuid, run in list(self._runs.items()):
+            plan = run.goal.plan
+            if plan.outcome is None:
+                self._feedback(run)
+            elif plan.outcome != PathOutcome.CANCELED or self._at_rest(run):
+                del self._runs[uuid]
+                self._ended[uuid] = run
+                if run is self._current:
+                    self._current = None
+                run.handle.execute()      # rclpy calls _finish for the result
+
+    def _at_rest(self, run: Run) -> bool:
+        """Return whether a period after the cancel has run and left the arm at rest."""
+        last = self._last
+        return self._cycles > run.canceled_at and last is not None and not last.velocity.any()
+
+    def _feedback(self, run: Run) -> None:
+        plan = run.goal.plan
+        sample = plan.last
+        feedback = FollowPath.Feedback(samples=plan.length, solved=plan.solved)
+        if sample is not None:
+            feedback.sample = sample.index
+            feedback.time_from_start = duration((sample.index + 1) * plan.period)
+            feedback.position_error = float(sample.position_error)
+            feedback.orientation_error = float(sample.orientation_error)
+            feedback.velocity_limited = sample.velocity_limited
+            feedback.position_limited = sample.position_limited
+        run.handle.publish_feedback(feedback)
+
+    def _finish(self, handle) -> FollowPath.Result:
+        """Execute callback: the path has ended; set the goal's state and return its result."""
+        run = self._ended.pop(bytes(handle.goal_id.uuid))
+        plan = run.goal.plan
+        summary = plan.summary()
+        outcome = plan.outcome
+        message = plan.reason or outcome.name.lower()
+        if plan.catch_ups:
+            message += f'; playback caught up with the solver in {plan.catch_ups} periods'
+        result = FollowPath.Result(
+            outcome=int(outcome), message=message, samples_played=summary.played,
+            samples=plan.length, max_position_error=summary.max_position_error,
+            rms_position_error=summary.rms_position_error,
+            max_orientation_error=summary.max_orientation_error,
+            rms_orientation_error=summary.rms_orientation_error,
+            periods_out_of_tolerance=summary.out_of_tolerance)
+        if outcome == PathOutcome.SUCCEEDED:
+            handle.succeed()
+        elif outcome == PathOutcome.CANCELED:
+            handle.canceled()
+        else:
+            handle.abort()
+        self._node.get_logger().info(
+            f'follow_path {outcome.name.lower()}: {message}; {summary.played} of {plan.length} '
+            f'samples, max error {summary.max_position_error:.3g} m, solver lead at least '
+            f'{plan.min_lead} samples')
+        return result

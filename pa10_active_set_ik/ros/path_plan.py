@@ -1,0 +1,226 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""
+A path solved ahead of its playback, without ROS: the incremental plan.
+
+The solver runs the path period by period, exactly as :meth:`ActiveSetIK.track` does (each
+period from the previous one's joint state and velocity), in a thread of its own, and makes
+each sample available as soon as it is solved. Playback takes one sample per control period
+from the first period after acceptance, so the arm starts moving within one period instead of
+after the whole path is solved. The plan measures the solver's lead over playback (samples
+solved and not yet played) and counts the periods in which playback caught up with it.
+"""
+
+from dataclasses import dataclass
+from enum import IntEnum
+import threading
+import time
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..ik.bounds import Case
+from ..ik.results import PeriodResult, TrackResult
+from ..ik.solver import ActiveSetIK
+
+Array = NDArray[np.float64]
+COLUMNS = ('q', 'velocity', 'position_error', 'orientation_error', 'converged', 'iterations',
+           'cases', 'backtracked', 'compute_time', 'acceleration')     # TrackResult's order
+
+
+class PathOutcome(IntEnum):
+    """How a path goal ended (values match FollowPath.Result's outcomes)."""
+
+    SUCCEEDED = 0
+    ABORTED = 1
+    CANCELED = 2
+    PREEMPTED = 3
+
+
+@dataclass(frozen=True)
+class PathSample:
+    """One solved period of a path, as playback takes it."""
+
+    index: int
+    q: Array
+    velocity: Array
+    position_error: float
+    orientation_error: float
+    converged: bool
+    iterations: int
+    cases: NDArray[np.int8]
+    backtracked: bool
+    compute_time: float
+    acceleration: Array
+
+    @property
+    def velocity_limited(self) -> bool:
+        """Return whether a velocity bound held some joint back in this period."""
+        return bool(np.isin(self.cases, (Case.VELOCITY, Case.BOTH)).any())
+
+    @property
+    def position_limited(self) -> bool:
+        """Return whether a position bound held some joint back in this period."""
+        return bool(np.isin(self.cases, (Case.POSITION, Case.BOTH)).any())
+
+
+@dataclass(frozen=True)
+class PlayedSummary:
+    """The tracking errors over the samples played so far."""
+
+    played: int
+    max_position_error: float
+    rms_position_error: float
+    max_orientation_error: float
+    rms_orientation_error: float
+    out_of_tolerance: int       # played samples that missed the stopping tolerance
+
+
+class PathPlan:
+    """
+    The samples of one path, solved in order by a thread of its own from :meth:`start` on.
+
+    ``targets`` (K, 3) and ``rotations`` (K, 3, 3) or None, one per control period ``period``,
+    from the joint state ``q0`` moving at ``velocity0`` (None: at rest). With acceleration
+    limits the plan ends with braking periods, as ``track`` does, so that it ends at rest.
+    """
+
+    def __init__(self, ik: ActiveSetIK, targets: Array, rotations: Array | None,
+                 period: float, q0: Array, velocity0: Array | None = None):
+        self._ik, self._targets, self._rotations = ik, targets, rotations
+        self.period = period
+        self._q0, self._velocity0 = q0, velocity0
+        self._columns = self._allocate(len(targets))
+        self._solved = 0
+        self._finished = False
+        self._changed = threading.Condition()
+        self._stopped = threading.Event()
+        self._thread = threading.Thread(target=self._solve, name='path', daemon=True)
+        self.error: Exception | None = None     # what stopped the solver, if it failed
+        self.solved_at = np.full(len(targets), np.nan)     # time.monotonic() of each sample
+        self.started_at = float('nan')
+        self.min_lead = len(targets)     # fewest samples solved beyond the one played (k > 0)
+        self.catch_ups = 0               # periods playback found its sample not yet solved
+        self._played = 0
+        self.last: PathSample | None = None     # the sample played last
+        self.outcome: PathOutcome | None = None
+        self.reason = ''
+
+    @property
+    def length(self) -> int:
+        """Return the samples of the whole path, and of the braking periods solved after it."""
+        return max(len(self._targets), self._solved)
+
+    @property
+    def solved(self) -> int:
+        """Return how many samples are solved."""
+        return self._solved
+
+    @property
+    def finished(self) -> bool:
+        """Return whether the solver has solved every sample (or stopped)."""
+        return self._finished
+
+    def end(self, outcome: PathOutcome, reason: str = '') -> None:
+        """Record how the goal ended (the first call counts) and stop the solver."""
+        if self.outcome is None:
+            self.outcome, self.reason = outcome, reason
+        self._stopped.set()
+
+    def start(self) -> None:
+        """Start solving."""
+        self.started_at = time.monotonic()
+        self._thread.start()
+
+    def join(self, timeout: float | None = None) -> None:
+        """Wait for the solver thread to end."""
+        if self._thread.is_alive():
+            self._thread.join(timeout)
+
+    def take(self, index: int, wait: float) -> PathSample | None:
+        """
+        Return sample ``index`` for playback, waiting up to ``wait`` s for the solver.
+
+        None if it is not solved by then (counted in ``catch_ups``) or does not exist.
+        """
+        with self._changed:
+            if index >= self._solved and not self._finished:
+                self._changed.wait_for(lambda: index < self._solved or self._finished, wait)
+            solved = self._solved
+        if index >= solved:
+            if not self._finished:
+                self.catch_ups += 1
+            return None
+        if index > 0:       # sample 0 is solved while the first period waits for it
+            self.min_lead = min(self.min_lead, solved - index - 1)
+        self._played = max(self._played, index + 1)
+        columns = self._columns
+        self.last = PathSample(index, *(columns[name][index] for name in COLUMNS))
+        return self.last
+
+    def result(self) -> TrackResult:
+        """Return the samples solved so far, as ``track`` returns a whole path."""
+        count, columns = self._solved, self._columns
+        return TrackResult(*(columns[name][:count] for name in COLUMNS))
+
+    def summary(self, played: int | None = None) -> PlayedSummary:
+        """Errors over the first ``played`` samples (None: those taken for playback)."""
+        count = self._played if played is None else played
+        columns = self._columns
+        position = columns['position_error'][:count]
+        orientation = columns['orientation_error'][:count]
+        if count == 0:
+            return PlayedSummary(0, 0.0, 0.0, 0.0, 0.0, 0)
+        return PlayedSummary(count, float(position.max()), float(np.sqrt(np.mean(position**2))),
+                             float(orientation.max()), float(np.sqrt(np.mean(orientation**2))),
+                             int(np.count_nonzero(~columns['converged'][:count])))
+
+    def _allocate(self, count: int) -> dict:
+        n = self._ik.model.n
+        return {'q': np.empty((count, n)), 'velocity': np.empty((count, n)),
+                'position_error': np.empty(count), 'orientation_error': np.empty(count),
+                'converged': np.empty(count, bool), 'iterations': np.empty(count, np.int64),
+                'cases': np.empty((count, n), np.int8), 'backtracked': np.empty(count, bool),
+                'compute_time': np.empty(count), 'acceleration': np.empty((count, n))}
+
+    def _solve(self) -> None:
+        ik, targets, rotations = self._ik, self._targets, self._rotations
+        q, velocity = self._q0, self._velocity0
+        try:
+            for k, target in enumerate(targets):
+                if self._stopped.is_set():
+                    return
+                result = ik.step_period(q, target, self.period,
+                                        None if rotations is None else rotations[k],
+                                        velocity=velocity)
+                self._publish(result)
+                q, velocity = result.q, result.velocity
+            settings = ik.settings
+            last = None if rotations is None else rotations[-1]
+            while (settings.enforce_limits and ik.model.acceleration_limited
+                   and np.any(velocity != 0.0) and not self._stopped.is_set()):
+                result = ik.brake(q, velocity, self.period, targets[-1], last)
+                self._publish(result)
+                q, velocity = result.q, result.velocity
+        except Exception as error:      # a solver bug: playback stops at the last sample
+            self.error = error
+        finally:
+            with self._changed:
+                self._finished = True
+                self._changed.notify_all()
+
+    def _publish(self, result: PeriodResult) -> None:
+        """Write the next sample, then make it available (the row before the count)."""
+        k = self._solved
+        columns = self._columns
+        if k == len(columns['q']):      # a braking period beyond the path's targets
+            columns = {name: np.concatenate([column, np.empty_like(column[:1])])
+                       for name, column in columns.items()}
+        for name in COLUMNS:
+            columns[name][k] = getattr(result, name)
+        if k < len(self.solved_at):
+            self.solved_at[k] = time.monotonic()
+        with self._changed:
+            self._columns = columns
+            self._solved = k + 1
+            self._changed.notify_all()

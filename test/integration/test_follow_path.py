@@ -1,0 +1,168 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""follow_path through a real rclpy ActionClient: success, rejection, cancel, preemption."""
+
+import time
+
+from action_msgs.msg import GoalStatus
+from builtin_interfaces.msg import Time
+from nav_msgs.msg import Path
+import node_harness
+from node_harness import assert_within_limits, packaged_model, packaged_parameters, point, pose, \
+    stream_until_reached
+import numpy as np
+from pa10_active_set_ik_interfaces.action import FollowPath
+from pa10_active_set_ik_interfaces.msg import IKStatus
+import pytest
+from rclpy.action import ActionClient
+
+MODEL = packaged_model()
+PARAMETERS = packaged_parameters()
+TOLERANCE = PARAMETERS['position_tolerance']
+PERIOD = 1.0 / PARAMETERS['control_rate']
+START, END = np.array([-0.2, 0.2, 0.0]), np.array([0.4, 0.6, 0.5])     # the paper's line
+client = node_harness.client     # the fixture: one ik_node with the packaged file per module
+
+
+def stamped(position, seconds: float):
+    msg = pose(position)
+    msg.header.stamp = Time(sec=int(seconds), nanosec=round(seconds % 1 * 1e9))
+    return msg
+
+
+def line_goal(duration: float, poses: int = 41) -> FollowPath.Goal:
+    path = Path()
+    path.header.frame_id = 'base_link'
+    path.poses = [stamped(START + s * (END - START), s * duration)
+                  for s in np.linspace(0.0, 1.0, poses)]
+    return FollowPath.Goal(path=path)
+
+
+def wait(future, timeout: float = 30.0):
+    deadline = time.monotonic() + timeout
+    while not future.done():
+        assert time.monotonic() < deadline, 'no answer from follow_path'
+        time.sleep(0.002)
+    return future.result()
+
+
+@pytest.fixture(scope='module')
+def action(client):
+    action = ActionClient(client.node, FollowPath, 'follow_path')
+    assert action.wait_for_server(10.0)
+    yield action
+    action.destroy()
+
+
+def send(action, goal, feedback=None):
+    handle = wait(action.send_goal_async(goal, feedback_callback=feedback))
+    return handle, handle.get_result_async() if handle.accepted else None
+
+
+def seconds(stamp) -> float:
+    return stamp.sec + 1e-9 * stamp.nanosec
+
+
+def test_a_goal_succeeds_with_feedback_and_its_errors(client, action):
+    stream_until_reached(client, MODEL, START, TOLERANCE)
+    client.joint_states.clear()
+    client.trajectories.clear()
+    feedback = []
+    handle, result = send(action, line_goal(2.0), lambda msg: feedback.append(msg.feedback))
+    assert handle.accepted
+    answer = wait(result)
+    assert answer.status == GoalStatus.STATUS_SUCCEEDED
+    outcome = answer.result
+    samples = round(2.0 / PERIOD) + 1
+    assert outcome.outcome == FollowPath.Result.SUCCEEDED
+    assert outcome.samples_played == outcome.samples == samples
+    # Feedback at about 10 Hz over the 2 s: in order, never ahead of the solver.
+    assert len(feedback) >= 5
+    assert all(f.samples == samples and f.sample < f.solved <= samples for f in feedback)
+    assert np.all(np.diff([f.sample for f in feedback]) >= 0)
+    for f in feedback:
+        assert seconds(f.time_from_start) == pytest.approx((f.sample + 1) * PERIOD, abs=1e-9)
+    # The errors, recomputed by forward kinematics from the trajectory the node published.
+    trajectory = client.trajectories.last()      # published once the path was solved
+    planned = np.array([p.positions for p in trajectory.points])
+    line = START + np.linspace(0, 1, samples)[:, None] * (END - START)
+    errors = np.linalg.norm([MODEL.position(q) - p for q, p in zip(planned, line)], axis=1)
+    assert outcome.max_position_error == pytest.approx(errors.max(), abs=1e-9)
+    assert outcome.rms_position_error == pytest.approx(np.sqrt(np.mean(errors**2)), abs=1e-9)
+    assert outcome.periods_out_of_tolerance == np.count_nonzero(errors > TOLERANCE)
+    assert_within_limits(MODEL, client.joint_states.messages())
+
+
+def test_an_invalid_goal_is_rejected_with_the_reason_in_ik_status(client, action):
+    handle, _ = send(action, FollowPath.Goal())
+    assert not handle.accepted
+    client.status.wait_for(lambda s: 'follow_path rejected: the path has no poses' in s.message)
+    wrong_frame = line_goal(1.0)
+    wrong_frame.path.poses[2].header.frame_id = 'odom'
+    handle, _ = send(action, wrong_frame)
+    assert not handle.accepted
+    client.status.wait_for(lambda s: "'odom'" in s.message)
+
+
+def test_cancel_brings_the_arm_to_rest_then_reports_canceled(client, action):
+    client.joint_states.clear()
+    handle, result = send(action, line_goal(20.0))
+    client.status.wait_for(lambda s: s.mode == IKStatus.MODE_PATH and s.path_index > 20)
+    wait(handle.cancel_goal_async())
+    answer = wait(result)
+    assert answer.status == GoalStatus.STATUS_CANCELED
+    assert answer.result.outcome == FollowPath.Result.CANCELED
+    assert 0 < answer.result.samples_played < answer.result.samples
+    time.sleep(0.2)
+    last = client.joint_states.last()
+    assert not np.any(last.velocity)
+    assert_within_limits(MODEL, client.joint_states.messages())
+
+
+@pytest.mark.parametrize('newer', ['action', 'target_path', 'target_point', 'target_pose'])
+def test_a_newer_goal_of_any_kind_preempts_the_running_one(client, action, newer):
+    client.joint_states.clear()
+    handle, result = send(action, line_goal(20.0))
+    client.status.wait_for(lambda s: s.mode == IKStatus.MODE_PATH and s.path_index > 10)
+    here = MODEL.position(np.array(client.joint_states.last().position))
+    if newer == 'action':
+        second, second_result = send(action, line_goal(0.5, poses=3))
+        assert second.accepted
+    elif newer == 'target_path':
+        client.paths.publish(line_goal(0.5, poses=3).path)
+    elif newer == 'target_point':
+        client.points.publish(point(here))
+    else:
+        client.poses.publish(pose(here))
+    answer = wait(result)
+    assert answer.status == GoalStatus.STATUS_ABORTED
+    assert answer.result.outcome == FollowPath.Result.PREEMPTED
+    kind = {'action': 'path', 'target_path': 'path', 'target_point': 'point',
+            'target_pose': 'pose'}[newer]
+    assert f'preempted by a newer {kind} goal' in answer.result.message
+    if newer == 'action':
+        assert wait(second_result).status == GoalStatus.STATUS_SUCCEEDED
+    assert_within_limits(MODEL, client.joint_states.messages())
+
+
+def test_a_100000_period_path_starts_in_the_first_period_after_acceptance(client, action):
+    """The first period that starts after acceptance plays sample 0 (it does not hold)."""
+    stream_until_reached(client, MODEL, START, TOLERANCE)
+    goal = line_goal(99_999 * PERIOD, poses=2)
+    client.status.clear()
+    client.joint_states.clear()
+    handle, result = send(action, goal)
+    assert handle.accepted
+    accepted = seconds(handle.stamp)
+    client.status.wait_for(lambda s: s.mode == IKStatus.MODE_PATH and s.path_index > 5)
+    wait(handle.cancel_goal_async())
+    assert wait(result).result.samples == 100_000
+    statuses = [s for s in client.status.messages() if seconds(s.header.stamp) > accepted]
+    # The period in progress at acceptance may still hold; the next one plays sample 0 (a
+    # played sample reports the solver's time on it, a held period none).
+    first = next(k for k, s in enumerate(statuses) if s.mode == IKStatus.MODE_PATH
+                 and s.compute_time > 0)
+    assert first <= 1, [(s.mode, s.path_index, s.compute_time) for s in statuses[:4]]
+    assert statuses[first].path_index == 0
+    states = client.joint_states.messages()
+    assert_within_limits(MODEL, states)

@@ -1,0 +1,104 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""The incremental plan: solved ahead of playback, in order, as track() solves a path."""
+
+from hypothesis import given, settings, strategies as st
+import numpy as np
+from pa10_active_set_ik import ActiveSetIK, ArmModel
+from pa10_active_set_ik.ros.path_plan import PathOutcome, PathPlan
+
+MODEL = ArmModel.from_urdf()
+HOME = np.array([0.0, 0.5, 0.0, 1.2, 0.0, 0.5, 0.0])
+PERIOD = 0.001
+
+
+def circle(count: int, seconds_per_turn: float = 10.0) -> np.ndarray:
+    """Return a horizontal circle of radius 0.1 m from the tip at HOME, a target per period."""
+    angle = 2 * np.pi * PERIOD * np.arange(count) / seconds_per_turn
+    start = MODEL.position(HOME)
+    return start + 0.1 * np.column_stack([np.cos(angle) - 1, np.sin(angle), 0 * angle])
+
+
+def test_the_samples_are_those_of_track_bit_for_bit():
+    targets = circle(60)
+    plan = PathPlan(ActiveSetIK(MODEL), targets, None, PERIOD, HOME)
+    plan.start()
+    plan.join(30.0)
+    expected = ActiveSetIK(MODEL).track(targets, PERIOD, HOME)
+    for name, column in zip(expected.__dataclass_fields__, plan.result().__dict__.values()):
+        if name != 'compute_time':
+            np.testing.assert_array_equal(column, getattr(expected, name), err_msg=name)
+
+
+def test_the_first_sample_is_played_while_a_100000_period_path_is_still_being_solved():
+    plan = PathPlan(ActiveSetIK(MODEL), circle(100_000), None, PERIOD, HOME)
+    plan.start()
+    first = plan.take(0, wait=30.0)
+    solved = plan.solved
+    plan.end(PathOutcome.PREEMPTED)
+    plan.join(10.0)
+    assert first is not None and first.index == 0
+    assert solved < 100_000          # playback did not wait for the whole path
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.lists(st.floats(0.0, 2e-4), min_size=30, max_size=80))
+def test_playback_never_gets_ahead_of_the_solver(waits):
+    """Every taken sample was solved before it was taken, in order; a miss holds the index."""
+    targets = circle(len(waits))
+    plan = PathPlan(ActiveSetIK(MODEL), targets, None, PERIOD, HOME)
+    plan.start()
+    index, taken = 0, []
+    for wait in waits:
+        sample = plan.take(index, wait)
+        if sample is not None:
+            assert sample.index == index and index < plan.solved
+            taken.append(sample)
+            index += 1
+    plan.join(30.0)
+    expected = ActiveSetIK(MODEL).track(targets, PERIOD, HOME)
+    np.testing.assert_array_equal(np.array([s.q for s in taken]).reshape(-1, MODEL.n),
+                                  expected.q[:len(taken)])
+    assert plan.catch_ups == len(waits) - len(taken)
+    assert plan.take(len(targets), 0.0) is None
+
+
+def test_ending_the_plan_stops_the_solver_at_once():
+    plan = PathPlan(ActiveSetIK(MODEL), circle(100_000), None, PERIOD, HOME)
+    plan.start()
+    plan.take(5, wait=30.0)
+    plan.end(PathOutcome.PREEMPTED, 'newer goal')
+    plan.join(1.0)
+    stopped_at = plan.solved
+    assert plan.finished and stopped_at < 100_000
+    assert plan.outcome == PathOutcome.PREEMPTED and plan.reason == 'newer goal'
+    plan.end(PathOutcome.SUCCEEDED)                  # the first end counts
+    assert plan.outcome == PathOutcome.PREEMPTED and plan.solved == stopped_at
+
+
+def test_the_summary_is_the_max_and_rms_over_the_samples_played():
+    targets = circle(40)
+    plan = PathPlan(ActiveSetIK(MODEL), targets, None, PERIOD, HOME)
+    plan.start()
+    for k in range(25):
+        assert plan.take(k, wait=30.0) is not None
+    plan.join(30.0)
+    errors = np.array([np.linalg.norm(MODEL.position(q) - t)
+                       for q, t in zip(plan.result().q[:25], targets)])
+    summary = plan.summary()
+    assert summary.played == 25
+    assert np.isclose(summary.max_position_error, errors.max(), rtol=0, atol=1e-12)
+    assert np.isclose(summary.rms_position_error, np.sqrt(np.mean(errors**2)), atol=1e-12)
+    assert summary.out_of_tolerance == int(np.sum(errors > 1e-3 + 1e-12))
+
+
+def test_with_acceleration_limits_the_plan_ends_at_rest_as_track_does():
+    model = MODEL.with_limits(acceleration_limits=np.full(MODEL.n, 2.0))
+    targets = circle(40)
+    plan = PathPlan(ActiveSetIK(model), targets, None, PERIOD, HOME)
+    plan.start()
+    plan.join(60.0)
+    expected = ActiveSetIK(model).track(targets, PERIOD, HOME)
+    assert plan.length == len(expected.q) > len(targets)
+    np.testing.assert_array_equal(plan.result().q, expected.q)
+    assert not plan.result().velocity[-1].any()
