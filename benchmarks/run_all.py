@@ -13,7 +13,8 @@ Run every benchmark of ``make bench``: one combined single-point table, then str
    peer's on the same task (all measured in this run), and write bench_output/bench_summary.json.
 5. Run the streaming benchmarks, each printing its table and writing its JSON:
    benchmarks/stream_bench.py (per-period compute time of the library at 1 kHz and 100 Hz) and
-   benchmarks/ros_bench.py (the installed ik_node at 1 kHz over loopback DDS).
+   benchmarks/ros_bench.py (the installed ik_node at 1 kHz over loopback DDS), then
+   benchmarks/path_latency_bench.py (path goals: acceptance to first motion, solver lead).
 
     scripts/with_env.sh python benchmarks/run_all.py [--count N] [--quick]
 """
@@ -126,12 +127,15 @@ def main(argv=None) -> dict:
                'rows': table}
     problem.write_json(OUTPUT / 'bench_summary.json', payload)
     print(f"wrote {OUTPUT / 'bench_summary.json'}")
+    import path_latency_bench
     import ros_bench
     import stream_bench
     print('\nstreaming, library level (benchmarks/stream_bench.py)')
     stream_bench.main(['--json', str(OUTPUT / 'stream_bench.json')])
     print('\nstreaming, ROS level (benchmarks/ros_bench.py)')
     ros_bench.main(['--json', str(OUTPUT / 'ros_bench.json')])
+    print('\npath goals, acceptance to first motion (benchmarks/path_latency_bench.py)')
+    path_latency_bench.main(['--json', str(OUTPUT / 'path_latency.json')])
     return payload
 
 

@@ -256,12 +256,13 @@ class IKNode(Node):
     def start_path(self, targets, rotations, poses: int, use_orientation: bool | None = None):
         """Follow a checked path from the next period; joint_trajectory once it is solved."""
         goal = self._tracker.follow_path(targets, rotations, use_orientation)
+        self.get_logger().info(f'path accepted: {poses} poses, {len(targets)} periods')
         self._planner = threading.Thread(target=self._publish_trajectory, name='trajectory',
-                                         args=(goal, poses))
+                                         args=(goal,))
         self._planner.start()
         return goal
 
-    def _publish_trajectory(self, goal: Goal, poses: int):
+    def _publish_trajectory(self, goal: Goal):
         """Publish a path as a trajectory once the solver has finished all of it."""
         plan = goal.plan
         plan.join()
@@ -271,7 +272,7 @@ class IKNode(Node):
         result = plan.result()
         self._trajectory.publish(conversions.joint_trajectory(
             result, self._names, self._tracker.config.period, header))
-        self.get_logger().info(f'path solved: {poses} poses, {plan.length} periods, '
+        self.get_logger().info(f'path solved: {plan.length} periods, '
                                f'final error {result.position_error[-1]:.3g} m, '
                                f'solver lead at least {plan.min_lead} samples')
         if plan.catch_ups:

@@ -98,7 +98,7 @@ class PathPlan:
         self._thread = threading.Thread(target=self._solve, name='path', daemon=True)
         self.error: Exception | None = None     # what stopped the solver, if it failed
         self.solved_at = np.full(len(targets), np.nan)     # time.monotonic() of each sample
-        self.started_at = float('nan')
+        self.started_at = time.monotonic()
         self.min_lead = len(targets)     # fewest samples solved beyond the one played (k > 0)
         self.catch_ups = 0               # periods playback found its sample not yet solved
         self._played = 0
@@ -127,9 +127,12 @@ class PathPlan:
             self.outcome, self.reason = outcome, reason
         self._stopped.set()
 
+    def solve_first(self) -> None:
+        """Solve sample 0 in the calling thread: it is ready before playback first asks."""
+        self._publish(self._step(0, self._q0, self._velocity0))
+
     def start(self) -> None:
-        """Start solving."""
-        self.started_at = time.monotonic()
+        """Solve the samples not solved yet, in the plan's own thread."""
         self._thread.start()
 
     def join(self, timeout: float | None = None) -> None:
@@ -185,14 +188,12 @@ class PathPlan:
 
     def _solve(self) -> None:
         ik, targets, rotations = self._ik, self._targets, self._rotations
-        q, velocity = self._q0, self._velocity0
         try:
-            for k, target in enumerate(targets):
+            q, velocity = self._state()
+            for k in range(self._solved, len(targets)):
                 if self._stopped.is_set():
                     return
-                result = ik.step_period(q, target, self.period,
-                                        None if rotations is None else rotations[k],
-                                        velocity=velocity)
+                result = self._step(k, q, velocity)
                 self._publish(result)
                 q, velocity = result.q, result.velocity
             settings = ik.settings
@@ -208,6 +209,18 @@ class PathPlan:
             with self._changed:
                 self._finished = True
                 self._changed.notify_all()
+
+    def _state(self) -> tuple[Array, Array | None]:
+        """Return the joint state and velocity the next sample starts from."""
+        k = self._solved
+        if k == 0:
+            return self._q0, self._velocity0
+        return self._columns['q'][k - 1], self._columns['velocity'][k - 1]
+
+    def _step(self, k: int, q: Array, velocity: Array | None) -> PeriodResult:
+        rotation = None if self._rotations is None else self._rotations[k]
+        return self._ik.step_period(q, self._targets[k], self.period, rotation,
+                                    velocity=velocity)
 
     def _publish(self, result: PeriodResult) -> None:
         """Write the next sample, then make it available (the row before the count)."""

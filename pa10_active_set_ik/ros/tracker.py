@@ -11,7 +11,8 @@ the configuration consistent under one lock that is never held while solving. Th
 * A newer goal of any kind replaces the current one at once; a path's solver stops, and the
   path's outcome says it was preempted.
 * A path plays while it is still being solved (:mod:`.path_plan`): from the first period after
-  it is followed, one solved sample per period; a period whose sample is not solved yet holds.
+  it is followed, one solved sample per period (sample 0 is solved before it is followed, if
+  the arm does not move meanwhile); a period whose sample is not solved yet holds.
 * A period whose result would follow a path or a configuration that arrived while it was
   being computed is dropped (the arm holds for that period): those were checked against, or
   solved from, the state as it was when they arrived.
@@ -30,6 +31,7 @@ from .config import NodeConfig, outside_limits
 from .path_plan import PathOutcome, PathPlan
 from ..exceptions import ConfigError
 from ..ik.model import pose_errors
+from ..ik.solver import ActiveSetIK
 
 Array = NDArray[np.float64]
 SERVICE_ORIENTATION_WEIGHT = 1.0   # m^2/rad^2 for use_orientation while orientation_weight = 0
@@ -158,19 +160,18 @@ class GoalTracker:
         """
         if use_orientation is False:
             rotations = None
-        config = self._config
-        while True:
-            ik = config.make_solver()     # outside the lock: it copies the model
-            if use_orientation and config.settings.orientation_weight == 0:
-                ik.settings = replace(config.settings,
-                                      orientation_weight=SERVICE_ORIENTATION_WEIGHT)
-            with self._lock:
-                if self._config is config:
-                    plan = PathPlan(ik, targets, rotations, config.period, self._q)
-                    goal = Goal(Mode.PATH, plan=plan, path_length=len(targets))
-                    self._replace(goal)
-                    break
-                config = self._config
+        with self._lock:
+            config, q0 = self._config, self._q
+        ik = self._path_solver(config, use_orientation)     # outside the lock: copies the model
+        plan = PathPlan(ik, targets, rotations, config.period, q0)
+        plan.solve_first()         # ready for the first period after acceptance
+        with self._lock:
+            if self._config is not config:
+                ik = self._path_solver(self._config, use_orientation)
+            if self._config is not config or self._q is not q0:     # the thread solves all
+                plan = PathPlan(ik, targets, rotations, self._config.period, self._q)
+            goal = Goal(Mode.PATH, plan=plan, path_length=len(targets))
+            self._replace(goal)
         plan.start()
         return goal
 
@@ -280,6 +281,13 @@ class GoalTracker:
             message += '; the seed was outside the limits and was clamped'
         return SolveOutcome(success, message, result.q, position_error, orientation_error,
                             int(result.iterations))
+
+    @staticmethod
+    def _path_solver(config: NodeConfig, use_orientation: bool | None) -> ActiveSetIK:
+        ik = config.make_solver()
+        if use_orientation and config.settings.orientation_weight == 0:
+            ik.settings = replace(config.settings, orientation_weight=SERVICE_ORIENTATION_WEIGHT)
+        return ik
 
     def _end_if_played(self, plan: PathPlan) -> None:
         """After the plan's last sample (the lock held), the arm rests: the path is over."""

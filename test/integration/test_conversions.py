@@ -68,7 +68,8 @@ def test_status_and_trajectory_messages_carry_the_report_and_the_plan():
     assert (status.mode, status.path_index, status.path_length, status.iterations) == (3, 4, 9, 3)
     assert list(status.active_set) == [0, 1, 2, 3, 0, 0, 0] and status.overruns == 2
     assert conversions.joint_state(report, NAMES, header).position.tolist() == list(range(7))
-    plan = TrackResult(*(np.zeros((3, 7)) for _ in range(2)), *(np.zeros(3) for _ in range(7)))
+    plan = TrackResult(*(np.zeros((3, 7)) for _ in range(2)), *(np.zeros(3) for _ in range(7)),
+                       np.zeros((3, 7)))
     trajectory = conversions.joint_trajectory(plan, NAMES, 0.004, header)
     assert [(p.time_from_start.sec, p.time_from_start.nanosec) for p in trajectory.points] == [
         (0, 4_000_000), (0, 8_000_000), (0, 12_000_000)]

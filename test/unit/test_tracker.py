@@ -62,7 +62,9 @@ def test_a_path_plays_its_samples_in_order_then_the_arm_rests():
     tracker = GoalTracker(CONFIG)
     targets = np.linspace(MODEL.position(HOME), REACHABLE, 25)
     goal = tracker.follow_path(targets, None)
+    assert goal.plan.solved >= 1          # sample 0 is ready for the first period
     reports = run(tracker, len(targets) + 5)
+    assert reports[0].path_index == 0 and reports[0].compute_time > 0
     # A period that waits for its sample holds and repeats the index; the last one played it.
     played = {r.path_index: r for r in reports if r.mode == Mode.PATH}
     assert sorted(played)[:len(targets)] == list(range(len(targets)))
