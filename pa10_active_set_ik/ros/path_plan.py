@@ -99,7 +99,7 @@ class PathPlan:
         self.error: Exception | None = None     # what stopped the solver, if it failed
         self.solved_at = np.full(len(targets), np.nan)     # time.monotonic() of each sample
         self.started_at = time.monotonic()
-        self.min_lead = len(targets)     # fewest samples solved beyond the one played (k > 0)
+        self.min_lead = len(targets)     # fewest samples solved beyond the one played, k > 0
         self.catch_ups = 0               # periods playback found its sample not yet solved
         self._played = 0
         self.last: PathSample | None = None     # the sample played last
@@ -154,7 +154,7 @@ class PathPlan:
             if not self._finished:
                 self.catch_ups += 1
             return None
-        if index > 0:       # sample 0 is solved while the first period waits for it
+        if index > 0 and not self._finished:     # the lead while the solver still works
             self.min_lead = min(self.min_lead, solved - index - 1)
         self._played = max(self._played, index + 1)
         columns = self._columns

@@ -102,3 +102,13 @@ def test_with_acceleration_limits_the_plan_ends_at_rest_as_track_does():
     assert plan.length == len(expected.q) > len(targets)
     np.testing.assert_array_equal(plan.result().q, expected.q)
     assert not plan.result().velocity[-1].any()
+
+
+def test_the_lead_is_measured_only_while_the_solver_works():
+    targets = circle(30)
+    plan = PathPlan(ActiveSetIK(MODEL), targets, None, PERIOD, HOME)
+    plan.start()
+    plan.join(30.0)
+    for k in range(len(targets)):
+        assert plan.take(k, wait=0.0).index == k
+    assert plan.min_lead == len(targets) and plan.catch_ups == 0
