@@ -44,6 +44,7 @@ Choices where the paper is loose:
   cuts it short).
 """
 
+from collections.abc import Iterator
 import math
 import time
 
@@ -216,10 +217,25 @@ class ActiveSetIK:
         """
         Follow one target per control period ``dt`` (the paper's "for t = 1 to t_final").
 
+        The periods of :meth:`periods`, as arrays.
+        """
+        periods = list(self.periods(positions, dt, q0, orientations, velocity0, come_to_rest,
+                                    should_stop))
+        return TrackResult(*(np.array([getattr(p, name) for p in periods]) for name in (
+            'q', 'velocity', 'position_error', 'orientation_error', 'converged',
+            'iterations', 'cases', 'backtracked', 'compute_time', 'acceleration')))
+
+    def periods(self, positions: ArrayLike, dt: float, q0: ArrayLike,
+                orientations: ArrayLike | None = None, velocity0: ArrayLike | None = None,
+                come_to_rest: bool = True,
+                should_stop: ShouldStop | None = None) -> Iterator[PeriodResult]:
+        """
+        Yield the control periods that follow one target each, computed as they are asked for.
+
         From the joint velocity ``velocity0`` (None: at rest). With acceleration limits and
         ``come_to_rest``, periods towards the last target follow until it is reached slowly
         enough to stop in one period (at most SETTLE_PERIODS of them), then braking periods
-        (:meth:`brake`) until the arm is at rest, so the result ends at rest. Once
+        (:meth:`brake`) until the arm is at rest, so the motion ends at rest. Once
         ``should_stop()`` is true, every remaining period ends before its first iteration.
         """
         points = np.asarray(positions, dtype=float)
@@ -230,27 +246,28 @@ class ActiveSetIK:
             raise RequestError(f'orientations must have shape ({len(points)}, 3, 3), '
                                f'got {rotations.shape}')
         q, velocity = q0, self._velocity(velocity0)
-        periods = []
+        period = None
         for t, position in enumerate(points):
             period = self.step_period(q, position, dt,
                                       None if rotations is None else rotations[t],
                                       velocity=velocity, should_stop=should_stop)
-            periods.append(period)
+            yield period
             q, velocity = period.q, period.velocity
         if come_to_rest and self.settings.enforce_limits and self.model.acceleration_limited:
             last = None if rotations is None else rotations[-1]
             stop = self.model.deceleration_limits * dt      # a period can stop from this
             for _ in range(SETTLE_PERIODS):       # on to the last target, braking onto it
-                if periods[-1].converged and np.all(np.abs(velocity) <= stop):
+                assert period is not None
+                if period.converged and np.all(np.abs(velocity) <= stop):
                     break
-                periods.append(self.step_period(q, points[-1], dt, last, velocity=velocity))
-                q, velocity = periods[-1].q, periods[-1].velocity
+                period = self.step_period(q, points[-1], dt, last, velocity=velocity,
+                                          should_stop=should_stop)
+                yield period
+                q, velocity = period.q, period.velocity
             while np.any(velocity):
-                periods.append(self.brake(q, velocity, dt, points[-1], last))
-                q, velocity = periods[-1].q, periods[-1].velocity
-        return TrackResult(*(np.array([getattr(p, name) for p in periods]) for name in (
-            'q', 'velocity', 'position_error', 'orientation_error', 'converged',
-            'iterations', 'cases', 'backtracked', 'compute_time', 'acceleration')))
+                period = self.brake(q, velocity, dt, points[-1], last)
+                yield period
+                q, velocity = period.q, period.velocity
 
     def _goal_motion(self, target: Target, q: Array,
                      dt: float) -> tuple[Array | None, Array | None]:

@@ -17,9 +17,9 @@ from pa10_active_set_ik.ik.model import packaged_urdf
 from pa10_active_set_ik_interfaces.msg import IKStatus
 from pa10_active_set_ik_interfaces.srv import SolveIK
 import pytest
-from sensor_msgs.msg import JointState
 from rcl_interfaces.msg import ParameterType
 from rcl_interfaces.srv import DescribeParameters, ListParameters
+from sensor_msgs.msg import JointState
 
 MODEL = packaged_model()
 PACKAGED = packaged_parameters()

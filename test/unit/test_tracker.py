@@ -2,12 +2,10 @@
 # SPDX-License-Identifier: Apache-2.0
 """The goal tracker without ROS: goals, precedence, parameter swaps and solve_ik."""
 
-import threading
-import time
-
 import numpy as np
 from pa10_active_set_ik import ConfigError
 from pa10_active_set_ik.ros.config import load_config
+from pa10_active_set_ik.ros.path_plan import PathOutcome
 from pa10_active_set_ik.ros.tracker import Goal, GoalTracker, IDLE, Mode
 import pytest
 
@@ -69,33 +67,46 @@ def test_an_unreachable_point_ends_with_a_message():
 def test_a_path_plays_its_samples_in_order_then_the_arm_rests():
     tracker = GoalTracker(CONFIG)
     targets = np.linspace(MODEL.position(HOME), REACHABLE, 25)
-    goal = Goal(Mode.PATH, path_length=len(targets))
-    tracker.follow(goal)
-    held = run(tracker, 3)                            # solving: the arm holds
-    assert all(np.array_equal(r.q, HOME) and r.mode == Mode.PATH for r in held)
-    plan = tracker.plan_path(goal, targets, None)
-    assert plan is not None and len(plan.q) >= len(targets)     # then braking to rest
-    reports = run(tracker, len(plan.q))
-    assert [r.path_index for r in reports] == list(range(len(plan.q)))
-    np.testing.assert_array_equal(np.array([r.q for r in reports]), plan.q)
-    np.testing.assert_array_equal(reports[-1].velocity, np.zeros(MODEL.n))
+    goal = tracker.follow_path(targets, None)
+    assert goal.plan.solved >= 1          # sample 0 is ready for the first period
+    # The same samples as track(): with acceleration limits, the path and its ramp to rest.
+    expected = CONFIG.make_solver().track(targets, CONFIG.period, HOME)
+    samples = len(expected.q)
+    assert samples > len(targets)
+    reports = run(tracker, samples + 5)
+    assert reports[0].path_index == 0 and reports[0].compute_time > 0
+    # A period that waits for its sample holds and repeats the index; the last one played it.
+    played = {r.path_index: r for r in reports if r.mode == Mode.PATH}
+    assert sorted(played)[:samples] == list(range(samples))
+    np.testing.assert_array_equal(np.array([played[k].q for k in range(samples)]), expected.q)
+    np.testing.assert_array_equal(played[samples - 1].velocity, np.zeros(MODEL.n))
+    assert goal.plan.outcome == PathOutcome.SUCCEEDED
     assert tracker.goal is IDLE
     assert run(tracker, 1)[0].mode == Mode.IDLE
 
 
-def test_a_newer_goal_stops_a_path_being_solved():
+def test_a_newer_goal_stops_a_path_being_solved_and_preempts_it():
     tracker = GoalTracker(CONFIG)
-    targets = np.linspace(MODEL.position(HOME), REACHABLE, 2000)
-    goal = Goal(Mode.PATH, path_length=len(targets))
-    tracker.follow(goal)
-    outcome = []
-    solver = threading.Thread(target=lambda: outcome.append(
-        tracker.plan_path(goal, targets, None)))
-    solver.start()
+    targets = np.linspace(MODEL.position(HOME), REACHABLE, 20000)
+    goal = tracker.follow_path(targets, None)
     tracker.follow(Goal(Mode.POINT, REACHABLE))
-    solver.join(10.0)
-    assert outcome == [None]
+    goal.plan.join(10.0)
+    assert goal.plan.finished and goal.plan.solved < len(targets)
+    assert goal.plan.outcome == PathOutcome.PREEMPTED and 'point' in goal.plan.reason
     assert tracker.goal.mode == Mode.POINT
+
+
+def test_cancel_stops_the_path_and_the_arm_holds():
+    tracker = GoalTracker(CONFIG)
+    targets = np.linspace(MODEL.position(HOME), REACHABLE, 200)
+    goal = tracker.follow_path(targets, None)
+    run(tracker, 10)
+    assert tracker.cancel(goal) and not tracker.cancel(goal)
+    assert goal.plan.outcome == PathOutcome.CANCELED
+    # It brakes within its limits (run checks every report) and comes to rest.
+    stopping = run(tracker, 100)
+    assert all(r.mode == Mode.IDLE for r in stopping)
+    assert not stopping[-1].velocity.any()
 
 
 def test_limits_that_exclude_the_joint_state_are_refused():
@@ -108,16 +119,15 @@ def test_limits_that_exclude_the_joint_state_are_refused():
     assert tracker.config is CONFIG
 
 
-def test_new_parameters_stop_a_solved_path_with_a_message():
+def test_new_parameters_stop_a_path_with_a_message():
     tracker = GoalTracker(CONFIG)
     targets = np.linspace(MODEL.position(HOME), REACHABLE, 20)
-    goal = Goal(Mode.PATH, path_length=len(targets))
-    tracker.follow(goal)
-    tracker.plan_path(goal, targets, None)
+    goal = tracker.follow_path(targets, None)
     run(tracker, 5)
     tracker.reconfigure(load_config(overrides={'learning_rate': 0.4}))
     assert tracker.goal is IDLE
     assert 'previous parameters' in tracker.message
+    assert goal.plan.outcome == PathOutcome.ABORTED and 'previous parameters' in goal.plan.reason
 
 
 def test_a_period_computed_across_a_parameter_change_is_dropped():
@@ -155,22 +165,19 @@ def test_a_moving_arm_preempted_or_told_to_idle_ramps_within_the_limits_to_rest(
     np.testing.assert_array_equal(reports[-1].velocity, np.zeros(MODEL.n))
 
 
-def test_a_path_sent_to_a_moving_arm_is_solved_from_where_it_comes_to_rest():
+def test_a_path_sent_to_a_moving_arm_starts_from_its_motion_within_the_limits():
     tracker = GoalTracker(CONFIG)
     tracker.follow(Goal(Mode.POINT, REACHABLE))
     run(tracker, 20)
+    assert np.any(tracker.velocity != 0.0)
     targets = np.linspace(MODEL.position(HOME), REACHABLE, 30)
-    goal = Goal(Mode.PATH, path_length=len(targets))
-    tracker.follow(goal)
-    planner = threading.Thread(target=tracker.plan_path, args=(goal, targets, None))
-    planner.start()
-    reports = []
-    while planner.is_alive():           # brakes while the path is solved (again once at rest)
-        reports += run(tracker, 1)
-        time.sleep(1e-3)
-    np.testing.assert_array_equal(tracker.velocity, np.zeros(MODEL.n))
-    reports += run(tracker, 40)         # then plays it
-    assert any(r.path_index > 0 for r in reports)
+    goal = tracker.follow_path(targets, None)
+    goal.plan.join()
+    played = len(goal.plan.result().q)
+    reports = run(tracker, played + 5)      # every report checked against all the limits
+    assert [r.path_index for r in reports[:played]] == list(range(played))
+    np.testing.assert_array_equal(reports[-1].velocity, np.zeros(MODEL.n))
+    assert goal.plan.outcome == PathOutcome.SUCCEEDED
 
 
 def test_limits_the_moving_arm_cannot_brake_within_are_refused_with_the_joint():
@@ -206,9 +213,9 @@ def test_solve_ik_reports_a_clamped_seed():
 
 
 def play_path(tracker, targets):
-    goal = Goal(Mode.PATH, path_length=len(targets))
-    tracker.follow(goal)
-    plan = tracker.plan_path(goal, targets, None)
+    goal = tracker.follow_path(targets, None)
+    goal.plan.join()              # solved whole first: a known number of samples to play
+    plan = goal.plan.result()
     # With acceleration limits, the samples include the ramp to rest.
     return plan, run(tracker, len(plan.q), tracker.config.model)
 
