@@ -15,6 +15,9 @@ The figures are built with matplotlib's object API (``Figure``, no pyplot): PNG 
 rendered by Agg whatever backend the user's matplotlib is configured with, no display is
 needed, and no global figure state is left behind.
 
+For each acceleration-limited run (:func:`write_motion_figures`): its joint velocities and
+joint accelerations over every played period, path and ramp to rest, with their limits.
+
 One more figure, :func:`write_laps_figure`: the configuration at the start of each lap of the
 circle repeated (:mod:`.repeated`), per joint, with the posture objective off and on.
 """
@@ -32,8 +35,9 @@ from .metrics import Summary
 
 DPI = 100
 SIZES = {'configuration': (12, 6), 'angles': (12, 8), 'velocities': (12, 8), 'error': (10, 5),
-         'laps': (12, 8)}
-COLOURS = {'unconstrained': 'tab:red', 'constrained': 'tab:blue'}
+         'laps': (12, 8), 'accelerations': (12, 8)}
+COLOURS = {'unconstrained': 'tab:red', 'constrained': 'tab:blue',
+           'acceleration-limited': 'tab:green'}
 LIMIT_STYLE = {'color': 'black', 'linestyle': '--', 'linewidth': 1.0}
 BAND_STYLE = {'color': 'tab:red', 'alpha': 0.12, 'linewidth': 0}
 
@@ -58,6 +62,19 @@ def write_figures(pair, model: ArmModel, directory: Path) -> list:
                         -model.velocity_limits, model.velocity_limits, 'rad/s', 'velocity',
                         title, directory)
     return files
+
+
+def write_motion_figures(summary: Summary, model: ArmModel, directory: Path) -> list:
+    """Write the joint velocity and joint acceleration figures of one run; return the paths."""
+    run = summary.series.run
+    title = (f'{run.task}, {run.setting.name} setting ({run.setting.duration:g} s path, then '
+             f'{len(summary.error) - run.samples} periods to rest)')
+    return (_per_joint([summary], 'velocities', [summary.series.velocity],
+                       -model.velocity_limits, model.velocity_limits, 'rad/s', 'velocity',
+                       title, directory)
+            + _per_joint([summary], 'accelerations', [summary.acceleration],
+                         -model.acceleration_limits, model.acceleration_limits, 'rad/s^2',
+                         'acceleration', title, directory))
 
 
 def _figure(kind: str) -> Figure:
@@ -176,8 +193,7 @@ def _per_joint(pair, kind, values, lower, upper, unit, quantity, title, director
         legend = panels[-1]
         legend.axis('off')
         legend.legend(*panels[0].get_legend_handles_labels(), loc='center', fontsize='large')
-        files.append(_save(figure, directory / f'{run.task}_{run.setting.name}_{run.mode}_'
-                                               f'{kind}.png'))
+        files.append(_save(figure, directory / f'{run.name}_{kind}.png'))
     return files
 
 

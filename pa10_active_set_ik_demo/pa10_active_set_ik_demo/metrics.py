@@ -5,7 +5,8 @@ What the demo reports about a run, recomputed from its joint series alone.
 
 Nothing here trusts the solver's own bookkeeping: the tracking error is the forward kinematics
 of the recorded joint positions against the desired path, limit violations are read off the
-recorded positions and velocities, and "the cost rose" compares, for every period, the cost of
+recorded positions and velocities (accelerations: the velocity change per period, from rest
+before the first), and "the cost rose" compares, for every period, the cost of
 the configuration the period started from with the one it ended at, both against that period's
 target (the paper's Lyapunov claim, Section 4, is that the second is never larger).
 """
@@ -16,10 +17,12 @@ import numpy as np
 
 from pa10_active_set_ik import ArmModel
 
+from .paper_tasks import CONTROL_PERIOD
 from .series import Series
 
 LIMIT_SLACK = 1e-9      # rad, rad/s: closer to a limit than this is rounding, not a violation
 COST_SLACK = 1e-12      # relative: a cost "rose" only by more than rounding
+ACCELERATION_SLACK = LIMIT_SLACK / CONTROL_PERIOD   # rad/s^2: a velocity's rounding per period
 
 
 @dataclass(frozen=True)
@@ -37,6 +40,9 @@ class Summary:
     velocity_violations: np.ndarray   # (n,) periods beyond the velocity limit
     velocity_worst: np.ndarray        # (n,) rad/s beyond, 0 if none
     cost_rose: np.ndarray             # (K,) bool
+    acceleration: np.ndarray          # (K, n) rad/s^2 over period k
+    acceleration_violations: np.ndarray   # (n,) periods beyond the acceleration limit
+    acceleration_worst: np.ndarray    # (n,) rad/s^2 beyond, 0 if none
 
     @property
     def max_error(self) -> float:
@@ -47,6 +53,16 @@ class Summary:
     def rms_error(self) -> float:
         """Return the root-mean-square tracking error, m."""
         return float(np.sqrt(np.mean(self.error ** 2)))
+
+    @property
+    def max_abs_acceleration(self) -> np.ndarray:
+        """Return the largest |joint acceleration| per joint, rad/s^2."""
+        return np.abs(self.acceleration).max(axis=0)
+
+    @property
+    def path_error(self) -> np.ndarray:
+        """Return the tracking error of the path's own samples (not settling, braking)."""
+        return self.error[:self.series.run.samples]
 
     @property
     def beyond_tolerance(self) -> np.ndarray:
@@ -78,6 +94,9 @@ def summarise(series: Series, model: ArmModel, tolerance: float) -> Summary:
     position_excess = np.maximum(below, above)
     velocity_excess = np.maximum(speed - model.velocity_limits, 0.0)
     bound = np.any(speed >= model.velocity_limits - LIMIT_SLACK, axis=1)
+    from_rest = np.vstack([np.zeros(model.n), series.velocity])
+    acceleration = np.diff(from_rest, axis=0) / CONTROL_PERIOD
+    acceleration_excess = np.maximum(np.abs(acceleration) - model.acceleration_limits, 0.0)
     return Summary(
         series=series, tolerance=tolerance, error=error,
         velocity_bound=bound & series.run.enforce_limits,
@@ -86,10 +105,12 @@ def summarise(series: Series, model: ArmModel, tolerance: float) -> Summary:
         position_worst=_worst(position_excess),
         velocity_violations=np.sum(velocity_excess > LIMIT_SLACK, axis=0),
         velocity_worst=_worst(velocity_excess),
-        cost_rose=cost_after > cost_before * (1.0 + COST_SLACK))
+        cost_rose=cost_after > cost_before * (1.0 + COST_SLACK), acceleration=acceleration,
+        acceleration_violations=np.sum(acceleration_excess > ACCELERATION_SLACK, axis=0),
+        acceleration_worst=_worst(acceleration_excess, ACCELERATION_SLACK))
 
 
-def _worst(excess: np.ndarray) -> np.ndarray:
+def _worst(excess: np.ndarray, slack: float = LIMIT_SLACK) -> np.ndarray:
     """Return the largest excess per joint, 0 where it is rounding only."""
     worst = excess.max(axis=0)
-    return np.where(worst > LIMIT_SLACK, worst, 0.0)
+    return np.where(worst > slack, worst, 0.0)

@@ -14,22 +14,28 @@ does when a ``nav_msgs/Path`` arrives: one sample per control period from the in
 import numpy as np
 from pa10_active_set_ik.ros.config import load_config, NodeConfig
 
-from .paper_tasks import CONTROL_PERIOD, JOINTS, path_positions, path_times, Run
+from .paper_tasks import CONTROL_PERIOD, JOINTS, path_positions, played_targets, Run
 from .series import Series
+
+NO_ACCELERATION_LIMITS = {f'joint_limits.{joint}.has_acceleration_limits': False
+                          for joint in JOINTS}     # the paper's setting
 
 
 def run_overrides(run: Run, start) -> dict:
     """
     Parameters a run sets on top of the packaged YAML (see online.path_message).
 
-    The paper's runs take the paper's setting: its stopping rule, no acceleration limits.
+    The paper's runs take the paper's setting: its method and stopping rule, no acceleration
+    limits. The acceleration-limited runs keep the YAML's acceleration limits and name the rest
+    of what they show (the coupled method, the continuous rule) so the YAML cannot change it.
     """
-    return {'method': 'paper', 'enforce_limits': run.enforce_limits,
-            'initial_positions': [float(v) for v in start],
-            'control_rate': 1.0 / CONTROL_PERIOD,
-            'path_default_period': CONTROL_PERIOD,
-            'period_stop': 'tolerance',
-            **{f'joint_limits.{joint}.has_acceleration_limits': False for joint in JOINTS}}
+    common = {'enforce_limits': run.enforce_limits,
+              'initial_positions': [float(v) for v in start],
+              'control_rate': 1.0 / CONTROL_PERIOD,
+              'path_default_period': CONTROL_PERIOD}
+    if run.acceleration_limited:
+        return {'method': 'coupled', **common, 'period_stop': 'continuous'}
+    return {'method': 'paper', **common, 'period_stop': 'tolerance', **NO_ACCELERATION_LIMITS}
 
 
 def node_config(overrides: dict | None = None) -> NodeConfig:
@@ -38,11 +44,12 @@ def node_config(overrides: dict | None = None) -> NodeConfig:
 
 
 def offline_series(run: Run, start) -> Series:
-    """Track the run's path with the solver the node would build for it."""
+    """Track the run's path with the solver the node would build for it, to rest."""
     config = node_config(run_overrides(run, start))
-    desired = path_positions(run)
-    result = config.make_solver().track(desired, config.period, config.initial_positions)
-    return Series(run=run, time=path_times(run), desired=desired, q=result.q,
+    result = config.make_solver().track(path_positions(run), config.period,
+                                        config.initial_positions)
+    time, desired = played_targets(run, len(result.q))
+    return Series(run=run, time=time, desired=desired, q=result.q,
                   velocity=result.velocity, reported_error=result.position_error,
                   iterations=result.iterations, converged=result.converged,
                   backtracked=result.backtracked, start=np.asarray(start, dtype=float))

@@ -9,7 +9,8 @@ namespace, so that no message of an earlier run can be mistaken for this one. A 
 per run is the only way to give each run its exact start configuration: ``initial_positions``
 is read-only, and the unconstrained start lies outside the limits. The client publishes the task
 as a ``nav_msgs/Path`` and records ``ik_status`` and ``joint_states`` until the node has
-played every sample.
+played every sample (``path_length`` of them: with acceleration limits, the path's and those
+that bring the arm to rest).
 
 The node solves an accepted path at once and then plays one sample per control period. Its
 ``ik_status`` carries the sample index and the active set; while the path is still being solved
@@ -33,7 +34,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from .paper_tasks import path_positions, path_times, Run
+from .paper_tasks import path_positions, played_targets, Run
 from .series import Series
 
 STARTUP_TIMEOUT = 30.0     # s until the node is up and connected
@@ -85,7 +86,7 @@ class _Recorder(Node):
     def __init__(self, namespace: str, samples: int):
         super().__init__('paper_demo', namespace=namespace)
         keep_all = QoSProfile(depth=samples + 1000, reliability=ReliabilityPolicy.RELIABLE)
-        self.samples = samples
+        self.samples = samples     # played periods: the path's, then the node's path_length
         self.states = {}           # (sec, nanosec) -> JointState
         self.status = {}           # path index -> IKStatus of a played sample
         self.path_taken = False    # the node reports the path mode: the path arrived
@@ -104,6 +105,7 @@ class _Recorder(Node):
             self.path_taken = True
             if len(message.active_set):
                 self.status[message.path_index] = message
+                self.samples = message.path_length
 
     def connected(self) -> bool:
         """Return whether the node is publishing and listens to target_path."""
@@ -182,13 +184,14 @@ def stop_process(process: subprocess.Popen, timeout: float = STOP_TIMEOUT):
 
 
 def _series(run: Run, start, recorder: _Recorder, joint_names: list) -> Series:
-    status = [recorder.status[k] for k in range(run.samples)]
+    status = [recorder.status[k] for k in range(recorder.samples)]
     states = [recorder.states[_stamp(message)] for message in status]
     for state in states:
         if list(state.name) != joint_names:
             raise RuntimeError(f'joint_states names {list(state.name)} are not {joint_names}')
+    time, desired = played_targets(run, len(status))
     return Series(
-        run=run, time=path_times(run), desired=path_positions(run),
+        run=run, time=time, desired=desired,
         q=np.array([state.position for state in states]),
         velocity=np.array([state.velocity for state in states]),
         reported_error=np.array([message.position_error for message in status]),

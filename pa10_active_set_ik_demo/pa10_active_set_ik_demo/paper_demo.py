@@ -4,7 +4,8 @@
 paper_demo: the paper's two Section 5 tasks through a running ik_node, with its figures.
 
 Each task (the straight line and the circle) runs unconstrained and constrained at two
-settings (see :mod:`paper_tasks` for why these). Online (the default) every run goes through a
+settings (see :mod:`paper_tasks` for why these), and once more fast with the packaged
+acceleration limits and the continuous stopping rule. Online (the default) every run goes through a
 real ik_node process over the loopback-only ROS graph; ``--offline`` calls the library
 instead and must print the same numbers. Either way the results are recomputed from the joint
 series alone (:mod:`.metrics`) and written to the output directory: results.md (the
@@ -24,7 +25,7 @@ import time
 
 import numpy as np
 
-from .figures import write_figures, write_laps_figure
+from .figures import write_figures, write_laps_figure, write_motion_figures
 from .metrics import summarise
 from .offline import node_config, offline_series, run_overrides
 from .paper_tasks import all_runs, FAST, start_configuration
@@ -117,8 +118,12 @@ def main(argv=None) -> int:
     (output / 'summary.json').write_text(summary_json(summaries))
     print('writing figures', flush=True)
     figures = []
-    for pair in zip(summaries[::2], summaries[1::2]):
+    paper = [s for s in summaries if not s.series.run.acceleration_limited]
+    for pair in zip(paper[::2], paper[1::2]):
         figures += write_figures(pair, model, output / 'figures')
+    for summary in summaries:
+        if summary.series.run.acceleration_limited:
+            figures += write_motion_figures(summary, model, output / 'figures')
     print('repeating the slow circle, posture off and on', flush=True)
     laps = [repeated_laps(weight) for weight in (0.0, REPEATED_WEIGHT)]
     write_laps_csv(laps, output / 'series' / 'circle_repeated_laps.csv')

@@ -59,21 +59,24 @@ SETTINGS = (FAST, SLOW)
 
 @dataclass(frozen=True)
 class Run:
-    """One task at one setting, unconstrained (the paper's Figures a) or constrained (b)."""
+    """One task at one setting: unconstrained (the paper's Figures a), constrained (b), beyond."""
 
     task: str
     setting: Setting
     enforce_limits: bool
+    acceleration_limited: bool = False    # the packaged YAML's setting instead of the paper's
 
     @property
     def mode(self) -> str:
-        """Return 'constrained' or 'unconstrained'."""
+        """Return 'unconstrained', 'constrained' or 'acceleration-limited'."""
+        if self.acceleration_limited:
+            return 'acceleration-limited'
         return 'constrained' if self.enforce_limits else 'unconstrained'
 
     @property
     def name(self) -> str:
-        """Return a file-name-safe identifier, e.g. line_fast_constrained."""
-        return f'{self.task}_{self.setting.name}_{self.mode}'
+        """Return an identifier safe in file and ROS names, e.g. line_fast_constrained."""
+        return f'{self.task}_{self.setting.name}_{self.mode.replace("-", "_")}'
 
     @property
     def samples(self) -> int:
@@ -81,15 +84,24 @@ class Run:
         return int(round(self.setting.duration / CONTROL_PERIOD)) + 1
 
 
+ACCELERATION_LIMITED = tuple(Run(task, FAST, True, acceleration_limited=True) for task in TASKS)
+
+
 def all_runs(settings=SETTINGS) -> list:
-    """Every run of the demo: per setting and task, unconstrained first, as in the paper."""
+    """Every run: per setting and task, unconstrained first, as in the paper; then the rest."""
     return [Run(task, setting, enforce) for setting in settings for task in TASKS
-            for enforce in (False, True)]
+            for enforce in (False, True)] + list(ACCELERATION_LIMITED)
 
 
-def path_times(run: Run) -> np.ndarray:
-    """Return the time of each path sample from the first, in s (k * dt)."""
-    return CONTROL_PERIOD * np.arange(run.samples)
+def played_targets(run: Run, count: int) -> tuple:
+    """
+    Return the time (s, k * dt) and the target (count, 3) of each of ``count`` played periods.
+
+    Periods after the path's last sample (settling and braking to rest) keep its last point.
+    """
+    desired = path_positions(run)
+    padding = np.repeat(desired[-1:], count - len(desired), axis=0)
+    return CONTROL_PERIOD * np.arange(count), np.vstack([desired, padding])
 
 
 def path_positions(run: Run) -> np.ndarray:

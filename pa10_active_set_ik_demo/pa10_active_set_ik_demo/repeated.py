@@ -5,10 +5,10 @@ The paper's circle repeated lap after lap, with the posture objective off and on
 
 The slow constrained circle (10 s a lap, from the node's default pose) is tracked LAPS times in
 a row by the node's solver (the packaged config/pa10.yaml with ``posture_weight`` 0 and then
-REPEATED_WEIGHT, ``rest_positions`` its default, the start), as path mode plays a
-``nav_msgs/Path`` of LAPS laps. What the figure shows is the configuration at the start of
-every lap (after its first sample): without the posture the free joints drift from lap to
-lap, with it they repeat.
+REPEATED_WEIGHT, ``rest_positions`` its default, the start, no acceleration limits as in the
+paper), as path mode plays a ``nav_msgs/Path`` of LAPS laps. What the figure shows is the
+configuration at the start of every lap (after its first sample): without the posture the free
+joints drift from lap to lap, with it they repeat.
 """
 
 from dataclasses import dataclass
@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .offline import node_config
+from .offline import NO_ACCELERATION_LIMITS, node_config
 from .paper_tasks import path_positions, Run, SLOW, start_configuration
 
 LAPS = 20
@@ -38,7 +38,7 @@ def repeated_laps(weight: float, laps: int = LAPS) -> Laps:
     lap = path_positions(REPEATED_RUN)[:-1]          # the last sample closes the circle
     base = node_config()
     start = start_configuration(base.model, REPEATED_RUN)
-    config = node_config({'posture_weight': weight,
+    config = node_config({'posture_weight': weight, **NO_ACCELERATION_LIMITS,
                           'initial_positions': [float(v) for v in start]})
     track = config.make_solver().track(np.tile(lap, (laps, 1)), config.period,
                                        config.initial_positions)

@@ -5,6 +5,8 @@ The demo's tables (Markdown, printed and written to results.md) and summary.json
 
 summary.json carries the same numbers as the tables in a form a program can check, plus each
 run's start configuration, which a reader of the CSV needs for the first period's velocity.
+The acceleration-limited runs get a section of their own: accelerations against their limits,
+the error on the path's samples apart from the periods to rest.
 """
 
 import json
@@ -13,7 +15,8 @@ import numpy as np
 
 from pa10_active_set_ik import ArmModel, SolverSettings
 
-from .metrics import Summary
+from .metrics import ACCELERATION_SLACK, LIMIT_SLACK, Summary
+from .offline import run_overrides
 from .paper_tasks import CONTROL_PERIOD
 
 
@@ -38,9 +41,9 @@ def _number(value: float) -> str:
     return f'{value:.3g}' if abs(value) >= 5e-4 else '0'
 
 
-def _maxima(values, limits, scale) -> list:
-    """Cells of per-joint maxima; bold where beyond the limit."""
-    return [f'**{_number(v * scale)}**' if v > limit else _number(v * scale)
+def _maxima(values, limits, scale, slack: float = LIMIT_SLACK) -> list:
+    """Cells of per-joint maxima; bold where beyond the limit by more than rounding."""
+    return [f'**{_number(v * scale)}**' if v > limit + slack else _number(v * scale)
             for v, limit in zip(values, limits)]
 
 
@@ -102,7 +105,40 @@ def markdown(summaries, model: ArmModel, settings: SolverSettings) -> str:
          'Largest |joint angle| (deg) per joint; the header gives the limit, bold is beyond '
          'it:', '', *angles, '',
          'Largest |joint velocity| (rad/s) per joint; the header gives the limit, bold is '
-         'beyond it:', '', *speeds, ''])
+         'beyond it:', '', *speeds, '']
+        + _acceleration_lines([s for s in summaries if s.series.run.acceleration_limited],
+                              model))
+
+
+def _acceleration_lines(summaries, model: ArmModel) -> list:
+    """Return the lines of the acceleration-limited runs' section: error, accelerations, rest."""
+    if not summaries:
+        return []
+    first = summaries[0].series
+    overrides = run_overrides(first.run, first.start)
+    motion = _table(
+        ['setting', 'task', 'mode', 'path samples', 'samples to rest',
+         'max error on the path (mm)', 'RMS error on the path (mm)', 'error at rest (mm)',
+         'acceleration limit exceeded: joint: periods (worst excess)',
+         'largest |velocity| at the end (rad/s)'],
+        [_key(s) + [s.series.run.samples, len(s.error) - s.series.run.samples,
+                    f'{s.path_error.max() * 1e3:.3g}',
+                    f'{np.sqrt(np.mean(s.path_error ** 2)) * 1e3:.3g}',
+                    f'{s.error[-1] * 1e3:.3g}',
+                    _violations(s.acceleration_violations, s.acceleration_worst, 1.0,
+                                'rad/s^2'),
+                    f'{np.abs(s.series.velocity[-1]).max():.3g}'] for s in summaries])
+    joints = [f'j{i + 1} ±{a:.3g}' for i, a in enumerate(model.acceleration_limits)]
+    accelerations = _table(
+        ['setting', 'task', 'mode'] + joints,
+        [_key(s) + _maxima(s.max_abs_acceleration, model.acceleration_limits, 1.0,
+                           ACCELERATION_SLACK) for s in summaries])
+    return [f'Acceleration-limited runs (beyond the paper): method {overrides["method"]}, '
+            f'period_stop {overrides["period_stop"]}, the packaged acceleration limits; every '
+            'played period, the path and the periods that settle on its last point and brake '
+            'to rest, acceleration = velocity change per period from rest:', '', *motion, '',
+            'Largest |joint acceleration| (rad/s^2) per joint; the header gives the limit, '
+            'bold is beyond it:', '', *accelerations, '']
 
 
 def summary_json(summaries) -> str:
@@ -127,6 +163,16 @@ def summary_json(summaries) -> str:
             'iterations_total': int(s.series.iterations.sum()),
             'iterations_max': int(s.series.iterations.max()),
             'periods_backtracked': int(s.series.backtracked.sum()),
-            'periods_cost_rose': int(s.cost_rose.sum())}
+            'periods_cost_rose': int(s.cost_rose.sum()),
+            **(_acceleration_entry(s) if run.acceleration_limited else {})}
     return json.dumps({'control_period': CONTROL_PERIOD, 'tolerance': summaries[0].tolerance,
                        'runs': [entry(s) for s in summaries]}, indent=1)
+
+
+def _acceleration_entry(s: Summary) -> dict:
+    return {'path_samples': s.series.run.samples,
+            'samples_to_rest': len(s.error) - s.series.run.samples,
+            'max_path_error': float(s.path_error.max()), 'rest_error': float(s.error[-1]),
+            'max_abs_acceleration': s.max_abs_acceleration.tolist(),
+            'acceleration_violations': s.acceleration_violations.tolist(),
+            'acceleration_worst': s.acceleration_worst.tolist()}

@@ -29,10 +29,13 @@ RUNS = [f'{task}_{setting}_{mode}' for setting in ('fast', 'slow') for task in (
         for mode in ('unconstrained', 'constrained')]
 CONSTRAINED = [run for run in RUNS if run.endswith('_constrained')]
 UNCONSTRAINED = [run for run in RUNS if run.endswith('_unconstrained')]
+ACCELERATION_LIMITED = [f'{task}_fast_acceleration_limited' for task in ('line', 'circle')]
+PATH_SAMPLES = 105     # of the fast setting's path
 PERIOD = 0.01          # s: the demo's control period
 SLACK = 1e-9           # rad, rad/s: what the demo counts as rounding at a limit
 FIGURE_SIZES = {'configuration': (1200, 600), 'angles': (1200, 800),
-                'velocities': (1200, 800), 'error': (1000, 500), 'laps': (1200, 800)}
+                'velocities': (1200, 800), 'error': (1000, 500), 'laps': (1200, 800),
+                'accelerations': (1200, 800)}
 DEMO_TIMEOUT = 600     # s; a stuck run fails the fixture instead of hanging the suite
 
 
@@ -77,6 +80,11 @@ def yaml_limits():
     names = [f'joint{i}' for i in range(1, 8)]
     return tuple(np.array([limits[f'joint_limits.{n}.{key}'] for n in names])
                  for key in ('min_position', 'max_position', 'max_velocity'))
+
+
+def yaml_acceleration_limits() -> np.ndarray:
+    limits = yaml_parameters()
+    return np.array([limits[f'joint_limits.joint{i}.max_acceleration'] for i in range(1, 8)])
 
 
 def read_series(directory: Path, run: str) -> dict:
@@ -140,11 +148,15 @@ def test_every_run_went_through_its_own_ik_node_process(online):
         assert 'path accepted' in log and 'method paper' in log, log
         expected = 'limits enforced' if run.endswith('_constrained') else 'NOT enforced'
         assert expected in log, log
+    for run in ACCELERATION_LIMITED:
+        log = (directory / 'logs' / f'{run}.log').read_text()
+        assert 'path accepted' in log and 'method coupled' in log, log
+        assert 'limits enforced' in log, log
 
 
 def test_recorded_velocity_is_the_position_change_per_period(online):
     directory, _ = online
-    for run in RUNS:
+    for run in RUNS + ACCELERATION_LIMITED:
         recorded = read_series(directory, run)['dq']
         np.testing.assert_allclose(recorded, velocities(directory, run), rtol=0, atol=1e-9,
                                    err_msg=run)
@@ -221,7 +233,7 @@ def test_the_cost_never_rises_within_a_period(online):
 def test_figures_are_written_with_their_pixel_sizes(online):
     directory, _ = online
     figures = sorted((directory / 'figures').glob('*.png'))
-    assert len(figures) == 25
+    assert len(figures) == 29
     for figure in figures:
         header = figure.read_bytes()[:24]
         assert header[:8] == b'\x89PNG\r\n\x1a\n', figure
@@ -260,10 +272,43 @@ def test_online_and_offline_give_the_same_numbers(online, offline):
     # (passed as repr text, which round-trips) with the same solver code, and DDS and the CSV
     # carry float64 unchanged. Any difference at all means the node computed something else.
     (on, _), (off, _) = online, offline
-    for run in RUNS:
+    for run in RUNS + ACCELERATION_LIMITED:
         a, b = read_series(on, run), read_series(off, run)
         for column in a:
             assert np.array_equal(a[column], b[column]), (
                 run, column, np.max(np.abs(a[column] - b[column])))
     assert (on / 'results.md').read_text() == (off / 'results.md').read_text()
     assert reported(on) == reported(off)
+
+
+def test_acceleration_limited_runs_keep_every_limit_on_every_sample_and_end_at_rest(online):
+    directory, _ = online
+    lower, upper, speed = yaml_limits()
+    acceleration_limit = yaml_acceleration_limits()
+    tolerance = yaml_parameters()['position_tolerance']
+    for run in ACCELERATION_LIMITED:
+        series = read_series(directory, run)
+        q, dq = series['q'], series['dq']
+        # From rest before the first period, the velocity change per period.
+        acceleration = np.diff(np.vstack([np.zeros(7), dq]), axis=0) / PERIOD
+        assert np.all(q >= lower - SLACK) and np.all(q <= upper + SLACK), run
+        assert np.all(np.abs(velocities(directory, run)) <= speed + SLACK), run
+        assert np.all(np.abs(acceleration) <= acceleration_limit + SLACK / PERIOD), (
+            run, np.abs(acceleration).max(axis=0))
+        # The path, then periods on its last point until the arm is at rest.
+        assert len(q) > PATH_SAMPLES, run
+        assert np.all(series['desired'][PATH_SAMPLES:] == series['desired'][PATH_SAMPLES - 1])
+        assert np.all(dq[-1] == 0.0) and np.all(q[-1] == q[-2]), run
+        assert tracking_errors(directory, run)[-1] <= tolerance, run
+        # The continuous rule: after the first sample (where it starts) the arm keeps moving
+        # along the path, never standing still within the tolerance.
+        assert np.all(np.any(dq[1:PATH_SAMPLES] != 0.0, axis=1)), run
+        summary = reported(directory)[run]
+        assert summary['acceleration_violations'] == [0] * 7, run
+        assert summary['samples_to_rest'] == len(q) - PATH_SAMPLES, run
+        np.testing.assert_allclose(summary['max_abs_acceleration'],
+                                   np.abs(acceleration).max(axis=0), rtol=1e-12, atol=0)
+    # The fast line needs more than its limits allow at the start: it binds there.
+    line = read_series(directory, ACCELERATION_LIMITED[0])['dq']
+    assert np.any(np.isclose(np.abs(np.diff(line, axis=0)) / PERIOD, acceleration_limit,
+                             rtol=1e-6))
