@@ -315,7 +315,8 @@ class GoalTracker:
                                      'point found')
             message = self._message
         return CycleReport(moved, velocity, float(errors[0]), float(errors[1]), bool(errors[2]),
-                           goal.mode, path_length=goal.path_length, message=message, **report)
+                           goal.mode, message=message, path_length=goal.path_length
+                           if goal.plan is None else goal.plan.length, **report)
 
     def solve_ik(self, position: Array, rotation: Array | None, seed: Array | None,
                  time_budget: float | None, use_orientation: bool,

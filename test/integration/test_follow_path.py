@@ -73,12 +73,13 @@ def test_a_goal_succeeds_with_feedback_and_its_errors(client, action):
     answer = wait(result)
     assert answer.status == GoalStatus.STATUS_SUCCEEDED
     outcome = answer.result
-    samples = round(2.0 / PERIOD) + 1
-    assert outcome.outcome == FollowPath.Result.SUCCEEDED
-    assert outcome.samples_played == outcome.samples == samples
+    samples = round(2.0 / PERIOD) + 1      # the path's; then, with acceleration limits,
+    assert outcome.outcome == FollowPath.Result.SUCCEEDED      # those that bring it to rest
+    assert outcome.samples_played == outcome.samples >= samples
     # Feedback at about 10 Hz over the 2 s: in order, never ahead of the solver.
     assert len(feedback) >= 5
-    assert all(f.samples == samples and f.sample < f.solved <= samples for f in feedback)
+    assert all(samples <= f.samples <= outcome.samples and f.sample < f.solved <= f.samples
+               for f in feedback)
     assert np.all(np.diff([f.sample for f in feedback]) >= 0)
     for f in feedback:
         assert seconds(f.time_from_start) == pytest.approx((f.sample + 1) * PERIOD, abs=1e-9)
@@ -86,7 +87,9 @@ def test_a_goal_succeeds_with_feedback_and_its_errors(client, action):
     trajectory = client.trajectories.last()      # published once the path was solved
     planned = np.array([p.positions for p in trajectory.points])
     line = START + np.linspace(0, 1, samples)[:, None] * (END - START)
+    line = np.vstack((line, np.repeat([END], len(planned) - samples, axis=0)))  # ramp: the end
     errors = np.linalg.norm([MODEL.position(q) - p for q, p in zip(planned, line)], axis=1)
+    assert len(errors) == outcome.samples
     assert outcome.max_position_error == pytest.approx(errors.max(), abs=1e-9)
     assert outcome.rms_position_error == pytest.approx(np.sqrt(np.mean(errors**2)), abs=1e-9)
     assert outcome.periods_out_of_tolerance == np.count_nonzero(errors > TOLERANCE)
