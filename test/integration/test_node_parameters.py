@@ -92,23 +92,36 @@ INVALID_FILES = {
 }
 
 
+STARTS_AT_ONCE = 4
+
+
 @pytest.fixture(scope='module')
 def failed_starts(tmp_path_factory):
-    """Start ik_node once per invalid file, all at once; return name -> (exit code, output)."""
+    """
+    Start ik_node once per invalid file; return name -> (exit code, output).
+
+    STARTS_AT_ONCE at a time: each start costs a few CPU seconds, and two cores running all of
+    them at once would keep the first from exiting within its timeout.
+    """
     folder = tmp_path_factory.mktemp('invalid')
-    processes = {}
-    for name, (parameters, _) in INVALID_FILES.items():
-        path = folder / f'{name}.yaml'
-        if isinstance(parameters, str):
-            path.write_text(parameters)
-        else:
-            write_parameters(path, parameters)
-        processes[name] = IKNodeProcess(folder / f'{name}.log', params_file=path)
-    try:
-        return {name: (process.wait(), process.output()) for name, process in processes.items()}
-    finally:
-        for process in processes.values():
-            process.stop()
+    names, results = list(INVALID_FILES), {}
+    for first in range(0, len(names), STARTS_AT_ONCE):
+        processes = {}
+        try:
+            for name in names[first:first + STARTS_AT_ONCE]:
+                parameters = INVALID_FILES[name][0]
+                path = folder / f'{name}.yaml'
+                if isinstance(parameters, str):
+                    path.write_text(parameters)
+                else:
+                    write_parameters(path, parameters)
+                processes[name] = IKNodeProcess(folder / f'{name}.log', params_file=path)
+            results.update({name: (process.wait(), process.output())
+                            for name, process in processes.items()})
+        finally:
+            for process in processes.values():
+                process.stop()
+    return results
 
 
 @pytest.mark.parametrize('name', INVALID_FILES)
