@@ -79,14 +79,18 @@ def nearby_targets(model, start, rate: float, duration: float) -> np.ndarray:
     return np.repeat(positions, per_target, axis=0)
 
 
+NO_ACCELERATION_LIMITS = {'period_stop': 'tolerance', **{
+    f'joint_limits.joint{i}.has_acceleration_limits': False for i in range(1, 8)}}
+
+
 def run(ik, targets, start, dt: float, budget) -> dict:
     """Stream ``targets`` one per period from ``start``; return times, iterations, errors."""
     model = ik.model
-    q = start
+    q, velocity = start, None           # from rest; then each period's velocity, as ik_node
     times, iterations, errors, converged, violations = [], [], [], 0, 0
     for target in targets:
         begin = time.perf_counter()
-        period = ik.step_period(q, target, dt, compute_budget=budget)
+        period = ik.step_period(q, target, dt, compute_budget=budget, velocity=velocity)
         times.append(time.perf_counter() - begin)
         iterations.append(period.iterations)
         errors.append(period.position_error)
@@ -94,7 +98,7 @@ def run(ik, targets, start, dt: float, budget) -> dict:
         violations += bool(np.any(period.q < model.lower) or np.any(period.q > model.upper)
                            or np.any(np.abs(period.velocity)
                                      > model.velocity_limits + VELOCITY_ROUNDING))
-        q = period.q
+        q, velocity = period.q, period.velocity
     times_us, errors = np.array(times) * 1e6, np.array(errors)
     return {'periods': len(times), 'time_us': {**problem.percentiles(times_us),
                                                'max': float(times_us.max())},
@@ -118,28 +122,35 @@ def main(argv=None) -> dict:
           f'{base.cycle_budget_fraction:g}), {args.duration:g} s per run, warm-started')
     starts = {task: start_configuration(base.model, Run(task, SLOW, True))
               for task in ('line', 'circle')}
-    print(f"{'method':8} {'Hz':>5} {'mode':5} {'target':6} {'us p50':>7} {'us p90':>7} "
+    print(f"{'method':8} {'acc':3} {'Hz':>5} {'mode':5} {'target':6} {'us p50':>7} {'us p90':>7} "
           f"{'us p99':>7} {'us max':>8} {'it p50':>6} {'it p99':>6} {'it max':>6} "
           f"{'err max m':>9} {'err rms m':>9} {'conv':>6} {'viol':>4}")
     rows = []
-    for method, rate, (mode, task) in itertools.product(tuple(Method), RATES, SCENARIOS):
-        config = load_config(overrides={'method': method, 'control_rate': rate})
+    cases = itertools.product(tuple(Method), (True, False), RATES, SCENARIOS)
+    for method, limited, rate, (mode, task) in cases:
+        # The packaged acceleration limits with the node's continuous rule, or neither (the
+        # paper's tolerance stop: the code path before acceleration limits existed).
+        config = load_config(overrides={'method': method, 'control_rate': rate,
+                                        **({} if limited else NO_ACCELERATION_LIMITS)})
         start = starts['circle' if task == 'nearby' else task]
         targets = (nearby_targets(config.model, start, rate, args.duration) if task == 'nearby'
                    else path_targets(task, rate, args.duration))
         budget = config.cycle_budget if mode == 'point' else None
-        row = {'method': method, 'rate_hz': rate, 'mode': mode, 'target': task,
+        row = {'method': method, 'acceleration_limits': limited, 'rate_hz': rate, 'mode': mode,
+               'target': task,
                'compute_budget_us': None if budget is None else budget * 1e6,
                'settings': dataclasses.asdict(config.settings),
                **run(config.make_solver(), targets, start, config.period, budget)}
         rows.append(row)
         t, it, e = row['time_us'], row['iterations'], row['error_m']
-        print(f"{method:8} {rate:5.0f} {mode:5} {task:6} {t['median']:7.1f} {t['p90']:7.1f} "
+        print(f"{method:8} {'on' if limited else 'off':3} {rate:5.0f} {mode:5} {task:6} "
+              f"{t['median']:7.1f} {t['p90']:7.1f} "
               f"{t['p99']:7.1f} {t['max']:8.0f} {it['median']:6.0f} {it['p99']:6.0f} "
               f"{it['max']:6d} {e['max']:9.2e} {e['rms']:9.2e} {row['converged_rate']:6.1%} "
               f"{row['limit_violations']:4d}")
     at_1khz = [r for r in rows if r['rate_hz'] == 1000.0]
-    met = [f"{r['method']} {r['mode']} {r['target']}" for r in at_1khz
+    met = [f"{r['method']} {'acc' if r['acceleration_limits'] else 'no acc'} {r['mode']} "
+           f"{r['target']}" for r in at_1khz
            if r['time_us']['p99'] <= TARGET_US]
     print(f'p99 <= {TARGET_US:g} us at 1 kHz: {len(met)} of {len(at_1khz)} runs'
           + (f" ({', '.join(met)})" if met else ''))
