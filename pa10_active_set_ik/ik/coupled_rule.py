@@ -8,14 +8,14 @@ from numpy.typing import NDArray
 from .bounds import StepBounds
 from .box_qp import CoupledStepSolver, LOWER, step_solver, UPPER
 from .numerics import clip
-from .posture import Posture, PostureStage
+from .posture import Posture, PostureStage, PostureSteps
 from .rule import MIN_STEP_SQUARED
 
 Array = NDArray[np.float64]
 _NOTHING: Array = np.empty(0)     # the state of a rule before its first proposal
 
 
-class CoupledRule:
+class CoupledRule(PostureSteps):
     """
     The step rule of ``method='coupled'``; :class:`.rule.StepRule`.
 
@@ -125,16 +125,9 @@ class CoupledRule:
 
     def retry(self) -> Array | None:
         """Return the trial re-solved with more damping after a cost rise, or None to give up."""
-        if self._refining:      # a shorter posture step, then none: the primary step alone
-            assert self._posture is not None
-            trial = self._posture.shrink()
-            if trial is None and self._posture_part:
-                self._posture_part = False
-                return self._posture.closer(self._primary)
+        posture, trial = self._posture_retry()
+        if posture:
             return trial
-        if self._posture_part:        # without the posture part first
-            self._posture_part = False
-            return self._primary
         self.damping *= self.DAMPING_UP
         return None if self.damping > self.MAX_DAMPING else self._trial()
 
@@ -142,12 +135,7 @@ class CoupledRule:
         """Record an accepted step: less damping, and its held bounds as the next warm start."""
         self.damping = max(self.damping / self.DAMPING_DOWN, self.MIN_DAMPING)
         self.held = self._trial_held
-        if self._refining:
-            assert self._posture is not None
-            self._posture.accepted()
-            self._refining = False
-        elif self._posture_part:        # one posture step per loop
-            self._posture_in_steps = False
+        self._posture_accepted()
 
     def cases(self, q: Array) -> NDArray[np.int8]:
         """Return the active constraint of each joint at the last step (from q), as ``Case``."""

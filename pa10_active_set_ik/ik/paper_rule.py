@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 
 from .active_set import clipped_step, joint_steps
 from .bounds import StepBounds
-from .posture import Posture, PostureStage
+from .posture import Posture, PostureStage, PostureSteps
 from .rule import MIN_STEP_SQUARED
 from .settings import SolverSettings
 from ..exceptions import ConfigError
@@ -31,7 +31,7 @@ _NOTHING: Array = np.empty(0)     # the state of a rule before its first proposa
 MIN_ETA = 1e-10     # backtracking stops here: no descent along this step
 
 
-class PaperRule:
+class PaperRule(PostureSteps):
     """The paper's per-joint step rule; :class:`.rule.StepRule`."""
 
     # Per-joint steps: no working set to carry into the next period.
@@ -80,28 +80,16 @@ class PaperRule:
         return self._with_posture(jacobian, rotation_error, trial, refining=True)
 
     def retry(self) -> Array | None:
-        if self._refining:      # a shorter posture step, then none: the primary step alone
-            assert self._posture is not None
-            trial = self._posture.shrink()
-            if trial is None and self._posture_part:
-                self._posture_part = False
-                return self._posture.closer(self._primary)
+        posture, trial = self._posture_retry()
+        if posture:
             return trial
-        if self._posture_part:        # without the posture part first
-            self._posture_part = False
-            return self._primary
         self.eta *= 0.5
         if self.eta < MIN_ETA:
             return None
         return self.bounds.clamp(self.q + self.eta * self.direction)
 
     def accepted(self) -> None:
-        if self._refining:
-            assert self._posture is not None
-            self._posture.accepted()
-            self._refining = False
-        elif self._posture_part:        # one posture step per loop
-            self._posture_in_steps = False
+        self._posture_accepted()
 
     def _with_posture(self, jacobian: Array, rotation_error: Array | None,
                       trial: Array | None, refining: bool = False) -> Array | None:

@@ -189,3 +189,43 @@ class PostureStage:
                 return trial
             self.scale *= 0.5
         return None
+
+
+class PostureSteps:
+    """
+    The posture bookkeeping both step rules share: which trial carries a posture part.
+
+    A rule sets ``_posture`` (its stage, or None), ``_posture_in_steps`` (a posture part may
+    still join a primary step in this loop), ``_primary`` (the trial under a posture trial),
+    ``_posture_part`` (the current trial has one) and ``_refining`` (a step at a converged
+    point); a cost rise backs off the posture first, and one posture step is taken per loop.
+    """
+
+    _posture: PostureStage | None
+    _posture_in_steps: bool
+    _primary: Array | None
+    _posture_part: bool
+    _refining: bool
+
+    def _posture_retry(self) -> tuple[bool, Array | None]:
+        """Return (True, the next trial) if the posture answers a cost rise, else (False, None)."""
+        if self._refining:      # a shorter posture step, then none: the primary step alone
+            assert self._posture is not None
+            trial = self._posture.shrink()
+            if trial is None and self._posture_part:
+                self._posture_part = False
+                return True, self._posture.closer(self._primary)
+            return True, trial
+        if self._posture_part:        # without the posture part first
+            self._posture_part = False
+            return True, self._primary
+        return False, None
+
+    def _posture_accepted(self) -> None:
+        """Record an accepted trial's posture part: one posture step per loop."""
+        if self._refining:
+            assert self._posture is not None
+            self._posture.accepted()
+            self._refining = False
+        elif self._posture_part:
+            self._posture_in_steps = False
