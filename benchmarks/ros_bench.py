@@ -151,6 +151,19 @@ def stream(args) -> dict:
     return {'published': published}
 
 
+def solve_ik_requests() -> list:
+    """Return one SolveIK request per benchmark target, position only, from the home seed."""
+    arm = ArmModel.from_urdf()
+    requests = []
+    for position in problem.make_targets(arm).positions.tolist():
+        request = SolveIK.Request()
+        request.target.pose.position = Point(x=position[0], y=position[1], z=position[2])
+        request.seed = JointState(name=list(arm.joint_names),
+                                  position=problem.SEED_CONFIGURATION.tolist())
+        requests.append(request)
+    return requests
+
+
 def call(args) -> dict:
     """Call solve_ik back to back until the window ends; return every call's times."""
     context, node = ros_node('ros_bench_caller')
@@ -160,14 +173,7 @@ def call(args) -> dict:
     spinner.start()
     client = node.create_client(SolveIK, 'solve_ik')
     wait_until(lambda: client.wait_for_service(timeout_sec=0.1), 'solve_ik service')
-    arm = ArmModel.from_urdf()
-    requests = []
-    for position in problem.make_targets(arm).positions.tolist():
-        request = SolveIK.Request()
-        request.target.pose.position = Point(x=position[0], y=position[1], z=position[2])
-        request.seed = JointState(name=list(arm.joint_names),
-                                  position=problem.SEED_CONFIGURATION.tolist())
-        requests.append(request)
+    requests = solve_ik_requests()
     end = handshake() + args.warmup + args.duration
     started, round_trips, successes = [], [], []
     while time.monotonic() < end:

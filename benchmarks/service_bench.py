@@ -32,20 +32,16 @@ import tempfile
 import threading
 import time
 
-from geometry_msgs.msg import Point
 import numpy as np
-from pa10_active_set_ik import ArmModel
 from pa10_active_set_ik.ros.node import SERVICE_QOS
 from pa10_active_set_ik_demo.online import stop_process
 from pa10_active_set_ik_interfaces.srv import SolveIK
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import JointState
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import ros_bench  # noqa: E402, I100  (benchmarks/ is not a package)
-import targets as problem  # noqa: E402
 
 LOST_AFTER = 10.0          # s without an answer
 RATE = 100.0               # Hz, the packaged control_rate
@@ -68,14 +64,7 @@ def client(args) -> dict:
     service = node.create_client(SolveIK, 'solve_ik', qos_profile=QoSProfile(
         depth=args.client_depth, reliability=ReliabilityPolicy.RELIABLE))
     ros_bench.wait_until(lambda: service.wait_for_service(timeout_sec=0.1), 'solve_ik')
-    arm = ArmModel.from_urdf()
-    requests = []
-    for position in problem.make_targets(arm).positions.tolist():
-        request = SolveIK.Request()
-        request.target.pose.position = Point(x=position[0], y=position[1], z=position[2])
-        request.seed = JointState(name=list(arm.joint_names),
-                                  position=problem.SEED_CONFIGURATION.tolist())
-        requests.append(request)
+    requests = ros_bench.solve_ik_requests()
     start = ros_bench.handshake()
     begin, end = start + WARMUP, start + WARMUP + args.duration
     latencies, lost, calls = [], 0, 0
