@@ -7,8 +7,9 @@ For paths of 100, 10,000 and 100,000 control periods at 100 Hz and 1 kHz, both m
 paper's slow circle (10 s a turn, from the slow setting's start configuration on it), repeated
 for as many periods as asked, handed to the node's ROS-free GoalTracker while a control-loop
 thread runs its cycles on the node's PeriodSchedule (as ik_node does, with its GIL switch
-interval, without DDS and at normal scheduling priority). Each acceptance falls at a random
-phase of a control period, so a latency of one period or less is the first period after it.
+interval, without DDS and at normal scheduling priority). Each acceptance comes to an arm at
+rest (braked from the previous goal) at a random phase of a control period, so a latency of
+one period or less is the first period after it.
 
 * after (the incremental plan): latency = the start of the period that played sample 0 minus
   the acceptance (``GoalTracker.follow_path``), median and maximum of ``--repeats``
@@ -76,6 +77,8 @@ def measure(method: str, rate: float, count: int, start: np.ndarray, cap: float,
     def accept(point: bool = False):
         """Follow the path (or its first point) from here; return the time and the goal."""
         first_motion.clear()
+        while np.any(tracker.velocity):        # at rest, as a goal sent to a waiting arm
+            time.sleep(config.period)
         time.sleep((5 + rng.uniform()) * config.period)     # at a random phase of a period
         accepted = time.monotonic()
         if point:

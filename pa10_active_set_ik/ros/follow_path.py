@@ -3,15 +3,17 @@
 """
 The follow_path action of ik_node: accept or reject, feedback, cancel, result.
 
-A goal is checked as a target_path is; once accepted it is followed at once (the path plays
-while it is still being solved, :mod:`.path_plan`), and rclpy's execute callback runs only
-when the path has ended, to send the result. So the single-threaded executor never blocks
-nor spins on a running goal: a timer publishes its feedback every FEEDBACK_PERIOD, and the
-control loop wakes the executor through a guard condition when a path ends.
+A goal is checked as a target_path is and, if valid, followed by the goal callback itself,
+before rclpy stamps and sends the acceptance: so the first control period that starts after
+the acceptance stamp plays the path's first sample, whatever the phase of the period the
+acceptance falls in (the path plays while it is still being solved, :mod:`.path_plan`).
+rclpy's execute callback runs only when the path has ended, to send the result, so the
+single-threaded executor never blocks nor spins on a running goal: a timer publishes its
+feedback every FEEDBACK_PERIOD, and the control loop wakes the executor through a guard
+condition when a path ends.
 """
 
 from dataclasses import dataclass
-import time
 
 from builtin_interfaces.msg import Duration
 from pa10_active_set_ik_interfaces.action import FollowPath
@@ -30,7 +32,6 @@ class Run:
 
     handle: object
     goal: Goal
-    accepted_at: float          # time.monotonic()
     canceled_at: int = -1       # control cycle of the cancel; -1: not canceled
     woken: bool = False         # the control loop has reported the end
 
@@ -48,7 +49,7 @@ class FollowPathServer:
         self._node, self._tracker, self._reject = node, tracker, reject
         self._runs: dict[bytes, Run] = {}
         self._ended: dict[bytes, Run] = {}
-        self._checked: dict[int, tuple] = {}     # id(goal message) -> its resampled targets
+        self._followed: Goal | None = None      # the goal the goal callback started last
         self._current: Run | None = None
         self._last: CycleReport | None = None    # the control loop's latest period
         self._cycles = 0
@@ -72,16 +73,17 @@ class FollowPathServer:
         except IKError as error:
             self._reject('follow_path', str(error))
             return GoalResponse.REJECT
-        self._checked[id(request)] = (targets, rotations)
+        # rclpy runs the goal callback, the response and the accepted callback in one go, so
+        # one slot suffices; if the client vanished before the response, the path plays on as
+        # a target_path would, and the slot is reused by the next goal.
+        self._followed = self._node.start_path(
+            targets, rotations, len(request.path.poses), request.use_orientation)
         return GoalResponse.ACCEPT
 
     def _on_accepted(self, handle) -> None:
-        request = handle.request
-        targets, rotations = self._checked.pop(id(request))
-        goal = self._node.start_path(targets, rotations, len(request.path.poses),
-                                     request.use_orientation)
-        run = Run(handle, goal, time.monotonic())
+        run, self._followed = Run(handle, self._followed), None
         self._runs[bytes(handle.goal_id.uuid)] = self._current = run
+        self._update()       # a path short enough to have ended already gets its result
 
     def _on_cancel(self, handle) -> CancelResponse:
         run = self._runs.get(bytes(handle.goal_id.uuid))

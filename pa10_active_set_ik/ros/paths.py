@@ -12,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import RequestError
+from ..ik.rotations import exp_rotations
 
 
 MAX_PATH_SAMPLES = 100_000   # control periods of one path (1000 s at 100 Hz)
@@ -57,10 +58,9 @@ def resample(times, positions, rotations, dt: float):
         return sampled, None
     # Segment of each sample: times[i] <= t < times[i + 1] (the last pose for t = end).
     index = np.clip(np.searchsorted(times, t, side='right') - 1, 0, len(times) - 1)
-    following = np.minimum(index + 1, len(times) - 1)
-    span = times[following] - times[index]
+    span = times[np.minimum(index + 1, len(times) - 1)] - times[index]
     fraction = np.divide(t - times[index], span, out=np.zeros_like(t), where=span > 0)
-    sampled_rotations = np.array([
-        rotations[i] @ pin.exp3(s * pin.log3(rotations[i].T @ rotations[j]))
-        for i, j, s in zip(index, following, fraction)])
-    return sampled, sampled_rotations
+    # One logarithm per segment (the last pose's is zero), one batched exponential per sample.
+    steps = np.array([pin.log3(a.T @ b) for a, b in zip(rotations[:-1], rotations[1:])]
+                     + [np.zeros(3)])
+    return sampled, rotations[index] @ exp_rotations(fraction[:, None] * steps[index])

@@ -239,7 +239,10 @@ class GoalTracker:
         with self._lock:
             if self._config is not config:
                 ik = self._path_solver(self._config, use_orientation)
-            if self._config is not config or self._q is not q0:     # the thread solves all
+            # Sample 0 holds if the arm is where it was (typically at rest on its last goal);
+            # otherwise the plan's thread solves it from the state the path starts from.
+            moved = not (np.array_equal(self._q, q0) and np.array_equal(self._velocity, v0))
+            if self._config is not config or moved:
                 plan = PathPlan(ik, targets, rotations, self._config.period, self._q,
                                 self._velocity)
             goal = Goal(Mode.PATH, plan=plan, path_length=len(targets))

@@ -149,7 +149,7 @@ def test_a_newer_goal_of_any_kind_preempts_the_running_one(client, action, newer
 
 
 def test_a_100000_period_path_starts_in_the_first_period_after_acceptance(client, action):
-    """The first period that starts after acceptance plays sample 0 (it does not hold)."""
+    """Sample 0 plays in the period the acceptance falls in or the next (never later)."""
     stream_until_reached(client, MODEL, START, TOLERANCE)
     goal = line_goal(99_999 * PERIOD, poses=2)
     client.status.clear()
@@ -160,12 +160,13 @@ def test_a_100000_period_path_starts_in_the_first_period_after_acceptance(client
     client.status.wait_for(lambda s: s.mode == IKStatus.MODE_PATH and s.path_index > 5)
     wait(handle.cancel_goal_async())
     assert wait(result).result.samples == 100_000
-    statuses = [s for s in client.status.messages() if seconds(s.header.stamp) > accepted]
-    # The period in progress at acceptance may still hold; the next one plays sample 0 (a
-    # played sample reports the solver's time on it, a held period none).
-    first = next(k for k, s in enumerate(statuses) if s.mode == IKStatus.MODE_PATH
-                 and s.compute_time > 0)
-    assert first <= 1, [(s.mode, s.path_index, s.compute_time) for s in statuses[:4]]
-    assert statuses[first].path_index == 0
+    statuses = client.status.messages()
+    # A played sample reports the solver's time on it, a held period none; a status is
+    # stamped at the end of its period, and periods the loop skipped (overruns) come on top.
+    first = next(s for s in statuses if s.mode == IKStatus.MODE_PATH and s.compute_time > 0)
+    skipped = first.overruns - statuses[0].overruns
+    assert first.path_index == 0
+    assert seconds(first.header.stamp) < accepted + (2 + skipped) * PERIOD, (
+        seconds(first.header.stamp) - accepted, skipped)
     states = client.joint_states.messages()
     assert_within_limits(MODEL, states)

@@ -4,6 +4,7 @@
 
 import math
 
+from hypothesis import given, strategies as st
 import numpy as np
 from pa10_active_set_ik.ros.paths import path_times, resample
 import pinocchio as pin
@@ -30,3 +31,20 @@ def test_resampling_hits_both_ends_and_interpolates_orientation():
         resample([0.0, 1.0], [[0, 0, 0], [math.nan, 0, 0]], None, dt=0.1)
     with pytest.raises(ValueError, match='at most'):
         resample([0.0, 1e4], [[0, 0, 0], [1, 0, 0]], None, dt=0.01)
+
+
+@given(st.lists(st.tuples(st.floats(0.0, 0.05), *[st.floats(-3, 3)] * 3), min_size=1,
+                max_size=8), st.sampled_from([0.001, 0.01]))
+def test_resampled_orientations_follow_the_geodesic_of_each_segment(poses, dt):
+    """Oracle: each sample from its segment's start pose, one pin.exp3/log3 at a time."""
+    times = np.cumsum([step for step, *_ in poses])
+    times -= times[0]
+    rotations = np.array([pin.exp3(np.array(w)) for _, *w in poses])
+    _, sampled = resample(times, np.zeros((len(times), 3)), rotations, dt)
+    for k, rotation in enumerate(sampled):
+        t = min(k * dt, times[-1])
+        i = max(int(np.searchsorted(times, t, side='right')) - 1, 0)
+        j = min(i + 1, len(times) - 1)
+        s = (t - times[i]) / (times[j] - times[i]) if times[j] > times[i] else 0.0
+        expected = rotations[i] @ pin.exp3(s * pin.log3(rotations[i].T @ rotations[j]))
+        np.testing.assert_allclose(rotation, expected, rtol=0, atol=1e-12)

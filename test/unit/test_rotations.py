@@ -1,12 +1,14 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
-"""Quaternions (x, y, z, w) and rotation matrices."""
+"""Quaternions (x, y, z, w), rotation matrices and rotation vectors."""
 
 import math
 
 from hypothesis import given, strategies as st
 import numpy as np
 from pa10_active_set_ik import quaternion_to_rotation, rotation_to_quaternion
+from pa10_active_set_ik.ik.rotations import exp_rotations
+import pinocchio as pin
 import pytest
 
 
@@ -39,3 +41,12 @@ def test_a_quaternion_of_any_finite_scale_gives_the_same_rotation(unit, exponent
 def test_a_quaternion_whose_norm_overflows_is_normalised():
     rotation = quaternion_to_rotation([1e308, 1e308, 0, 0])
     np.testing.assert_allclose(rotation, quaternion_to_rotation([1, 1, 0, 0]))
+
+
+@given(st.lists(st.tuples(*[st.floats(-4, 4)] * 3), min_size=1, max_size=20),
+       st.floats(-12, 0))
+def test_exp_rotations_is_pinocchios_exp3_for_every_vector(vectors, tiny):
+    vectors = np.array(vectors)
+    vectors[0] *= 10.0 ** tiny         # down to 1e-12 rad, where the formula's series matter
+    expected = [pin.exp3(w) for w in vectors]
+    np.testing.assert_allclose(exp_rotations(vectors), expected, rtol=0, atol=1e-14)
