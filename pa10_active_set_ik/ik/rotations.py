@@ -9,20 +9,53 @@ import pinocchio as pin
 from ..exceptions import RequestError
 
 
+NORM_FLOOR = 1e-6       # a quaternion shorter than this has no direction to normalise
+
+
 def quaternion_to_rotation(xyzw: ArrayLike) -> NDArray[np.float64]:
     """Return the rotation matrix of a quaternion (x, y, z, w), as in geometry_msgs, normalised."""
     values = np.asarray(xyzw, dtype=float)
-    if values.shape != (4,) or not np.all(np.isfinite(values)):
+    if values.shape != (4,):
         raise RequestError(f'quaternion must be 4 finite values, got {values}')
-    # Scaled by its largest component first: the norm of a finite quaternion can overflow.
-    largest = np.max(np.abs(values))
-    scaled = values / largest if largest > 0 else values
-    norm = np.linalg.norm(scaled) * largest
-    if norm < 1e-6:
-        raise RequestError(f'quaternion must have a non-zero norm, got {values} '
-                           f'(norm {norm:.3g})')
-    x, y, z, w = scaled / np.linalg.norm(scaled)
+    unit, bad = _unit_quaternions(values[None])
+    if bad:
+        raise RequestError(f'quaternion must {bad[0][1]}, got {values}{bad[0][2]}')
+    x, y, z, w = unit[0]
     return pin.Quaternion(w, x, y, z).toRotationMatrix()
+
+
+def quaternions_to_rotations(xyzw: ArrayLike) -> NDArray[np.float64]:
+    """
+    Return the rotation matrices (N, 3, 3) of quaternions (N, 4), each normalised.
+
+    The same rotations as :func:`quaternion_to_rotation` one at a time, for a whole path at
+    once; a bad quaternion is refused by its index.
+    """
+    values = np.asarray(xyzw, dtype=float).reshape(-1, 4)
+    unit, bad = _unit_quaternions(values)
+    if bad:
+        i, reason, detail = bad[0]
+        raise RequestError(f'pose {i}: quaternion must {reason}, got {values[i]}{detail}')
+    x, y, z, w = unit.T
+    return np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
+                     2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
+                     2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+                    axis=1).reshape(-1, 3, 3)
+
+
+def _unit_quaternions(values: NDArray[np.float64]) -> tuple[NDArray[np.float64], list]:
+    """Normalise (N, 4) quaternions; also return (index, reason, detail) of the bad ones."""
+    finite = np.all(np.isfinite(values), axis=1)
+    safe = np.where(finite[:, None], values, 0.0)
+    # Scaled by its largest component first: the norm of a finite quaternion can overflow.
+    largest = np.max(np.abs(safe), axis=1)
+    scaled = safe / np.where(largest > 0, largest, 1.0)[:, None]
+    length = np.linalg.norm(scaled, axis=1)
+    norm = length * largest
+    bad = [(int(i), 'be 4 finite values', '') for i in np.flatnonzero(~finite)]
+    bad += [(int(i), 'have a non-zero norm', f' (norm {norm[i]:.3g})')
+            for i in np.flatnonzero(finite & (norm < NORM_FLOOR))]
+    return scaled / np.where(length > 0, length, 1.0)[:, None], sorted(bad)
 
 
 def rotation_to_quaternion(rotation: ArrayLike) -> NDArray[np.float64]:

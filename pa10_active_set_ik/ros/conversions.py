@@ -14,7 +14,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from .tracker import CycleReport
 from ..exceptions import RequestError
 from ..ik.results import TrackResult
-from ..ik.rotations import quaternion_to_rotation
+from ..ik.rotations import quaternion_to_rotation, quaternions_to_rotations
 
 Array = NDArray[np.float64]
 
@@ -47,9 +47,24 @@ def unpack_pose(msg: PoseStamped, base_frame: str,
     return position, None
 
 
-def stamp_seconds(msg: PoseStamped) -> float:
-    """Return the header stamp of a pose in seconds."""
-    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+def unpack_poses(poses: list[PoseStamped], base_frame: str) -> tuple[Array, Array, Array]:
+    """
+    Return the stamps (N,) in seconds, positions (N, 3) and rotations (N, 3, 3) of many poses.
+
+    The checks of :func:`unpack_pose`, pose by pose, with the numbers read out in one pass and
+    converted at once: a long path is accepted in a fraction of the time.
+    """
+    for frame_id in {pose.header.frame_id for pose in poses}:
+        check_frame(frame_id, base_frame)
+    values = np.array([(m.header.stamp.sec, m.header.stamp.nanosec, m.pose.position.x,
+                        m.pose.position.y, m.pose.position.z, m.pose.orientation.x,
+                        m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w)
+                       for m in poses], dtype=float).reshape(-1, 9)
+    positions = values[:, 2:5]
+    bad = np.flatnonzero(~np.all(np.isfinite(positions), axis=1))
+    if len(bad):
+        raise RequestError(f'pose {bad[0]}: position not finite: {positions[bad[0]].tolist()}')
+    return values[:, 0] + 1e-9 * values[:, 1], positions, quaternions_to_rotations(values[:, 5:])
 
 
 def seed_positions(seed: JointState, names: list[str]) -> Array | None:

@@ -297,10 +297,9 @@ class IKNode(Node):
         if not msg.poses:
             raise RequestError('the path has no poses')
         conversions.check_frame(msg.header.frame_id, config.model.base_frame)
-        poses = [conversions.unpack_pose(pose, config.model.base_frame) for pose in msg.poses]
-        times = path_times([conversions.stamp_seconds(pose) for pose in msg.poses],
-                           config.path_default_period)
-        return resample(times, [p for p, _ in poses], np.array([r for _, r in poses]),
+        stamps, positions, rotations = conversions.unpack_poses(msg.poses,
+                                                                config.model.base_frame)
+        return resample(path_times(stamps, config.path_default_period), positions, rotations,
                         config.period)
 
     def start_path(self, targets, rotations, poses: int, use_orientation: bool | None = None):

@@ -7,6 +7,7 @@ import math
 
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import PoseStamped
+from hypothesis import given, strategies as st
 import numpy as np
 from pa10_active_set_ik import RequestError
 from pa10_active_set_ik.ik.results import TrackResult
@@ -38,6 +39,34 @@ def test_a_pose_in_the_base_frame_unpacks_to_a_position_and_a_rotation():
         conversions.unpack_pose(pose('world'), 'base_link')
     with pytest.raises(RequestError, match='position not finite'):
         conversions.unpack_pose(pose(x=math.nan), 'base_link')
+
+
+@given(st.lists(st.tuples(st.integers(0, 2**31 - 1), st.integers(0, 10**9 - 1),
+                          *[st.floats(-1e3, 1e3)] * 3,
+                          *[st.floats(-1, 1)] * 4).filter(lambda v: np.linalg.norm(v[5:]) > 1e-3),
+                min_size=1, max_size=20))
+def test_many_poses_unpack_as_each_one_does(values):
+    poses = []
+    for sec, nanosec, *numbers in values:
+        msg = PoseStamped()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+        p, o = msg.pose.position, msg.pose.orientation
+        p.x, p.y, p.z, o.x, o.y, o.z, o.w = numbers
+        poses.append(msg)
+    stamps, positions, rotations = conversions.unpack_poses(poses, 'base_link')
+    one_by_one = [conversions.unpack_pose(msg, 'base_link') for msg in poses]
+    np.testing.assert_array_equal(stamps, [sec + 1e-9 * nanosec for sec, nanosec, *_ in values])
+    np.testing.assert_array_equal(positions, [position for position, _ in one_by_one])
+    np.testing.assert_allclose(rotations, [rotation for _, rotation in one_by_one], atol=1e-15)
+
+
+def test_many_poses_are_refused_by_the_first_bad_one():
+    good = pose('base_link')
+    for bad, message in ((pose('world'), "frame_id 'world' is not 'base_link'"),
+                         (pose(x=math.inf), r'pose 1: position not finite: \[inf'),
+                         (pose(w=0.0), 'pose 1: quaternion must have a non-zero norm')):
+        with pytest.raises(RequestError, match=message):
+            conversions.unpack_poses([good, bad, good], 'base_link')
 
 
 def test_seeds_are_matched_by_name():

@@ -7,7 +7,7 @@ import math
 from hypothesis import given, strategies as st
 import numpy as np
 from pa10_active_set_ik import quaternion_to_rotation, rotation_to_quaternion
-from pa10_active_set_ik.ik.rotations import exp_rotations
+from pa10_active_set_ik.ik.rotations import exp_rotations, quaternions_to_rotations
 import pinocchio as pin
 import pytest
 
@@ -50,3 +50,19 @@ def test_exp_rotations_is_pinocchios_exp3_for_every_vector(vectors, tiny):
     vectors[0] *= 10.0 ** tiny         # down to 1e-12 rad, where the formula's series matter
     expected = [pin.exp3(w) for w in vectors]
     np.testing.assert_allclose(exp_rotations(vectors), expected, rtol=0, atol=1e-14)
+
+
+@given(st.lists(st.tuples(*[st.floats(-1, 1)] * 4).filter(lambda q: np.linalg.norm(q) > 1e-3),
+                min_size=1, max_size=10), st.floats(-2, 307))
+def test_quaternions_to_rotations_is_the_one_at_a_time_conversion(quaternions, exponent):
+    scaled = np.array(quaternions) * 10.0 ** exponent
+    np.testing.assert_allclose(quaternions_to_rotations(scaled),
+                               [quaternion_to_rotation(q) for q in scaled], rtol=0, atol=1e-15)
+
+
+def test_quaternions_to_rotations_names_the_first_bad_one():
+    good = [0.0, 0.0, 0.0, 1.0]
+    with pytest.raises(ValueError, match=r'pose 1: quaternion must have a non-zero norm'):
+        quaternions_to_rotations([good, [0, 0, 0, 0], [0, math.nan, 0, 1]])
+    with pytest.raises(ValueError, match=r'pose 2: quaternion must be 4 finite values'):
+        quaternions_to_rotations([good, good, [0, math.inf, 0, 1], [0, 0, 0, 0]])
