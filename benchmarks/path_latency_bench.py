@@ -12,8 +12,10 @@ rest (braked from the previous goal) at a random phase of a control period, so a
 one period or less is the first period after it.
 
 * after (the incremental plan): latency = the start of the period that played sample 0 minus
-  the acceptance (``GoalTracker.follow_path``), median and maximum of ``--repeats``
-  acceptances; then one run of the whole path (up to ``--cap`` s): the lead = samples solved
+  the acceptance (the return of ``GoalTracker.follow_path``, where ik_node stamps it; the
+  call's own time is shown beside: the node spends it before the stamp, as does resampling),
+  median and maximum of ``--repeats`` acceptances (negative: a period began during the call
+  and played sample 0 before the acceptance); then one run of the whole path (up to ``--cap`` s): the lead = samples solved
   beyond the one played (fewest over the samples played after the first) and the periods
   playback had to hold because it caught up with the solver; the baseline is the same latency
   for a target_point goal (the first period that steps towards it), the control loop's own
@@ -75,16 +77,19 @@ def measure(method: str, rate: float, count: int, start: np.ndarray, cap: float,
                 first_motion.append(began)
 
     def accept(point: bool = False):
-        """Follow the path (or its first point) from here; return the time and the goal."""
+        """Follow the path (or its first point) from here; return when, the goal, the call's s."""
         first_motion.clear()
         while np.any(tracker.velocity):        # at rest, as a goal sent to a waiting arm
             time.sleep(config.period)
         time.sleep((5 + rng.uniform()) * config.period)     # at a random phase of a period
-        accepted = time.monotonic()
+        called = time.monotonic()
+        goal = None
         if point:
             tracker.follow(Goal(Mode.POINT, targets[0]))
-            return accepted, None
-        return accepted, tracker.follow_path(targets, None)
+        else:
+            goal = tracker.follow_path(targets, None)
+        accepted = time.monotonic()     # ik_node stamps the acceptance once the goal is followed
+        return accepted, goal, accepted - called
 
     def first_motion_after(accepted: float) -> float:
         deadline = time.monotonic() + 2.0
@@ -96,16 +101,17 @@ def measure(method: str, rate: float, count: int, start: np.ndarray, cap: float,
     loop = threading.Thread(target=control_loop)
     loop.start()
     targets = circle(count, config.period)
-    latencies, baseline = [], []
+    latencies, baseline, calls = [], [], []
     for _ in range(repeats):
-        accepted, goal = accept()
+        accepted, goal, call = accept()
         latencies.append(first_motion_after(accepted))
+        calls.append(call)
         tracker.follow(IDLE)
         goal.plan.join()
-        accepted, _ = accept(point=True)
+        accepted, _, _ = accept(point=True)
         baseline.append(first_motion_after(accepted))
         tracker.follow(IDLE)
-    _, goal = accept()       # the whole path (up to ``cap`` s), for the lead and the solve time
+    _, goal, _ = accept()    # the whole path (up to ``cap`` s), for the lead and the solve time
     plan = goal.plan
     plan.join(cap)
     solved = plan.solved
@@ -118,6 +124,8 @@ def measure(method: str, rate: float, count: int, start: np.ndarray, cap: float,
             'latency_ms_median': 1e3 * float(np.median(latencies)),
             'latency_ms_max': 1e3 * float(np.max(latencies)),
             'latency_periods_max': float(np.max(latencies)) * rate,
+            'follow_path_ms_median': 1e3 * float(np.median(calls)),
+            'follow_path_ms_max': 1e3 * float(np.max(calls)),
             'point_latency_ms_median': 1e3 * float(np.median(baseline)),
             'point_latency_ms_max': 1e3 * float(np.max(baseline)),
             'before_latency_s': solve_time * count / solved, 'before_estimated': solved < count,
@@ -137,14 +145,15 @@ def main(argv=None):
     rows = [measure(method, rate, count, start, args.cap, args.repeats)
             for method in METHODS for rate in RATES for count in LENGTHS]
     print('| method | rate | periods | before: latency (whole solve) | after: latency p50 / max '
-          '| max in periods | baseline: point goal p50 / max | fewest samples ahead '
-          '| periods caught up | solver / real time |')
-    print('| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |')
+          '| max in periods | follow_path call p50 / max | baseline: point goal p50 / max '
+          '| fewest samples ahead | periods caught up | solver / real time |')
+    print('| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |')
     for r in rows:
         before = f'{"~" if r["before_estimated"] else ""}{r["before_latency_s"]:.3g} s'
         print(f'| {r["method"]} | {r["rate"]:g} Hz | {r["periods"]} | {before} | '
               f'{r["latency_ms_median"]:.2f} / {r["latency_ms_max"]:.2f} ms | '
-              f'{r["latency_periods_max"]:.2f} | {r["point_latency_ms_median"]:.2f} / '
+              f'{r["latency_periods_max"]:.2f} | {r["follow_path_ms_median"]:.2f} / '
+              f'{r["follow_path_ms_max"]:.2f} ms | {r["point_latency_ms_median"]:.2f} / '
               f'{r["point_latency_ms_max"]:.2f} ms | {r["min_lead"]} | {r["catch_ups"]} | '
               f'{r["solver_speed_over_playback"]:.1f} |')
     print(f'load average {os.getloadavg()}')
