@@ -8,8 +8,8 @@ from action_msgs.msg import GoalStatus
 from builtin_interfaces.msg import Time
 from nav_msgs.msg import Path
 import node_harness
-from node_harness import assert_within_limits, packaged_model, packaged_parameters, point, pose, \
-    stream_until_reached
+from node_harness import assert_stream_within_limits, packaged_model, packaged_parameters, \
+    point, pose, stream_until_reached
 import numpy as np
 from pa10_active_set_ik_interfaces.action import FollowPath
 from pa10_active_set_ik_interfaces.msg import IKStatus
@@ -93,7 +93,7 @@ def test_a_goal_succeeds_with_feedback_and_its_errors(client, action):
     assert outcome.max_position_error == pytest.approx(errors.max(), abs=1e-9)
     assert outcome.rms_position_error == pytest.approx(np.sqrt(np.mean(errors**2)), abs=1e-9)
     assert outcome.periods_out_of_tolerance == np.count_nonzero(errors > TOLERANCE)
-    assert_within_limits(MODEL, client.joint_states.messages())
+    assert_stream_within_limits(MODEL, client.joint_states.messages(), PERIOD)
 
 
 def test_an_invalid_goal_is_rejected_with_the_reason_in_ik_status(client, action):
@@ -119,7 +119,7 @@ def test_cancel_brings_the_arm_to_rest_then_reports_canceled(client, action):
     time.sleep(0.2)
     last = client.joint_states.last()
     assert not np.any(last.velocity)
-    assert_within_limits(MODEL, client.joint_states.messages())
+    assert_stream_within_limits(MODEL, client.joint_states.messages(), PERIOD)
 
 
 @pytest.mark.parametrize('newer', ['action', 'target_path', 'target_point', 'target_pose'])
@@ -145,7 +145,7 @@ def test_a_newer_goal_of_any_kind_preempts_the_running_one(client, action, newer
     assert f'preempted by a newer {kind} goal' in answer.result.message
     if newer == 'action':
         assert wait(second_result).status == GoalStatus.STATUS_SUCCEEDED
-    assert_within_limits(MODEL, client.joint_states.messages())
+    assert_stream_within_limits(MODEL, client.joint_states.messages(), PERIOD)
 
 
 def test_a_100000_period_path_starts_in_the_first_period_after_acceptance(client, action):
@@ -169,4 +169,4 @@ def test_a_100000_period_path_starts_in_the_first_period_after_acceptance(client
     assert seconds(first.header.stamp) < accepted + (2 + skipped) * PERIOD, (
         seconds(first.header.stamp) - accepted, skipped)
     states = client.joint_states.messages()
-    assert_within_limits(MODEL, states)
+    assert_stream_within_limits(MODEL, states, PERIOD)

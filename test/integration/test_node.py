@@ -126,7 +126,7 @@ def test_unreachable_target_is_tracked_to_the_closest_point(client):
     status = client.status.wait_for(lambda s: 'not reached' in s.message, timeout=20.0)
     assert status.mode == IKStatus.MODE_POINT and not status.converged
     assert status.position_error > 1.0
-    assert_within_limits(MODEL, client.joint_states.messages())
+    assert_stream_within_limits(MODEL, client.joint_states.messages(), PERIOD)
 
 
 def test_solve_ik_reachable_is_verified_and_deterministic(client):

@@ -9,7 +9,7 @@ import pathlib
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import PoseStamped
 import node_harness
-from node_harness import assert_within_limits, ik_client, IKNodeProcess, packaged_model, \
+from node_harness import assert_stream_within_limits, ik_client, IKNodeProcess, packaged_model, \
     packaged_parameters, point, pose, wait_until, write_parameters
 import numpy as np
 from pa10_active_set_ik import ArmModel, rotation_to_quaternion
@@ -225,19 +225,12 @@ def test_posture_set_at_run_time_turns_joint_7_to_its_rest_on_a_held_target(tmp_
             client.points.publish(point(target))
             states = client.joint_states.messages()
             assert len(states) < 2000, 'joint 7 did not reach its rest value'
-        # Every message, recomputed here: on the target, inside the limits, no joint faster
-        # than its limit over the control periods between two stamps (stamps jitter).
+        # Every message, recomputed here: on the target, and the stream (stamps, positions,
+        # velocities, accelerations) inside the limits.
         for msg in states:
             q = np.array(msg.position)
             assert np.linalg.norm(MODEL.position(q) - target) <= PACKAGED['position_tolerance']
-        assert_within_limits(MODEL, states)
-        for before, after in zip(states, states[1:]):
-            dt = ((after.header.stamp.sec - before.header.stamp.sec)
-                  + 1e-9 * (after.header.stamp.nanosec - before.header.stamp.nanosec))
-            periods = max(1, round(dt * PACKAGED['control_rate']))
-            motion = np.abs(np.array(after.position) - np.array(before.position))
-            assert np.all(motion <= MODEL.velocity_limits * periods / PACKAGED['control_rate']
-                          * (1 + 1e-9))
+        assert_stream_within_limits(MODEL, states, 1.0 / PACKAGED['control_rate'])
         # solve_ik answers with the solution the posture prefers: joint 7 at its rest value.
         request = SolveIK.Request(target=pose(target), timeout=Duration(sec=2))
         request.seed = JointState(name=PACKAGED['joint_names'],
