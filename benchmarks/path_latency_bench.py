@@ -15,11 +15,11 @@ one period or less is the first period after it.
   the acceptance (the return of ``GoalTracker.follow_path``, where ik_node stamps it; the
   call's own time is shown beside: the node spends it before the stamp, as does resampling),
   median and maximum of ``--repeats`` acceptances (negative: a period began during the call
-  and played sample 0 before the acceptance); then one run of the whole path (up to ``--cap`` s): the lead = samples solved
-  beyond the one played (fewest over the samples played after the first) and the periods
-  playback had to hold because it caught up with the solver; the baseline is the same latency
-  for a target_point goal (the first period that steps towards it), the control loop's own
-  scheduling delay on this machine;
+  and played sample 0 before the acceptance); then one run of the whole path (up to
+  ``--cap`` s): the lead = samples solved beyond the one played (fewest over the samples
+  played after the first) and the periods playback had to hold because it caught up with the
+  solver; the baseline is the same latency for a target_point goal (the first period that
+  steps towards it), the control loop's own scheduling delay on this machine;
 * before (the node solved the whole path first, then played it): its latency was the time the
   same solver took for the whole path, which is the incremental solver's time to its last
   sample here (the same step_period calls in the same order). A solve still running after
