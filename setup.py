@@ -26,7 +26,7 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'ik_node = pa10_active_set_ik.ros.node:main',
+            'ik_node = pa10_active_set_ik.ros.main:main',
         ],
     },
 )

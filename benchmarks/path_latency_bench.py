@@ -39,7 +39,7 @@ import time
 
 import numpy as np
 from pa10_active_set_ik.ros.config import load_config
-from pa10_active_set_ik.ros.node import SWITCH_INTERVAL
+from pa10_active_set_ik.ros.main import SWITCH_INTERVAL
 from pa10_active_set_ik.ros.schedule import PeriodSchedule
 from pa10_active_set_ik.ros.tracker import Goal, GoalTracker, IDLE, Mode
 from pa10_active_set_ik_demo.paper_tasks import CIRCLE_CENTRE, CIRCLE_HEIGHT, CIRCLE_RADIUS, \

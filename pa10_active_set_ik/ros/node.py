@@ -3,8 +3,9 @@
 """
 ik_node: the ROS 2 interface of the active-set IK solver.
 
-A thin adapter over :class:`.tracker.GoalTracker`: it declares the parameters (rules in
-:mod:`.config`), converts messages (:mod:`.conversions`) and runs the threads.
+A thin adapter over :class:`.tracker.GoalTracker`: it declares the parameters
+(:mod:`.parameters`, rules in :mod:`.config`), converts messages (:mod:`.conversions`) and
+runs the threads.
 
 Threads: the control loop has one of its own; it starts a cycle at the start of every control
 period (:mod:`.schedule`; an rclpy timer does not hold 1 kHz: the executor's Python keeps the
@@ -15,16 +16,10 @@ delays the intake of newer targets, never the control loop. A path is solved in 
 its own ahead of its playback (:mod:`.path_plan`), so that the arm starts at once and a newer
 goal can stop the solver at once.
 
-The main thread only waits for SIGINT or SIGTERM (its handlers set a flag: a handler that
-raised could land inside rclpy's conversion of a message, and one that took a lock could
-deadlock). It then stops the node whatever the other threads are doing: a solve_ik search or
-a path solve ends at its next iteration, and an executor still busy (receiving a large path)
-is left behind, a daemon thread, after SHUTDOWN_WAIT.
+The process around it (signals, rclpy, the executor thread) is :mod:`.main`.
 """
 
 import os
-import signal
-import sys
 import threading
 
 from geometry_msgs.msg import Point, PoseStamped
@@ -32,24 +27,17 @@ from nav_msgs.msg import Path
 import numpy as np
 from pa10_active_set_ik_interfaces.msg import IKStatus
 from pa10_active_set_ik_interfaces.srv import SolveIK
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                SetParametersResult)
-import rclpy
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-import rclpy.logging
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory
 
 from . import conversions
-from .config import build_config, joint_specs, load_model, NODE_NAME, parameters_file_error, \
-    POSTURE_SPECS, range_error, ROBOT_SPECS, ROS_PARAMETERS, SETTINGS_SPECS, unknown_parameters
+from .config import build_config, NODE_NAME
 from .follow_path import FollowPathServer
+from .parameters import declare_parameters, integers_as_doubles
 from .path_plan import PathOutcome
 from .paths import path_times, resample
 from .schedule import PeriodSchedule
@@ -63,7 +51,6 @@ GOAL_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 THROTTLE = 1.0              # s between two warnings about rejected input
 WAKE_PERIOD = 0.1           # s between two overrun checks on the executor
-SWITCH_INTERVAL = 2e-4      # s a thread waits for the GIL before it asks for it (Python: 5 ms)
 SHUTDOWN_WAIT = 0.3         # s the executor and a path solve get to finish when the node stops
 
 
@@ -74,7 +61,7 @@ class IKNode(Node):
         # rclpy declares what a --params-file or -p gave: their names are checked against ours.
         super().__init__(NODE_NAME, automatically_declare_parameters_from_overrides=True)
         try:
-            self._urdf, self._values, config = self._declare_parameters()
+            self._urdf, self._values, config = declare_parameters(self)
             self._tracker = GoalTracker(config)
         except ConfigError as error:
             self.get_logger().fatal(f'invalid parameters: {error}')
@@ -97,7 +84,7 @@ class IKNode(Node):
         self.create_subscription(Path, 'target_path', self._on_path, GOAL_QOS)
         self.create_service(SolveIK, 'solve_ik', self._on_solve_ik, qos_profile=SERVICE_QOS)
         self._follow_path = FollowPathServer(self, self._tracker, self._reject)
-        self.add_pre_set_parameters_callback(self._accept_integers_as_doubles)
+        self.add_pre_set_parameters_callback(lambda changes: integers_as_doubles(self, changes))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.create_timer(WAKE_PERIOD, self._report_overruns)
         self.get_logger().info(
@@ -106,64 +93,6 @@ class IKNode(Node):
             f'limits {"enforced" if config.settings.enforce_limits else "NOT enforced"}')
 
     # Parameters -------------------------------------------------------------------------
-
-    def _declare_parameters(self):
-        given = self._given_parameters()
-        robot = self._declare(ROBOT_SPECS, given)
-        urdf = load_model(robot)
-        unknown = unknown_parameters(given, urdf)
-        if unknown:
-            raise ConfigError(f'unknown parameters: {unknown}')
-        values = {**robot, **self._declare(joint_specs(urdf) + SETTINGS_SPECS + POSTURE_SPECS,
-                                           given)}
-        return urdf, values, build_config(values, urdf)
-
-    def _given_parameters(self) -> dict:
-        """Return the overrides rclpy declared (name -> value), undeclared for _declare."""
-        names = [name for name in self.list_parameters([], 0).names
-                 if name not in ROS_PARAMETERS]
-        given = {name: self.get_parameter(name).value for name in names}
-        for name in names:
-            self.undeclare_parameter(name)
-        return given
-
-    def _declare(self, specs, given: dict) -> dict:
-        values = {}
-        for spec in specs:
-            descriptor = ParameterDescriptor(description=spec.description,
-                                             read_only=spec.read_only,
-                                             dynamic_typing=spec.dynamic_typing,
-                                             additional_constraints=spec.constraints)
-            if spec.bounds and isinstance(spec.bounds[0], int):
-                descriptor.integer_range = [IntegerRange(
-                    from_value=spec.bounds[0], to_value=spec.bounds[1], step=1)]
-            elif spec.bounds:
-                descriptor.floating_point_range = [FloatingPointRange(
-                    from_value=spec.bounds[0], to_value=spec.bounds[1], step=0.0)]
-            try:
-                values[spec.name] = self.declare_parameter(
-                    spec.name, spec.default, descriptor).value
-            except InvalidParameterValueException as error:    # outside the descriptor's range
-                raise ConfigError(range_error(spec, given.get(spec.name))
-                                  or f'{spec.name}: {error.args[0]}') from error
-            except InvalidParameterTypeException as error:
-                raise ConfigError(f'{spec.name}: {error.args[0]}') from error
-        return values
-
-    def _accept_integers_as_doubles(self, parameters):
-        """Let `ros2 param set ... learning_rate 1` set a double parameter to 1.0."""
-        coerced = []
-        for parameter in parameters:
-            declared = (Parameter.Type(self.describe_parameter(parameter.name).type)
-                        if self.has_parameter(parameter.name) else None)
-            if declared == Parameter.Type.DOUBLE and parameter.type_ == Parameter.Type.INTEGER:
-                parameter = Parameter(parameter.name, declared, float(parameter.value))
-            elif (declared == Parameter.Type.DOUBLE_ARRAY
-                  and parameter.type_ == Parameter.Type.INTEGER_ARRAY):
-                parameter = Parameter(parameter.name, declared,
-                                      [float(v) for v in parameter.value])
-            coerced.append(parameter)
-        return coerced
 
     def _on_set_parameters(self, parameters) -> SetParametersResult:
         """Validate a run-time change as a whole; the next control cycle runs with it."""
@@ -353,78 +282,3 @@ class IKNode(Node):
 
     def _base_frame(self) -> str:
         return self._tracker.config.model.base_frame
-
-
-class StopRequest:
-    """SIGINT and SIGTERM set it: a plain flag, which a signal handler may set at any moment."""
-
-    def __init__(self):
-        self.requested = False
-
-    def __call__(self) -> bool:
-        return self.requested
-
-    def handle(self, signum, frame):
-        self.requested = True
-
-
-def main(args=None):
-    """Run ik_node until SIGINT or SIGTERM (exit 0); invalid parameters or a failed loop exit 1."""
-    args = sys.argv if args is None else args
-    logger = rclpy.logging.get_logger(NODE_NAME)
-    error = parameters_file_error(args)
-    if error:      # rcl would fail inside rclpy.init with a traceback and less precision
-        logger.fatal(f'invalid parameters: {error}')
-        return 1
-    stop = StopRequest()
-    # Installed explicitly, so also where SIGINT was inherited as ignored (`ik_node &` in a
-    # script, ros2 launch's children), where Python leaves it ignored.
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, stop.handle)
-    try:
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    except RuntimeError as error:      # rcl's: other bad --ros-args
-        logger.fatal(f'cannot start: {error}')
-        return 1
-    # A thread waiting for the GIL gets it within SWITCH_INTERVAL: the control loop starts on
-    # time while a solve_ik call computes, and the main thread while a message is converted.
-    sys.setswitchinterval(SWITCH_INTERVAL)
-    try:
-        node = IKNode(stop)
-    except ConfigError:
-        rclpy.try_shutdown()
-        return 1
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    spinner = threading.Thread(target=_spin, args=(executor, stop), name='executor', daemon=True)
-    node.start()
-    spinner.start()
-    while not stop.requested and spinner.is_alive():
-        spinner.join(WAKE_PERIOD)      # a signal's handler runs meanwhile
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        # Stopping already; Python's finalisation would restore the default action (death).
-        signal.signal(signum, signal.SIG_IGN)
-    stopped = node.stop()
-    executor.shutdown(SHUTDOWN_WAIT)
-    spinner.join(SHUTDOWN_WAIT)
-    code = 1 if node.failed else 0
-    if not stopped or spinner.is_alive():
-        # A thread still in rclpy's or Pinocchio's C++ code (converting a large message) would
-        # abort the interpreter's finalisation when it is stopped there: leave without it.
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(code)
-    node.destroy_node()
-    rclpy.try_shutdown()
-    return code
-
-
-def _spin(executor: SingleThreadedExecutor, stop: StopRequest):
-    """Run the executor; what it raises once the node is stopping is not a failure."""
-    try:
-        executor.spin()
-    except ExternalShutdownException:
-        pass           # the control loop failed and shut ROS down
-    except Exception:
-        if not stop.requested:
-            raise

@@ -39,7 +39,7 @@ def test_the_demo_is_a_package_of_its_own_and_the_node_does_not_need_matplotlib(
     assert os.access(prefix / 'lib' / 'pa10_active_set_ik_demo' / 'paper_demo', os.X_OK)
     manifest = (Path(get_package_share_directory('pa10_active_set_ik')) / 'package.xml')
     assert 'matplotlib' not in manifest.read_text()
-    code = ('import sys, pa10_active_set_ik.ros.node; '
+    code = ('import sys, pa10_active_set_ik.ros.main; '
             "print(any(m.startswith('matplotlib') for m in sys.modules))")
     assert subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                           check=True, cwd='/').stdout.strip() == 'False'

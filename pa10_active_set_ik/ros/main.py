@@ -1,0 +1,102 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""
+ik_node's process: signals, rclpy, the node and its executor thread.
+
+The main thread only waits for SIGINT or SIGTERM (its handlers set a flag: a handler that
+raised could land inside rclpy's conversion of a message, and one that took a lock could
+deadlock). It then stops the node whatever the other threads are doing: a solve_ik search or
+a path solve ends at its next iteration, and an executor still busy (receiving a large path)
+is left behind, a daemon thread, after SHUTDOWN_WAIT.
+"""
+
+import os
+import signal
+import sys
+import threading
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+import rclpy.logging
+from rclpy.signals import SignalHandlerOptions
+
+from .config import NODE_NAME, parameters_file_error
+from .node import IKNode, SHUTDOWN_WAIT, WAKE_PERIOD
+from ..exceptions import ConfigError
+
+SWITCH_INTERVAL = 2e-4      # s a thread waits for the GIL before it asks for it (Python: 5 ms)
+
+
+class StopRequest:
+    """SIGINT and SIGTERM set it: a plain flag, which a signal handler may set at any moment."""
+
+    def __init__(self):
+        self.requested = False
+
+    def __call__(self) -> bool:
+        return self.requested
+
+    def handle(self, signum, frame):
+        self.requested = True
+
+
+def main(args=None):
+    """Run ik_node until SIGINT or SIGTERM (exit 0); invalid parameters or a failed loop exit 1."""
+    args = sys.argv if args is None else args
+    logger = rclpy.logging.get_logger(NODE_NAME)
+    error = parameters_file_error(args)
+    if error:      # rcl would fail inside rclpy.init with a traceback and less precision
+        logger.fatal(f'invalid parameters: {error}')
+        return 1
+    stop = StopRequest()
+    # Installed explicitly, so also where SIGINT was inherited as ignored (`ik_node &` in a
+    # script, ros2 launch's children), where Python leaves it ignored.
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, stop.handle)
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except RuntimeError as error:      # rcl's: other bad --ros-args
+        logger.fatal(f'cannot start: {error}')
+        return 1
+    # A thread waiting for the GIL gets it within SWITCH_INTERVAL: the control loop starts on
+    # time while a solve_ik call computes, and the main thread while a message is converted.
+    sys.setswitchinterval(SWITCH_INTERVAL)
+    try:
+        node = IKNode(stop)
+    except ConfigError:
+        rclpy.try_shutdown()
+        return 1
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    spinner = threading.Thread(target=_spin, args=(executor, stop), name='executor', daemon=True)
+    node.start()
+    spinner.start()
+    while not stop.requested and spinner.is_alive():
+        spinner.join(WAKE_PERIOD)      # a signal's handler runs meanwhile
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        # Stopping already; Python's finalisation would restore the default action (death).
+        signal.signal(signum, signal.SIG_IGN)
+    stopped = node.stop()
+    executor.shutdown(SHUTDOWN_WAIT)
+    spinner.join(SHUTDOWN_WAIT)
+    code = 1 if node.failed else 0
+    if not stopped or spinner.is_alive():
+        # A thread still in rclpy's or Pinocchio's C++ code (converting a large message) would
+        # abort the interpreter's finalisation when it is stopped there: leave without it.
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return code
+
+
+def _spin(executor: SingleThreadedExecutor, stop: StopRequest):
+    """Run the executor; what it raises once the node is stopping is not a failure."""
+    try:
+        executor.spin()
+    except ExternalShutdownException:
+        pass           # the control loop failed and shut ROS down
+    except Exception:
+        if not stop.requested:
+            raise
