@@ -111,17 +111,17 @@ class FollowPathServer:
         return self._cycles > run.canceled_at and last is not None and not last.velocity.any()
 
     def _feedback(self, run: Run) -> None:
+        """Publish the sample played last; none before the first is played."""
         plan = run.goal.plan
         sample = plan.last
-        feedback = FollowPath.Feedback(samples=plan.length, solved=plan.solved)
-        if sample is not None:
-            feedback.sample = sample.index
-            feedback.time_from_start = duration((sample.index + 1) * plan.period)
-            feedback.position_error = float(sample.position_error)
-            feedback.orientation_error = float(sample.orientation_error)
-            feedback.velocity_limited = sample.velocity_limited
-            feedback.position_limited = sample.position_limited
-        run.handle.publish_feedback(feedback)
+        if sample is None:
+            return
+        run.handle.publish_feedback(FollowPath.Feedback(
+            sample=sample.index, samples=plan.length, solved=plan.solved,
+            time_from_start=duration((sample.index + 1) * plan.period),
+            position_error=float(sample.position_error),
+            orientation_error=float(sample.orientation_error),
+            velocity_limited=sample.velocity_limited, position_limited=sample.position_limited))
 
     def _finish(self, handle) -> FollowPath.Result:
         """Execute callback: the path has ended; set the goal's state and return its result."""

@@ -38,7 +38,6 @@ from . import conversions
 from .config import build_config, NODE_NAME
 from .follow_path import FollowPathServer
 from .parameters import declare_parameters, integers_as_doubles
-from .path_plan import PathOutcome
 from .paths import path_times, resample
 from .schedule import PeriodSchedule
 from .tracker import Goal, GoalTracker, Mode
@@ -187,8 +186,8 @@ class IKNode(Node):
         """
         if self._overruns > self._reported_overruns:
             self._reported_overruns = self._overruns
-            self.get_logger().warning(f'control loop late: {self._overruns} periods skipped '
-                                      'since start-up', throttle_duration_sec=THROTTLE)
+            self.get_logger().warning(f'control loop late: periods skipped since start-up: '
+                                      f'{self._overruns}', throttle_duration_sec=THROTTLE)
 
     def _reject(self, source: str, reason: str):
         message = f'{source} rejected: {reason}'
@@ -244,7 +243,7 @@ class IKNode(Node):
         """Publish a path as a trajectory once the solver has finished all of it."""
         plan = goal.plan
         plan.join()
-        if plan.error is not None or plan.outcome not in (None, PathOutcome.SUCCEEDED):
+        if not plan.complete:
             return        # superseded, canceled or failed while it was being solved
         header = Header(stamp=self.get_clock().now().to_msg())
         result = plan.result()

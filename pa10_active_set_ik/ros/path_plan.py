@@ -99,6 +99,7 @@ class PathPlan:
         self._stopped = threading.Event()
         self._thread = threading.Thread(target=self._solve, name='path', daemon=True)
         self.error: Exception | None = None     # what stopped the solver, if it failed
+        self.complete = False        # the solver solved every sample (not stopped, no error)
         self.solved_at = np.full(len(targets), np.nan)     # time.monotonic() of each sample
         self.started_at = time.monotonic()
         self.min_lead = len(targets)     # fewest samples solved beyond the one played, k > 0
@@ -194,6 +195,7 @@ class PathPlan:
                 if self._stopped.is_set():
                     return
                 self._publish(result)
+            self.complete = True
         except Exception as error:      # a solver bug: playback stops at the last sample
             self.error = error
         finally:

@@ -375,9 +375,10 @@ class GoalTracker:
     def _end_if_played(self, plan: PathPlan) -> None:
         """After the plan's last sample (the lock held), the arm rests: the path is over."""
         if plan.finished and self._path_index >= plan.solved:
-            if plan.error is None:
-                plan.end(PathOutcome.SUCCEEDED)
+            if plan.error is None:      # succeeded if it ended on its last pose
                 self._message = path_end_message(plan.result(), self._config.model.joint_names)
+                plan.end(PathOutcome.ABORTED if self._message else PathOutcome.SUCCEEDED,
+                         self._message)
             else:
                 self._message = f'path stopped: the solver failed ({plan.error})'
                 plan.end(PathOutcome.ABORTED, self._message)

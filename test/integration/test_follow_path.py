@@ -107,6 +107,24 @@ def test_an_invalid_goal_is_rejected_with_the_reason_in_ik_status(client, action
     client.status.wait_for(lambda s: "'odom'" in s.message)
 
 
+def test_a_goal_played_to_an_end_off_its_last_pose_is_aborted_with_the_reason(client, action):
+    stream_until_reached(client, MODEL, START, TOLERANCE)
+    goal = line_goal(0.5, poses=2)
+    goal.path.poses[-1] = stamped(np.array([3.0, 0.0, 0.5]), 0.5)      # out of reach
+    client.trajectories.clear()
+    handle, result = send(action, goal)
+    assert handle.accepted
+    answer = wait(result)
+    assert answer.status == GoalStatus.STATUS_ABORTED
+    outcome = answer.result
+    assert outcome.outcome == FollowPath.Result.ABORTED
+    assert outcome.samples_played == outcome.samples
+    last = np.array(client.trajectories.last().points[-1].positions)   # sent before the result
+    error = np.linalg.norm(MODEL.position(last) - [3.0, 0.0, 0.5])       # recomputed here
+    assert outcome.message.startswith(f'path ended {error:.4g} m'), outcome.message
+    assert 'out of reach' in outcome.message
+
+
 def test_cancel_brings_the_arm_to_rest_then_reports_canceled(client, action):
     client.joint_states.clear()
     handle, result = send(action, line_goal(20.0))
