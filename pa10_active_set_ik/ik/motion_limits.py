@@ -40,42 +40,44 @@ bounds v1, B is B3 for the next period. So a run that starts at rest, takes its 
 box and changes limits only to ones under which its state is brakeable (:func:`brakeable`)
 never meets an empty box. Computed in floating point, or from a state that is not brakeable,
 each interval is intersected with the box of the ones before it in the order P n V, A, B and
-clipped into it when they do not overlap (:func:`narrowed`): the box is never empty, the
+clipped into it when they do not overlap (:func:`clipped`): the box is never empty, the
 position and velocity limits always hold, and the acceleration limit holds unless they
 forbid it.
 """
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
-from .numerics import clip, solve
+from .numerics import solve
 
 Array = NDArray[np.float64]
 Interval = tuple[Array, Array]
 BRAKING_MARGIN = 1e-10  # rad (m); see braking_reach
-_HUGE = 1e300          # stands for an infinite h = b dt^2 in braking_reach
+_HUGE = 1e300          # stands for an infinite h = b dt^2 in stopping_distance
 ROUNDING = 1e-9        # relative allowance of unbrakeable() for the rounding of dq / dt
 GOAL_DAMPING = 1e-4     # m^2 (task units squared); keeps goal_step finite near singularities
 
 
-def velocity_window(v0: Array, acceleration: Array, deceleration: Array,
-                    dt: float) -> Interval:
+def velocity_window(v0: float, up: float, down: float) -> tuple[float, float]:
     """
-    Return the interval of v1 the acceleration limits allow after v0 (A).
+    Return the interval of v1 the acceleration limits allow after v0 (A), up = a dt, down = b dt.
 
-    Slowing down (v1 between 0 and v0) is bounded by ``deceleration``, anything else
-    (speeding up, reversing) by ``acceleration``, as ros2_control's limiters do. A reversal
+    Slowing down (v1 between 0 and v0) is bounded by the deceleration b, anything else
+    (speeding up, reversing) by the acceleration a, as ros2_control's limiters do. A reversal
     is allowed only where slowing to zero is (b dt >= |v0|), and then by min(a, b): the window
     is one interval inside the allowed set, exact unless b < a while reversing.
     """
-    up, down = acceleration * dt, deceleration * dt
-    magnitude = np.abs(v0)
+    magnitude = abs(v0)
     # Towards zero: slow down by up to b dt; past zero only if b dt reaches it.
-    towards = np.maximum(magnitude - down, np.minimum(0.0, magnitude - up))
+    slowed, past = magnitude - down, magnitude - up
+    past = past if past < 0.0 else 0.0
+    towards = slowed if slowed >= past else past
     away = magnitude + up
-    sign = np.copysign(1.0, v0)
-    lo, hi = sign * towards, sign * away
-    return np.minimum(lo, hi), np.maximum(lo, hi)
+    if math.copysign(1.0, v0) < 0.0:
+        return -away, -towards
+    return towards, away
 
 
 def stopping_distance(d: Array, h: Array) -> Array:
@@ -85,7 +87,7 @@ def stopping_distance(d: Array, h: Array) -> Array:
     return (m + 1.0) * d - m * (m + 1.0) / 2.0 * h
 
 
-def braking_reach(r: Array, h: Array) -> Array:
+def braking_reach(r: float, h: float) -> float:
     """
     Return the largest d >= 0 with S(d) <= r (Eq. B2), for h = b dt^2 > 0 (or +inf).
 
@@ -93,21 +95,25 @@ def braking_reach(r: Array, h: Array) -> Array:
     of the periods that follow are rounded, and the braking they add up to must not round
     onto the limit.
     """
-    finite = h < np.inf
-    r = np.maximum(r - BRAKING_MARGIN * finite, 0.0)
-    h = np.minimum(h, _HUGE)        # no deceleration limit: m = 0 and d_max = r, without nan
+    if h == math.inf:               # no deceleration limit: m = 0 and d_max = r
+        return r if r > 0.0 else 0.0
+    r -= BRAKING_MARGIN
+    if r < 0.0:
+        r = 0.0
     ratio = r / h
-    m = np.floor((np.sqrt(1.0 + 8.0 * ratio) - 1.0) / 2.0)
+    m = float(math.floor((math.sqrt(1.0 + 8.0 * ratio) - 1.0) / 2.0))
     # The rounded square root may be one off: step m to the largest h m (m + 1) / 2 <= r.
-    m -= m * (m + 1.0) / 2.0 > ratio
-    m += (m + 1.0) * (m + 2.0) / 2.0 <= ratio
+    if m * (m + 1.0) / 2.0 > ratio:
+        m -= 1.0
+    if (m + 1.0) * (m + 2.0) / 2.0 <= ratio:
+        m += 1.0
     return (r + m * (m + 1.0) / 2.0 * h) / (m + 1.0)
 
 
-def narrowed(box: Interval, bound: Interval) -> Interval:
-    """Return ``bound`` clipped into ``box``: their intersection, or the nearest end of box."""
-    lo, hi = box
-    return clip(bound[0], lo, hi), clip(bound[1], lo, hi)
+def clipped(x: float, low: float, high: float) -> float:
+    """Return x clipped into [low, high] as np.clip does (builtin max and min are slower)."""
+    x = x if x > low else low
+    return x if x < high else high
 
 
 def goal_step(jacobian: Array, errors: Array, damping: float = GOAL_DAMPING) -> Array:
@@ -140,22 +146,32 @@ def motion_box(q: Array, v0: Array, dt: float, lower: Array, upper: Array,
     The box is built inside the position limits (P n V first, then A, then B, see the module
     docstring), so that the caller's StepBounds, which adds them, keeps it non-empty; an end
     the position limits hold is returned as -inf or +inf, to be reported as theirs.
+
+    Joint by joint on Python floats: for 7 joints that is several times faster than the same
+    arithmetic as numpy calls on 7-element arrays (benchmarks/README.md).
     """
-    position = lower - q, upper - q
-    reach = velocity_limits * dt
-    window = velocity_window(v0, acceleration, deceleration, dt)
-    h = deceleration * dt * dt
-    box = narrowed(position, (-reach, reach))
-    box = narrowed(box, (window[0] * dt, window[1] * dt))
     n = len(q)
-    ahead = (q - lower, upper - q) if goal is None else (q - lower, upper - q, np.abs(goal))
-    braking = braking_reach(np.concatenate(ahead), np.concatenate((h,) * len(ahead)))
-    lo, hi = narrowed(box, (-braking[:n], braking[n:2 * n]))
-    if goal is not None:
-        follow = 0.0 if goal_velocity is None else goal_velocity * dt
-        lo, hi = narrowed((lo, hi), (np.where(goal < 0.0, follow - braking[2 * n:], -np.inf),
-                                     np.where(goal > 0.0, follow + braking[2 * n:], np.inf)))
-    return np.where(lo <= position[0], -np.inf, lo), np.where(hi >= position[1], np.inf, hi)
+    goals = [0.0] * n if goal is None else goal.tolist()
+    follows = [0.0] * n if goal_velocity is None else (goal_velocity * dt).tolist()
+    los, his = [], []
+    for q_i, v_i, low, high, v_max, a, b, g, follow in zip(
+            q.tolist(), v0.tolist(), lower.tolist(), upper.tolist(), velocity_limits.tolist(),
+            acceleration.tolist(), deceleration.tolist(), goals, follows):
+        below, above = low - q_i, high - q_i                # P
+        reach = v_max * dt
+        lo, hi = clipped(-reach, below, above), clipped(reach, below, above)   # P n V
+        slowest, fastest = velocity_window(v_i, a * dt, b * dt)
+        lo, hi = clipped(slowest * dt, lo, hi), clipped(fastest * dt, lo, hi)  # A
+        h = b * dt * dt
+        lo, hi = (clipped(-braking_reach(q_i - low, h), lo, hi),                # B
+                  clipped(braking_reach(high - q_i, h), lo, hi))
+        if g > 0.0:                                                             # G
+            hi = clipped(follow + braking_reach(g, h), lo, hi)
+        elif g < 0.0:
+            lo = clipped(follow - braking_reach(-g, h), lo, hi)
+        los.append(-math.inf if lo <= below else lo)
+        his.append(math.inf if hi >= above else hi)
+    return np.array(los), np.array(his)
 
 
 def braking_step(v0: Array, deceleration: Array, dt: float) -> Array:

@@ -4,8 +4,8 @@
 
 from hypothesis import given, settings, strategies as st
 import numpy as np
-from pa10_active_set_ik.ik.motion_limits import (braking_reach, braking_step, motion_box,
-                                                 stopping_distance, unbrakeable,
+from pa10_active_set_ik.ik.motion_limits import (BRAKING_MARGIN, braking_reach, braking_step,
+                                                 motion_box, stopping_distance, unbrakeable,
                                                  velocity_window)
 
 RELATIVE = 1e-9       # rounding allowance of the independent checks, relative to the limit
@@ -51,7 +51,7 @@ def test_stopping_distance_is_the_sum_of_the_braking_periods(d, h):
 
 @given(st.floats(0.0, 10.0), units)
 def test_braking_reach_is_the_largest_step_that_stops_in_time(r, h):
-    d = braking_reach(np.array([r]), np.array([h]))[0]
+    d = braking_reach(r, h)
     assert 0.0 <= d <= r
     assert braked_distance(d, h) <= r * (1 + RELATIVE) + 1e-12
     longer = d + 1e-6 * max(d, h)
@@ -60,17 +60,16 @@ def test_braking_reach_is_the_largest_step_that_stops_in_time(r, h):
 
 def test_without_deceleration_limit_the_reach_is_the_distance():
     r = np.array([0.0, 0.3, 2.0])
-    assert np.array_equal(braking_reach(r, np.full(3, np.inf)), r)
+    assert [braking_reach(distance, np.inf) for distance in r.tolist()] == r.tolist()
     assert np.array_equal(stopping_distance(r, np.full(3, np.inf)), r)
 
 
 @given(st.floats(-5, 5), st.floats(0.1, 50), st.floats(0.1, 50), st.floats(1e-4, 0.1),
        st.floats(0, 1))
 def test_every_velocity_of_the_window_is_allowed(v0, acceleration, deceleration, dt, u):
-    lo, hi = velocity_window(np.array([v0]), np.array([acceleration]),
-                             np.array([deceleration]), dt)
-    assert lo[0] <= hi[0]
-    for v1 in (lo[0], hi[0], lo[0] + u * (hi[0] - lo[0])):
+    lo, hi = velocity_window(v0, acceleration * dt, deceleration * dt)
+    assert lo <= hi
+    for v1 in (lo, hi, lo + u * (hi - lo)):
         assert accelerations_allowed(v0, v1, acceleration, deceleration, dt)
 
 
@@ -134,3 +133,61 @@ def test_an_unbrakeable_state_is_refused_and_the_box_keeps_position_first():
     lo, hi = motion_box(q, v, dt, lower, upper, np.array([2.0]), slow, slow)
     lo, hi = max(lo[0], -1.99), min(hi[0], 0.01)
     assert lo <= hi <= 0.01                   # never past the position limit
+
+
+def reference_box(q, v0, dt, lower, upper, velocity, acceleration, deceleration, goal,
+                  goal_velocity):
+    """motion_box as whole-array numpy operations, interval by interval (the oracle)."""
+    def narrow(box, bound):
+        return np.clip(bound[0], *box), np.clip(bound[1], *box)
+
+    def reach(r, h):
+        r = np.maximum(r - BRAKING_MARGIN * (h < np.inf), 0.0)
+        h = np.minimum(h, 1e300)        # no deceleration limit: m = 0 and the reach is r
+        ratio = r / h
+        m = np.floor((np.sqrt(1.0 + 8.0 * ratio) - 1.0) / 2.0)
+        m -= m * (m + 1.0) / 2.0 > ratio
+        m += (m + 1.0) * (m + 2.0) / 2.0 <= ratio
+        return (r + m * (m + 1.0) / 2.0 * h) / (m + 1.0)
+
+    position = lower - q, upper - q
+    magnitude, sign = np.abs(v0), np.copysign(1.0, v0)
+    towards = np.maximum(magnitude - deceleration * dt,
+                         np.minimum(0.0, magnitude - acceleration * dt))
+    window = sign * towards, sign * (magnitude + acceleration * dt)
+    h = deceleration * dt * dt
+    box = narrow(position, (-velocity * dt, velocity * dt))
+    box = narrow(box, (np.minimum(*window) * dt, np.maximum(*window) * dt))
+    lo, hi = narrow(box, (-reach(q - lower, h), reach(upper - q, h)))
+    follow = goal_velocity * dt
+    lo, hi = narrow((lo, hi), (np.where(goal < 0.0, follow - reach(-goal, h), -np.inf),
+                               np.where(goal > 0.0, follow + reach(goal, h), np.inf)))
+    return np.where(lo <= position[0], -np.inf, lo), np.where(hi >= position[1], np.inf, hi)
+
+
+fractions = st.lists(st.floats(0, 1), min_size=joints, max_size=joints).map(np.array)
+signed = st.lists(st.floats(-1, 1), min_size=joints, max_size=joints).map(np.array)
+no_limit = st.lists(st.booleans(), min_size=joints, max_size=joints).map(np.array)
+
+
+@settings(max_examples=300, deadline=None)
+@given(limits, fractions, signed, st.sampled_from([1e-3, 2e-3, 1e-2, 0.05]),
+       st.floats(-12, 0), signed, signed, no_limit, st.booleans())
+def test_the_box_is_the_whole_array_computation(limit, where, speed, dt, scale, goal,
+                                                goal_velocity, unlimited, moving):
+    """Joint by joint on floats, the box is exactly the vectorised one, at any state."""
+    lower, upper, velocity, acceleration, deceleration = limit
+    deceleration = np.where(unlimited, np.inf, deceleration)
+    q = lower + where * (upper - lower)
+    v0 = 1.1 * speed * velocity
+    goal = goal * 10.0 ** scale
+    goal_velocity = goal_velocity if moving else np.zeros(joints)
+    box = motion_box(q, v0, dt, lower, upper, velocity, acceleration, deceleration, goal,
+                     goal_velocity if moving else None)
+    expected = reference_box(q, v0, dt, lower, upper, velocity, acceleration, deceleration,
+                             goal, goal_velocity)
+    assert np.array_equal(box[0], expected[0]) and np.array_equal(box[1], expected[1])
+    without = motion_box(q, v0, dt, lower, upper, velocity, acceleration, deceleration)
+    expected = reference_box(q, v0, dt, lower, upper, velocity, acceleration, deceleration,
+                             np.zeros(joints), np.zeros(joints))
+    assert np.array_equal(without[0], expected[0]) and np.array_equal(without[1], expected[1])
