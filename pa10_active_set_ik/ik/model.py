@@ -105,6 +105,7 @@ class ArmModel:
         self.velocity_limits = np.array(model.velocityLimit, dtype=float)
         self.acceleration_limits = np.full(self.n, np.inf)
         self.deceleration_limits = np.full(self.n, np.inf)
+        self._acceleration_limited = False
         # The base frame is fixed once the chain is cut above it.
         pin.framesForwardKinematics(model, self._data, pin.neutral(model))
         world_base = self._data.oMf[self._base]
@@ -170,13 +171,14 @@ class ArmModel:
                 raise ConfigError(f'{name} must be {self.n} values > 0 (inf: none), got '
                                   f'{np.asarray(limits).tolist()}')
             setattr(new, name, limits.copy())
+        new._acceleration_limited = bool(np.isfinite(new.acceleration_limits).any()
+                                         or np.isfinite(new.deceleration_limits).any())
         return new
 
     @property
     def acceleration_limited(self) -> bool:
-        """Return whether some joint has an acceleration or deceleration limit."""
-        return bool(np.isfinite(self.acceleration_limits).any()
-                    or np.isfinite(self.deceleration_limits).any())
+        """Return whether some joint has an acceleration or deceleration limit (set once)."""
+        return self._acceleration_limited
 
     def within_limits(self, q: ArrayLike, tol: float = 0.0) -> bool:
         """Return whether every joint of ``q`` is inside [lower - tol, upper + tol]."""

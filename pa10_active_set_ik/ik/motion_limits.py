@@ -45,6 +45,7 @@ position and velocity limits always hold, and the acceleration limit holds unles
 forbid it.
 """
 
+from functools import lru_cache
 import math
 
 import numpy as np
@@ -122,9 +123,17 @@ def goal_step(jacobian: Array, errors: Array, damping: float = GOAL_DAMPING) -> 
 
     ``errors`` (m,) or (k, m): k task errors at once, for k motions (k, n).
     """
-    gram = jacobian @ jacobian.T
-    gram.flat[::len(gram) + 1] += damping
-    return -solve(gram, errors) @ jacobian
+    gram = jacobian.dot(jacobian.T)
+    gram += damped_identity(len(gram), damping)
+    return -solve(gram, errors).dot(jacobian)
+
+
+@lru_cache(maxsize=16)
+def damped_identity(m: int, damping: float) -> Array:
+    """Return damping I (m, m), made once: goal_step runs every control period (read only)."""
+    identity = damping * np.eye(m)
+    identity.flags.writeable = False
+    return identity
 
 
 def motion_box(q: Array, v0: Array, dt: float, lower: Array, upper: Array,

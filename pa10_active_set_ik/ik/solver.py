@@ -287,9 +287,10 @@ class ActiveSetIK:
         """
         jacobian, position, rotation = self.model.tip_state(q)
         last, self._period_target = self._period_target, target
-        if target.evaluate(position, rotation)[1]:
+        _, reached, position_error, rotation_error = target.evaluate(position, rotation)
+        if reached:
             return None, None
-        error = self._task_error(target, position, rotation)
+        error = self._task_error(target, position_error, rotation_error)
         if target.rotation is None:
             jacobian = jacobian[:3]
         else:
@@ -297,15 +298,16 @@ class ActiveSetIK:
         if last is None or last.weight != target.weight or (last.rotation is None) != (
                 target.rotation is None):
             return goal_step(jacobian, error), np.zeros(self.model.n)
-        moved = error - self._task_error(last, position, rotation)
-        goal, follow = goal_step(jacobian, np.concatenate((error, moved)).reshape(2, -1))
+        _, _, last_position_error, last_rotation_error = last.evaluate(position, rotation)
+        moved = error - self._task_error(last, last_position_error, last_rotation_error)
+        goal, follow = goal_step(jacobian, np.array((error, moved)))
         limits = self.model.velocity_limits
         return goal, clip(follow / dt, -limits, limits)
 
     @staticmethod
-    def _task_error(target: Target, position: Array, rotation: Array) -> Array:
-        """Return the task error of a tip pose, orientation scaled by sqrt(weight) if used."""
-        _, _, position_error, rotation_error = target.evaluate(position, rotation)
+    def _task_error(target: Target, position_error: Array,
+                    rotation_error: Array | None) -> Array:
+        """Return the task error of ``target.evaluate``'s errors, orientation scaled by sqrt(w)."""
         if rotation_error is None:
             return position_error
         return np.concatenate((position_error, np.sqrt(target.weight) * rotation_error))
