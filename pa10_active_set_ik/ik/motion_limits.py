@@ -172,8 +172,9 @@ def motion_box(q: Array, v0: Array, dt: float, lower: Array, upper: Array,
         slowest, fastest = velocity_window(v_i, a * dt, b * dt)
         lo, hi = clipped(slowest * dt, lo, hi), clipped(fastest * dt, lo, hi)  # A
         h = b * dt * dt
-        lo, hi = (clipped(-braking_reach(q_i - low, h), lo, hi),                # B
-                  clipped(braking_reach(high - q_i, h), lo, hi))
+        # B; d_max >= 0 cannot narrow a side the box does not reach (lo >= 0, hi <= 0).
+        lo, hi = (lo if lo >= 0.0 else clipped(-braking_reach(q_i - low, h), lo, hi),
+                  hi if hi <= 0.0 else clipped(braking_reach(high - q_i, h), lo, hi))
         if g > 0.0:                                                             # G
             hi = clipped(follow + braking_reach(g, h), lo, hi)
         elif g < 0.0:
