@@ -112,15 +112,23 @@ class StepBounds:
         Return the Case of each joint whose step from ``q`` is held at its ``held`` side.
 
         The held bound is the tighter of the two on that side (both when they are equal).
+        Joint by joint on Python floats: cheaper than array operations for 7 joints.
         """
         if held is None:
             return np.zeros(len(q), np.int8)
-        position_bounds = self.position(q)
-        velocity_bounds = self.velocity(q)
-        position = np.where(held > 0, position_bounds[1], -position_bounds[0])
-        velocity = np.where(held > 0, velocity_bounds[1], -velocity_bounds[0])
-        cases = (position <= velocity) * _POSITION + (velocity <= position) * _VELOCITY
-        return np.where(held != 0, cases, 0).astype(np.int8)
+        below, above = self.position(q)
+        slowest, fastest = self.velocity(q)
+        cases = []
+        for side, position_lo, position_hi, velocity_lo, velocity_hi in zip(
+                held.tolist(), below.tolist(), above.tolist(), slowest.tolist(),
+                fastest.tolist()):
+            if not side:
+                cases.append(0)
+                continue
+            position, velocity = ((position_hi, velocity_hi) if side > 0
+                                  else (-position_lo, -velocity_lo))
+            cases.append((position <= velocity) * _POSITION + (velocity <= position) * _VELOCITY)
+        return np.array(cases, np.int8)
 
 
 def velocity_held(cases: NDArray[np.int8]) -> bool:

@@ -62,7 +62,7 @@ from .posture import COST_FLOOR, Posture
 from .results import IKResult, PeriodResult, Status, TrackResult
 from .rule import StepRule
 from .settings import Method, PeriodStop, SolverSettings
-from .target import checked_request, Target
+from .target import checked_request, finite, Target
 from ..exceptions import ConfigError, RequestError
 
 Array = NDArray[np.float64]
@@ -317,7 +317,7 @@ class ActiveSetIK:
         if velocity is None:
             return np.zeros(self.model.n)
         array = np.asarray(velocity, dtype=float)
-        if array.shape != (self.model.n,) or not np.all(np.isfinite(array)):
+        if array.shape != (self.model.n,) or not finite(array):
             raise RequestError(f'velocity must be {self.model.n} finite values (rad/s), got '
                                f'{array.tolist()}')
         return array

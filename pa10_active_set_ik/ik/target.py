@@ -100,7 +100,12 @@ def checked_request(settings: SolverSettings, position: ArrayLike, rotation: Arr
 
 def require_finite(name: str, values: Array) -> None:
     """Raise RequestError unless every value is finite."""
+    if not finite(values):
+        raise RequestError(f'{name} must be finite, got {values.tolist()}')
+
+
+def finite(values: Array) -> bool:
+    """Return whether no value of a float vector is infinite or NaN (on every request)."""
     # v.v is finite only if every v_i is (and cheaper than isfinite().all()); it also
     # overflows for entries beyond 1e154, so the exact test decides whenever it is not.
-    if not math.isfinite(values.dot(values)) and not np.isfinite(values).all():
-        raise RequestError(f'{name} must be finite, got {values.tolist()}')
+    return math.isfinite(values.dot(values)) or bool(np.isfinite(values).all())
