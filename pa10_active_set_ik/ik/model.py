@@ -171,13 +171,14 @@ class ArmModel:
                 raise ConfigError(f'{name} must be {self.n} values > 0 (inf: none), got '
                                   f'{np.asarray(limits).tolist()}')
             setattr(new, name, limits.copy())
+        # Known once here: step_period asks every control period.
         new._acceleration_limited = bool(np.isfinite(new.acceleration_limits).any()
                                          or np.isfinite(new.deceleration_limits).any())
         return new
 
     @property
     def acceleration_limited(self) -> bool:
-        """Return whether some joint has an acceleration or deceleration limit (set once)."""
+        """Return whether some joint has an acceleration or deceleration limit."""
         return self._acceleration_limited
 
     def within_limits(self, q: ArrayLike, tol: float = 0.0) -> bool:

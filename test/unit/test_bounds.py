@@ -67,3 +67,20 @@ def test_cases_name_the_tighter_bound_on_the_held_side():
     assert wider.cases(held, start).tolist() == [Case.FREE, Case.VELOCITY, Case.POSITION,
                                                  Case.BOTH]
     assert bounds.cases(None, start).tolist() == [Case.FREE] * 4
+
+
+@settings(max_examples=300, deadline=None)
+@given(loops(), hnp.arrays(np.int8, N, elements=st.sampled_from([-1, 0, 1])), st.booleans())
+def test_cases_are_the_whole_array_comparison(case, held, at_limits):
+    """Joint by joint, the cases are those of the tighter bound compared as whole arrays."""
+    lower, upper, start, reach, q = case
+    if at_limits:
+        q = np.where(held > 0, upper, np.where(held < 0, lower, q))
+    bounds = StepBounds(lower, upper, reach, start)
+    position = np.where(held > 0, upper - q, q - lower)
+    slowest, fastest = bounds.velocity(q)
+    velocity = np.where(held > 0, fastest, -slowest)
+    expected = np.where(held != 0, (position <= velocity) * int(Case.POSITION)
+                        + (velocity <= position) * int(Case.VELOCITY), 0)
+    cases = bounds.cases(held, q)
+    assert cases.dtype == np.int8 and np.array_equal(cases, expected)

@@ -8,7 +8,7 @@ from hypothesis import assume, given, settings, strategies as st
 import hypothesis.extra.numpy as hnp
 import numpy as np
 from pa10_active_set_ik import RequestError, SolverSettings
-from pa10_active_set_ik.ik.target import checked_request
+from pa10_active_set_ik.ik.target import checked_request, finite
 import pytest
 
 SETTINGS = SolverSettings(orientation_weight=0.3, position_tolerance=1e-3,
@@ -58,3 +58,9 @@ def test_orientation_is_ignored_without_an_orientation_weight():
 def test_bad_requests_are_request_errors(position, rotation, q, message):
     with pytest.raises(RequestError, match=message):
         checked_request(SETTINGS, position, rotation, 'q', q, 7)
+
+
+@given(hnp.arrays(float, 7, elements=st.floats(allow_nan=True, allow_infinity=True)))
+def test_finite_is_isfinite_all_even_where_the_dot_product_overflows(values):
+    with np.errstate(over='ignore'):        # entries beyond 1e154 overflow v.v on purpose
+        assert finite(values) == bool(np.isfinite(values).all())
