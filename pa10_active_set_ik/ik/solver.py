@@ -62,7 +62,7 @@ from .posture import COST_FLOOR, Posture
 from .results import IKResult, PeriodResult, Status, TrackResult
 from .rule import StepRule
 from .settings import Method, PeriodStop, SolverSettings
-from .target import checked_request, Target
+from .target import checked_request, finite, Target
 from ..exceptions import ConfigError, RequestError
 
 Array = NDArray[np.float64]
@@ -287,9 +287,10 @@ class ActiveSetIK:
         """
         jacobian, position, rotation = self.model.tip_state(q)
         last, self._period_target = self._period_target, target
-        if target.evaluate(position, rotation)[1]:
+        _, reached, position_error, rotation_error = target.evaluate(position, rotation)
+        if reached:
             return None, None
-        error = self._task_error(target, position, rotation)
+        error = self._task_error(target, position_error, rotation_error)
         if target.rotation is None:
             jacobian = jacobian[:3]
         else:
@@ -297,15 +298,16 @@ class ActiveSetIK:
         if last is None or last.weight != target.weight or (last.rotation is None) != (
                 target.rotation is None):
             return goal_step(jacobian, error), np.zeros(self.model.n)
-        moved = error - self._task_error(last, position, rotation)
-        goal, follow = goal_step(jacobian, np.concatenate((error, moved)).reshape(2, -1))
+        _, _, last_position_error, last_rotation_error = last.evaluate(position, rotation)
+        moved = error - self._task_error(last, last_position_error, last_rotation_error)
+        goal, follow = goal_step(jacobian, np.array((error, moved)))
         limits = self.model.velocity_limits
         return goal, clip(follow / dt, -limits, limits)
 
     @staticmethod
-    def _task_error(target: Target, position: Array, rotation: Array) -> Array:
-        """Return the task error of a tip pose, orientation scaled by sqrt(weight) if used."""
-        _, _, position_error, rotation_error = target.evaluate(position, rotation)
+    def _task_error(target: Target, position_error: Array,
+                    rotation_error: Array | None) -> Array:
+        """Return the task error of ``target.evaluate``'s errors, orientation scaled by sqrt(w)."""
         if rotation_error is None:
             return position_error
         return np.concatenate((position_error, np.sqrt(target.weight) * rotation_error))
@@ -315,7 +317,7 @@ class ActiveSetIK:
         if velocity is None:
             return np.zeros(self.model.n)
         array = np.asarray(velocity, dtype=float)
-        if array.shape != (self.model.n,) or not np.all(np.isfinite(array)):
+        if array.shape != (self.model.n,) or not finite(array):
             raise RequestError(f'velocity must be {self.model.n} finite values (rad/s), got '
                                f'{array.tolist()}')
         return array
