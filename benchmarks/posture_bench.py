@@ -102,7 +102,9 @@ def paper_circle(laps: int = 5) -> list:
             config = load_config(overrides={'method': method, 'posture_weight': weight})
             start = start_configuration(config.model, run)
             lap = path_positions(run)[:-1]           # the last sample closes the circle
-            track = config.make_solver().track(np.tile(lap, (laps, 1)), config.period, start)
+            # The laps alone: without the braking periods after the last sample.
+            track = config.make_solver().track(np.tile(lap, (laps, 1)), config.period, start,
+                                               come_to_rest=False)
             summary = laps_summary(track.q, track.position_error, len(lap))
             rows.append({'method': method, 'posture_weight': weight, 'laps': laps, **summary})
     return rows
