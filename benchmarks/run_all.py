@@ -17,6 +17,8 @@ Run every benchmark of ``make bench``: one combined single-point table, then str
    benchmarks/path_latency_bench.py (path goals: acceptance to first motion, solver lead).
 6. Run benchmarks/service_bench.py (solve_ik under 20 concurrent clients against a trivial
    service) and benchmarks/signal_bench.py (exit times after SIGINT / SIGTERM).
+7. Run benchmarks/posture_bench.py at a reduced size (POSTURE_ARGS: 5 laps, 200 targets, 5 s
+   streams; its defaults take about four times as long).
 
     scripts/with_env.sh python benchmarks/run_all.py [--count N] [--quick]
 """
@@ -38,6 +40,7 @@ import targets as problem  # noqa: E402  (the benchmarks folder is not a package
 ROOT = Path(__file__).resolve().parents[1]
 OUTPUT = ROOT / 'bench_output'
 BENCH_PYTHON = ROOT / '.bench_venv' / 'bin' / 'python'
+POSTURE_ARGS = ['--laps', '5', '--count', '200', '--duration', '5']
 
 
 def export_targets(path: Path, count: int) -> None:
@@ -144,6 +147,9 @@ def main(argv=None) -> dict:
     service_bench.main(['--json', str(OUTPUT / 'service_bench.json')])
     print('\nexit after SIGINT / SIGTERM (benchmarks/signal_bench.py)')
     signal_bench.main(['--json', str(OUTPUT / 'signal_bench.json')])
+    import posture_bench
+    print('\nthe posture objective (benchmarks/posture_bench.py ' + ' '.join(POSTURE_ARGS) + ')')
+    posture_bench.main(POSTURE_ARGS + ['--json', str(OUTPUT / 'posture_bench.json')])
     return payload
 
 
