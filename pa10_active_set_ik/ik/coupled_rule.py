@@ -51,11 +51,10 @@ class CoupledRule(PostureSteps):
     ``bounds`` is the loop's :class:`.bounds.StepBounds`. Measurements behind the constants
     and the fast paths are in benchmarks/README.md.
 
-    ``posture`` (:mod:`.posture`): the second, lexicographic stage moves the trials towards
-    the rest configuration in the null space of the task, within the same box, until one such
-    trial is taken (one posture step per loop: per control period); with ``in_steps`` False
-    only :meth:`refine` (at a converged point) uses it. A trial whose posture part raises the
-    cost is retried without it first.
+    ``posture`` (:mod:`.posture`): at a converged point, :meth:`refine` adds to the coupled
+    step the second, lexicographic stage, which moves it towards the rest configuration in the
+    null space of the task, within the same box; :meth:`propose` (the primary iterations)
+    never uses it.
     """
 
     # Dividing by 3 rather than 10 rejects a third as many steps (fewer cost evaluations).
@@ -73,8 +72,7 @@ class CoupledRule(PostureSteps):
     HELD_CROSSINGS = 2
 
     def __init__(self, orientation_weight: float, n: int, bounds: StepBounds,
-                 held: NDArray[np.int8] | None = None, posture: Posture | None = None,
-                 in_steps: bool = True):
+                 held: NDArray[np.int8] | None = None, posture: Posture | None = None):
         self._position = step_solver(0.0)
         self._pose = step_solver(orientation_weight) if orientation_weight else self._position
         self._n = n
@@ -87,7 +85,6 @@ class CoupledRule(PostureSteps):
         self._jacobian = self._error = self._q = _NOTHING
         self._cost_damping = 0.0
         self._posture = None if posture is None else PostureStage(posture)
-        self._posture_in_steps = in_steps and posture is not None
         # The primary trial under a posture trial (None: a stationary point), if it has one.
         self._primary: Array | None = None
         self._posture_part = False
@@ -97,10 +94,7 @@ class CoupledRule(PostureSteps):
                 rotation_error: Array | None) -> Array | None:
         """Return q + d for the coupled step d within the bounds, or None if d < MIN_STEP."""
         self._problem(q, jacobian, cost, position_error, rotation_error)
-        trial = self._trial()
-        if self._posture_in_steps:
-            return self._with_posture(trial)
-        return trial
+        return self._trial()
 
     def refine(self, q: Array, jacobian: Array, cost: float, position_error: Array,
                rotation_error: Array | None) -> Array | None:
@@ -109,7 +103,7 @@ class CoupledRule(PostureSteps):
             return None
         self._problem(q, jacobian, cost, position_error, rotation_error)
         self._refining = True
-        return self._with_posture(self._trial(), refining=True)
+        return self._with_posture(self._trial())
 
     def _problem(self, q: Array, jacobian: Array, cost: float, position_error: Array,
                  rotation_error: Array | None) -> None:
@@ -141,19 +135,18 @@ class CoupledRule(PostureSteps):
         """Return the active constraint of each joint at the last step (from q), as ``Case``."""
         return self._bounds.cases(self._trial_held, q)
 
-    def _with_posture(self, trial: Array | None, refining: bool = False) -> Array | None:
+    def _with_posture(self, trial: Array | None) -> Array | None:
         """Return ``trial`` (None: from q) moved by the posture step, or ``trial`` without one."""
         assert self._posture is not None
         q = self._q
         primary = q if trial is None else trial
         held = None if self._trial_held is None else self._trial_held != 0
-        moved = self._posture.propose(self._jacobian, q, primary, held, *self._bounds.box(q),
-                                      descent=refining)
+        moved = self._posture.propose(self._jacobian, q, primary, held, *self._bounds.box(q))
         self._primary, self._posture_part = trial, moved is not None
         if moved is not None:
             return moved
         # At a converged point, the primary step alone only if it does not undo the posture.
-        return self._posture.closer(trial) if refining else trial
+        return self._posture.closer(trial)
 
     def _trial(self) -> Array | None:
         """Return q + d for the current damping (fast paths first), or None if d < MIN_STEP."""

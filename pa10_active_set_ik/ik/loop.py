@@ -53,7 +53,7 @@ class Run:
 def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
             deadline: float | None, limit: int, period: bool = False,
             progress_stop: bool = False, continuous: bool = False, plateau: int = 0,
-            refine: int = 0, ceiling: float = 0.0,
+            refine: int = 0, ceiling: float = 0.0, correct: int = 0,
             should_stop: ShouldStop | None = None) -> Run:
     """
     Up to ``limit`` iterations of ``rule`` from ``q``; ``tip_state(q)`` -> (J, p, R).
@@ -71,26 +71,43 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
     ``plateau`` > 0: also STALLED once the cost has not fallen by PLATEAU_FRACTION over that
     many iterations.
 
-    ``refine``: a loop that meets the tolerances (settled, if ``continuous``) before its
-    ``refine``-th iteration goes on with the rule's posture steps (:meth:`.rule.StepRule.refine`)
-    until then; a posture trial is taken only if it still meets the tolerances and its cost is
-    no higher than the current one or than ``ceiling``; the loop is CONVERGED when the rule has
-    none left (or at the deadline).
+    ``refine``: once the loop meets the tolerances (settled, if ``continuous``), at whatever
+    iteration, it goes on with up to ``refine`` of the rule's posture steps
+    (:meth:`.rule.StepRule.refine`): the primary iterations before it are those of a loop
+    without them. A posture trial is taken only if it still meets the tolerances and its cost
+    is no higher than the current one or than ``ceiling``; the loop is CONVERGED when the rule
+    has none left (or at the deadline). ``correct`` > 0: a posture trial that meets the
+    tolerances but raises the cost past both (the task moves by the posture step only to first
+    order) is taken, followed by up to ``correct`` primary iterations; if they do not bring the
+    cost back to no more than before it (or ``ceiling``), the loop ends where it was before it.
     """
     evaluate, clock = target.evaluate, time.perf_counter
     jacobian, position, rotation = tip_state(q)
     cost, reached, position_error, rotation_error = evaluate(position, rotation)
-    status, iterations, backtracks = _MAX_ITERATIONS, 0, 0
+    status, iterations, backtracks, refined = _MAX_ITERATIONS, 0, 0, 0
     proposed_at: Array | None = None
     cases: NDArray[np.int8] | None = None
     history = [cost]                 # the cost after each iteration, for the plateau stop
+    # The converged state before a posture step that raised the cost, until it is corrected.
+    before: tuple[Array, float, Array, Array | None] | None = None
+    corrections = 0
     while True:
-        if reached and (not continuous or cost <= target.settled_cost):   # checked first:
-            if (iterations >= refine or (deadline is not None and clock() >= deadline)
+        if before is not None:
+            if cost <= max(before[1], ceiling):
+                before = None
+            elif corrections >= correct:
+                break
+            else:
+                corrections += 1
+        posturing = before is None and reached and (not continuous
+                                                    or cost <= target.settled_cost)
+        if posturing:                                                     # checked first:
+            if (refined >= refine or (deadline is not None and clock() >= deadline)
                     or (should_stop is not None and should_stop())):
                 status = _CONVERGED                         # the last allowed step may reach it
                 break
             trial = rule.refine(q, jacobian, cost, position_error, rotation_error)
+            refined += 1
         else:
             if iterations >= limit:
                 break
@@ -109,7 +126,7 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
                 evaluate(position, rotation))
             if trial_cost <= cost and (trial_reached or not reached):
                 break
-            if reached and trial_reached and trial_cost <= ceiling:
+            if reached and trial_reached and (trial_cost <= ceiling or (posturing and correct)):
                 break
             backtracks += 1
             trial = rule.retry()
@@ -117,6 +134,8 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
             status = _CONVERGED if reached else _STALLED
             break
         rule.accepted()
+        if posturing and trial_cost > max(cost, ceiling):
+            before, corrections = (q, cost, position_error, rotation_error), 0
         small = (progress_stop or continuous) and cost - trial_cost < PERIOD_PROGRESS * cost
         q, jacobian, cost, reached = trial, trial_jacobian, trial_cost, trial_reached
         position_error, rotation_error = trial_position_error, trial_rotation_error
@@ -125,13 +144,16 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
             if iterations >= plateau and cost > PLATEAU_FRACTION * history[-1 - plateau]:
                 status = _STALLED
                 break
-        if small and continuous and reached:
+        if small and continuous and reached and before is None:
             break
         if small and progress_stop and not reached:
             cases = rule.cases(proposed_at)
             if velocity_held(cases):
                 status = _VELOCITY_LIMITED      # see PERIOD_PROGRESS
                 break
+    if before is not None:          # not corrected: back to where the posture step started
+        q, cost, position_error, rotation_error = before
+        status = _CONVERGED
     if continuous and reached:
         status = _CONVERGED
     if status is not _VELOCITY_LIMITED:

@@ -9,8 +9,9 @@ and proposes theta + eta dtheta. The paper's Lyapunov argument (Section 4) holds
 order, so a step that would raise J is halved until it does not; a shortened step stays inside
 the bounds because every bound contains zero.
 
-With a posture (:mod:`.posture`) the trial also carries the null-space posture step of
-theta + eta dtheta, with the joints whose dtheta is clipped held: the paper's per-joint
+With a posture (:mod:`.posture`), a step from a converged point (:meth:`PaperRule.refine`)
+also carries the null-space posture step of theta + eta dtheta, with the joints whose dtheta
+is clipped held: the paper's per-joint
 Kuhn-Tucker step stays the primary step, unchanged to first order in the task. What this gives
 up: the whole step is no longer a per-joint solution (the posture part couples the joints),
 and the cases reported describe the primary step only.
@@ -38,7 +39,7 @@ class PaperRule(PostureSteps):
     held: NDArray[np.int8] | None = None
 
     def __init__(self, settings: SolverSettings, weight: float, n: int, bounds: StepBounds,
-                 posture: Posture | None = None, in_steps: bool = True):
+                 posture: Posture | None = None):
         self.gain = np.asarray(settings.q_gain, dtype=float)
         if self.gain.ndim and self.gain.shape != (n,):
             raise ConfigError(f'q_gain must be one value or {n}, got {self.gain.shape[0]}')
@@ -49,7 +50,6 @@ class PaperRule(PostureSteps):
         self.gradient = self.direction = self.q = _NOTHING
         self.eta = self.learning_rate
         self._posture = None if posture is None else PostureStage(posture)
-        self._posture_in_steps = in_steps and posture is not None
         self._primary: Array | None = None    # the trial under a posture trial
         self._posture_part = False
         self._refining = False
@@ -62,22 +62,17 @@ class PaperRule(PostureSteps):
         self.gradient = gradient
         self.direction = clipped_step(gradient, self.gain, *self.bounds.step(q))   # Eqs. 8-15
         self.q, self.eta = q, self.learning_rate
-        trial = (None if self.direction.dot(self.direction) < MIN_STEP_SQUARED
-                 else self.bounds.clamp(q + self.eta * self.direction))            # Eq. (4)
-        if self._posture_in_steps:
-            return self._with_posture(jacobian, rotation_error, trial)
-        return trial
+        return (None if self.direction.dot(self.direction) < MIN_STEP_SQUARED
+                else self.bounds.clamp(q + self.eta * self.direction))             # Eq. (4)
 
     def refine(self, q: Array, jacobian: Array, cost: float, position_error: Array,
                rotation_error: Array | None) -> Array | None:
         """Return the paper's step plus the posture step from a converged q, or None."""
         if self._posture is None:
             return None
-        in_steps, self._posture_in_steps = self._posture_in_steps, False
         trial = self.propose(q, jacobian, cost, position_error, rotation_error)
-        self._posture_in_steps = in_steps
         self._refining = True
-        return self._with_posture(jacobian, rotation_error, trial, refining=True)
+        return self._with_posture(jacobian, rotation_error, trial)
 
     def retry(self) -> Array | None:
         posture, trial = self._posture_retry()
@@ -92,19 +87,19 @@ class PaperRule(PostureSteps):
         self._posture_accepted()
 
     def _with_posture(self, jacobian: Array, rotation_error: Array | None,
-                      trial: Array | None, refining: bool = False) -> Array | None:
+                      trial: Array | None) -> Array | None:
         """Return ``trial`` (None: from q) moved by the posture step, or ``trial`` without one."""
         assert self._posture is not None
         q = self.q
         task = jacobian[:3] if rotation_error is None else jacobian
         held = self.direction != -self.gradient / self.gain        # clipped by a bound
         moved = self._posture.propose(task, q, q if trial is None else trial, held,
-                                      *self.bounds.box(q), descent=refining)
+                                      *self.bounds.box(q))
         self._primary, self._posture_part = trial, moved is not None
         if moved is not None:
             return moved
         # At a converged point, the primary step alone only if it does not undo the posture.
-        return self._posture.closer(trial) if refining else trial
+        return self._posture.closer(trial)
 
     def cases(self, q: Array) -> NDArray[np.int8]:
         position, velocity = self.bounds.position(q), self.bounds.velocity(q)

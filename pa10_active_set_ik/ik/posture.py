@@ -55,12 +55,19 @@ MIN_SCALE = 1e-3
 
 
 class Posture:
-    """A rest configuration and the fraction ``gain`` of the way to it asked per step."""
+    """
+    A rest configuration and the fraction ``gain`` of the way to it asked per step.
 
-    def __init__(self, rest: ArrayLike, gain: float):
-        """Take the rest configuration (n,) and the gain in (0, 1]."""
+    ``relative``: a posture trial must be closer to the rest than its primary trial alone (a
+    control period, whose primary step may follow the task away from the rest), not than q
+    (the slide of ``solve``, which descends on the distance to the rest).
+    """
+
+    def __init__(self, rest: ArrayLike, gain: float, relative: bool = False):
+        """Take the rest configuration (n,), the gain in (0, 1] and what a trial must beat."""
         self.rest = np.asarray(rest, dtype=float)
         self.gain = float(gain)
+        self.relative = relative
         self._pull = self.gain * self.rest          # gain rest, once
         self._keep = 1.0 - self.gain
 
@@ -133,14 +140,14 @@ def _exact(jacobian: Array, delta: Array, tolerance: float) -> bool:
 
 class PostureStage:
     """
-    The posture part of a rule's trial: proposed after the primary step, scaled on failure.
+    The posture part of a rule's trial at a converged point: added to the primary step there.
 
     A posture step scaled by s in (0, 1] is still a valid one (the box contains 0 and the
     constraints are linear). The scale halves after each cost rise (or a trial past the
     tolerances), doubles back towards 1 after each taken trial, and below MIN_SCALE the stage
-    gives up; it lasts one loop, like its rule. A ``descent`` trial (a posture step at a
-    converged point) must also bring q closer to the rest: the linearised step may overshoot
-    along a curved self-motion, so it is halved until it does.
+    gives up; it lasts one loop, like its rule. A trial must also be closer to the rest (than q,
+    or than the primary trial if ``relative``): the linearised step may overshoot along a
+    curved self-motion, so it is halved until it is.
     """
 
     def __init__(self, posture: Posture):
@@ -148,16 +155,13 @@ class PostureStage:
         self.posture = posture
         self.scale = 1.0
         self._primary = self._delta = self._lower = self._upper = np.empty(0)
-        self._descent, self._distance = False, 0.0
+        self._distance = 0.0
 
     def propose(self, jacobian: Array, q: Array, primary: Array,
-                held: NDArray[np.bool_] | None, lower: Array, upper: Array,
-                descent: bool = False) -> Array | None:
+                held: NDArray[np.bool_] | None, lower: Array, upper: Array) -> Array | None:
         """Return the primary trial plus the posture step, or None if there is none to take."""
-        if descent:
-            away = q - self.posture.rest
-            self._distance = float(away.dot(away))
-        self._descent = descent
+        away = (primary if self.posture.relative else q) - self.posture.rest
+        self._distance = float(away.dot(away))
         delta = self.posture.step(jacobian, q, primary, held, lower, upper)
         if delta.dot(delta) < MIN_POSTURE_STEP ** 2:
             return None
@@ -170,7 +174,7 @@ class PostureStage:
         return self._trial()
 
     def closer(self, trial: Array | None) -> Array | None:
-        """Return ``trial`` if it is closer to the rest than the last proposal's q, else None."""
+        """Return ``trial`` if it is closer to the rest than the last proposal's reference."""
         if trial is None:
             return None
         away = trial - self.posture.rest
@@ -185,7 +189,7 @@ class PostureStage:
         while self.scale >= MIN_SCALE:
             step = self._delta if self.scale == 1.0 else self.scale * self._delta
             trial = clip(self._primary + step, self._lower, self._upper)
-            if not self._descent or self.closer(trial) is not None:
+            if self.closer(trial) is not None:
                 return trial
             self.scale *= 0.5
         return None
@@ -195,37 +199,30 @@ class PostureSteps:
     """
     The posture bookkeeping both step rules share: which trial carries a posture part.
 
-    A rule sets ``_posture`` (its stage, or None), ``_posture_in_steps`` (a posture part may
-    still join a primary step in this loop), ``_primary`` (the trial under a posture trial),
-    ``_posture_part`` (the current trial has one) and ``_refining`` (a step at a converged
-    point); a cost rise backs off the posture first, and one posture step is taken per loop.
+    A rule sets ``_posture`` (its stage, or None), ``_primary`` (the trial under a posture
+    trial), ``_posture_part`` (the current trial has one) and ``_refining`` (a step at a
+    converged point); a cost rise there backs off the posture first.
     """
 
     _posture: PostureStage | None
-    _posture_in_steps: bool
     _primary: Array | None
     _posture_part: bool
     _refining: bool
 
     def _posture_retry(self) -> tuple[bool, Array | None]:
         """Return (True, the next trial) if the posture answers a cost rise, else (False, None)."""
-        if self._refining:      # a shorter posture step, then none: the primary step alone
-            assert self._posture is not None
-            trial = self._posture.shrink()
-            if trial is None and self._posture_part:
-                self._posture_part = False
-                return True, self._posture.closer(self._primary)
-            return True, trial
-        if self._posture_part:        # without the posture part first
+        if not self._refining:
+            return False, None
+        assert self._posture is not None     # a shorter posture step, then the primary alone
+        trial = self._posture.shrink()
+        if trial is None and self._posture_part:
             self._posture_part = False
-            return True, self._primary
-        return False, None
+            return True, self._posture.closer(self._primary)
+        return True, trial
 
     def _posture_accepted(self) -> None:
-        """Record an accepted trial's posture part: one posture step per loop."""
+        """Record an accepted trial at a converged point: the next posture step may be longer."""
         if self._refining:
             assert self._posture is not None
             self._posture.accepted()
             self._refining = False
-        elif self._posture_part:
-            self._posture_in_steps = False

@@ -34,14 +34,18 @@ Choices where the paper is loose:
 * Joint 7: with the tip on its axis c_7 = 0 for position-only targets, so it moves only when
   orientation is used, or towards its rest position with ``posture_weight`` > 0.
 * Posture (beyond the paper, :mod:`.posture`): a control period takes one null-space posture
-  step, with its first step that the cost test accepts; a period that starts converged takes
-  it alone, which keeps it converged and does not raise the cost unless it stays below
-  COST_FLOOR times the squared position tolerance (the rounding of a joint that does not move
-  the tip). ``solve`` converges as without it, then slides the solution towards the rest
-  configuration by null-space steps that keep it within the tolerances (the cost may rise
-  there, never past them) and bring it closer to the rest, until none is left, the iterations
-  run out or the deadline: the same request gives the same answer (unless the time budget
-  cuts it short).
+  step, once its primary iterations have met the target (settled, with the continuous stop),
+  at whatever iteration; until then its steps are those of the period without the posture,
+  so a period still on its way to the target (at its velocity or acceleration bounds) leaves
+  the same state, velocity included, to the next. The task moves by the posture step only to
+  first order: up to POSTURE_CORRECTIONS primary iterations follow a posture step that raised
+  the cost, and if they do not bring it back to where the posture step started (or below
+  COST_FLOOR times the squared position tolerance, the rounding of a joint that does not move
+  the tip), the period ends where the posture step started. ``solve`` converges as without
+  it, then slides the solution towards the rest configuration by null-space steps that keep
+  it within the tolerances (the cost may rise there, never past them) and bring it closer to
+  the rest, until none is left, the iterations run out or the deadline: the same request
+  gives the same answer (unless the time budget cuts it short).
 """
 
 from collections.abc import Iterator
@@ -72,6 +76,7 @@ ATTEMPT_ITERATIONS = 30  # 'coupled' solve(): restart from a new seed after this
 RESTART_SPAN = 0.6       # restart seeds: uniform over the middle 60 % of each joint range
 PLATEAU_ITERATIONS = 3   # ... or once its cost has not halved over this many (loop.py)
 SETTLE_PERIODS = 200     # track(): periods onto the last target before braking to rest
+POSTURE_CORRECTIONS = 2  # step_period(): primary iterations that may correct a posture step
 _CUT_SHORT = (Status.TIME_BUDGET, Status.INTERRUPTED)    # no restart after these
 
 
@@ -163,14 +168,14 @@ class ActiveSetIK:
         held = self._period_held
         if held is not None and (held.shape != start.shape or bounds.motion is None):
             held = None
-        posture = self._posture(settings.posture_weight)
+        posture = self._posture(settings.posture_weight, relative=True)
         run = iterate(self._rule(target, bounds, held, posture), self.model.tip_state, target,
                       seed, deadline, settings.max_iterations, period=settings.enforce_limits,
                       progress_stop=settings.enforce_limits and settings.method is _COUPLED,
                       continuous=settings.period_stop is _CONTINUOUS,
                       refine=0 if posture is None else 1,
                       ceiling=COST_FLOOR * settings.position_tolerance ** 2,
-                      should_stop=should_stop)
+                      correct=POSTURE_CORRECTIONS, should_stop=should_stop)
         if run.iterations:
             self._period_held = run.held
         moved = (run.q - start) / dt
@@ -328,23 +333,23 @@ class ActiveSetIK:
         return StepBounds(np.full(n, -np.inf), np.full(n, np.inf), reach, start)
 
     def _rule(self, target: Target, bounds: StepBounds, held: NDArray[np.int8] | None = None,
-              posture: Posture | None = None, in_steps: bool = True) -> StepRule:
+              posture: Posture | None = None) -> StepRule:
         """Return a fresh step rule of the settings' method for one loop."""
         if self.settings.method is _COUPLED:
-            return CoupledRule(target.weight, self.model.n, bounds, held, posture, in_steps)
-        return PaperRule(self.settings, target.weight, self.model.n, bounds, posture, in_steps)
+            return CoupledRule(target.weight, self.model.n, bounds, held, posture)
+        return PaperRule(self.settings, target.weight, self.model.n, bounds, posture)
 
-    def _posture(self, gain: float) -> Posture | None:
-        """Return the settings' posture objective with ``gain``, or None if it is off."""
+    def _posture(self, gain: float, relative: bool = False) -> Posture | None:
+        """Return the settings' posture objective (:class:`.posture.Posture`), None if off."""
         settings, model = self.settings, self.model
         if not settings.posture_weight:
             return None
         if settings.rest_positions is None:
-            return Posture(0.5 * (model.lower + model.upper), gain)
+            return Posture(0.5 * (model.lower + model.upper), gain, relative)
         if len(settings.rest_positions) != model.n:
             raise ConfigError(f'rest_positions must have {model.n} values (one per joint), '
                               f'got {len(settings.rest_positions)}')
-        return Posture(settings.rest_positions, gain)
+        return Posture(settings.rest_positions, gain, relative)
 
     def _settled(self, run: Run, target: Target, bounds: StepBounds, deadline: float | None,
                  posture: Posture) -> Run:
@@ -352,7 +357,7 @@ class ActiveSetIK:
         remaining = self.settings.max_iterations - run.iterations
         if remaining <= 0:
             return run
-        settled = iterate(self._rule(target, bounds, posture=posture, in_steps=False),
+        settled = iterate(self._rule(target, bounds, posture=posture),
                           self.model.tip_state, target, run.q, deadline, remaining,
                           refine=remaining, ceiling=math.inf)
         settled.iterations += run.iterations

@@ -100,6 +100,36 @@ def test_a_converged_period_stays_converged_and_its_cost_rises_only_below_the_fl
             <= max(cost(q, pose[:3, 3], rotation, orientation_weight), floor) + 1e-18)
 
 
+# The packaged acceleration limits (4-25 rad/s^2), under which a posture step changes the
+# velocity budget of the periods that follow it.
+ACCELERATION_LIMITED = ARM.with_limits(acceleration_limits=[4.0, 4.0, 8.0, 8.0, 25.1, 25.1, 25.1])
+
+
+@slow
+@given(configurations, configurations, methods, weights, orientation,
+       st.sampled_from([0.001, 0.01]), st.booleans(), st.sampled_from(['tolerance', 'continuous']),
+       st.lists(st.floats(-0.5, 0.5), min_size=7, max_size=7).map(np.array))
+def test_a_period_that_does_not_meet_its_target_is_the_same_as_without_the_posture(
+        q, q_target, method, weight, orientation_weight, dt, limited, period_stop, velocity):
+    arm = ACCELERATION_LIMITED if limited else ARM
+    pose = arm.pose(q_target)
+    rotation = pose[:3, :3] if orientation_weight else None
+    config = posture_settings(method, weight, orientation_weight, max_iterations=30,
+                              period_stop=period_stop)
+    previous = velocity * arm.velocity_limits if limited else None
+    on = ActiveSetIK(arm, config).step_period(q, pose[:3, 3], dt, rotation, velocity=previous)
+    off = ActiveSetIK(arm, dataclasses.replace(config, posture_weight=0.0)).step_period(
+        q, pose[:3, 3], dt, rotation, velocity=previous)
+    assert on.converged == off.converged
+    if not off.converged:         # no posture step: the same steps, bit for bit
+        assert on.q.tobytes() == off.q.tobytes() and on.iterations == off.iterations
+    else:       # one posture step from where off ends, corrected, or none
+        assert on.position_error <= config.position_tolerance
+        floor = COST_FLOOR * config.position_tolerance ** 2
+        assert (cost(on.q, pose[:3, 3], rotation, orientation_weight)
+                <= max(cost(off.q, pose[:3, 3], rotation, orientation_weight), floor) + 1e-18)
+
+
 @slow
 @given(configurations, configurations, methods, weights, orientation)
 def test_the_primary_cost_never_rises_within_a_period(q, q_target, method, weight,
