@@ -15,13 +15,21 @@ Posture benchmark: repeatable cycles with ``posture_weight``, and the primary ta
 3. Primary task: single-point success on the shared target set (benchmarks/targets.py, budget
    5 ms; success by forward kinematics) and the streaming runs of stream_bench.py (tracking
    error, p99 per period) with the posture at WEIGHT against off, in the same run. Targets:
-   success and tracking error within 1 %, p99 at 1 kHz within +20 %.
+   success and tracking error within 1 %, p99 at 1 kHz within +20 %. A stream with
+   acceleration limits is chaotic: the posture-off run from a start PERTURBED rad away (every
+   joint) is shown beside it, as the spread a tracking-error ratio has without any posture.
+   And per period, without a budget (deterministic): each period of the posture run is
+   repeated with the posture off from the same state, velocity and target; the periods that
+   do not converge must end bit for bit the same, and the largest excess of the posture
+   period's error over that period's is shown.
 
-    scripts/with_env.sh python benchmarks/posture_bench.py [--laps N] [--count N] [--json PATH]
+    scripts/with_env.sh python benchmarks/posture_bench.py [--laps N] [--paper-laps N]
+        [--count N] [--duration S] [--json PATH]
 """
 
 import argparse
 import dataclasses
+import itertools
 from pathlib import Path
 import sys
 
@@ -41,6 +49,7 @@ RATE = 100.0                          # Hz, the node's default
 HOME = problem.SEED_CONFIGURATION
 REPEAT_DEG = 0.1                      # target: lap-start difference to lap 2
 WORSE_M = 1e-9                        # a lap "exceeds" the first by more than this
+PERTURBED = 1e-9                      # rad, the start of the noise-floor run
 # name: (lap time s, point on the path at phase a in [0, 2 pi)); the yz circle in 8 s, as in
 # 4 s joint 1's velocity limit binds for the held orientation.
 PATHS = {
@@ -93,7 +102,7 @@ def repeatability(arm: ArmModel, laps: int) -> list:
     return rows
 
 
-def paper_circle(laps: int = 5) -> list:
+def paper_circle(laps: int) -> list:
     """Repeat the demo's slow constrained circle ``laps`` times with the packaged config."""
     rows = []
     run = Run('circle', SLOW, True)
@@ -111,15 +120,16 @@ def paper_circle(laps: int = 5) -> list:
 
 
 def single_point(arm: ArmModel, count: int) -> list:
-    """Return solve_bench's success on the shared targets with the posture off and on."""
+    """Return solve_bench's success per scenario on the shared targets, posture off and on."""
     target_set = problem.make_targets(arm, count)
     rows = []
-    for full_pose in (False, True):
-        base = solve_bench.settings_for('coupled', full_pose, problem.TIME_BUDGET)
+    for full_pose, scenario in itertools.product((False, True), problem.SCENARIOS):
+        base = solve_bench.settings_for('coupled', full_pose, problem.TIME_BUDGET, scenario)
         for weight in (0.0, WEIGHT):
             settings = dataclasses.replace(base, posture_weight=weight, rest_positions=tuple(HOME))
-            result = solve_bench.run(arm, settings, target_set, full_pose)
-            rows.append({'full_pose': full_pose, 'posture_weight': weight, **result})
+            result = solve_bench.run(arm, settings, target_set, full_pose, scenario)
+            rows.append({'full_pose': full_pose, 'scenario': scenario.label,
+                         'posture_weight': weight, **result})
     return rows
 
 
@@ -137,9 +147,32 @@ def streaming(duration: float) -> list:
                            else stream_bench.path_targets(task, rate, duration))
                 result = stream_bench.run(config.make_solver(), targets, start, config.period,
                                           config.cycle_budget)
-                rows.append({'rate_hz': rate, 'target': task, 'posture_weight': weight,
-                             **result})
+                row = {'rate_hz': rate, 'target': task, 'posture_weight': weight, **result}
+                if weight:
+                    row['same_state'] = same_state(config, targets, start)
+                else:
+                    row['perturbed_start_error_m'] = stream_bench.run(
+                        config.make_solver(), targets, start + PERTURBED, config.period,
+                        config.cycle_budget)['error_m']
+                rows.append(row)
     return rows
+
+
+def same_state(config, targets, start) -> dict:
+    """Stream ``targets`` with the posture, each period also off from the same state."""
+    on = config.make_solver()
+    off = ActiveSetIK(on.model, dataclasses.replace(on.settings, posture_weight=0.0))
+    q, velocity = start, None
+    differing, excess = 0, 0.0
+    for target in targets:
+        # The same warm start and goal motion as the posture solver's (step_period's state).
+        off._period_held, off._period_target = on._period_held, on._period_target
+        alone = off.step_period(q, target, config.period, velocity=velocity)
+        period = on.step_period(q, target, config.period, velocity=velocity)
+        differing += not alone.converged and period.q.tobytes() != alone.q.tobytes()
+        excess = max(excess, period.position_error - alone.position_error)
+        q, velocity = period.q, period.velocity
+    return {'unconverged_periods_differing': differing, 'error_excess_max_m': excess}
 
 
 def ratio(off: float, on: float) -> float:
@@ -151,6 +184,8 @@ def main(argv=None) -> dict:
     """Run the three parts; print their tables, write JSON."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--laps', type=int, default=LAPS)
+    parser.add_argument('--paper-laps', type=int, default=5,
+                        help="laps of the paper's circle (at least 3)")
     parser.add_argument('--count', type=int, default=problem.COUNT)
     parser.add_argument('--duration', type=float, default=SLOW.duration, help='s per stream')
     parser.add_argument('--json', type=Path, default=Path('bench_output/posture_bench.json'))
@@ -169,33 +204,43 @@ def main(argv=None) -> dict:
     met = sum(r['lap_start_deg_vs_lap2'] < REPEAT_DEG and not r['laps_worse_than_first']
               for r in on)
     print(f'repeatability targets met with the posture: {met} of {len(on)} runs')
-    paper = paper_circle()
+    paper = paper_circle(args.paper_laps)
     for r in paper:
-        print(f"paper circle x5, {r['method']}, weight {r['posture_weight']:g}: lap max error m "
-              f"{np.round(r['lap_error_max_m'], 6).tolist()}, laps worse than the first "
-              f"{r['laps_worse_than_first']}, drift {r['drift_lap2_to_last_deg']} deg")
+        print(f"paper circle x{args.paper_laps}, {r['method']}, weight {r['posture_weight']:g}: "
+              f"lap max error m {np.round(r['lap_error_max_m'], 6).tolist()}, laps worse than "
+              f"the first {r['laps_worse_than_first']}, drift {r['drift_lap2_to_last_deg']} deg")
     points = single_point(arm, args.count)
     for r in points:
-        print(f"single point {'pose' if r['full_pose'] else 'position':8} weight "
-              f"{r['posture_weight']:g}: success {r['success_rate']:.1%}, violations "
+        print(f"single point {'pose' if r['full_pose'] else 'position':8} {r['scenario']:22} "
+              f"weight {r['posture_weight']:g}: success {r['success_rate']:.1%}, violations "
               f"{r['limit_violations']}, ms p50 {r['time_ms']['median']:.3f} "
               f"p99 {r['time_ms']['p99']:.3f}")
     streams = streaming(args.duration)
     print(f"{'Hz':>5} {'target':6} {'weight':>6} {'us p50':>7} {'us p99':>7} {'err max m':>9} "
-          f"{'err rms m':>9}")
+          f"{'err rms m':>9}  off from a perturbed start / same state per period")
     for r in streams:
+        if r['posture_weight']:
+            check = r['same_state']
+            extra = (f"unconverged periods differing {check['unconverged_periods_differing']}, "
+                     f"error excess max {check['error_excess_max_m']:.2e} m")
+        else:
+            extra = f"err rms {r['perturbed_start_error_m']['rms']:9.3e} m"
         print(f"{r['rate_hz']:5.0f} {r['target']:6} {r['posture_weight']:6g} "
               f"{r['time_us']['median']:7.1f} {r['time_us']['p99']:7.1f} "
-              f"{r['error_m']['max']:9.3e} {r['error_m']['rms']:9.3e}")
+              f"{r['error_m']['max']:9.3e} {r['error_m']['rms']:9.3e}  {extra}")
     ratios = {}
-    for full_pose in (False, True):
-        off, on = (r['success_rate'] for r in points if r['full_pose'] == full_pose)
-        ratios['success_' + ('pose' if full_pose else 'position')] = ratio(off, on)
+    for full_pose, scenario in itertools.product((False, True), problem.SCENARIOS):
+        off, on = (r['success_rate'] for r in points
+                   if r['full_pose'] == full_pose and r['scenario'] == scenario.label)
+        task = 'pose' if full_pose else 'position'
+        ratios[f'success_{task}_{scenario.label}'] = ratio(off, on)
     for rate in stream_bench.RATES:
         for task in ('circle', 'nearby'):
             off, on = (r for r in streams if r['rate_hz'] == rate and r['target'] == task)
             prefix = f'{task}_{rate:g}hz'
             ratios[prefix + '_error_rms'] = ratio(off['error_m']['rms'], on['error_m']['rms'])
+            ratios[prefix + '_error_rms_perturbed_off'] = ratio(
+                off['error_m']['rms'], off['perturbed_start_error_m']['rms'])
             ratios[prefix + '_error_max'] = ratio(off['error_m']['max'], on['error_m']['max'])
             ratios[prefix + '_p99'] = ratio(off['time_us']['p99'], on['time_us']['p99'])
     print('ratios posture on / off: ' + ', '.join(f'{k} {v:.4f}' for k, v in ratios.items()))

@@ -17,8 +17,8 @@ Run every benchmark of ``make bench``: one combined single-point table, then str
    benchmarks/path_latency_bench.py (path goals: acceptance to first motion, solver lead).
 6. Run benchmarks/service_bench.py (solve_ik under 20 concurrent clients against a trivial
    service) and benchmarks/signal_bench.py (exit times after SIGINT / SIGTERM).
-7. Run benchmarks/posture_bench.py at a reduced size (POSTURE_ARGS: 5 laps, 200 targets, 5 s
-   streams; its defaults take about four times as long).
+7. Run benchmarks/posture_bench.py at a reduced size (POSTURE_ARGS: 5 laps, 3 of the paper's
+   circle, 200 targets, 5 s streams; its defaults take several times as long).
 
     scripts/with_env.sh python benchmarks/run_all.py [--count N] [--quick]
 """
@@ -40,7 +40,7 @@ import targets as problem  # noqa: E402  (the benchmarks folder is not a package
 ROOT = Path(__file__).resolve().parents[1]
 OUTPUT = ROOT / 'bench_output'
 BENCH_PYTHON = ROOT / '.bench_venv' / 'bin' / 'python'
-POSTURE_ARGS = ['--laps', '5', '--count', '200', '--duration', '5']
+POSTURE_ARGS = ['--laps', '5', '--paper-laps', '3', '--count', '200', '--duration', '5']
 
 
 def export_targets(path: Path, count: int) -> None:
