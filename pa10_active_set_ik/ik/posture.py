@@ -36,6 +36,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .box_qp import first_blocking, outside
+from .motion_limits import braking_reach
 from .numerics import clip, solve
 
 Array = NDArray[np.float64]
@@ -60,14 +61,21 @@ class Posture:
 
     ``relative``: a posture trial must be closer to the rest than its primary trial alone (a
     control period, whose primary step may follow the task away from the rest), not than q
-    (the slide of ``solve``, which descends on the distance to the rest).
+    (the slide of ``solve``, which descends on the distance to the rest). ``braking`` (per
+    joint b dt^2, with acceleration limits): each joint's part of d_p is at most the distance
+    from which it can still brake to a stop at its rest (:func:`.motion_limits.braking_reach`),
+    so the posture never asks for a speed that carries the joint past the rest; without it,
+    gain (rest - q) per period at 1 kHz asks for speeds the acceleration limits then take
+    many periods to undo, and the task's steps are left to a moving null space.
     """
 
-    def __init__(self, rest: ArrayLike, gain: float, relative: bool = False):
+    def __init__(self, rest: ArrayLike, gain: float, relative: bool = False,
+                 braking: Array | None = None):
         """Take the rest configuration (n,), the gain in (0, 1] and what a trial must beat."""
         self.rest = np.asarray(rest, dtype=float)
         self.gain = float(gain)
         self.relative = relative
+        self.braking = braking
         self._pull = self.gain * self.rest          # gain rest, once
         self._keep = 1.0 - self.gain
 
@@ -80,6 +88,10 @@ class Posture:
         ``upper``] is the box on configurations, which must contain ``trial``.
         """
         goal = self._keep * q + self._pull - trial         # gain (rest - q) - (trial - q)
+        if self.braking is not None:
+            away = self.rest - q
+            reach = braking_reach(np.abs(away), self.braking)
+            goal = clip(self.gain * away, -reach, reach) + (q - trial)
         jt = jacobian.T
         tolerance = NULL_SPACE_RESIDUAL * (1.0 + math.sqrt(goal.dot(goal)))
         if held is None:          # most steps: the projection of g alone is inside the box

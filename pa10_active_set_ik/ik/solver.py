@@ -41,7 +41,9 @@ Choices where the paper is loose:
   first order: up to POSTURE_CORRECTIONS primary iterations follow a posture step that raised
   the cost, and if they do not bring it back to where the posture step started (or below
   COST_FLOOR times the squared position tolerance, the rounding of a joint that does not move
-  the tip), the period ends where the posture step started. ``solve`` converges as without
+  the tip), the period ends where the posture step started. With acceleration limits the
+  posture asks each joint for no more than it can brake from at its rest (``braking`` of
+  :class:`.posture.Posture`). ``solve`` converges as without
   it, then slides the solution towards the rest configuration by null-space steps that keep
   it within the tolerances (the cost may rise there, never past them) and bring it closer to
   the rest, until none is left, the iterations run out or the deadline: the same request
@@ -168,7 +170,8 @@ class ActiveSetIK:
         held = self._period_held
         if held is not None and (held.shape != start.shape or bounds.motion is None):
             held = None
-        posture = self._posture(settings.posture_weight, relative=True)
+        posture = self._posture(settings.posture_weight, relative=True, braking=(
+            model.deceleration_limits * dt * dt if bounds.motion is not None else None))
         run = iterate(self._rule(target, bounds, held, posture), self.model.tip_state, target,
                       seed, deadline, settings.max_iterations, period=settings.enforce_limits,
                       progress_stop=settings.enforce_limits and settings.method is _COUPLED,
@@ -339,17 +342,18 @@ class ActiveSetIK:
             return CoupledRule(target.weight, self.model.n, bounds, held, posture)
         return PaperRule(self.settings, target.weight, self.model.n, bounds, posture)
 
-    def _posture(self, gain: float, relative: bool = False) -> Posture | None:
+    def _posture(self, gain: float, relative: bool = False,
+                 braking: Array | None = None) -> Posture | None:
         """Return the settings' posture objective (:class:`.posture.Posture`), None if off."""
         settings, model = self.settings, self.model
         if not settings.posture_weight:
             return None
         if settings.rest_positions is None:
-            return Posture(0.5 * (model.lower + model.upper), gain, relative)
+            return Posture(0.5 * (model.lower + model.upper), gain, relative, braking)
         if len(settings.rest_positions) != model.n:
             raise ConfigError(f'rest_positions must have {model.n} values (one per joint), '
                               f'got {len(settings.rest_positions)}')
-        return Posture(settings.rest_positions, gain, relative)
+        return Posture(settings.rest_positions, gain, relative, braking)
 
     def _settled(self, run: Run, target: Target, bounds: StepBounds, deadline: float | None,
                  posture: Posture) -> Run:
