@@ -176,6 +176,7 @@ class PostureStage:
         self._distance = float(away.dot(away))
         delta = self.posture.step(jacobian, q, primary, held, lower, upper)
         if delta.dot(delta) < MIN_POSTURE_STEP ** 2:
+            self._delta = np.empty(0)        # nothing for shrink() to shorten
             return None
         self._primary, self._delta, self._lower, self._upper = primary, delta, lower, upper
         return self._trial()
@@ -198,7 +199,7 @@ class PostureStage:
 
     def _trial(self) -> Array | None:
         """Return the primary trial plus the scaled posture step, halved until it descends."""
-        while self.scale >= MIN_SCALE:
+        while self.scale >= MIN_SCALE and self._delta.size:
             step = self._delta if self.scale == 1.0 else self.scale * self._delta
             trial = clip(self._primary + step, self._lower, self._upper)
             if self.closer(trial) is not None:

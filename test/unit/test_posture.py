@@ -4,7 +4,7 @@
 
 import dataclasses
 
-from hypothesis import given, HealthCheck, settings, strategies as st
+from hypothesis import example, given, HealthCheck, settings, strategies as st
 import numpy as np
 from pa10_active_set_ik import ActiveSetIK, ArmModel, ConfigError, SolverSettings
 from pa10_active_set_ik.ik.posture import COST_FLOOR, Posture
@@ -166,6 +166,11 @@ def test_tracked_periods_keep_every_limit(seed, ends, method, weight, orientatio
 
 @slow
 @given(configurations, configurations, orientation)
+# Found by hypothesis: a cost rise after a primary-only trial at a converged point, with no
+# posture step proposed there, once shrank a posture step that did not exist.
+@example(ARM.lower + (np.array([0.75, 0, 0, 0, 0, 0, 1]) * 0.9 + 1) / 2 * (ARM.upper - ARM.lower),
+         ARM.lower + (np.array([0, 0.125, 0, 0, 0, 0, 1]) * 0.9 + 1) / 2 * (ARM.upper - ARM.lower),
+         1.0)
 def test_solve_reaches_what_it_reaches_without_the_posture_closer_to_the_rest(
         seed, q_target, orientation_weight):
     pose = ARM.pose(q_target)
