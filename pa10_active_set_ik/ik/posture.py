@@ -90,7 +90,8 @@ class Posture:
         goal = self._keep * q + self._pull - trial         # gain (rest - q) - (trial - q)
         if self.braking is not None:
             away = self.rest - q
-            reach = braking_reach(np.abs(away), self.braking)
+            reach = np.array([braking_reach(r, h)
+                              for r, h in zip(np.abs(away).tolist(), self.braking.tolist())])
             goal = clip(self.gain * away, -reach, reach) + (q - trial)
         jt = jacobian.T
         tolerance = NULL_SPACE_RESIDUAL * (1.0 + math.sqrt(goal.dot(goal)))
