@@ -15,7 +15,9 @@ one period or less is the first period after it.
   the acceptance (the return of ``GoalTracker.follow_path``, where ik_node stamps it; the
   call's own time is shown beside: the node spends it before the stamp, as does resampling),
   median and maximum of ``--repeats`` acceptances (negative: a period began during the call
-  and played sample 0 before the acceptance); then one run of the whole path (up to
+  and played sample 0 before the acceptance), and the largest time from the acceptance to
+  when that period was due by the schedule (at most one period: it was the first period
+  after the acceptance, however late the loop started it); then one run of the whole path (up to
   ``--cap`` s): the lead = samples solved beyond the one played (fewest over the samples
   played after the first) and the periods playback had to hold because it caught up with the
   solver; the baseline is the same latency for a target_point goal (the first period that
@@ -74,7 +76,8 @@ def measure(method: str, rate: float, count: int, start: np.ndarray, cap: float,
             began = time.monotonic()
             report = tracker.cycle()
             if not first_motion and (report.compute_time > 0 or report.mode == Mode.POINT):
-                first_motion.append(began)
+                # When it began, and when it was due (the loop may start a period late).
+                first_motion.append((began, schedule.start + schedule.current * config.period))
 
     def accept(point: bool = False):
         """Follow the path (or its first point) from here; return when, the goal, the call's s."""
@@ -95,21 +98,24 @@ def measure(method: str, rate: float, count: int, start: np.ndarray, cap: float,
         deadline = time.monotonic() + 2.0
         while not first_motion and time.monotonic() < deadline:
             time.sleep(config.period)
-        return first_motion[0] - accepted if first_motion else np.inf
+        return (first_motion[0][0] - accepted, first_motion[0][1] - accepted) if first_motion \
+            else (np.inf, np.inf)
 
     rng = np.random.default_rng(20261215)
     loop = threading.Thread(target=control_loop)
     loop.start()
     targets = circle(count, config.period)
-    latencies, baseline, calls = [], [], []
+    latencies, due, baseline, calls = [], [], [], []
     for _ in range(repeats):
         accepted, goal, call = accept()
-        latencies.append(first_motion_after(accepted))
+        began, scheduled = first_motion_after(accepted)
+        latencies.append(began)
+        due.append(scheduled)
         calls.append(call)
         tracker.follow(IDLE)
         goal.plan.join()
         accepted, _, _ = accept(point=True)
-        baseline.append(first_motion_after(accepted))
+        baseline.append(first_motion_after(accepted)[0])
         tracker.follow(IDLE)
     _, goal, _ = accept()    # the whole path (up to ``cap`` s), for the lead and the solve time
     plan = goal.plan
@@ -124,6 +130,7 @@ def measure(method: str, rate: float, count: int, start: np.ndarray, cap: float,
             'latency_ms_median': 1e3 * float(np.median(latencies)),
             'latency_ms_max': 1e3 * float(np.max(latencies)),
             'latency_periods_max': float(np.max(latencies)) * rate,
+            'due_periods_max': float(np.max(due)) * rate,
             'follow_path_ms_median': 1e3 * float(np.median(calls)),
             'follow_path_ms_max': 1e3 * float(np.max(calls)),
             'point_latency_ms_median': 1e3 * float(np.median(baseline)),
@@ -145,14 +152,16 @@ def main(argv=None):
     rows = [measure(method, rate, count, start, args.cap, args.repeats)
             for method in METHODS for rate in RATES for count in LENGTHS]
     print('| method | rate | periods | before: latency (whole solve) | after: latency p50 / max '
-          '| max in periods | follow_path call p50 / max | baseline: point goal p50 / max '
-          '| fewest samples ahead | periods caught up | solver / real time |')
-    print('| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |')
+          '| max in periods | max due, in periods | follow_path call p50 / max '
+          '| baseline: point goal p50 / max | fewest samples ahead | periods caught up '
+          '| solver / real time |')
+    print('| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |')
     for r in rows:
         before = f'{"~" if r["before_estimated"] else ""}{r["before_latency_s"]:.3g} s'
         print(f'| {r["method"]} | {r["rate"]:g} Hz | {r["periods"]} | {before} | '
               f'{r["latency_ms_median"]:.2f} / {r["latency_ms_max"]:.2f} ms | '
-              f'{r["latency_periods_max"]:.2f} | {r["follow_path_ms_median"]:.2f} / '
+              f'{r["latency_periods_max"]:.2f} | {r["due_periods_max"]:.2f} | '
+              f'{r["follow_path_ms_median"]:.2f} / '
               f'{r["follow_path_ms_max"]:.2f} ms | {r["point_latency_ms_median"]:.2f} / '
               f'{r["point_latency_ms_max"]:.2f} ms | {r["min_lead"]} | {r["catch_ups"]} | '
               f'{r["solver_speed_over_playback"]:.1f} |')
