@@ -115,7 +115,8 @@ SETTINGS_SPECS = (
 POSTURE_SPECS = (
     Spec('posture_weight', 0.0,
          'fraction of the way to rest_positions the joints the target leaves free move per '
-         'control period, in the null space of the target; 0 = off (the paper)',
+         'control period that has met its target, in the null space of the target; 0 = off '
+         '(the paper)',
          bounds=(0.0, 1.0)),
     Spec('rest_positions', [],
          'rad; the posture the free joints return to, one per joint; empty = initial_positions',

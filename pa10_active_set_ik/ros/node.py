@@ -243,8 +243,8 @@ class IKNode(Node):
         """Publish a path as a trajectory once the solver has finished all of it."""
         plan = goal.plan
         plan.join()
-        if not plan.complete:
-            return        # superseded, canceled or failed while it was being solved
+        if not plan.complete or (plan.outcome is not None and not plan.played_to_end):
+            return        # failed, or superseded, canceled or stopped before it was published
         header = Header(stamp=self.get_clock().now().to_msg())
         result = plan.result()
         self._trajectory.publish(conversions.joint_trajectory(

@@ -100,6 +100,7 @@ class PathPlan:
         self._thread = threading.Thread(target=self._solve, name='path', daemon=True)
         self.error: Exception | None = None     # what stopped the solver, if it failed
         self.complete = False        # the solver solved every sample (not stopped, no error)
+        self.played_to_end = False   # the goal ended with its last sample played
         self.solved_at = np.full(len(targets), np.nan)     # time.monotonic() of each sample
         self.started_at = time.monotonic()
         self.min_lead = len(targets)     # fewest samples solved beyond the one played, k > 0
@@ -124,10 +125,14 @@ class PathPlan:
         """Return whether the solver has solved every sample (or stopped)."""
         return self._finished
 
-    def end(self, outcome: PathOutcome, reason: str = '') -> None:
-        """Record how the goal ended (the first call counts) and stop the solver."""
+    def end(self, outcome: PathOutcome, reason: str = '', played: bool = False) -> None:
+        """
+        Record how the goal ended (the first call counts) and stop the solver.
+
+        ``played``: it ended because playback reached its last sample (not stopped early).
+        """
         if self.outcome is None:
-            self.outcome, self.reason = outcome, reason
+            self.outcome, self.reason, self.played_to_end = outcome, reason, played
         self._stopped.set()
 
     def solve_first(self) -> None:

@@ -378,7 +378,7 @@ class GoalTracker:
             if plan.error is None:      # succeeded if it ended on its last pose
                 self._message = path_end_message(plan.result(), self._config.model.joint_names)
                 plan.end(PathOutcome.ABORTED if self._message else PathOutcome.SUCCEEDED,
-                         self._message)
+                         self._message, played=True)
             else:
                 self._message = f'path stopped: the solver failed ({plan.error})'
                 plan.end(PathOutcome.ABORTED, self._message)

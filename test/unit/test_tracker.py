@@ -81,8 +81,20 @@ def test_a_path_plays_its_samples_in_order_then_the_arm_rests():
     np.testing.assert_array_equal(np.array([played[k].q for k in range(samples)]), expected.q)
     np.testing.assert_array_equal(played[samples - 1].velocity, np.zeros(MODEL.n))
     assert goal.plan.outcome == PathOutcome.SUCCEEDED
+    assert goal.plan.complete and goal.plan.played_to_end
     assert tracker.goal is IDLE
     assert run(tracker, 1)[0].mode == Mode.IDLE
+
+
+def test_a_path_played_to_an_end_off_its_last_target_is_aborted_with_the_reason():
+    tracker = GoalTracker(CONFIG)
+    targets = np.linspace(MODEL.position(HOME), [3.0, 0.0, 0.5], 30)     # out of reach
+    goal = tracker.follow_path(targets, None)
+    goal.plan.join()
+    run(tracker, len(goal.plan.result().q) + 5)
+    assert goal.plan.outcome == PathOutcome.ABORTED and goal.plan.played_to_end
+    assert goal.plan.reason == tracker.message
+    assert goal.plan.reason.endswith('it is out of reach; the arm is at the closest point found')
 
 
 def test_a_newer_goal_stops_a_path_being_solved_and_preempts_it():
@@ -93,6 +105,7 @@ def test_a_newer_goal_stops_a_path_being_solved_and_preempts_it():
     goal.plan.join(10.0)
     assert goal.plan.finished and goal.plan.solved < len(targets)
     assert goal.plan.outcome == PathOutcome.PREEMPTED and 'point' in goal.plan.reason
+    assert not goal.plan.played_to_end
     assert tracker.goal.mode == Mode.POINT
 
 
