@@ -243,12 +243,17 @@ class IKNode(Node):
         """Publish a path as a trajectory once the solver has finished all of it."""
         plan = goal.plan
         plan.join()
-        if not plan.complete or (plan.outcome is not None and not plan.played_to_end):
-            return        # failed, or superseded, canceled or stopped before it was published
+        if not plan.complete:
+            return        # failed, or stopped before it was solved
         header = Header(stamp=self.get_clock().now().to_msg())
         result = plan.result()
-        self._trajectory.publish(conversions.joint_trajectory(
-            result, self._names, self._tracker.config.period, header))
+        trajectory = conversions.joint_trajectory(result, self._names,
+                                                  self._tracker.config.period, header)
+        # Checked once the message is built (that takes a while for a long path): a path
+        # preempted, canceled or stopped meanwhile is not published.
+        if plan.outcome is not None and not plan.played_to_end:
+            return
+        self._trajectory.publish(trajectory)
         self.get_logger().info(f'path solved: {plan.length} periods, '
                                f'final error {result.position_error[-1]:.3g} m, '
                                f'solver lead at least {plan.min_lead} samples')
