@@ -51,10 +51,10 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from .bounds import Interval
 from .numerics import solve
 
 Array = NDArray[np.float64]
-Interval = tuple[Array, Array]
 BRAKING_MARGIN = 1e-10  # rad (m); see braking_reach
 _HUGE = 1e300          # stands for an infinite h = b dt^2 in stopping_distance
 ROUNDING = 1e-9        # relative allowance of unbrakeable() for the rounding of dq / dt

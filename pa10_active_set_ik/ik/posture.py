@@ -87,8 +87,9 @@ class Posture:
         ``jacobian`` (m, n) is the task's, ``held`` marks H (None: none), [``lower``,
         ``upper``] is the box on configurations, which must contain ``trial``.
         """
-        goal = self._keep * q + self._pull - trial         # gain (rest - q) - (trial - q)
-        if self.braking is not None:
+        if self.braking is None:
+            goal = self._keep * q + self._pull - trial     # gain (rest - q) - (trial - q)
+        else:
             away = self.rest - q
             reach = np.array([braking_reach(r, h)
                               for r, h in zip(np.abs(away).tolist(), self.braking.tolist())])

@@ -170,7 +170,8 @@ class ActiveSetIK:
         held = self._period_held
         if held is not None and (held.shape != start.shape or bounds.motion is None):
             held = None
-        limited = settings.enforce_limits and model.acceleration_limited
+        limited = (settings.posture_weight and settings.enforce_limits
+                   and model.acceleration_limited)
         posture = self._posture(settings.posture_weight, relative=True, braking=(
             model.deceleration_limits * dt * dt if limited else None))
         run = iterate(self._rule(target, bounds, held, posture), self.model.tip_state, target,
