@@ -17,7 +17,9 @@ Posture benchmark: repeatable cycles with ``posture_weight``, and the primary ta
    error, p99 per period) with the posture at WEIGHT against off, in the same run. Targets:
    success and tracking error within 1 %, p99 at 1 kHz within +20 %. A stream with
    acceleration limits is chaotic: the posture-off run from a start PERTURBED rad away (every
-   joint) is shown beside it, as the spread a tracking-error ratio has without any posture.
+   joint) is shown beside it, as the spread a tracking-error ratio has without any posture,
+   and `nearby` is NEARBY_WALKS random walks, each from the start with a new solver, their
+   periods taken together, since one walk's ratio moves by a few percent with its start.
    And per period, without a budget (deterministic): each period of the posture run is
    repeated with the posture off from the same state, velocity and target; the periods that
    do not converge must end bit for bit the same, and the largest excess of the posture
@@ -50,6 +52,7 @@ HOME = problem.SEED_CONFIGURATION
 REPEAT_DEG = 0.1                      # target: lap-start difference to lap 2
 WORSE_M = 1e-9                        # a lap "exceeds" the first by more than this
 PERTURBED = 1e-9                      # rad, the start of the noise-floor run
+NEARBY_WALKS = 5                      # random walks of the `nearby` streams
 # name: (lap time s, point on the path at phase a in [0, 2 pi)); the yz circle in 8 s, as in
 # 4 s joint 1's velocity limit binds for the held orientation.
 PATHS = {
@@ -142,20 +145,33 @@ def streaming(duration: float) -> list:
         for task in ('circle', 'nearby'):
             for weight in (0.0, WEIGHT):
                 config = load_config(overrides={'control_rate': rate, 'posture_weight': weight})
-                targets = (stream_bench.nearby_targets(config.model, start, rate, duration)
-                           if task == 'nearby'
-                           else stream_bench.path_targets(task, rate, duration))
-                result = stream_bench.run(config.make_solver(), targets, start, config.period,
-                                          config.cycle_budget)
-                row = {'rate_hz': rate, 'target': task, 'posture_weight': weight, **result}
+                streams = ([stream_bench.nearby_targets(config.model, start, rate, duration,
+                                                        problem.RANDOM_SEED + walk)
+                            for walk in range(NEARBY_WALKS)] if task == 'nearby'
+                           else [stream_bench.path_targets(task, rate, duration)])
+                row = {'rate_hz': rate, 'target': task, 'posture_weight': weight,
+                       'streams': len(streams), **joined(config, streams, start)}
                 if weight:
-                    row['same_state'] = same_state(config, targets, start)
+                    checks = [same_state(config, targets, start) for targets in streams]
+                    row['same_state'] = {
+                        'unconverged_periods_differing': sum(
+                            c['unconverged_periods_differing'] for c in checks),
+                        'error_excess_max_m': max(c['error_excess_max_m'] for c in checks)}
                 else:
-                    row['perturbed_start_error_m'] = stream_bench.run(
-                        config.make_solver(), targets, start + PERTURBED, config.period,
-                        config.cycle_budget)['error_m']
+                    row['perturbed_start_error_m'] = joined(config, streams,
+                                                            start + PERTURBED)['error_m']
                 rows.append(row)
     return rows
+
+
+def joined(config, streams, start) -> dict:
+    """Return stream_bench's summary of ``streams``, each from ``start`` with a new solver."""
+    figures: dict = {}
+    for targets in streams:
+        for name, values in stream_bench.stream(config.make_solver(), targets, start,
+                                                config.period, config.cycle_budget).items():
+            figures.setdefault(name, []).extend(values)
+    return stream_bench.summary(figures)
 
 
 def same_state(config, targets, start) -> dict:

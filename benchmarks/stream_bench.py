@@ -66,9 +66,10 @@ def path_targets(task: str, rate: float, duration: float) -> np.ndarray:
                             np.full(len(angle), CIRCLE_HEIGHT)])
 
 
-def nearby_targets(model, start, rate: float, duration: float) -> np.ndarray:
+def nearby_targets(model, start, rate: float, duration: float,
+                   seed: int = problem.RANDOM_SEED) -> np.ndarray:
     """Return reachable targets a joint random walk from ``start`` apart, each held 0.1 s."""
-    rng = np.random.default_rng(problem.RANDOM_SEED)
+    rng = np.random.default_rng(seed)
     middle = (model.upper + model.lower) / 2
     half = (model.upper - model.lower) / 2 * problem.LIMIT_FRACTION
     q, positions = np.array(start, dtype=float), []
@@ -83,28 +84,41 @@ NO_ACCELERATION_LIMITS = {'period_stop': 'tolerance', **{
     f'joint_limits.joint{i}.has_acceleration_limits': False for i in range(1, 8)}}
 
 
-def run(ik, targets, start, dt: float, budget) -> dict:
-    """Stream ``targets`` one per period from ``start``; return times, iterations, errors."""
+def stream(ik, targets, start, dt: float, budget) -> dict:
+    """Stream ``targets`` one per period from ``start``; return each period's figures."""
     model = ik.model
     q, velocity = start, None           # from rest; then each period's velocity, as ik_node
-    times, iterations, errors, converged, violations = [], [], [], 0, 0
+    figures: dict = {'time_s': [], 'iterations': [], 'error_m': [], 'converged': [],
+                     'violation': []}
     for target in targets:
         begin = time.perf_counter()
         period = ik.step_period(q, target, dt, compute_budget=budget, velocity=velocity)
-        times.append(time.perf_counter() - begin)
-        iterations.append(period.iterations)
-        errors.append(period.position_error)
-        converged += period.converged
-        violations += bool(np.any(period.q < model.lower) or np.any(period.q > model.upper)
-                           or np.any(np.abs(period.velocity)
-                                     > model.velocity_limits + VELOCITY_ROUNDING))
+        figures['time_s'].append(time.perf_counter() - begin)
+        figures['iterations'].append(period.iterations)
+        figures['error_m'].append(period.position_error)
+        figures['converged'].append(period.converged)
+        figures['violation'].append(bool(
+            np.any(period.q < model.lower) or np.any(period.q > model.upper)
+            or np.any(np.abs(period.velocity) > model.velocity_limits + VELOCITY_ROUNDING)))
         q, velocity = period.q, period.velocity
-    times_us, errors = np.array(times) * 1e6, np.array(errors)
-    return {'periods': len(times), 'time_us': {**problem.percentiles(times_us),
-                                               'max': float(times_us.max())},
+    return figures
+
+
+def summary(figures: dict) -> dict:
+    """Return the percentiles of :func:`stream`'s figures (of one or more streams, joined)."""
+    times_us, errors = np.array(figures['time_s']) * 1e6, np.array(figures['error_m'])
+    iterations = figures['iterations']
+    return {'periods': len(times_us), 'time_us': {**problem.percentiles(times_us),
+                                                  'max': float(times_us.max())},
             'iterations': {**problem.percentiles(iterations), 'max': int(max(iterations))},
             'error_m': {'max': float(errors.max()), 'rms': float(np.sqrt(np.mean(errors ** 2)))},
-            'converged_rate': converged / len(times), 'limit_violations': violations}
+            'converged_rate': float(np.mean(figures['converged'])),
+            'limit_violations': int(np.sum(figures['violation']))}
+
+
+def run(ik, targets, start, dt: float, budget) -> dict:
+    """Stream ``targets`` one per period from ``start``; return times, iterations, errors."""
+    return summary(stream(ik, targets, start, dt, budget))
 
 
 def main(argv=None) -> dict:

@@ -27,6 +27,12 @@ walked to the first bound, which joins A; at an inside candidate a held joint wh
 side_k (g_k - c_k - (J^T y)_k) is negative leaves A. Every iterate satisfies the constraints
 and lowers the objective, so an early stop (at most m free joints, a singular J_S, the pass
 limit) still returns a valid step.
+
+In a control period (``shorten``) a candidate that leaves the box is instead shortened to it
+along its direction (the first pass's walk to the first bound) and taken: the box is then the
+period's acceleration window, which blocks several joints at 1 kHz, each one more pass, and
+the posture needs a step that lowers its objective within the period, not that period's
+optimum (the next period goes on from it).
 """
 
 from functools import lru_cache
@@ -67,15 +73,17 @@ class Posture:
     so the posture never asks for a speed that carries the joint past the rest; without it,
     gain (rest - q) per period at 1 kHz asks for speeds the acceleration limits then take
     many periods to undo, and the task's steps are left to a moving null space.
+    ``shorten``: a step that leaves the box is shortened to it (the module docstring).
     """
 
     def __init__(self, rest: ArrayLike, gain: float, relative: bool = False,
-                 braking: Array | None = None):
+                 braking: Array | None = None, shorten: bool = False):
         """Take the rest configuration (n,), the gain in (0, 1] and what a trial must beat."""
         self.rest = np.asarray(rest, dtype=float)
         self.gain = float(gain)
         self.relative = relative
         self.braking = braking
+        self.shorten = shorten
         self._pull = self.gain * self.rest          # gain rest, once
         self._keep = 1.0 - self.gain
 
@@ -120,6 +128,8 @@ class Posture:
                 k, bound, alpha, bound_side = first_blocking(current, candidate, lo, hi)
                 current += alpha * (candidate - current)
                 current[k] = values[k] = bound
+                if self.shorten:
+                    break
                 side[k] = bound_side
                 free[k] = False
                 continue

@@ -43,7 +43,8 @@ Choices where the paper is loose:
   COST_FLOOR times the squared position tolerance, the rounding of a joint that does not move
   the tip), the period ends where the posture step started. With acceleration limits the
   posture asks each joint for no more than it can brake from at its rest (``braking`` of
-  :class:`.posture.Posture`). ``solve`` converges as without
+  :class:`.posture.Posture`), and its step is shortened to the box rather than re-solved
+  (``shorten``). ``solve`` converges as without
   it, then slides the solution towards the rest configuration by null-space steps that keep
   it within the tolerances (the cost may rise there, never past them) and bring it closer to
   the rest, until none is left, the iterations run out or the deadline: the same request
@@ -173,7 +174,7 @@ class ActiveSetIK:
         limited = (settings.posture_weight and settings.enforce_limits
                    and model.acceleration_limited)
         posture = self._posture(settings.posture_weight, relative=True, braking=(
-            model.deceleration_limits * dt * dt if limited else None))
+            model.deceleration_limits * dt * dt if limited else None), shorten=True)
         run = iterate(self._rule(target, bounds, held, posture), self.model.tip_state, target,
                       seed, deadline, settings.max_iterations, period=settings.enforce_limits,
                       progress_stop=settings.enforce_limits and settings.method is _COUPLED,
@@ -346,18 +347,18 @@ class ActiveSetIK:
             return CoupledRule(target.weight, self.model.n, bounds, held, posture)
         return PaperRule(self.settings, target.weight, self.model.n, bounds, posture)
 
-    def _posture(self, gain: float, relative: bool = False,
-                 braking: Array | None = None) -> Posture | None:
+    def _posture(self, gain: float, relative: bool = False, braking: Array | None = None,
+                 shorten: bool = False) -> Posture | None:
         """Return the settings' posture objective (:class:`.posture.Posture`), None if off."""
         settings, model = self.settings, self.model
         if not settings.posture_weight:
             return None
         if settings.rest_positions is None:
-            return Posture(0.5 * (model.lower + model.upper), gain, relative, braking)
+            return Posture(0.5 * (model.lower + model.upper), gain, relative, braking, shorten)
         if len(settings.rest_positions) != model.n:
             raise ConfigError(f'rest_positions must have {model.n} values (one per joint), '
                               f'got {len(settings.rest_positions)}')
-        return Posture(settings.rest_positions, gain, relative, braking)
+        return Posture(settings.rest_positions, gain, relative, braking, shorten)
 
     def _settled(self, run: Run, target: Target, bounds: StepBounds, deadline: float | None,
                  posture: Posture) -> Run:

@@ -85,6 +85,29 @@ def test_posture_step_is_in_the_null_space_inside_the_box_and_optimal(problem):
         assert np.all(pull[at_lower & ~at_upper] <= 1e-7)
 
 
+@settings(max_examples=300, deadline=None)
+@given(qp_problems())
+def test_a_shortened_posture_step_is_the_projection_cut_at_the_box(problem):
+    jacobian, q, trial, lower, upper, held, rest, gain = problem
+    delta = Posture(rest, gain, shorten=True).step(jacobian, q, trial, held, lower, upper)
+    goal = gain * (rest - q) - (trial - q)
+    assert np.linalg.norm(jacobian @ delta) <= 1e-8 * (1 + np.linalg.norm(goal))
+    assert np.all(delta[held] == 0.0)
+    assert np.all(trial + delta >= lower - 1e-12) and np.all(trial + delta <= upper + 1e-12)
+    # Along the projection of the goal onto {J delta = 0, delta_H = 0} (by least squares, not
+    # the stage's own solve), no longer than it, and so never worse than no step.
+    free = ~held
+    if np.count_nonzero(free) > jacobian.shape[0] and np.linalg.matrix_rank(
+            jacobian[:, free]) == jacobian.shape[0]:
+        basis = np.linalg.svd(jacobian[:, free])[2][jacobian.shape[0]:].T
+        projection = np.zeros(7)
+        projection[free] = basis @ (basis.T @ goal[free])
+        scale = delta @ projection / max(projection @ projection, 1e-300)
+        assert -1e-9 <= scale <= 1 + 1e-9
+        assert np.allclose(delta, scale * projection, atol=1e-8 * (1 + np.linalg.norm(goal)))
+    assert np.sum((delta - goal) ** 2) <= np.sum(goal ** 2) + 1e-12
+
+
 @slow
 @given(configurations, methods, weights, orientation, st.sampled_from([0.001, 0.01]))
 def test_a_converged_period_stays_converged_and_its_cost_rises_only_below_the_floor(
