@@ -104,6 +104,8 @@ class Posture:
             goal = clip(self.gain * away, -reach, reach) + (q - trial)
         jt = jacobian.T
         tolerance = NULL_SPACE_RESIDUAL * (1.0 + math.sqrt(goal.dot(goal)))
+        if self.shorten:
+            return _shortened(jacobian, goal, trial, held, lower, upper, tolerance)
         if held is None:          # most steps: the projection of g alone is inside the box
             candidate = goal - jt.dot(solve(_regularised(jacobian.dot(jt)), jacobian.dot(goal)))
             if not outside(trial + candidate, lower, upper) and _exact(jacobian, candidate,
@@ -128,8 +130,6 @@ class Posture:
                 k, bound, alpha, bound_side = first_blocking(current, candidate, lo, hi)
                 current += alpha * (candidate - current)
                 current[k] = values[k] = bound
-                if self.shorten:
-                    break
                 side[k] = bound_side
                 free[k] = False
                 continue
@@ -142,6 +142,31 @@ class Posture:
             free[leaving] = True
             values[leaving] = 0.0
         return current
+
+
+def _shortened(jacobian: Array, goal: Array, trial: Array, held: NDArray[np.bool_] | None,
+               lower: Array, upper: Array, tolerance: float) -> Array:
+    """Return the first pass of :meth:`Posture.step`: the projection, shortened to the box."""
+    jt = jacobian.T
+    if held is None:
+        candidate = goal - jt.dot(solve(_regularised(jacobian.dot(jt)), jacobian.dot(goal)))
+    else:
+        free = np.logical_not(held)
+        if np.count_nonzero(free) <= jacobian.shape[0]:        # no null space left on S
+            return np.zeros(len(goal))
+        candidate = free * (goal - jt.dot(solve(_regularised((jacobian * free).dot(jt)),
+                                                jacobian.dot(free * goal))))
+    if not _exact(jacobian, candidate, tolerance):       # a singular J_S
+        return np.zeros(len(goal))
+    if held is None and not outside(trial + candidate, lower, upper):   # as step() tests it
+        return candidate
+    k, bound, alpha, _ = first_blocking(np.zeros(len(goal)), candidate, lower - trial,
+                                        upper - trial)
+    if k < 0:
+        return candidate
+    shortened = alpha * candidate
+    shortened[k] = bound
+    return shortened
 
 
 def _regularised(gram: Array) -> Array:
