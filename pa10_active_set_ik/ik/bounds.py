@@ -68,6 +68,8 @@ class StepBounds:
             None if start is None else (np.maximum(lower, start + self.motion[0]),
                                         np.minimum(upper, start + self.motion[1])))
         self._unbounded: Interval | None = None       # velocity() without a motion bound, once
+        self._at: Array | None = None                  # the last iterate of at(), and its bounds
+        self._at_bounds: tuple[Interval, Interval] | None = None
 
     def box(self, q: Array) -> Interval:
         """Return (lower, upper) on the trial q + d: the same bounds, on configurations."""
@@ -95,12 +97,25 @@ class StepBounds:
         moved = q - self._start
         return np.minimum(self.motion[0] - moved, 0.0), np.maximum(self.motion[1] - moved, 0.0)
 
+    def at(self, q: Array) -> tuple[Interval, Interval]:
+        """
+        Return (position(q), velocity(q)), kept for the last q asked about.
+
+        A loop asks at the iterate it steps from for the step, again for each retry and for
+        the cases; its iterates are new arrays, never changed in place, so q is the same
+        object each time.
+        """
+        bounds = self._at_bounds
+        if q is not self._at or bounds is None:
+            bounds = self._at_bounds = self.position(q), self.velocity(q)
+            self._at = q
+        return bounds
+
     def step(self, q: Array) -> Interval:
         """Return (lo, hi): both bounds of every joint as one interval."""
-        position = self.position(q)
         if self.motion is None:
-            return position
-        velocity = self.velocity(q)
+            return self.position(q)
+        position, velocity = self.at(q)
         return np.maximum(position[0], velocity[0]), np.minimum(position[1], velocity[1])
 
     def clamp(self, trial: Array) -> Array:
@@ -116,8 +131,7 @@ class StepBounds:
         """
         if held is None:
             return np.zeros(len(q), np.int8)
-        below, above = self.position(q)
-        slowest, fastest = self.velocity(q)
+        (below, above), (slowest, fastest) = self.at(q)
         cases = []
         for side, position_lo, position_hi, velocity_lo, velocity_hi in zip(
                 held.tolist(), below.tolist(), above.tolist(), slowest.tolist(),

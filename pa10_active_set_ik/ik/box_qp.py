@@ -124,34 +124,38 @@ class CoupledStepSolver:
         regulariser = damping * self._inverse_weights
         jt = jacobian.T
         side = held.astype(np.int8)           # the working set, updated in place below
-        free = np.logical_not(side)
-        values = np.where(side < 0, lower, upper)     # d on the working set, 0 elsewhere
-        values[free] = 0.0
+        sides = side.tolist()
+        # d on the working set, 0 elsewhere; the working set as floats too (1 free, 0 held;
+        # the sides): products with floats skip numpy's casts, and give the same values.
+        values = np.array([high if s > 0 else low if s else 0.0
+                           for s, low, high in zip(sides, lower.tolist(), upper.tolist())])
+        keep, signs = np.array([0.0 if s else 1.0 for s in sides]), side.astype(float)
         current = values.copy()               # feasible: held joints at bounds, free at 0
         while True:
             passes += 1
-            v = jt.dot(_solve((jacobian * free).dot(jt) + regulariser,
+            v = jt.dot(_solve((jacobian * keep).dot(jt) + regulariser,
                               error + jacobian.dot(values)))
-            candidate = values - free * v
-            if outside(candidate, lower, upper):
-                # Walk towards the candidate until the first free joint meets a bound.
-                k, bound, alpha, bound_side = first_blocking(current, candidate, lower, upper)
+            candidate = values - keep * v
+            # Walk towards the candidate until the first free joint meets a bound, if one does.
+            k, bound, alpha, bound_side = first_blocking(current, candidate, lower, upper)
+            if k >= 0:
                 current += alpha * (candidate - current)
                 current[k] = values[k] = bound
-                side[k] = bound_side
-                free[k] = False
+                side[k] = signs[k] = bound_side
+                keep[k] = 0.0
             else:
                 current = candidate
                 # On the held joints the gradient is r = mu (v + d) and the multiplier is
                 # lambda = -side r; t = (v + d) side = -lambda / mu, and 0 on the free joints.
-                t = (v + values) * side
+                t = (v + values) * signs
                 leaving = int(t.argmax())
                 worst = t[leaving]
                 # Negligible against the scale of v = J^T y (|e| / mu): rounding, not a pull.
-                if worst <= 0.0 or worst <= 1e-12 * (abs(error).max() / damping + abs(t).max()):
+                if worst <= 0.0 or worst <= 1e-12 * (
+                        max(map(abs, error.tolist())) / damping + max(map(abs, t.tolist()))):
                     return CoupledStep(current, side, -damping * t, passes, True)
-                side[leaving] = FREE
-                free[leaving] = True
+                side[leaving] = signs[leaving] = FREE
+                keep[leaving] = 1.0
                 values[leaving] = 0.0
             if passes >= limit:
                 return self._stopped(jacobian, error, damping, current, side, passes)
@@ -214,7 +218,12 @@ def outside(d: Array, lower: Array, upper: Array) -> bool:
 
 def first_blocking(current: Array, candidate: Array, lower: Array,
                    upper: Array) -> tuple[int, float, float, int]:
-    """Return index, bound, step fraction and side of the first bound met towards candidate."""
+    """
+    Return index, bound, step fraction and side of the first bound met towards candidate.
+
+    Index -1 (and fraction 2) when the candidate is inside the bounds: the test of
+    :func:`outside` comes with the walk.
+    """
     best = (-1, 0.0, 2.0, FREE)
     for i, (c, t, lo, hi) in enumerate(zip(current.tolist(), candidate.tolist(),
                                            lower.tolist(), upper.tolist())):

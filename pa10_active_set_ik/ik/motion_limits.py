@@ -58,6 +58,7 @@ Array = NDArray[np.float64]
 BRAKING_MARGIN = 1e-10  # rad (m); see braking_reach
 _HUGE = 1e300          # stands for an infinite h = b dt^2 in stopping_distance
 ROUNDING = 1e-9        # relative allowance of unbrakeable() for the rounding of dq / dt
+STOP_SLACK = 1e-9      # relative margin of stops_within against the rounding of B1 and B2
 GOAL_DAMPING = 1e-4     # m^2 (task units squared); keeps goal_step finite near singularities
 
 
@@ -109,6 +110,20 @@ def braking_reach(r: float, h: float) -> float:
     if (m + 1.0) * (m + 2.0) / 2.0 <= ratio:
         m += 1.0
     return (r + m * (m + 1.0) / 2.0 * h) / (m + 1.0)
+
+
+def stops_within(d: float, r: float, h: float) -> bool:
+    """
+    Return whether braking_reach(r, h) >= d for certain: S(d) of Eq. B1, without B2's root.
+
+    True only when a step longer by the relative STOP_SLACK still stops within r -
+    BRAKING_MARGIN shortened by it, so that the rounding of neither formula can turn the
+    answer; a braking bound that nearly binds is left to braking_reach. For d >= 0 and
+    h = b dt^2 > 0; always False for h = +inf, where braking_reach is as cheap.
+    """
+    longer = d * (1.0 + STOP_SLACK)
+    m = longer // h
+    return (m + 1.0) * (longer - 0.5 * m * h) <= (r - BRAKING_MARGIN) * (1.0 - STOP_SLACK)
 
 
 def clipped(x: float, low: float, high: float) -> float:
@@ -172,12 +187,19 @@ def motion_box(q: Array, v0: Array, dt: float, lower: Array, upper: Array,
         slowest, fastest = velocity_window(v_i, a * dt, b * dt)
         lo, hi = clipped(slowest * dt, lo, hi), clipped(fastest * dt, lo, hi)  # A
         h = b * dt * dt
-        # B; d_max >= 0 cannot narrow a side the box does not reach (lo >= 0, hi <= 0).
-        lo, hi = (lo if lo >= 0.0 else clipped(-braking_reach(q_i - low, h), lo, hi),
-                  hi if hi <= 0.0 else clipped(braking_reach(high - q_i, h), lo, hi))
-        if g > 0.0:                                                             # G
+        # B; d_max >= 0 cannot narrow a side the box does not reach (lo >= 0, hi <= 0), and
+        # a d_max past a side (stops_within) clips to it.
+        lo, hi = (lo if lo >= 0.0 or stops_within(-lo, -below, h)
+                  else clipped(-braking_reach(-below, h), lo, hi),
+                  hi if hi <= 0.0 or stops_within(hi, above, h)
+                  else clipped(braking_reach(above, h), lo, hi))
+        # G, skipped where the rounded sum is past the side for certain: the slack on |w dt|
+        # covers the rounding of the difference and of the sum.
+        if g > 0.0 and not (follow >= hi or stops_within(
+                hi - follow + STOP_SLACK * abs(follow), g, h)):
             hi = clipped(follow + braking_reach(g, h), lo, hi)
-        elif g < 0.0:
+        elif g < 0.0 and not (follow <= lo or stops_within(
+                follow - lo + STOP_SLACK * abs(follow), -g, h)):
             lo = clipped(follow - braking_reach(-g, h), lo, hi)
         los.append(-math.inf if lo <= below else lo)
         his.append(math.inf if hi >= above else hi)

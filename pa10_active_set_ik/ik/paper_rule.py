@@ -102,5 +102,5 @@ class PaperRule(PostureSteps):
         return self._posture.closer(trial)
 
     def cases(self, q: Array) -> NDArray[np.int8]:
-        position, velocity = self.bounds.position(q), self.bounds.velocity(q)
+        position, velocity = self.bounds.at(q)
         return joint_steps(self.gradient, self.gain, *position, *velocity).case

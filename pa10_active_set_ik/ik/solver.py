@@ -147,7 +147,7 @@ class ActiveSetIK:
         """
         start_time = time.perf_counter()
         settings = self.settings
-        if not (np.isfinite(dt) and dt > 0):
+        if not (math.isfinite(dt) and dt > 0):
             raise RequestError(f'dt must be a positive number of seconds, got {dt}')
         model = self.model
         target, start = checked_request(settings, target_position, target_orientation, 'q', q,

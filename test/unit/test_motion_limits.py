@@ -2,11 +2,14 @@
 # SPDX-License-Identifier: Apache-2.0
 """motion_limits: the braking bound is the largest stoppable step; the box is never empty."""
 
+from unittest import mock
+
 from hypothesis import given, settings, strategies as st
 import numpy as np
+from pa10_active_set_ik.ik import motion_limits
 from pa10_active_set_ik.ik.motion_limits import (BRAKING_MARGIN, braking_reach, braking_step,
-                                                 motion_box, stopping_distance, unbrakeable,
-                                                 velocity_window)
+                                                 motion_box, stopping_distance, stops_within,
+                                                 unbrakeable, velocity_window)
 
 RELATIVE = 1e-9       # rounding allowance of the independent checks, relative to the limit
 
@@ -56,6 +59,18 @@ def test_braking_reach_is_the_largest_step_that_stops_in_time(r, h):
     assert braked_distance(d, h) <= r * (1 + RELATIVE) + 1e-12
     longer = d + 1e-6 * max(d, h)
     assert braked_distance(longer, h) > r
+
+
+@given(st.floats(0.0, 10.0), st.floats(1e-9, 1.0), st.floats(0.0, 2.0),
+       st.sampled_from([0.0, 1e-15, 1e-12, 1e-9, 1e-6]), st.booleans())
+def test_stops_within_only_where_the_reach_is_no_shorter(r, h, fraction, nudge, above):
+    """Near the reach (a relative nudge either side) and anywhere else: never a wrong True."""
+    reach = braking_reach(r, h)
+    for d in (fraction * reach, reach * (1.0 + nudge if above else 1.0 - nudge)):
+        if stops_within(d, r, h):
+            assert braking_reach(r, h) >= d
+    assert stops_within(0.5 * reach, r, h) or reach < 1e-6 * h
+    assert not stops_within(1.0, r, np.inf)
 
 
 def test_without_deceleration_limit_the_reach_is_the_distance():
@@ -191,3 +206,20 @@ def test_the_box_is_the_whole_array_computation(limit, where, speed, dt, scale, 
     expected = reference_box(q, v0, dt, lower, upper, velocity, acceleration, deceleration,
                              np.zeros(joints), np.zeros(joints))
     assert np.array_equal(without[0], expected[0]) and np.array_equal(without[1], expected[1])
+
+
+@settings(max_examples=300, deadline=None)
+@given(limits, fractions, signed, st.sampled_from([1e-3, 2e-3, 1e-2, 0.05]),
+       st.floats(-12, 0), signed, signed, no_limit, st.booleans())
+def test_skipping_braking_reach_changes_no_bit(limit, where, speed, dt, scale, goal,
+                                               goal_velocity, unlimited, moving):
+    """The box with stops_within is bit for bit the one that computes every braking_reach."""
+    lower, upper, velocity, acceleration, deceleration = limit
+    deceleration = np.where(unlimited, np.inf, deceleration)
+    q = lower + where * (upper - lower)
+    arguments = (q, 1.1 * speed * velocity, dt, lower, upper, velocity, acceleration,
+                 deceleration, goal * 10.0 ** scale, goal_velocity if moving else None)
+    skipping = motion_box(*arguments)
+    with mock.patch.object(motion_limits, 'stops_within', lambda d, r, h: False):
+        computing = motion_box(*arguments)
+    assert all(a.tobytes() == b.tobytes() for a, b in zip(skipping, computing))
