@@ -84,3 +84,19 @@ def test_cases_are_the_whole_array_comparison(case, held, at_limits):
                         + (velocity <= position) * int(Case.VELOCITY), 0)
     cases = bounds.cases(held, q)
     assert cases.dtype == np.int8 and np.array_equal(cases, expected)
+
+
+@settings(max_examples=200, deadline=None)
+@given(loops(), hnp.arrays(float, N, elements=st.floats(-1, 1)))
+def test_the_bounds_at_an_iterate_are_kept_until_the_next(case, move):
+    """at() is position() and velocity() of its q, computed once per iterate."""
+    lower, upper, start, reach, q = case
+    bounds = StepBounds(lower, upper, reach, start)
+    first = bounds.at(q)
+    assert bounds.at(q) is first
+    for got, expected in zip(first, (bounds.position(q), bounds.velocity(q))):
+        assert all(np.array_equal(a, b) for a, b in zip(got, expected))
+    trial = np.clip(q + move * reach, lower, upper)
+    (below, above), (slowest, fastest) = bounds.at(trial)
+    assert np.array_equal(below, lower - trial) and np.array_equal(above, upper - trial)
+    assert all(np.array_equal(a, b) for a, b in zip((slowest, fastest), bounds.velocity(trial)))
