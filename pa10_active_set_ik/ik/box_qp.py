@@ -45,6 +45,12 @@ is right. A joint that saturates is thus held at its bound while the others are 
 which redistributes the error over the free joints (not what clamping the unconstrained step
 does).
 
+Before that loop, up to EXCHANGES primal-dual active-set passes
+(:meth:`CoupledStepSolver._exchange`) change every joint that breaks a KKT condition at once: a warm start several joints off the
+answer, as a control period's moving acceleration window makes it, costs a pass or two
+instead of one per joint. They may cycle, so the primal loop, which cannot, finishes from
+where they stop; a working set either accepts is the same KKT point, by the same test.
+
 The solver stays in numpy: ``np.linalg.solve``'s and ``np.clip``'s Python overhead is larger
 than their work on these sizes, so :mod:`.numerics` gives their kernels (benchmarks/README.md
 has the figures, and the comparison with the DAQP solver).
@@ -63,6 +69,7 @@ from .numerics import solve as _solve
 
 Array = NDArray[np.float64]
 FREE, LOWER, UPPER = int(Side.FREE), int(Side.LOWER), int(Side.UPPER)
+EXCHANGES = 4   # primal-dual passes before the primal loop (CoupledStepSolver._exchange)
 
 
 class CoupledStep(NamedTuple):
@@ -121,6 +128,13 @@ class CoupledStepSolver:
                                      passes)
             # Otherwise the bounds it crosses are the first guess of the working set.
             held = (candidate > upper).astype(np.int8) - (candidate < lower)
+        exchanged, held, passes = self._exchange(jacobian, error, damping, lower, upper, held,
+                                                 passes, limit)
+        if exchanged is not None:
+            return exchanged
+        if passes >= limit:
+            return self._stopped(jacobian, error, damping, np.zeros(n), np.zeros(n, np.int8),
+                                 passes)
         regulariser = damping * self._inverse_weights
         jt = jacobian.T
         side = held.astype(np.int8)           # the working set, updated in place below
@@ -159,6 +173,47 @@ class CoupledStepSolver:
                 values[leaving] = 0.0
             if passes >= limit:
                 return self._stopped(jacobian, error, damping, current, side, passes)
+
+    def _exchange(self, jacobian: Array, error: Array, damping: float, lower: Array,
+                  upper: Array, held: NDArray[np.int8], passes: int,
+                  limit: int) -> tuple[CoupledStep | None, NDArray[np.int8], int]:
+        """
+        Return (the minimiser or None, a working set, passes) after up to EXCHANGES exchanges.
+
+        Primal-dual active-set passes (Hintermueller, Ito and Kunisch, SIAM J. Optim. 13, 2002):
+        each solves the working set's problem, then changes at once every joint that breaks a
+        KKT condition, a free joint outside the box to the bound it crosses and a held one
+        whose multiplier pulls it inside to free. A working set that stands is the minimiser,
+        with the same test as the primal loop's. A warm start a few joints off the answer (a
+        control period's acceleration window moves every period) is then corrected in a pass
+        or two instead of a pass per joint; but exchanges may cycle, so past EXCHANGES the
+        primal loop of :meth:`solve` goes on from the last working set (held joints at their
+        bounds and free ones at 0 are feasible).
+        """
+        regulariser = damping * self._inverse_weights
+        jt = jacobian.T
+        lows, highs, sides = lower.tolist(), upper.tolist(), held.tolist()
+        for _ in range(min(EXCHANGES, limit - passes)):
+            passes += 1
+            values = np.array([high if s > 0 else low if s else 0.0
+                               for s, low, high in zip(sides, lows, highs)])
+            keep = np.array([0.0 if s else 1.0 for s in sides])
+            v = jt.dot(_solve((jacobian * keep).dot(jt) + regulariser,
+                              error + jacobian.dot(values)))
+            candidate = values - keep * v
+            t = (v + values) * np.array(sides, dtype=float)   # -lambda / mu, as in solve()
+            ts = t.tolist()
+            worst = max(ts)
+            threshold = math.inf if worst <= 0.0 else 1e-12 * (
+                max(map(abs, error.tolist())) / damping + max(map(abs, ts)))
+            changed = [(0 if t_i > threshold else s) if s else
+                       (UPPER if c > high else LOWER if c < low else FREE)
+                       for s, c, low, high, t_i in zip(sides, candidate.tolist(), lows, highs, ts)]
+            if changed == sides:
+                side = np.array(sides, np.int8)
+                return CoupledStep(candidate, side, -damping * t, passes, True), side, passes
+            sides = changed
+        return None, np.array(sides, np.int8), passes
 
     def unconstrained(self, jacobian: Array, error: Array,
                       damping: float) -> tuple[Array, Array]:

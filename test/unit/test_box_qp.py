@@ -3,10 +3,12 @@
 """The coupled step: feasibility, KKT and a brute-force reference on random problems."""
 
 import itertools
+from unittest import mock
 
 from hypothesis import example, given, settings, strategies as st
 from hypothesis.extra import numpy as hnp
 import numpy as np
+from pa10_active_set_ik.ik import box_qp
 from pa10_active_set_ik.ik.box_qp import CoupledStepSolver, LOWER, UPPER
 import pytest
 
@@ -114,6 +116,21 @@ def test_any_warm_start_gives_the_same_step(problem, data):
     again = solver.solve(jacobian, error, damping, lower, upper, held=cold.held)
     assert again.passes == 1
     np.testing.assert_array_equal(again.held, cold.held)
+
+
+@pytest.mark.parametrize('exchanges', [0, 1, 16])
+@settings(max_examples=100, deadline=None)
+@given(problems(), st.data())
+def test_exchanges_and_the_primal_loop_end_at_the_same_step(exchanges, problem, data):
+    # 0: the primal loop alone; 1: it takes over after one exchange; 16: exchanges mostly end.
+    jacobian, error, weights, damping, lower, upper = problem
+    guess = data.draw(hnp.arrays(np.int8, len(lower), elements=st.sampled_from([-1, 0, 1])))
+    with mock.patch.object(box_qp, 'EXCHANGES', exchanges):
+        result = CoupledStepSolver(weights).solve(jacobian, error, damping, lower, upper, guess)
+    assert result.optimal
+    assert_kkt(result, jacobian, error, weights, damping, lower, upper)
+    reference = CoupledStepSolver(weights).solve(jacobian, error, damping, lower, upper)
+    np.testing.assert_allclose(result.step, reference.step, atol=1e-8 * (1.0 + 1.0 / damping))
 
 
 @settings(max_examples=300, deadline=None)
