@@ -46,10 +46,11 @@ which redistributes the error over the free joints (not what clamping the uncons
 does).
 
 Before that loop, up to EXCHANGES primal-dual active-set passes
-(:meth:`CoupledStepSolver._exchange`) change every joint that breaks a KKT condition at once: a warm start several joints off the
-answer, as a control period's moving acceleration window makes it, costs a pass or two
-instead of one per joint. They may cycle, so the primal loop, which cannot, finishes from
-where they stop; a working set either accepts is the same KKT point, by the same test.
+(:meth:`CoupledStepSolver._exchange`) change every joint that breaks a KKT condition at once:
+a warm start several joints off the answer, as a control period's moving acceleration window
+makes it, costs a pass or two instead of one per joint. They may cycle, so the primal loop,
+which cannot, finishes from where they stop; a working set either accepts is the same KKT
+point, by the same test.
 
 The solver stays in numpy: ``np.linalg.solve``'s and ``np.clip``'s Python overhead is larger
 than their work on these sizes, so :mod:`.numerics` gives their kernels (benchmarks/README.md
