@@ -185,41 +185,38 @@ signed = st.lists(st.floats(-1, 1), min_size=joints, max_size=joints).map(np.arr
 no_limit = st.lists(st.booleans(), min_size=joints, max_size=joints).map(np.array)
 
 
+@st.composite
+def box_states(draw):
+    """motion_box's arguments at a random state: limits, q, v0, dt, a goal, maybe moving."""
+    lower, upper, velocity, acceleration, deceleration = draw(limits)
+    deceleration = np.where(draw(no_limit), np.inf, deceleration)
+    q = lower + draw(fractions) * (upper - lower)
+    v0 = 1.1 * draw(signed) * velocity
+    dt = draw(st.sampled_from([1e-3, 2e-3, 1e-2, 0.05]))
+    goal = draw(signed) * 10.0 ** draw(st.floats(-12, 0))
+    goal_velocity = draw(signed) if draw(st.booleans()) else None
+    return q, v0, dt, lower, upper, velocity, acceleration, deceleration, goal, goal_velocity
+
+
 @settings(max_examples=300, deadline=None)
-@given(limits, fractions, signed, st.sampled_from([1e-3, 2e-3, 1e-2, 0.05]),
-       st.floats(-12, 0), signed, signed, no_limit, st.booleans())
-def test_the_box_is_the_whole_array_computation(limit, where, speed, dt, scale, goal,
-                                                goal_velocity, unlimited, moving):
+@given(box_states())
+def test_the_box_is_the_whole_array_computation(state):
     """Joint by joint on floats, the box is exactly the vectorised one, at any state."""
-    lower, upper, velocity, acceleration, deceleration = limit
-    deceleration = np.where(unlimited, np.inf, deceleration)
-    q = lower + where * (upper - lower)
-    v0 = 1.1 * speed * velocity
-    goal = goal * 10.0 ** scale
-    goal_velocity = goal_velocity if moving else np.zeros(joints)
-    box = motion_box(q, v0, dt, lower, upper, velocity, acceleration, deceleration, goal,
-                     goal_velocity if moving else None)
-    expected = reference_box(q, v0, dt, lower, upper, velocity, acceleration, deceleration,
-                             goal, goal_velocity)
+    *arguments, goal, goal_velocity = state
+    box = motion_box(*arguments, goal, goal_velocity)
+    expected = reference_box(*arguments, goal,
+                             np.zeros(joints) if goal_velocity is None else goal_velocity)
     assert np.array_equal(box[0], expected[0]) and np.array_equal(box[1], expected[1])
-    without = motion_box(q, v0, dt, lower, upper, velocity, acceleration, deceleration)
-    expected = reference_box(q, v0, dt, lower, upper, velocity, acceleration, deceleration,
-                             np.zeros(joints), np.zeros(joints))
+    without = motion_box(*arguments)
+    expected = reference_box(*arguments, np.zeros(joints), np.zeros(joints))
     assert np.array_equal(without[0], expected[0]) and np.array_equal(without[1], expected[1])
 
 
 @settings(max_examples=300, deadline=None)
-@given(limits, fractions, signed, st.sampled_from([1e-3, 2e-3, 1e-2, 0.05]),
-       st.floats(-12, 0), signed, signed, no_limit, st.booleans())
-def test_skipping_braking_reach_changes_no_bit(limit, where, speed, dt, scale, goal,
-                                               goal_velocity, unlimited, moving):
+@given(box_states())
+def test_skipping_braking_reach_changes_no_bit(state):
     """The box with stops_within is bit for bit the one that computes every braking_reach."""
-    lower, upper, velocity, acceleration, deceleration = limit
-    deceleration = np.where(unlimited, np.inf, deceleration)
-    q = lower + where * (upper - lower)
-    arguments = (q, 1.1 * speed * velocity, dt, lower, upper, velocity, acceleration,
-                 deceleration, goal * 10.0 ** scale, goal_velocity if moving else None)
-    skipping = motion_box(*arguments)
+    skipping = motion_box(*state)
     with mock.patch.object(motion_limits, 'stops_within', lambda d, r, h: False):
-        computing = motion_box(*arguments)
+        computing = motion_box(*state)
     assert all(a.tobytes() == b.tobytes() for a, b in zip(skipping, computing))
