@@ -139,12 +139,8 @@ class CoupledStepSolver:
         regulariser = damping * self._inverse_weights
         jt = jacobian.T
         side = held.astype(np.int8)           # the working set, updated in place below
-        sides = side.tolist()
-        # d on the working set, 0 elsewhere; the working set as floats too (1 free, 0 held;
-        # the sides): products with floats skip numpy's casts, and give the same values.
-        values = np.array([high if s > 0 else low if s else 0.0
-                           for s, low, high in zip(sides, lower.tolist(), upper.tolist())])
-        keep, signs = np.array([0.0 if s else 1.0 for s in sides]), side.astype(float)
+        values, keep = _working_set(side.tolist(), lower.tolist(), upper.tolist())
+        signs = side.astype(float)
         current = values.copy()               # feasible: held joints at bounds, free at 0
         while True:
             passes += 1
@@ -166,8 +162,7 @@ class CoupledStepSolver:
                 leaving = int(t.argmax())
                 worst = t[leaving]
                 # Negligible against the scale of v = J^T y (|e| / mu): rounding, not a pull.
-                if worst <= 0.0 or worst <= 1e-12 * (
-                        max(map(abs, error.tolist())) / damping + max(map(abs, t.tolist()))):
+                if worst <= 0.0 or worst <= _rounding(error, damping, t.tolist()):
                     return CoupledStep(current, side, -damping * t, passes, True)
                 side[leaving] = signs[leaving] = FREE
                 keep[leaving] = 1.0
@@ -196,17 +191,14 @@ class CoupledStepSolver:
         lows, highs, sides = lower.tolist(), upper.tolist(), held.tolist()
         for _ in range(min(EXCHANGES, limit - passes)):
             passes += 1
-            values = np.array([high if s > 0 else low if s else 0.0
-                               for s, low, high in zip(sides, lows, highs)])
-            keep = np.array([0.0 if s else 1.0 for s in sides])
+            values, keep = _working_set(sides, lows, highs)
             v = jt.dot(_solve((jacobian * keep).dot(jt) + regulariser,
                               error + jacobian.dot(values)))
             candidate = values - keep * v
             t = (v + values) * np.array(sides, dtype=float)   # -lambda / mu, as in solve()
             ts = t.tolist()
             worst = max(ts)
-            threshold = math.inf if worst <= 0.0 else 1e-12 * (
-                max(map(abs, error.tolist())) / damping + max(map(abs, ts)))
+            threshold = math.inf if worst <= 0.0 else _rounding(error, damping, ts)
             changed = [(0 if t_i > threshold else s) if s else
                        (UPPER if c > high else LOWER if c < low else FREE)
                        for s, c, low, high, t_i in zip(sides, candidate.tolist(), lows, highs, ts)]
@@ -258,6 +250,24 @@ class CoupledStepSolver:
             residual = error
         gradient = jacobian.T.dot(self.weights * residual) + damping * current
         return CoupledStep(current, side, gradient * -side, passes, False)
+
+
+def _working_set(sides: list[int], lows: list[float],
+                 highs: list[float]) -> tuple[Array, Array]:
+    """
+    Return d on a working set (held joints at their bounds, 0 elsewhere) and 1.0 / 0.0 masks.
+
+    The mask is 1 on the free joints; products with floats skip numpy's casts of a bool or
+    int8 mask, and give the same values.
+    """
+    values = np.array([high if s > 0 else low if s else 0.0
+                       for s, low, high in zip(sides, lows, highs)])
+    return values, np.array([0.0 if s else 1.0 for s in sides])
+
+
+def _rounding(error: Array, damping: float, t: list[float]) -> float:
+    """Return the scale below which t = -lambda / mu is rounding, not a pull: v's, |e| / mu."""
+    return 1e-12 * (max(map(abs, error.tolist())) / damping + max(map(abs, t)))
 
 
 @lru_cache(maxsize=16)

@@ -104,20 +104,28 @@ class Posture:
             goal = clip(self.gain * away, -reach, reach) + (q - trial)
         jt = jacobian.T
         tolerance = NULL_SPACE_RESIDUAL * (1.0 + math.sqrt(goal.dot(goal)))
-        if self.shorten:
-            return _shortened(jacobian, goal, trial, held, lower, upper, tolerance)
+        n = len(q)
         if held is None:          # most steps: the projection of g alone is inside the box
             candidate = goal - jt.dot(solve(_regularised(jacobian.dot(jt)), jacobian.dot(goal)))
-            if not outside(trial + candidate, lower, upper) and _exact(jacobian, candidate,
-                                                                       tolerance):
+            exact = _exact(jacobian, candidate, tolerance)
+            if exact and not outside(trial + candidate, lower, upper):
                 return candidate
-        lo, hi = lower - trial, upper - trial
-        n = len(q)
+            if self.shorten:
+                return _shortened(candidate, trial, lower, upper) if exact else np.zeros(n)
         free = np.ones(n, bool) if held is None else np.logical_not(held)
+        m = jacobian.shape[0]
+        if self.shorten:          # the first pass of the loop below, shortened to the box
+            if np.count_nonzero(free) <= m:     # no null space left on S
+                return np.zeros(n)
+            candidate = free * (goal - jt.dot(solve(_regularised((jacobian * free).dot(jt)),
+                                                    jacobian.dot(free * goal))))
+            if not _exact(jacobian, candidate, tolerance):       # a singular J_S
+                return np.zeros(n)
+            return _shortened(candidate, trial, lower, upper)
+        lo, hi = lower - trial, upper - trial
         side = np.zeros(n, np.int8)
         values = np.zeros(n)               # delta on the working set, 0 elsewhere
         current = np.zeros(n)              # feasible: delta = 0
-        m = jacobian.shape[0]
         for _ in range(4 * n + 4):
             if np.count_nonzero(free) <= m:     # no null space left on S
                 break
@@ -144,23 +152,9 @@ class Posture:
         return current
 
 
-def _shortened(jacobian: Array, goal: Array, trial: Array, held: NDArray[np.bool_] | None,
-               lower: Array, upper: Array, tolerance: float) -> Array:
-    """Return the first pass of :meth:`Posture.step`: the projection, shortened to the box."""
-    jt = jacobian.T
-    if held is None:
-        candidate = goal - jt.dot(solve(_regularised(jacobian.dot(jt)), jacobian.dot(goal)))
-    else:
-        free = np.logical_not(held)
-        if np.count_nonzero(free) <= jacobian.shape[0]:        # no null space left on S
-            return np.zeros(len(goal))
-        candidate = free * (goal - jt.dot(solve(_regularised((jacobian * free).dot(jt)),
-                                                jacobian.dot(free * goal))))
-    if not _exact(jacobian, candidate, tolerance):       # a singular J_S
-        return np.zeros(len(goal))
-    if held is None and not outside(trial + candidate, lower, upper):   # as step() tests it
-        return candidate
-    k, bound, alpha, _ = first_blocking(np.zeros(len(goal)), candidate, lower - trial,
+def _shortened(candidate: Array, trial: Array, lower: Array, upper: Array) -> Array:
+    """Return ``candidate`` walked from 0 to the first bound of the box it leaves, or whole."""
+    k, bound, alpha, _ = first_blocking(np.zeros(len(candidate)), candidate, lower - trial,
                                         upper - trial)
     if k < 0:
         return candidate
