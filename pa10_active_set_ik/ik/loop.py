@@ -10,6 +10,7 @@ rule retries with a safer step otherwise) and stops when the tolerances are met,
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from enum import Enum
 import math
 import time
 
@@ -27,6 +28,9 @@ ShouldStop = Callable[[], bool]
 # A coupled control period whose step is held by a velocity bound ends when a step lowers the
 # cost by less than this fraction: little is left to gain within the period's velocity budget.
 PERIOD_PROGRESS = 1e-4
+# A paper-method period under acceleration limits ends, held so, when a step gains less than
+# this fraction of what the period has gained: the paper's steps close on a bound geometrically.
+PERIOD_GAIN = 1e-3
 # A solve attempt whose cost has not halved over its last ``plateau`` iterations has stalled
 # (typically at a local minimum with joints at their limits): a restart gets there sooner.
 PLATEAU_FRACTION = 0.5
@@ -34,6 +38,16 @@ PLATEAU_FRACTION = 0.5
 _CONVERGED, _MAX_ITERATIONS, _TIME_BUDGET, _STALLED, _VELOCITY_LIMITED, _INTERRUPTED = (
     Status.CONVERGED, Status.MAX_ITERATIONS, Status.TIME_BUDGET, Status.STALLED,
     Status.VELOCITY_LIMITED, Status.INTERRUPTED)
+
+
+class ProgressStop(Enum):
+    """What ends a control period held short of its target by a velocity (motion) bound."""
+
+    COST = 'cost'      # a step gaining under PERIOD_PROGRESS of the cost (the coupled steps)
+    GAIN = 'gain'      # a step gaining under PERIOD_GAIN of the period's gain so far
+
+
+_COST = ProgressStop.COST
 
 
 @dataclass
@@ -52,8 +66,8 @@ class Run:
 
 def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
             deadline: float | None, limit: int, period: bool = False,
-            progress_stop: bool = False, continuous: bool = False, plateau: int = 0,
-            refine: int = 0, ceiling: float = 0.0, correct: int = 0,
+            progress_stop: ProgressStop | None = None, continuous: bool = False,
+            plateau: int = 0, refine: int = 0, ceiling: float = 0.0, correct: int = 0,
             should_stop: ShouldStop | None = None) -> Run:
     """
     Up to ``limit`` iterations of ``rule`` from ``q``; ``tip_state(q)`` -> (J, p, R).
@@ -64,7 +78,8 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
     iteration (INTERRUPTED: a caller shutting down), at a stationary point or when no retry
     lowers the cost (STALLED), or after ``limit`` iterations (MAX_ITERATIONS). ``period``: the
     bounds hold a control period's velocity budget, and a stop at a velocity bound is
-    VELOCITY_LIMITED; ``progress_stop`` then also ends the period by PERIOD_PROGRESS.
+    VELOCITY_LIMITED; ``progress_stop`` then also ends the period by PERIOD_PROGRESS (COST) or
+    PERIOD_GAIN (GAIN) as VELOCITY_LIMITED.
     ``continuous``: met tolerances do not end the loop, a cost below ``target.settled_cost``
     (well inside them) or a step gaining under PERIOD_PROGRESS of the cost does; the status is
     CONVERGED whenever the tolerances are met at the end.
@@ -88,6 +103,7 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
     proposed_at: Array | None = None
     cases: NDArray[np.int8] | None = None
     history = [cost]                 # the cost after each iteration, for the plateau stop
+    first_cost = cost
     # The converged state before a posture step that raised the cost, until it is corrected.
     before: tuple[Array, float, Array, Array | None] | None = None
     corrections = 0
@@ -136,7 +152,8 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
         rule.accepted()
         if posturing and trial_cost > max(cost, ceiling):
             before, corrections = (q, cost, position_error, rotation_error), 0
-        small = (progress_stop or continuous) and cost - trial_cost < PERIOD_PROGRESS * cost
+        gain = cost - trial_cost
+        small = gain < PERIOD_PROGRESS * cost
         q, jacobian, cost, reached = trial, trial_jacobian, trial_cost, trial_reached
         position_error, rotation_error = trial_position_error, trial_rotation_error
         if plateau and not reached:
@@ -146,7 +163,9 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
                 break
         if small and continuous and reached and before is None:
             break
-        if small and progress_stop and not reached:
+        if progress_stop is not None and not reached and (
+                small if progress_stop is _COST
+                else gain < PERIOD_GAIN * (first_cost - trial_cost)):
             cases = rule.cases(proposed_at)
             if velocity_held(cases):
                 status = _VELOCITY_LIMITED      # see PERIOD_PROGRESS

@@ -25,6 +25,10 @@ Choices where the paper is loose:
   continues), and the period no longer spends its compute budget on it. The paper's steps
   keep iterating, as in the paper: each takes eta of the budget that is left, so they reach a
   velocity bound only geometrically, and an early stop would leave the joints short of it.
+  Under acceleration limits (beyond the paper) the window holds a joint in most periods and
+  the paper's steps would run to ``max_iterations`` in each; such a period ends once a step
+  gains less than PERIOD_GAIN of what the period has gained (a scale of its own: the cost of
+  an arm that lags is large against what one period can gain).
 * Acceleration limits (``ArmModel.with_limits``; beyond the paper): the period's motion box
   also bounds the change of velocity from ``velocity``, the previous period's, and keeps every
   joint able to brake before its position limits (:mod:`.motion_limits`). That box may exclude
@@ -60,7 +64,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .bounds import StepBounds
 from .coupled_rule import CoupledRule
-from .loop import iterate, Run, ShouldStop
+from .loop import iterate, ProgressStop, Run, ShouldStop
 from .model import ArmModel
 from .motion_limits import braking_step, goal_step, motion_box
 from .numerics import clip
@@ -177,7 +181,7 @@ class ActiveSetIK:
             model.deceleration_limits * dt * dt if limited else None), shorten=True)
         run = iterate(self._rule(target, bounds, held, posture), self.model.tip_state, target,
                       seed, deadline, settings.max_iterations, period=settings.enforce_limits,
-                      progress_stop=settings.enforce_limits and settings.method is _COUPLED,
+                      progress_stop=self._progress_stop(),
                       continuous=settings.period_stop is _CONTINUOUS,
                       refine=0 if posture is None else 1,
                       ceiling=COST_FLOOR * settings.position_tolerance ** 2,
@@ -332,6 +336,14 @@ class ActiveSetIK:
             raise RequestError(f'velocity must be {self.model.n} finite values (rad/s), got '
                                f'{array.tolist()}')
         return array
+
+    def _progress_stop(self) -> ProgressStop | None:
+        """Return what ends a period held short of its target by a motion bound, if anything."""
+        if not self.settings.enforce_limits:
+            return None
+        if self.settings.method is _COUPLED:
+            return ProgressStop.COST
+        return ProgressStop.GAIN if self.model.acceleration_limited else None
 
     def _bounds(self, reach: Array | None = None, start: Array | None = None) -> StepBounds:
         """Return the step bounds of one loop: the joint limits if enforced, and ``reach``."""

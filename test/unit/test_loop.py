@@ -6,7 +6,7 @@ from hypothesis import given, settings, strategies as st
 import hypothesis.extra.numpy as hnp
 import numpy as np
 from pa10_active_set_ik import Case, SolverSettings, Status
-from pa10_active_set_ik.ik.loop import iterate
+from pa10_active_set_ik.ik.loop import iterate, PERIOD_GAIN, PERIOD_PROGRESS, ProgressStop
 from pa10_active_set_ik.ik.target import checked_request
 
 A = np.array([[1.0, 0.5, 0.0], [0.0, 1.0, 0.5], [0.2, 0.0, 1.0]])
@@ -105,7 +105,7 @@ def test_each_way_to_stop_has_its_status():
 
 
 class Crawl(Gradient):
-    """A rule that creeps: each accepted step removes only a tenth of the error."""
+    """A rule that creeps: each accepted step removes only a twentieth of the error."""
 
     def propose(self, q, jacobian, cost, position_error, rotation_error):
         self.proposed += 1
@@ -123,3 +123,29 @@ def test_the_plateau_stop_ends_an_attempt_whose_cost_stops_halving():
     # the plateau stop leaves it to converge.
     descent = iterate(Gradient(0.3), tip_state, request, q, None, 1000, plateau=3)
     assert descent.status == Status.CONVERGED
+
+
+def test_a_held_period_ends_by_its_progress_stop_where_an_independent_count_says():
+    # Crawl removes 5 % of the error per step: the cost falls by 9.75 % of itself each time,
+    # so the COST test (a gain under PERIOD_PROGRESS of the cost) never ends it, while the
+    # gains shrink geometrically against the period's total, which the GAIN test ends.
+    target = np.array([0.3, -0.2, 0.4])
+    request, q = checked_request(SETTINGS, target, None, 'q', np.zeros(3), 3)
+    costs = [cost_at(q, target)]
+    while True:
+        costs.append(cost_at(q + (1.0 - 0.95 ** len(costs)) * np.linalg.solve(A, target),
+                             target))
+        gain = costs[-2] - costs[-1]
+        assert gain >= PERIOD_PROGRESS * costs[-2]
+        if gain < PERIOD_GAIN * (costs[0] - costs[-1]):
+            break
+    expected = len(costs) - 1
+    assert 5 < expected < 100
+    held = iterate(Crawl(0.0, velocity_case=True), tip_state, request, q, None, 1000,
+                   period=True, progress_stop=ProgressStop.GAIN)
+    assert held.status == Status.VELOCITY_LIMITED and held.iterations == expected
+    for stop, velocity_case in ((ProgressStop.COST, True), (ProgressStop.GAIN, False),
+                                (None, True)):
+        run = iterate(Crawl(0.0, velocity_case=velocity_case), tip_state, request, q, None,
+                      expected + 20, period=True, progress_stop=stop)
+        assert run.status == Status.MAX_ITERATIONS and run.iterations == expected + 20

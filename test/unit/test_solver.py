@@ -7,6 +7,7 @@ import dataclasses
 from hypothesis import given, HealthCheck, settings, strategies as st
 import numpy as np
 from pa10_active_set_ik import ActiveSetIK, ArmModel, SolverSettings
+from pa10_active_set_ik.ik import loop
 import pytest
 
 HOME = np.array([0.0, 0.5, 0.0, 1.2, 0.0, 0.5, 0.0])
@@ -268,6 +269,30 @@ def test_acceleration_limits_ramp_up_and_stop_at_a_step_target():
         assert within_acceleration(v, result.velocity, 0.01, ACCELERATIONS, ACCELERATIONS)
         q, v = result.q, result.velocity
     assert result.position_error < 1e-3 and np.abs(v).max() < 1e-3
+
+
+@pytest.mark.parametrize('dt', [1e-3, 1e-2])
+def test_paper_periods_held_by_acceleration_limits_end_by_their_gain(monkeypatch, dt):
+    """Ramping up to a far target: each period ends long before max_iterations, as good."""
+    arm = ARM.with_limits(acceleration_limits=ACCELERATIONS)
+    far = arm.position(HOME) + np.array([0.0, 0.3, 0.0])
+    settings = SolverSettings(method='paper', period_stop='continuous', max_iterations=1000)
+
+    def ramp():
+        q, v, periods = HOME, np.zeros(7), []
+        for _ in range(10):
+            periods.append(ActiveSetIK(arm, settings).step_period(q, far, dt, velocity=v))
+            q, v = periods[-1].q, periods[-1].velocity
+        return periods
+
+    held = ramp()
+    assert all(p.status == 'velocity_limited' and p.iterations < 200 for p in held)
+    monkeypatch.setattr(loop, 'PERIOD_GAIN', 0.0)       # the paper's rule: on to the limit
+    full = ramp()
+    assert all(p.iterations == 1000 for p in full)
+    for short, long in zip(held, full):
+        assert short.position_error ** 2 - long.position_error ** 2 <= 1e-3 * (
+            long.position_error ** 2)
 
 
 @pytest.mark.parametrize('method', ['coupled', 'paper'])
