@@ -53,8 +53,8 @@ which cannot, finishes from where they stop; a working set either accepts is the
 point, by the same test.
 
 The solver stays in numpy: ``np.linalg.solve``'s and ``np.clip``'s Python overhead is larger
-than their work on these sizes, so :mod:`.numerics` gives their kernels (benchmarks/README.md
-has the figures, and the comparison with the DAQP solver).
+than their work on these sizes, so :mod:`.numerics` gives cheaper equivalents
+(benchmarks/README.md has the figures, and the comparison with the DAQP solver).
 """
 
 from collections.abc import Sequence

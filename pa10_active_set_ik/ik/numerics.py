@@ -1,40 +1,81 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
 """
-Two numpy kernels without the Python wrappers around them, behind public fallbacks.
+Two small kernels of the solver's steps, on numpy's public API.
 
-The solver's steps are a handful of operations on 3- to 7-element arrays, where the wrappers'
-Python overhead costs more than the arithmetic (benchmarks/README.md has the figures). Both
-kernels are numpy's own, reached through private modules; if a numpy release moves them, the
-public function takes over with the same contract, which test/unit/test_numerics.py checks.
+The steps are a handful of operations on 3- to 7-element arrays, where the Python overhead of
+numpy's wrappers costs more than the arithmetic (benchmarks/README.md has the figures).
 
-* :func:`clip`: the ufunc behind ``np.clip`` (the wrapper only adds argument handling).
-* :func:`solve`: the gufunc behind ``np.linalg.solve``, without its ``errstate`` context.
-  Contract: it returns NaN (with a RuntimeWarning) for a singular matrix instead of raising
-  LinAlgError. The solver only solves positive definite systems (damped Gram matrices), and
-  every caller treats a NaN result as a failed step.
+* :func:`clip`: ``ndarray.clip``, the same ufunc as ``np.clip`` without its argument handling.
+* :func:`solve`: a symmetric positive definite system, every system the solver solves (damped
+  or regularised Gram matrices). Three rows (a position target) by Cholesky on Python floats,
+  as fast as numpy's LAPACK kernel and without ``np.linalg.solve``'s ``errstate`` context,
+  which costs four times the work; more rows through ``np.linalg.solve``. Contract: NaN
+  instead of an exception where the matrix is not positive definite (3 rows) or singular,
+  which every caller treats as a failed step.
 """
+
+import math
 
 import numpy as np
 from numpy.typing import NDArray
 
-
-def _public_solve(matrix: NDArray[np.float64], rhs: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Return np.linalg.solve(matrix, rhs), or NaN where it finds the matrix singular."""
-    try:
-        return np.asarray(np.linalg.solve(matrix, rhs), dtype=np.float64)
-    except np.linalg.LinAlgError:
-        return np.full(np.shape(rhs), np.nan)
+Array = NDArray[np.float64]
 
 
-try:
-    from numpy._core.umath import clip  # type: ignore[attr-defined]
-except ImportError:  # pragma: no cover - a numpy without the private module
-    clip = np.clip
+def clip(values: Array, lower: Array | float, upper: Array | float) -> Array:
+    """Return ``values`` clipped into [lower, upper] element by element, as np.clip does."""
+    return values.clip(lower, upper)
 
-try:
-    from numpy.linalg._umath_linalg import solve1 as solve
-except ImportError:  # pragma: no cover - a numpy without the private module
-    solve = _public_solve  # type: ignore[assignment, misc]
+
+def solve(matrix: Array, rhs: Array) -> Array:
+    """
+    Return x with ``matrix`` x = ``rhs``; a 2-D ``rhs`` (k, m) is k right-hand sides, by row.
+
+    ``matrix`` (m, m) must be symmetric; NaN where it is not positive definite (m = 3) or is
+    singular.
+    """
+    if len(matrix) != 3:
+        try:
+            return np.asarray(np.linalg.solve(matrix, rhs.T).T, np.float64)   # 2-D rhs: by column
+        except np.linalg.LinAlgError:
+            return np.full(rhs.shape, np.nan)
+    factor = _cholesky3(matrix.tolist())
+    if factor is None:
+        return np.full(rhs.shape, np.nan)
+    if rhs.ndim == 1:
+        return np.array(_substitute3(factor, *rhs.tolist()))
+    return np.array([_substitute3(factor, *row) for row in rhs.tolist()]).reshape(rhs.shape)
+
+
+def _cholesky3(rows: list[list[float]]) -> tuple[float, ...] | None:
+    """Return L (l11, l21, l31, l22, l32, l33) with L L^T = the 3x3 matrix, or None if not PD."""
+    (a, b, c), (_, e, f), (_, _, i) = rows          # the upper triangle
+    if not a > 0.0:
+        return None
+    l11 = math.sqrt(a)
+    l21, l31 = b / l11, c / l11
+    pivot = e - l21 * l21
+    if not pivot > 0.0:
+        return None
+    l22 = math.sqrt(pivot)
+    l32 = (f - l31 * l21) / l22
+    pivot = i - l31 * l31 - l32 * l32
+    if not pivot > 0.0:
+        return None
+    return l11, l21, l31, l22, l32, math.sqrt(pivot)
+
+
+def _substitute3(factor: tuple[float, ...], r1: float, r2: float,
+                 r3: float) -> tuple[float, float, float]:
+    """Return x with L L^T x = r: forward substitution for y = L^-1 r, back for x = L^-T y."""
+    l11, l21, l31, l22, l32, l33 = factor
+    y1 = r1 / l11
+    y2 = (r2 - l21 * y1) / l22
+    y3 = (r3 - l31 * y1 - l32 * y2) / l33
+    x3 = y3 / l33
+    x2 = (y2 - l32 * x3) / l22
+    return (y1 - l21 * x2 - l31 * x3) / l11, x2, x3
+
 
 __all__ = ['clip', 'solve']

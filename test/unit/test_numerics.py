@@ -1,8 +1,6 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
-"""The fast kernels of ik.numerics keep the public functions' results and contract."""
-
-import warnings
+"""The small kernels of ik.numerics keep numpy's results and their NaN contract."""
 
 from hypothesis import given, settings, strategies as st
 import hypothesis.extra.numpy as hnp
@@ -13,26 +11,33 @@ FINITE = st.floats(-1e3, 1e3, allow_nan=False)
 
 
 @settings(max_examples=300, deadline=None)
-@given(hnp.arrays(float, st.sampled_from([3, 6]), elements=FINITE),
-       st.integers(0, 2**32 - 1), st.floats(1e-12, 10.0))
-def test_solve_equals_the_public_solve_on_positive_definite_systems(rhs, seed, damping):
-    m = len(rhs)
-    factor = np.random.default_rng(seed).normal(size=(m, 7))
+@given(st.sampled_from([3, 6]), st.integers(0, 5), st.integers(0, 2**32 - 1),
+       st.floats(1e-12, 10.0), st.booleans())
+def test_solve_equals_numpys_on_positive_definite_systems(m, k, seed, damping, stacked):
+    rng = np.random.default_rng(seed)
+    factor = rng.normal(size=(m, 7))
     gram = factor @ factor.T + damping * np.eye(m)     # a damped Gram matrix, as the solver's
-    expected = np.linalg.solve(gram, rhs)
-    np.testing.assert_allclose(numerics.solve(gram, rhs), expected, rtol=1e-9, atol=1e-9)
-    np.testing.assert_allclose(numerics._public_solve(gram, rhs), expected, rtol=0, atol=0)
+    rhs = rng.uniform(-1e3, 1e3, size=(k, m) if stacked else m)
+    expected = np.array([np.linalg.solve(gram, row) for row in rhs]).reshape(rhs.shape) \
+        if stacked else np.linalg.solve(gram, rhs)
+    solved = numerics.solve(gram, rhs)
+    assert solved.shape == rhs.shape
+    scale = np.abs(expected).max(initial=0.0)
+    np.testing.assert_allclose(solved, expected, rtol=1e-9, atol=1e-9 * scale)
+    residual = (gram @ solved.reshape(-1, m).T).T - rhs.reshape(-1, m)
+    assert np.abs(residual).max(initial=0.0) <= 1e-9 * (1.0 + np.abs(rhs).max(initial=0.0))
 
 
-def test_solve_and_its_fallback_both_return_nan_for_a_singular_matrix():
-    singular = np.array([[1.0, 2.0, 0.0], [2.0, 4.0, 0.0], [0.0, 0.0, 1.0]])
-    rhs = np.array([1.0, 1.0, 1.0])
-    with warnings.catch_warnings():
-        warnings.simplefilter('ignore', RuntimeWarning)    # the gufunc's 'invalid value'
-        fast = numerics.solve(singular, rhs)
-    assert fast.shape == (3,) and np.isnan(fast).all()
-    fallback = numerics._public_solve(singular, rhs)
-    assert fallback.shape == (3,) and np.isnan(fallback).all()
+@given(hnp.arrays(float, (3, 3), elements=FINITE))
+def test_solve_returns_nan_for_a_matrix_that_is_not_positive_definite(half):
+    symmetric = half + half.T
+    indefinite = symmetric - (np.linalg.eigvalsh(symmetric).max() + 1.0) * np.eye(3)
+    for matrix in (indefinite, np.array([[1.0, 2.0, 0.0], [2.0, 4.0, 0.0], [0.0, 0.0, 1.0]])):
+        solved = numerics.solve(matrix, np.ones(3))
+        assert solved.shape == (3,) and np.isnan(solved).all()
+    singular = np.zeros((6, 6))
+    assert np.isnan(numerics.solve(singular, np.ones(6))).all()
+    assert numerics.solve(singular, np.ones((2, 6))).shape == (2, 6)
 
 
 @settings(max_examples=300, deadline=None)
