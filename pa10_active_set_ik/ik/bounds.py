@@ -34,16 +34,24 @@ class Side(IntEnum):
 
 
 class Case(IntEnum):
-    """Which constraints of a joint are active at the step (values match IKStatus.CASE_*)."""
+    """
+    Which constraints of a joint are active at the step (values match IKStatus.CASE_*).
+
+    The paper's four, with the velocity bound standing for a control period's motion bound;
+    ACCELERATION (beyond the paper) is that bound where the acceleration window or a braking
+    bound (before a position limit or the target) makes it tighter than the velocity limit.
+    """
 
     FREE = 0
     VELOCITY = 1
     POSITION = 2
     BOTH = 3
+    ACCELERATION = 4
 
 
-_POSITION, _VELOCITY = int(Case.POSITION), int(Case.VELOCITY)
-VELOCITY_CASES = (int(Case.VELOCITY), int(Case.BOTH))
+_POSITION, _VELOCITY, _ACCELERATION = (int(Case.POSITION), int(Case.VELOCITY),
+                                       int(Case.ACCELERATION))
+VELOCITY_CASES = (int(Case.VELOCITY), int(Case.BOTH), int(Case.ACCELERATION))
 
 
 class StepBounds:
@@ -55,14 +63,20 @@ class StepBounds:
     iteration (``start`` None: -reach <= d <= reach) or over the whole loop from ``start``
     (|q + d - start| <= reach: a control period's velocity budget, shared by its iterations).
     ``motion`` (lo, hi) instead of ``reach``: the loop's motion from ``start`` is in
-    [lo, hi], which need not contain 0 (:func:`.motion_limits.motion_box`).
+    [lo, hi], which need not contain 0 (:func:`.motion_limits.motion_box`); with
+    ``velocity_reach``, the velocity limit's part of it (v_max dt), a side of the motion box
+    inside it is reported as Case.ACCELERATION.
     """
 
     def __init__(self, lower: Array, upper: Array, reach: Array | None = None,
-                 start: Array | None = None, motion: Interval | None = None):
+                 start: Array | None = None, motion: Interval | None = None,
+                 velocity_reach: Array | None = None):
         """Bound the trials to [lower, upper] and the motion by ``reach`` or ``motion``."""
         self.lower, self.upper = lower, upper
         self.motion: Interval | None = (-reach, reach) if reach is not None else motion
+        # Per side (lower, upper): the joints whose motion bound is tighter than v_max dt.
+        self._tighter = None if motion is None or velocity_reach is None else (
+            (motion[0] > -velocity_reach).tolist(), (motion[1] < velocity_reach).tolist())
         self._start = start
         self._box: Interval | None = (lower, upper) if self.motion is None else (
             None if start is None else (np.maximum(lower, start + self.motion[0]),
@@ -133,15 +147,29 @@ class StepBounds:
             return np.zeros(len(q), np.int8)
         (below, above), (slowest, fastest) = self.at(q)
         cases = []
+        sides = held.tolist()
         for side, position_lo, position_hi, velocity_lo, velocity_hi in zip(
-                held.tolist(), below.tolist(), above.tolist(), slowest.tolist(),
-                fastest.tolist()):
+                sides, below.tolist(), above.tolist(), slowest.tolist(), fastest.tolist()):
             if not side:
                 cases.append(0)
                 continue
             position, velocity = ((position_hi, velocity_hi) if side > 0
                                   else (-position_lo, -velocity_lo))
             cases.append((position <= velocity) * _POSITION + (velocity <= position) * _VELOCITY)
+        return self._labelled(cases, sides)
+
+    def labelled(self, cases: NDArray[np.int8], sides: NDArray[np.int8]) -> NDArray[np.int8]:
+        """Return ``cases`` with VELOCITY as ACCELERATION where that side's bound is tighter."""
+        if self._tighter is None:
+            return cases
+        return self._labelled(cases.tolist(), sides.tolist())
+
+    def _labelled(self, cases: list[int], sides: list[int]) -> NDArray[np.int8]:
+        """Return the cases as an array, VELOCITY as ACCELERATION where :meth:`labelled` says."""
+        if self._tighter is not None:
+            low, high = self._tighter
+            cases = [_ACCELERATION if case == _VELOCITY and (high[i] if side > 0 else low[i])
+                     else case for i, (case, side) in enumerate(zip(cases, sides))]
         return np.array(cases, np.int8)
 
 

@@ -103,4 +103,6 @@ class PaperRule(PostureSteps):
 
     def cases(self, q: Array) -> NDArray[np.int8]:
         position, velocity = self.bounds.at(q)
-        return joint_steps(self.gradient, self.gain, *position, *velocity).case
+        return self.bounds.labelled(
+            joint_steps(self.gradient, self.gain, *position, *velocity).case,
+            np.where(self.gradient > 0.0, -1, 1).astype(np.int8))      # the side -c points to

@@ -166,7 +166,8 @@ class ActiveSetIK:
             goal, goal_velocity = self._goal_motion(target, start, dt)
             bounds = StepBounds(model.lower, model.upper, start=start, motion=motion_box(
                 start, previous, dt, model.lower, model.upper, model.velocity_limits,
-                model.acceleration_limits, model.deceleration_limits, goal, goal_velocity))
+                model.acceleration_limits, model.deceleration_limits, goal, goal_velocity),
+                velocity_reach=model.velocity_limits * dt)
             seed = clip(start, *bounds.box(start))
         else:
             start = seed = clip(start, model.lower, model.upper)

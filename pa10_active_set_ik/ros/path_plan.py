@@ -55,8 +55,8 @@ class PathSample:
 
     @property
     def velocity_limited(self) -> bool:
-        """Return whether a velocity bound held some joint back in this period."""
-        return bool(np.isin(self.cases, (Case.VELOCITY, Case.BOTH)).any())
+        """Return whether a velocity (or acceleration) bound held some joint back."""
+        return bool(np.isin(self.cases, (Case.VELOCITY, Case.BOTH, Case.ACCELERATION)).any())
 
     @property
     def position_limited(self) -> bool:

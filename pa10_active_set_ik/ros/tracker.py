@@ -142,10 +142,14 @@ def path_end_message(plan: TrackResult, names) -> str:
     if plan.converged[-1]:
         return ''
     cases = plan.cases[-1].tolist()
-    held = [name for name, case in zip(names, cases) if case in (Case.VELOCITY, Case.BOTH)]
+    limits = {kind: [name for name, case in zip(names, cases) if case in kinds]
+              for kind, kinds in (('velocity', (Case.VELOCITY, Case.BOTH)),
+                                  ('acceleration', (Case.ACCELERATION,)))}
+    held = ' and '.join(f'the {kind} limits of {", ".join(joints)}'
+                        for kind, joints in limits.items() if joints)
     stopped = [name for name, case in zip(names, cases) if case in (Case.POSITION, Case.BOTH)]
     if held:
-        reason = f'the velocity limits of {", ".join(held)} held the arm back'
+        reason = f'{held} held the arm back'
     elif stopped:
         reason = f'the position limits of {", ".join(stopped)} keep the arm from it'
     else:

@@ -11,6 +11,9 @@ uint8 CASE_FREE = 0       # both constraints inactive, Eq. (8)
 uint8 CASE_VELOCITY = 1   # velocity bound active, Eq. (10)
 uint8 CASE_POSITION = 2   # position bound active, Eq. (12)
 uint8 CASE_BOTH = 3       # both bounds active, Eq. (14)
+# Beyond the paper: the period's motion bound active where the acceleration window or a
+# braking bound (before a position limit or the target) makes it tighter than the velocity limit.
+uint8 CASE_ACCELERATION = 4
 
 std_msgs/Header header
 uint8 mode

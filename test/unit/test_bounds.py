@@ -100,3 +100,27 @@ def test_the_bounds_at_an_iterate_are_kept_until_the_next(case, move):
     (below, above), (slowest, fastest) = bounds.at(trial)
     assert np.array_equal(below, lower - trial) and np.array_equal(above, upper - trial)
     assert all(np.array_equal(a, b) for a, b in zip((slowest, fastest), bounds.velocity(trial)))
+
+
+def test_a_motion_bound_inside_the_velocity_limit_is_the_acceleration_case():
+    lower, upper = np.full(4, -1.0), np.full(4, 1.0)
+    start = np.zeros(4)
+    reach = np.full(4, 0.25)                            # v_max dt
+    # Joint 1's window is the velocity limit, joint 2's upper side is inside it (acceleration
+    # or braking), joint 3's lower side is, joint 4's upper side is the position limit (+inf).
+    motion = (np.array([-0.25, -0.25, -0.125, -0.25]), np.array([0.25, 0.125, 0.25, np.inf]))
+    bounds = StepBounds(lower, upper, start=start, motion=motion, velocity_reach=reach)
+    upward = np.array([Side.UPPER] * 4, np.int8)
+    downward = np.array([Side.LOWER] * 4, np.int8)
+    assert bounds.cases(upward, start).tolist() == [Case.VELOCITY, Case.ACCELERATION,
+                                                    Case.VELOCITY, Case.POSITION]
+    assert bounds.cases(downward, start).tolist() == [Case.VELOCITY, Case.VELOCITY,
+                                                      Case.ACCELERATION, Case.VELOCITY]
+    paper = np.array([Case.VELOCITY, Case.VELOCITY, Case.BOTH, Case.FREE], np.int8)
+    assert bounds.labelled(paper, upward).tolist() == [Case.VELOCITY, Case.ACCELERATION,
+                                                       Case.BOTH, Case.FREE]
+    # Without velocity_reach (no acceleration limits) nothing is relabelled.
+    plain = StepBounds(lower, upper, start=start, motion=motion)
+    assert plain.cases(upward, start).tolist() == [Case.VELOCITY, Case.VELOCITY,
+                                                   Case.VELOCITY, Case.POSITION]
+    assert plain.labelled(paper, upward) is paper

@@ -7,7 +7,7 @@ import dataclasses
 from hypothesis import example, given, HealthCheck, settings, strategies as st
 import numpy as np
 from pa10_active_set_ik import ActiveSetIK, ArmModel, ConfigError, SolverSettings
-from pa10_active_set_ik.ik.posture import COST_FLOOR, Posture
+from pa10_active_set_ik.ik.posture import COST_FLOOR, Posture, SINGULAR
 import pytest
 
 ARM = ArmModel.from_urdf()
@@ -104,7 +104,11 @@ def test_a_shortened_posture_step_is_the_projection_cut_at_the_box(problem):
         projection[free] = basis @ (basis.T @ goal[free])
         scale = delta @ projection / max(projection @ projection, 1e-300)
         assert -1e-9 <= scale <= 1 + 1e-9
-        assert np.allclose(delta, scale * projection, atol=1e-8 * (1 + np.linalg.norm(goal)))
+        # The stage's Gram regularisation (SINGULAR, relative) moves its step by about
+        # SINGULAR cond(J_S J_S^T) |goal|: a nearly singular J_S is solved only that closely.
+        gram = jacobian[:, free] @ jacobian[:, free].T
+        tolerance = (1e-8 + 10 * SINGULAR * np.linalg.cond(gram)) * (1 + np.linalg.norm(goal))
+        assert np.allclose(delta, scale * projection, atol=tolerance)
     assert np.sum((delta - goal) ** 2) <= np.sum(goal ** 2) + 1e-12
 
 
