@@ -95,19 +95,20 @@ def test_a_shortened_posture_step_is_the_projection_cut_at_the_box(problem):
     assert np.all(delta[held] == 0.0)
     assert np.all(trial + delta >= lower - 1e-12) and np.all(trial + delta <= upper + 1e-12)
     # Along the projection of the goal onto {J delta = 0, delta_H = 0} (by least squares, not
-    # the stage's own solve), no longer than it, and so never worse than no step.
+    # the stage's own solve), no longer than it, and so never worse than no step. The stage's
+    # Gram regularisation (SINGULAR, relative) moves its step by about SINGULAR cond(J_S J_S^T)
+    # |goal|: a nearly singular J_S is solved only that closely (the null-space residual
+    # above still holds), so the comparison is made where that is below 1e-5 |goal|.
     free = ~held
-    if np.count_nonzero(free) > jacobian.shape[0] and np.linalg.matrix_rank(
-            jacobian[:, free]) == jacobian.shape[0]:
+    condition = (np.linalg.cond(jacobian[:, free] @ jacobian[:, free].T)
+                 if np.count_nonzero(free) > jacobian.shape[0] else np.inf)
+    if 10 * SINGULAR * condition < 1e-5:
         basis = np.linalg.svd(jacobian[:, free])[2][jacobian.shape[0]:].T
         projection = np.zeros(7)
         projection[free] = basis @ (basis.T @ goal[free])
         scale = delta @ projection / max(projection @ projection, 1e-300)
         assert -1e-9 <= scale <= 1 + 1e-9
-        # The stage's Gram regularisation (SINGULAR, relative) moves its step by about
-        # SINGULAR cond(J_S J_S^T) |goal|: a nearly singular J_S is solved only that closely.
-        gram = jacobian[:, free] @ jacobian[:, free].T
-        tolerance = (1e-8 + 10 * SINGULAR * np.linalg.cond(gram)) * (1 + np.linalg.norm(goal))
+        tolerance = (1e-8 + 10 * SINGULAR * condition) * (1 + np.linalg.norm(goal))
         assert np.allclose(delta, scale * projection, atol=tolerance)
     assert np.sum((delta - goal) ** 2) <= np.sum(goal ** 2) + 1e-12
 
