@@ -11,7 +11,8 @@ motion box excludes standing still starts its iterations inside the box, not at 
 
 Which bound holds a joint is a :class:`Side` (an int8 array of them, one per joint, called
 ``held``); the paper's :class:`Case` (which *constraint* is active, as IKStatus reports it)
-follows from a held side and the two bounds on that side (:meth:`StepBounds.cases`).
+follows from a held side and the two bounds on that side (:meth:`StepBounds.cases`), with the
+motion bound reported as ACCELERATION where it is tighter than the velocity limit.
 """
 
 from enum import IntEnum
@@ -140,7 +141,8 @@ class StepBounds:
         """
         Return the Case of each joint whose step from ``q`` is held at its ``held`` side.
 
-        The held bound is the tighter of the two on that side (both when they are equal).
+        The held bound is the tighter of the two on that side (both when they are equal); a
+        motion bound inside the velocity limit is ACCELERATION (:meth:`labelled`).
         Joint by joint on Python floats: cheaper than array operations for 7 joints.
         """
         if held is None:
@@ -174,5 +176,5 @@ class StepBounds:
 
 
 def velocity_held(cases: NDArray[np.int8]) -> bool:
-    """Return whether some joint's step is held by its velocity bound (``Case`` values)."""
+    """Return whether some joint's step is held by its velocity or motion bound (``Case``)."""
     return any(case in VELOCITY_CASES for case in cases.tolist())

@@ -6,11 +6,11 @@ Two small kernels of the solver's steps, on numpy's public API.
 The steps are a handful of operations on 3- to 7-element arrays, where the Python overhead of
 numpy's wrappers costs more than the arithmetic (benchmarks/README.md has the figures).
 
-* :func:`clip`: ``ndarray.clip``, the same ufunc as ``np.clip`` without its argument handling.
+* :func:`clip`: ``ndarray.clip``, the same ufunc as ``np.clip`` with fewer Python layers.
 * :func:`solve`: a symmetric positive definite system, every system the solver solves (damped
   or regularised Gram matrices). Three rows (a position target) by Cholesky on Python floats,
-  as fast as numpy's LAPACK kernel and without ``np.linalg.solve``'s ``errstate`` context,
-  which costs four times the work; more rows through ``np.linalg.solve``. Contract: NaN
+  close to numpy's LAPACK kernel and without ``np.linalg.solve``'s ``errstate`` context,
+  which costs several times the work; more rows through ``np.linalg.solve``. Contract: NaN
   instead of an exception where the matrix is not positive definite (3 rows) or singular,
   which every caller treats as a failed step.
 """

@@ -17,9 +17,10 @@ class Status(StrEnum):
     TIME_BUDGET = 'time_budget'        # the time budget ended it first
     INTERRUPTED = 'interrupted'        # the caller's should_stop() ended it first
     STALLED = 'stalled'                # a (constrained) stationary point: no descent left
-    # A control period ended short of the target with a velocity bound holding the step: no
-    # descent left within the period's budget, or, for 'coupled', steps gaining under
-    # loop.PERIOD_PROGRESS of the cost. The next period goes on.
+    # A control period ended short of the target with a velocity (or acceleration) bound
+    # holding the step: no descent left within the period's budget, or steps gaining under
+    # loop.PERIOD_PROGRESS of the cost ('coupled') or, for 'paper' under acceleration limits,
+    # under loop.PERIOD_GAIN of the period's gain. The next period goes on.
     VELOCITY_LIMITED = 'velocity_limited'
 
 

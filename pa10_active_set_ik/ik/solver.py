@@ -28,7 +28,8 @@ Choices where the paper is loose:
   Under acceleration limits (beyond the paper) the window holds a joint in most periods and
   the paper's steps would run to ``max_iterations`` in each; such a period ends once a step
   gains less than PERIOD_GAIN of what the period has gained (a scale of its own: the cost of
-  an arm that lags is large against what one period can gain).
+  an arm that lags is large against what one period can gain). That is the early stop above,
+  taken for the time: it leaves under a thousandth of the period's gain (README, measured).
 * Acceleration limits (``ArmModel.with_limits``; beyond the paper): the period's motion box
   also bounds the change of velocity from ``velocity``, the previous period's, and keeps every
   joint able to brake before its position limits (:mod:`.motion_limits`). That box may exclude

@@ -89,6 +89,7 @@ class PathPlan:
     def __init__(self, ik: ActiveSetIK, targets: Array, rotations: Array | None,
                  period: float, q0: Array, velocity0: Array | None = None):
         self._ik, self._targets = ik, targets
+        self.last_pose = targets[-1], None if rotations is None else rotations[-1]
         self.period = period
         self._periods = ik.periods(targets, period, q0, rotations, velocity0,
                                    should_stop=self._stopping)

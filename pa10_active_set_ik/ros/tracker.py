@@ -39,7 +39,7 @@ from .path_plan import PathOutcome, PathPlan
 from ..exceptions import ConfigError
 from ..ik.bounds import Case
 from ..ik.loop import ShouldStop
-from ..ik.model import pose_errors
+from ..ik.model import ArmModel, pose_errors
 from ..ik.motion_limits import braking_step, unbrakeable
 from ..ik.numerics import clip
 from ..ik.results import TrackResult
@@ -48,6 +48,10 @@ from ..ik.solver import ActiveSetIK
 Array = NDArray[np.float64]
 SERVICE_ORIENTATION_WEIGHT = 1.0   # m^2/rad^2 for use_orientation while orientation_weight = 0
 STALLED_STEP = 1e-9         # rad; a period moving less than this has stopped
+# A path that ended off its pose was held back by its joints' limits if the arm still closed
+# on the pose by this fraction over its last CLOSING_PERIODS solved periods.
+CLOSING = 1e-3
+CLOSING_PERIODS = 10
 
 
 class Mode(IntEnum):
@@ -137,18 +141,34 @@ def braked(config: NodeConfig, q: Array, velocity: Array) -> tuple[Array, Array]
     return moved, (moved - q) / config.period
 
 
-def path_end_message(plan: TrackResult, names) -> str:
-    """Say why a path ended off its last pose, from its last sample; '' if it ended on it."""
+def path_end_message(plan: TrackResult, model: ArmModel, position: Array,
+                     rotation: Array | None = None) -> str:
+    """
+    Say why a path ended off its last pose (``position``, ``rotation``); '' if it ended on it.
+
+    From the last period that was solved (the braking periods that end a path under
+    acceleration limits hold no bound): the limits of the joints held at their velocity or
+    acceleration bounds there, if the arm was still closing on the pose (its distance to it
+    fell by CLOSING over the last CLOSING_PERIODS solved periods); else the position limits
+    that held joints, else the pose is out of reach.
+    """
     if plan.converged[-1]:
         return ''
-    cases = plan.cases[-1].tolist()
+    solved = np.flatnonzero(plan.iterations)
+    if not len(solved):
+        solved = np.array([len(plan.q) - 1])
+    last, earlier = solved[-1], solved[max(0, len(solved) - CLOSING_PERIODS)]
+    now, before = (pose_errors(model, plan.q[k], position, rotation) for k in (last, earlier))
+    closing = any(error < (1.0 - CLOSING) * previous for error, previous in zip(now, before))
+    names = model.joint_names
+    cases = plan.cases[last].tolist()
     limits = {kind: [name for name, case in zip(names, cases) if case in kinds]
               for kind, kinds in (('velocity', (Case.VELOCITY, Case.BOTH)),
                                   ('acceleration', (Case.ACCELERATION,)))}
     held = ' and '.join(f'the {kind} limits of {", ".join(joints)}'
                         for kind, joints in limits.items() if joints)
     stopped = [name for name, case in zip(names, cases) if case in (Case.POSITION, Case.BOTH)]
-    if held:
+    if held and closing:
         reason = f'{held} held the arm back'
     elif stopped:
         reason = f'the position limits of {", ".join(stopped)} keep the arm from it'
@@ -380,7 +400,8 @@ class GoalTracker:
         """After the plan's last sample (the lock held), the arm rests: the path is over."""
         if plan.finished and self._path_index >= plan.solved:
             if plan.error is None:      # succeeded if it ended on its last pose
-                self._message = path_end_message(plan.result(), self._config.model.joint_names)
+                self._message = path_end_message(plan.result(), self._config.model,
+                                                 *plan.last_pose)
                 plan.end(PathOutcome.ABORTED if self._message else PathOutcome.SUCCEEDED,
                          self._message, played=True)
             else:

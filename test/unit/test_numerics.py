@@ -32,7 +32,9 @@ def test_solve_equals_numpys_on_positive_definite_systems(m, k, seed, damping, s
 def test_solve_returns_nan_for_a_matrix_that_is_not_positive_definite(half):
     symmetric = half + half.T
     indefinite = symmetric - (np.linalg.eigvalsh(symmetric).max() + 1.0) * np.eye(3)
-    for matrix in (indefinite, np.array([[1.0, 2.0, 0.0], [2.0, 4.0, 0.0], [0.0, 0.0, 1.0]])):
+    # Not positive definite at the first pivot, the second and the third.
+    for matrix in (indefinite, np.array([[1.0, 2.0, 0.0], [2.0, 4.0, 0.0], [0.0, 0.0, 1.0]]),
+                   np.array([[1.0, 0.0, 1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 1.0]])):
         solved = numerics.solve(matrix, np.ones(3))
         assert solved.shape == (3,) and np.isnan(solved).all()
     singular = np.zeros((6, 6))

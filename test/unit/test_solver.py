@@ -271,18 +271,20 @@ def test_acceleration_limits_ramp_up_and_stop_at_a_step_target():
     assert result.position_error < 1e-3 and np.abs(v).max() < 1e-3
 
 
+@pytest.mark.parametrize('method', ['coupled', 'paper'])
 @pytest.mark.parametrize('dt', [1e-3, 1e-2])
-def test_cases_tell_the_acceleration_window_from_the_velocity_limit(dt):
+def test_cases_tell_the_acceleration_window_from_the_velocity_limit(method, dt):
     """Ramping up and cruising: a held joint is ACCELERATION below its velocity limit only."""
     arm = ARM.with_limits(acceleration_limits=ACCELERATIONS)
     far = arm.position(HOME) + np.array([0.0, 0.5, 0.0])
-    ik = ActiveSetIK(arm, SolverSettings(method='coupled', period_stop='continuous'))
+    ik = ActiveSetIK(arm, SolverSettings(method=method, period_stop='continuous'))
     q, v, seen = HOME, np.zeros(7), set()
     for _ in range(int(round(0.6 / dt))):
         period = ik.step_period(q, far, dt, velocity=v)
         speed = np.abs(period.velocity) / arm.velocity_limits
         if period.status == 'velocity_limited':     # the last step ended at its held bounds
-            assert np.all(speed[period.cases == Case.VELOCITY] >= 1.0 - 1e-9)
+            if method == 'coupled':                 # (the paper's take eta of the way there)
+                assert np.all(speed[period.cases == Case.VELOCITY] >= 1.0 - 1e-9)
             # Held by the window or a braking bound: inside the velocity limit, and the window
             # (checked independently) holds every joint.
             assert np.all(speed[period.cases == Case.ACCELERATION] < 1.0)
@@ -290,7 +292,7 @@ def test_cases_tell_the_acceleration_window_from_the_velocity_limit(dt):
         seen.update(period.cases.tolist())
         q, v = period.q, period.velocity
     assert {Case.ACCELERATION, Case.VELOCITY} <= seen
-    free = ActiveSetIK(ARM, SolverSettings(method='coupled')).step_period(HOME, far, dt)
+    free = ActiveSetIK(ARM, SolverSettings(method=method)).step_period(HOME, far, dt)
     assert Case.ACCELERATION not in free.cases.tolist()     # without acceleration limits
 
 

@@ -3,7 +3,7 @@
 """The goal tracker without ROS: goals, precedence, parameter swaps and solve_ik."""
 
 import numpy as np
-from pa10_active_set_ik import ConfigError
+from pa10_active_set_ik import Case, ConfigError
 from pa10_active_set_ik.ros.config import load_config
 from pa10_active_set_ik.ros.path_plan import PathOutcome
 from pa10_active_set_ik.ros.tracker import Goal, GoalTracker, IDLE, Mode
@@ -257,6 +257,15 @@ def test_a_path_that_ends_off_its_last_pose_says_why():
     assert 'the velocity limits of joint1' in reports[-1].message and \
         reports[-1].message.endswith('held the arm back')
     assert tracker.message == reports[-1].message        # until the next goal
+    # With the packaged acceleration limits the path ends braking to rest, with no bound
+    # held: the reason comes from the last period solved, which the window held back.
+    far = MODEL.position(HOME + np.array([2.8, 0, 0, 0, 0, 0, 0]))
+    plan, reports = play_path(GoalTracker(CONFIG), np.linspace(start, far, 3))
+    solved = np.flatnonzero(plan.iterations)[-1]
+    assert not plan.converged[-1] and solved < len(plan.q) - 1 and not plan.cases[-1].any()
+    assert Case.ACCELERATION in plan.cases[solved].tolist()
+    assert 'the acceleration limits of ' in reports[-1].message and \
+        reports[-1].message.endswith('held the arm back')
 
 
 def test_a_closed_tracker_holds_and_ignores_newer_goals():
