@@ -51,7 +51,9 @@ class Spec:
     read_only: bool = False
     bounds: tuple | None = None     # inclusive (low, high) of a scalar number
     constraints: str = ''
-    dynamic_typing: bool = False    # an empty list default (rclpy would type it a byte array)
+    # An empty list default: declared a double array without a value (rclpy would type [] a
+    # byte array), which reads as the default.
+    unset_array: bool = False
 
 
 ROBOT_SPECS = (
@@ -119,9 +121,10 @@ POSTURE_SPECS = (
          '(the paper)',
          bounds=(0.0, 1.0)),
     Spec('rest_positions', [],
-         'rad; the posture the free joints return to, one per joint; empty = initial_positions',
-         constraints='empty or len(joint_names) values, inside the position limits while '
-         'enforce_limits is true', dynamic_typing=True),
+         'rad; the posture the free joints return to, one per joint; not set = '
+         'initial_positions',
+         constraints='not set or len(joint_names) values, inside the position limits while '
+         'enforce_limits is true', unset_array=True),
 )
 
 
@@ -362,14 +365,36 @@ def unknown_parameters(given, urdf: ArmModel) -> str:
 
 
 def parameters_file_error(args) -> str:
-    """Say why a ``--params-file`` among command-line ``args`` cannot be read; '' if none."""
-    for flag, path in zip(args, args[1:]):
+    """
+    Say why a ``--params-file`` or ``-p`` among command-line ``args`` cannot be taken; '' if none.
+
+    A file that is no YAML, or an empty list ([]) for this node: rcl reads an empty list as a
+    parameter without a value, which rclpy then refuses to declare (with a traceback).
+    """
+    for flag, value in zip(args, args[1:]):
         if flag == '--params-file':
             try:
-                yaml.safe_load(Path(path).read_text())
+                yaml.safe_load(Path(value).read_text())
             except (OSError, yaml.YAMLError) as error:
-                return f'--params-file {path}: ' + ' '.join(str(error).split())
+                return f'--params-file {value}: ' + ' '.join(str(error).split())
+            try:
+                given = read_parameters_file(Path(value))
+            except AttributeError:       # not a parameters file's layout: rcl's own error
+                continue
+            empty = [name for name, given_value in given.items() if given_value == []]
+            if empty:
+                return f'--params-file {value}: {", ".join(empty)}: {EMPTY_LIST}'
+        elif flag in ('-p', '--param') and ':=' in value:
+            try:
+                if yaml.safe_load(value.split(':=', 1)[1]) == []:
+                    return f'-p {value}: {EMPTY_LIST}'
+            except yaml.YAMLError:
+                pass                # rcl's own error (rclpy.init) says more
     return ''
+
+
+EMPTY_LIST = ('an empty list is no ROS parameter value (rcl reads it as unset); leave the '
+              'parameter out for its default')
 
 
 def _floats(values, name) -> np.ndarray:

@@ -61,7 +61,6 @@ def _declare(node: Node, specs, given: dict) -> dict:
     values = {}
     for spec in specs:
         descriptor = ParameterDescriptor(description=spec.description, read_only=spec.read_only,
-                                         dynamic_typing=spec.dynamic_typing,
                                          additional_constraints=spec.constraints)
         if spec.bounds and isinstance(spec.bounds[0], int):
             descriptor.integer_range = [IntegerRange(
@@ -70,7 +69,11 @@ def _declare(node: Node, specs, given: dict) -> dict:
             descriptor.floating_point_range = [FloatingPointRange(
                 from_value=spec.bounds[0], to_value=spec.bounds[1], step=0.0)]
         try:
-            values[spec.name] = node.declare_parameter(spec.name, spec.default, descriptor).value
+            declared = node.declare_parameter(
+                spec.name, Parameter.Type.DOUBLE_ARRAY if spec.unset_array else spec.default,
+                descriptor)
+            values[spec.name] = (spec.default if declared.type_ is Parameter.Type.NOT_SET
+                                 else declared.value)
         except InvalidParameterValueException as error:    # outside the descriptor's range
             raise ConfigError(range_error(spec, given.get(spec.name))
                               or f'{spec.name}: {error.args[0]}') from error

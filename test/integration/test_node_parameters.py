@@ -89,6 +89,8 @@ INVALID_FILES = {
     'malformed_yaml': (
         '/**:\n  ros__parameters:\n    learning_rate: [0.5\n    method: coupled\n',
         'while parsing a flow sequence'),
+    'empty_list': (changed(rest_positions=[]),
+                   'rest_positions: an empty list is no ROS parameter value'),
 }
 
 

@@ -163,3 +163,19 @@ def test_malformed_yaml_is_one_line_with_its_position(tmp_path):
     assert '\n' not in message
     assert parameters_file_error(['ik_node', '--ros-args', '--params-file',
                                   str(packaged_parameters_file())]) == ''
+
+
+def test_an_empty_list_is_refused_by_name_before_rcl_reads_it_as_unset(tmp_path):
+    path = tmp_path / 'empty.yaml'
+    path.write_text('pa10_ik:\n  ros__parameters:\n    rest_positions: []\n'
+                    '    joint_limits:\n      joint1:\n        max_velocity: 0.5\n')
+    message = parameters_file_error(['ik_node', '--ros-args', '--params-file', str(path)])
+    assert message == (f'--params-file {path}: rest_positions: an empty list is no ROS '
+                       'parameter value (rcl reads it as unset); leave the parameter out for '
+                       'its default')
+    assert parameters_file_error(['ik_node', '--ros-args', '-p', 'rest_positions:=[]']) \
+        .startswith('-p rest_positions:=[]: an empty list')
+    assert parameters_file_error(['ik_node', '--ros-args', '-p', 'rest_positions:=[0.1]']) == ''
+    other = tmp_path / 'other.yaml'             # another node's empty list is not ours
+    other.write_text('robot_state_publisher:\n  ros__parameters:\n    ignore: []\n')
+    assert parameters_file_error(['ik_node', '--ros-args', '--params-file', str(other)]) == ''
