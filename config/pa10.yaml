@@ -55,7 +55,7 @@
     period_stop: continuous         # tolerance = the paper's rule (stand still within it)
 
     # Posture (beyond the paper): the joints a target leaves free move towards rest_positions
-    # (rad, one per joint; empty or not given = initial_positions) in the target's null space.
+    # (rad, one per joint; not given = initial_positions) in the target's null space.
     posture_weight: 0.0             # 0 = off (the paper); 0.05-0.3 make repeated paths repeat
 
     # Loop.

@@ -313,7 +313,7 @@ def _posture(values, initial: np.ndarray, model: ArmModel, enforce_limits: bool)
         return {'posture_weight': float(weight), 'rest_positions': tuple(initial.tolist())}
     rest = _floats(values, 'rest_positions')
     if len(rest) != model.n:
-        raise ConfigError(f'rest_positions must be empty or have {model.n} values (one per '
+        raise ConfigError(f'rest_positions must be unset or have {model.n} values (one per '
                           f'joint of joint_names), got {len(rest)}')
     outside = enforce_limits and outside_limits(model, rest)
     if outside:

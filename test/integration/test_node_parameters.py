@@ -67,7 +67,7 @@ INVALID_FILES = {
     'thread_priority_range': (changed(thread_priority=100), 'thread_priority'),
     'posture_weight_range': (changed(posture_weight=1.5), 'posture_weight'),
     'rest_positions_length': (
-        changed(rest_positions=[0.0] * 3), 'rest_positions must be empty or have 7 values'),
+        changed(rest_positions=[0.0] * 3), 'rest_positions must be unset or have 7 values'),
     'robot_description_text': (
         changed(robot_description='<robot name="broken"><link name="a"></robot>'),
         'robot_description/base_frame/tip_frame: cannot parse the URDF text'),
@@ -162,7 +162,7 @@ def set_parameters(client, **values):
      'the current joint state (move it first): joint4'),
     ({'position_tolerance': -1.0}, 'position_tolerance out of range Min: 0.0'),
     ({'position_tolerance': 0.0}, 'position_tolerance must be positive'),
-    ({'rest_positions': [0.0] * 6}, 'rest_positions must be empty or have 7 values'),
+    ({'rest_positions': [0.0] * 6}, 'rest_positions must be unset or have 7 values'),
     ({'rest_positions': [0.0, 0.0, 0.0, 3.0, 0.0, 0.0, 0.0]}, 'rest_positions: joint4'),
 ])
 def test_invalid_run_time_set_is_rejected_with_a_reason(client, values, reason):

@@ -57,7 +57,7 @@ def test_joint_limits_override_the_urdf_only_where_enabled():
     ({'orientation_weight': -0.1}, 'orientation_weight = -0.1 is outside [0, 1000000]'),
     ({'learning_rate': 1.5}, 'learning_rate = 1.5 is outside [0, 1] (0 < value <= 1)'),
     ({'posture_weight': 1.5}, 'posture_weight = 1.5 is outside [0, 1]'),
-    ({'rest_positions': [0.0] * 6}, 'rest_positions must be empty or have 7 values'),
+    ({'rest_positions': [0.0] * 6}, 'rest_positions must be unset or have 7 values'),
     ({'rest_positions': [0.0, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0]},
      'rest_positions: joint2 = 2 rad is outside'),
     ({'rest_positions': [0.0] * 6 + [math.nan]}, 'rest_positions must be a list of finite'),
