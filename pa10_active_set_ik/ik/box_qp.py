@@ -129,16 +129,16 @@ class CoupledStepSolver:
                                      passes)
             # Otherwise the bounds it crosses are the first guess of the working set.
             held = (candidate > upper).astype(np.int8) - (candidate < lower)
-        exchanged, held, passes = self._exchange(jacobian, error, damping, lower, upper, held,
-                                                 passes, limit)
+        regulariser = damping * self._inverse_weights
+        jt = jacobian.T
+        exchanged, side, passes = self._exchange(jacobian, jt, error, damping, regulariser,
+                                                 lower, upper, held, passes, limit)
         if exchanged is not None:
             return exchanged
         if passes >= limit:
             return self._stopped(jacobian, error, damping, np.zeros(n), np.zeros(n, np.int8),
                                  passes)
-        regulariser = damping * self._inverse_weights
-        jt = jacobian.T
-        side = held.astype(np.int8)           # the working set, updated in place below
+        # side (a new array): the working set, updated in place below.
         values, keep = _working_set(side.tolist(), lower.tolist(), upper.tolist())
         signs = side.astype(float)
         current = values.copy()               # feasible: held joints at bounds, free at 0
@@ -170,9 +170,9 @@ class CoupledStepSolver:
             if passes >= limit:
                 return self._stopped(jacobian, error, damping, current, side, passes)
 
-    def _exchange(self, jacobian: Array, error: Array, damping: float, lower: Array,
-                  upper: Array, held: NDArray[np.int8], passes: int,
-                  limit: int) -> tuple[CoupledStep | None, NDArray[np.int8], int]:
+    def _exchange(self, jacobian: Array, jt: Array, error: Array, damping: float,
+                  regulariser: Array, lower: Array, upper: Array, held: NDArray[np.int8],
+                  passes: int, limit: int) -> tuple[CoupledStep | None, NDArray[np.int8], int]:
         """
         Return (the minimiser or None, a working set, passes) after up to EXCHANGES exchanges.
 
@@ -184,10 +184,9 @@ class CoupledStepSolver:
         control period's acceleration window moves every period) is then corrected in a pass
         or two instead of a pass per joint; but exchanges may cycle, so past EXCHANGES the
         primal loop of :meth:`solve` goes on from the last working set (held joints at their
-        bounds and free ones at 0 are feasible).
+        bounds and free ones at 0 are feasible). ``jt`` is J^T, ``regulariser`` mu W^-1; the
+        working set returned is a new array.
         """
-        regulariser = damping * self._inverse_weights
-        jt = jacobian.T
         lows, highs, sides = lower.tolist(), upper.tolist(), held.tolist()
         for _ in range(min(EXCHANGES, limit - passes)):
             passes += 1

@@ -103,7 +103,6 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
     proposed_at: Array | None = None
     cases: NDArray[np.int8] | None = None
     history = [cost]                 # the cost after each iteration, for the plateau stop
-    first_cost = cost
     # The converged state before a posture step that raised the cost, until it is corrected.
     before: tuple[Array, float, Array, Array | None] | None = None
     corrections = 0
@@ -165,7 +164,7 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
             break
         if progress_stop is not None and not reached and (
                 small if progress_stop is _COST
-                else gain < PERIOD_GAIN * (first_cost - trial_cost)):
+                else gain < PERIOD_GAIN * (history[0] - trial_cost)):
             cases = rule.cases(proposed_at)
             if velocity_held(cases):
                 status = _VELOCITY_LIMITED      # see PERIOD_PROGRESS

@@ -117,8 +117,7 @@ class Posture:
         if self.shorten:          # the first pass of the loop below, shortened to the box
             if np.count_nonzero(free) <= m:     # no null space left on S
                 return np.zeros(n)
-            candidate = free * (goal - jt.dot(solve(_regularised((jacobian * free).dot(jt)),
-                                                    jacobian.dot(free * goal))))
+            candidate, _ = _on_free(jacobian, jt, goal, free, np.zeros(n))
             if not _exact(jacobian, candidate, tolerance):       # a singular J_S
                 return np.zeros(n)
             return _shortened(candidate, trial, lower, upper)
@@ -129,9 +128,7 @@ class Posture:
         for _ in range(4 * n + 4):
             if np.count_nonzero(free) <= m:     # no null space left on S
                 break
-            y = solve(_regularised((jacobian * free).dot(jt)),
-                      jacobian.dot(free * goal + values))
-            candidate = free * (goal - jt.dot(y)) + values
+            candidate, y = _on_free(jacobian, jt, goal, free, values)
             if not _exact(jacobian, candidate, tolerance):       # a singular J_S
                 break
             if outside(candidate, lo, hi):
@@ -150,6 +147,17 @@ class Posture:
             free[leaving] = True
             values[leaving] = 0.0
         return current
+
+
+def _on_free(jacobian: Array, jt: Array, goal: Array, free: NDArray[np.bool_],
+             values: Array) -> tuple[Array, Array]:
+    """
+    Return (delta, y) of the working set: held joints at ``values``, the others (``free``, S).
+
+    delta_S = g_S - J_S^T y with (J_S J_S^T) y = J_S g_S + J_A c_A (the module docstring).
+    """
+    y = solve(_regularised((jacobian * free).dot(jt)), jacobian.dot(free * goal + values))
+    return free * (goal - jt.dot(y)) + values, y
 
 
 def _shortened(candidate: Array, trial: Array, lower: Array, upper: Array) -> Array:

@@ -33,6 +33,9 @@ MAX_SECONDS = 3600.0       # largest path_default_period and service_time_budget
 RANGE_TOLERANCE = 1e-6
 # Parameters every rclpy node declares itself.
 ROS_PARAMETERS = ('use_sim_time', 'start_type_description_service')
+# What a --params-file or -p giving [] is told (parameters_file_error).
+EMPTY_LIST = ('an empty list is no ROS parameter value (rcl reads it as unset); leave the '
+              'parameter out for its default')
 # Keys of ros2_control's and MoveIt's joint_limits.yaml that this node does not use; accepted
 # under a joint's entry so that such a file can be pasted.
 UNUSED_JOINT_LIMIT_KEYS = (
@@ -374,11 +377,9 @@ def parameters_file_error(args) -> str:
     for flag, value in zip(args, args[1:]):
         if flag == '--params-file':
             try:
-                yaml.safe_load(Path(value).read_text())
+                given = read_parameters_file(Path(value))
             except (OSError, yaml.YAMLError) as error:
                 return f'--params-file {value}: ' + ' '.join(str(error).split())
-            try:
-                given = read_parameters_file(Path(value))
             except AttributeError:       # not a parameters file's layout: rcl's own error
                 continue
             empty = [name for name, given_value in given.items() if given_value == []]
@@ -391,10 +392,6 @@ def parameters_file_error(args) -> str:
             except yaml.YAMLError:
                 pass                # rcl's own error (rclpy.init) says more
     return ''
-
-
-EMPTY_LIST = ('an empty list is no ROS parameter value (rcl reads it as unset); leave the '
-              'parameter out for its default')
 
 
 def _floats(values, name) -> np.ndarray:

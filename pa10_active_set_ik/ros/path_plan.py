@@ -19,7 +19,7 @@ import time
 import numpy as np
 from numpy.typing import NDArray
 
-from ..ik.bounds import Case
+from ..ik.bounds import Case, velocity_held
 from ..ik.results import PeriodResult, TrackResult
 from ..ik.solver import ActiveSetIK
 
@@ -56,7 +56,7 @@ class PathSample:
     @property
     def velocity_limited(self) -> bool:
         """Return whether a velocity (or acceleration) bound held some joint back."""
-        return bool(np.isin(self.cases, (Case.VELOCITY, Case.BOTH, Case.ACCELERATION)).any())
+        return velocity_held(self.cases)
 
     @property
     def position_limited(self) -> bool:
