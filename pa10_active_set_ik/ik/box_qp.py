@@ -28,9 +28,10 @@ with the push-through identity as
 
     d_F = -J_F^T y,    (J_F J_F^T + mu W^-1) y = e',
 
-an m x m system (3 or 6 rows) whatever the free set, built without extracting sub-blocks:
-J_F J_F^T = (J * free_mask) J^T. The residual then is J d + e = mu W^-1 y, so with v = J^T y
-the whole gradient is r = mu (v + d): zero on F, and the multipliers on A, from one product.
+an m x m system (3 or 6 rows) whatever the free set (J_F J_F^T sums the outer products of the
+free joints' columns, J_A b_A the held ones' columns). The residual then is J d + e =
+mu W^-1 y, so with v = J^T y the whole gradient is r = mu (v + d): zero on F, and the
+multipliers on A, from one product.
 
 The loop is the primal active-set method for bounds (Nocedal and Wright, Numerical
 Optimization, section 16.5), starting from the warm-start working set with the free joints at
@@ -52,9 +53,10 @@ makes it, costs a pass or two instead of one per joint. They may cycle, so the p
 which cannot, finishes from where they stop; a working set either accepts is the same KKT
 point, by the same test.
 
-The solver stays in numpy: ``np.linalg.solve``'s and ``np.clip``'s Python overhead is larger
-than their work on these sizes, so :mod:`.numerics` gives cheaper equivalents
-(benchmarks/README.md has the figures, and the comparison with the DAQP solver).
+Each pass is a few dozen multiplications, where numpy's per-call overhead is larger than the
+work: for three rows (a position target) the passes run on Python floats, the 3 x 3 system
+by :func:`.numerics.solve3`; six rows go through numpy (benchmarks/README.md has the
+figures, and the comparison with the DAQP solver).
 """
 
 from collections.abc import Sequence
@@ -66,7 +68,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .bounds import Side
-from .numerics import solve as _solve
+from .numerics import solve as _solve, solve3
 
 Array = NDArray[np.float64]
 FREE, LOWER, UPPER = int(Side.FREE), int(Side.LOWER), int(Side.UPPER)
@@ -129,83 +131,38 @@ class CoupledStepSolver:
                                      passes)
             # Otherwise the bounds it crosses are the first guess of the working set.
             held = (candidate > upper).astype(np.int8) - (candidate < lower)
-        regulariser = damping * self._inverse_weights
-        jt = jacobian.T
-        exchanged, side, passes = self._exchange(jacobian, jt, error, damping, regulariser,
-                                                 lower, upper, held, passes, limit)
+        problem = _Problem.of(jacobian, error, damping, self._inverse_weights, lower, upper)
+        exchanged, sides, passes = _exchange(problem, held.tolist(), passes, limit)
         if exchanged is not None:
             return exchanged
         if passes >= limit:
             return self._stopped(jacobian, error, damping, np.zeros(n), np.zeros(n, np.int8),
                                  passes)
-        # side (a new array): the working set, updated in place below.
-        values, keep = _working_set(side.tolist(), lower.tolist(), upper.tolist())
-        signs = side.astype(float)
-        current = values.copy()               # feasible: held joints at bounds, free at 0
+        current = _bounded(sides, problem.lows, problem.highs)   # feasible: free joints at 0
         while True:
             passes += 1
-            v = jt.dot(_solve((jacobian * keep).dot(jt) + regulariser,
-                              error + jacobian.dot(values)))
-            candidate = values - keep * v
-            # Walk towards the candidate until the first free joint meets a bound, if one does.
-            k, bound, alpha, bound_side = first_blocking(current, candidate, lower, upper)
+            v, values = problem.on_working_set(sides)
+            solution = [x if s else -v_i for v_i, x, s in zip(v, values, sides)]
+            # Walk towards the solution until the first free joint meets a bound, if one does.
+            k, bound, alpha, bound_side = first_blocking(current, solution, problem.lows,
+                                                         problem.highs)
             if k >= 0:
-                current += alpha * (candidate - current)
-                current[k] = values[k] = bound
-                side[k] = signs[k] = bound_side
-                keep[k] = 0.0
+                current = [c + alpha * (t - c) for c, t in zip(current, solution)]
+                current[k] = bound
+                sides[k] = bound_side
             else:
-                current = candidate
+                current = solution
                 # On the held joints the gradient is r = mu (v + d) and the multiplier is
                 # lambda = -side r; t = (v + d) side = -lambda / mu, and 0 on the free joints.
-                t = (v + values) * signs
-                leaving = int(t.argmax())
-                worst = t[leaving]
+                t = [(v_i + x) * s for v_i, x, s in zip(v, values, sides)]
+                worst = max(t)
                 # Negligible against the scale of v = J^T y (|e| / mu): rounding, not a pull.
-                if worst <= 0.0 or worst <= _rounding(error, damping, t.tolist()):
-                    return CoupledStep(current, side, -damping * t, passes, True)
-                side[leaving] = signs[leaving] = FREE
-                keep[leaving] = 1.0
-                values[leaving] = 0.0
+                if worst <= 0.0 or worst <= problem.rounding(t):
+                    return problem.result(current, sides, t, passes)
+                sides[t.index(worst)] = FREE
             if passes >= limit:
-                return self._stopped(jacobian, error, damping, current, side, passes)
-
-    def _exchange(self, jacobian: Array, jt: Array, error: Array, damping: float,
-                  regulariser: Array, lower: Array, upper: Array, held: NDArray[np.int8],
-                  passes: int, limit: int) -> tuple[CoupledStep | None, NDArray[np.int8], int]:
-        """
-        Return (the minimiser or None, a working set, passes) after up to EXCHANGES exchanges.
-
-        Primal-dual active-set passes (Hintermueller, Ito and Kunisch, SIAM J. Optim. 13, 2002):
-        each solves the working set's problem, then changes at once every joint that breaks a
-        KKT condition, a free joint outside the box to the bound it crosses and a held one
-        whose multiplier pulls it inside to free. A working set that stands is the minimiser,
-        with the same test as the primal loop's. A warm start a few joints off the answer (a
-        control period's acceleration window moves every period) is then corrected in a pass
-        or two instead of a pass per joint; but exchanges may cycle, so past EXCHANGES the
-        primal loop of :meth:`solve` goes on from the last working set (held joints at their
-        bounds and free ones at 0 are feasible). ``jt`` is J^T, ``regulariser`` mu W^-1; the
-        working set returned is a new array.
-        """
-        lows, highs, sides = lower.tolist(), upper.tolist(), held.tolist()
-        for _ in range(min(EXCHANGES, limit - passes)):
-            passes += 1
-            values, keep = _working_set(sides, lows, highs)
-            v = jt.dot(_solve((jacobian * keep).dot(jt) + regulariser,
-                              error + jacobian.dot(values)))
-            candidate = values - keep * v
-            t = (v + values) * np.array(sides, dtype=float)   # -lambda / mu, as in solve()
-            ts = t.tolist()
-            worst = max(ts)
-            threshold = math.inf if worst <= 0.0 else _rounding(error, damping, ts)
-            changed = [(0 if t_i > threshold else s) if s else
-                       (UPPER if c > high else LOWER if c < low else FREE)
-                       for s, c, low, high, t_i in zip(sides, candidate.tolist(), lows, highs, ts)]
-            if changed == sides:
-                side = np.array(sides, np.int8)
-                return CoupledStep(candidate, side, -damping * t, passes, True), side, passes
-            sides = changed
-        return None, np.array(sides, np.int8), passes
+                return self._stopped(jacobian, error, damping, np.array(current),
+                                     np.array(sides, np.int8), passes)
 
     def unconstrained(self, jacobian: Array, error: Array,
                       damping: float) -> tuple[Array, Array]:
@@ -251,22 +208,108 @@ class CoupledStepSolver:
         return CoupledStep(current, side, gradient * -side, passes, False)
 
 
-def _working_set(sides: list[int], lows: list[float],
-                 highs: list[float]) -> tuple[Array, Array]:
+class _Problem(NamedTuple):
+    """One solve's data, as numpy arrays and as the Python floats of its passes."""
+
+    jacobian: Array
+    error: Array
+    damping: float
+    inverse_weights: Array           # W^-1 (m, m)
+    columns: list[list[float]]       # J's columns
+    errors: list[float]
+    diagonal: list[float]            # mu / w
+    lows: list[float]
+    highs: list[float]
+    scale: float                     # |e| / mu, the scale of v = J^T y
+
+    @classmethod
+    def of(cls, jacobian: Array, error: Array, damping: float, inverse_weights: Array,
+           lower: Array, upper: Array) -> '_Problem':
+        """Return the problem of :meth:`CoupledStepSolver.solve`'s arguments."""
+        errors = error.tolist()
+        return cls(jacobian, error, damping, inverse_weights, jacobian.T.tolist(), errors,
+                   [damping * w for w in inverse_weights.diagonal().tolist()], lower.tolist(),
+                   upper.tolist(), max(map(abs, errors)) / damping)
+
+    def on_working_set(self, sides: list[int]) -> tuple[list[float], list[float]]:
+        """
+        Return (v, d_W): v = J^T y of the working set ``sides`` (module docstring) and d on it.
+
+        d_W is each held joint's bound, 0 for the free ones. Three rows (a position target) on
+        Python floats, where numpy's per-call overhead is most of the work; six through numpy.
+        """
+        values = _bounded(sides, self.lows, self.highs)
+        if len(self.errors) != 3:
+            keep = np.array([0.0 if s else 1.0 for s in sides])
+            jacobian = self.jacobian
+            y = _solve((jacobian * keep).dot(jacobian.T) + self.damping * self.inverse_weights,
+                       self.error + jacobian.dot(values))
+            return jacobian.T.dot(y).tolist(), values
+        g00 = g10 = g11 = g20 = g21 = g22 = 0.0
+        r0, r1, r2 = self.errors
+        for (a, b, c), s, x in zip(self.columns, sides, values):
+            if s:                   # J_A d_A joins the right-hand side
+                r0 += a * x
+                r1 += b * x
+                r2 += c * x
+            else:                   # J_F J_F^T
+                g00 += a * a
+                g10 += b * a
+                g11 += b * b
+                g20 += c * a
+                g21 += c * b
+                g22 += c * c
+        w0, w1, w2 = self.diagonal
+        y0, y1, y2 = solve3(((g00 + w0, g10, g20), (g10, g11 + w1, g21), (g20, g21, g22 + w2)),
+                            r0, r1, r2)
+        return [a * y0 + b * y1 + c * y2 for a, b, c in self.columns], values
+
+    def rounding(self, t: list[float]) -> float:
+        """Return the scale below which t = -lambda / mu is rounding, not a pull."""
+        return 1e-12 * (self.scale + max(map(abs, t)))
+
+    def result(self, d: list[float], sides: list[int], t: list[float],
+               passes: int) -> CoupledStep:
+        """Return the minimiser d of working set ``sides``, with its multipliers -mu t."""
+        return CoupledStep(np.array(d), np.array(sides, np.int8),
+                           -self.damping * np.array(t), passes, True)
+
+
+def _exchange(problem: _Problem, sides: list[int], passes: int,
+              limit: int) -> tuple[CoupledStep | None, list[int], int]:
     """
-    Return d on a working set (held joints at their bounds, 0 elsewhere) and 1.0 / 0.0 masks.
+    Return (the minimiser or None, a working set, passes) after up to EXCHANGES exchanges.
 
-    The mask is 1 on the free joints; products with floats skip numpy's casts of a bool or
-    int8 mask, and give the same values.
+    Primal-dual active-set passes (Hintermueller, Ito and Kunisch, SIAM J. Optim. 13, 2002):
+    each solves the working set's problem, then changes at once every joint that breaks a KKT
+    condition, a free joint outside the box to the bound it crosses and a held one whose
+    multiplier pulls it inside to free. A working set that stands is the minimiser, with the
+    same test as the primal loop's. A warm start a few joints off the answer (a control
+    period's acceleration window moves every period) is then corrected in a pass or two
+    instead of a pass per joint; but exchanges may cycle, so past EXCHANGES the primal loop of
+    :meth:`CoupledStepSolver.solve` goes on from the last working set (held joints at their
+    bounds and free ones at 0 are feasible).
     """
-    values = np.array([high if s > 0 else low if s else 0.0
-                       for s, low, high in zip(sides, lows, highs)])
-    return values, np.array([0.0 if s else 1.0 for s in sides])
+    lows, highs = problem.lows, problem.highs
+    for _ in range(min(EXCHANGES, limit - passes)):
+        passes += 1
+        v, values = problem.on_working_set(sides)
+        candidate = [x if s else -v_i for v_i, x, s in zip(v, values, sides)]
+        t = [(v_i + x) * s for v_i, x, s in zip(v, values, sides)]   # as in solve()
+        worst = max(t)
+        threshold = math.inf if worst <= 0.0 else problem.rounding(t)
+        changed = [(0 if t_i > threshold else s) if s else
+                   (UPPER if c > high else LOWER if c < low else FREE)
+                   for s, c, low, high, t_i in zip(sides, candidate, lows, highs, t)]
+        if changed == sides:
+            return problem.result(candidate, sides, t, passes), sides, passes
+        sides = changed
+    return None, sides, passes
 
 
-def _rounding(error: Array, damping: float, t: list[float]) -> float:
-    """Return the scale below which t = -lambda / mu is rounding, not a pull: v's, |e| / mu."""
-    return 1e-12 * (max(map(abs, error.tolist())) / damping + max(map(abs, t)))
+def _bounded(sides: list[int], lows: list[float], highs: list[float]) -> list[float]:
+    """Return d on a working set: held joints at their bounds, 0 elsewhere."""
+    return [high if s > 0 else low if s else 0.0 for s, low, high in zip(sides, lows, highs)]
 
 
 @lru_cache(maxsize=16)
@@ -281,8 +324,8 @@ def outside(d: Array, lower: Array, upper: Array) -> bool:
     return b'\x01' in ((d > upper) | (d < lower)).tobytes()
 
 
-def first_blocking(current: Array, candidate: Array, lower: Array,
-                   upper: Array) -> tuple[int, float, float, int]:
+def first_blocking(current: Sequence[float], candidate: Sequence[float], lower: Sequence[float],
+                   upper: Sequence[float]) -> tuple[int, float, float, int]:
     """
     Return index, bound, step fraction and side of the first bound met towards candidate.
 
@@ -290,8 +333,7 @@ def first_blocking(current: Array, candidate: Array, lower: Array,
     :func:`outside` comes with the walk.
     """
     best = (-1, 0.0, 2.0, FREE)
-    for i, (c, t, lo, hi) in enumerate(zip(current.tolist(), candidate.tolist(),
-                                           lower.tolist(), upper.tolist())):
+    for i, (c, t, lo, hi) in enumerate(zip(current, candidate, lower, upper)):
         if t > hi:
             alpha = (hi - c) / (t - c)
             if alpha < best[2]:

@@ -15,6 +15,7 @@ numpy's wrappers costs more than the arithmetic (benchmarks/README.md has the fi
   which every caller treats as a failed step.
 """
 
+from collections.abc import Sequence
 import math
 
 import numpy as np
@@ -48,7 +49,16 @@ def solve(matrix: Array, rhs: Array) -> Array:
     return np.array([_substitute3(factor, *row) for row in rhs.tolist()]).reshape(rhs.shape)
 
 
-def _cholesky3(rows: list[list[float]]) -> tuple[float, ...] | None:
+def solve3(matrix: Sequence[Sequence[float]], r1: float, r2: float,
+           r3: float) -> tuple[float, float, float]:
+    """Return x with ``matrix`` x = r, for a symmetric 3x3 of Python floats; NaN if not PD."""
+    factor = _cholesky3(matrix)
+    if factor is None:
+        return math.nan, math.nan, math.nan
+    return _substitute3(factor, r1, r2, r3)
+
+
+def _cholesky3(rows: Sequence[Sequence[float]]) -> tuple[float, ...] | None:
     """Return L (l11, l21, l31, l22, l32, l33) with L L^T = the 3x3 matrix, or None if not PD."""
     (a, b, c), (_, e, f), (_, _, i) = rows          # the upper triangle
     if not a > 0.0:
@@ -78,4 +88,4 @@ def _substitute3(factor: tuple[float, ...], r1: float, r2: float,
     return (y1 - l21 * x2 - l31 * x3) / l11, x2, x3
 
 
-__all__ = ['clip', 'solve']
+__all__ = ['clip', 'solve', 'solve3']

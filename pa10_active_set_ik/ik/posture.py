@@ -42,7 +42,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .box_qp import first_blocking, outside
-from .motion_limits import braking_reach
+from .motion_limits import braking_reach, clipped
 from .numerics import clip, solve
 
 Array = NDArray[np.float64]
@@ -59,6 +59,8 @@ MIN_POSTURE_STEP = 1e-9
 COST_FLOOR = 5e-7
 # The scale of a posture step below which a rule gives it up (after 10 halvings).
 MIN_SCALE = 1e-3
+# Relative to the squared lengths involved: far above the rounding of PostureStage.closer.
+FARTHER_MARGIN = 1e-12
 
 
 class Posture:
@@ -98,10 +100,11 @@ class Posture:
         if self.braking is None:
             goal = self._keep * q + self._pull - trial     # gain (rest - q) - (trial - q)
         else:
-            away = self.rest - q
-            reach = np.array([braking_reach(r, h)
-                              for r, h in zip(np.abs(away).tolist(), self.braking.tolist())])
-            goal = clip(self.gain * away, -reach, reach) + (q - trial)
+            pulls = []
+            for away, h in zip((self.rest - q).tolist(), self.braking.tolist()):
+                reach = braking_reach(abs(away), h)
+                pulls.append(clipped(self.gain * away, -reach, reach))
+            goal = np.array(pulls) + (q - trial)
         jt = jacobian.T
         tolerance = NULL_SPACE_RESIDUAL * (1.0 + math.sqrt(goal.dot(goal)))
         n = len(q)
@@ -132,7 +135,8 @@ class Posture:
             if not _exact(jacobian, candidate, tolerance):       # a singular J_S
                 break
             if outside(candidate, lo, hi):
-                k, bound, alpha, bound_side = first_blocking(current, candidate, lo, hi)
+                k, bound, alpha, bound_side = first_blocking(
+                    current.tolist(), candidate.tolist(), lo.tolist(), hi.tolist())
                 current += alpha * (candidate - current)
                 current[k] = values[k] = bound
                 side[k] = bound_side
@@ -162,8 +166,8 @@ def _on_free(jacobian: Array, jt: Array, goal: Array, free: NDArray[np.bool_],
 
 def _shortened(candidate: Array, trial: Array, lower: Array, upper: Array) -> Array:
     """Return ``candidate`` walked from 0 to the first bound of the box it leaves, or whole."""
-    k, bound, alpha, _ = first_blocking(np.zeros(len(candidate)), candidate, lower - trial,
-                                        upper - trial)
+    k, bound, alpha, _ = first_blocking([0.0] * len(candidate), candidate.tolist(),
+                                        (lower - trial).tolist(), (upper - trial).tolist())
     if k < 0:
         return candidate
     shortened = alpha * candidate
@@ -198,7 +202,9 @@ class PostureStage:
     tolerances), doubles back towards 1 after each taken trial, and below MIN_SCALE the stage
     gives up; it lasts one loop, like its rule. A trial must also be closer to the rest (than q,
     or than the primary trial if ``relative``): the linearised step may overshoot along a
-    curved self-motion, so it is halved until it is.
+    curved self-motion, so it is halved until it is. The squared distance is a quadratic in the
+    scale, so the halvings it puts farther by more than FARTHER_MARGIN (relative) are skipped
+    without building their trials: the same trial, found without testing each.
     """
 
     def __init__(self, posture: Posture):
@@ -207,6 +213,7 @@ class PostureStage:
         self.scale = 1.0
         self._primary = self._delta = self._lower = self._upper = np.empty(0)
         self._distance = 0.0
+        self._quadratic = (0.0, 0.0, 0.0, 0.0)
 
     def propose(self, jacobian: Array, q: Array, primary: Array,
                 held: NDArray[np.bool_] | None, lower: Array, upper: Array) -> Array | None:
@@ -218,6 +225,12 @@ class PostureStage:
             self._delta = np.empty(0)        # nothing for shrink() to shorten
             return None
         self._primary, self._delta, self._lower, self._upper = primary, delta, lower, upper
+        # |primary + s delta - rest|^2 - reference = a s^2 + b s + c, for _trial's scales s.
+        offset = away if self.posture.relative else primary - self.posture.rest
+        a, squared = float(delta.dot(delta)), float(offset.dot(offset))
+        self._quadratic = (a, 2.0 * float(offset.dot(delta)), squared - self._distance,
+                           FARTHER_MARGIN * (a + squared + self._distance
+                                             + float(primary.dot(primary))))
         return self._trial()
 
     def shrink(self) -> Array | None:
@@ -238,8 +251,13 @@ class PostureStage:
 
     def _trial(self) -> Array | None:
         """Return the primary trial plus the scaled posture step, halved until it descends."""
+        a, b, c, margin = self._quadratic
         while self.scale >= MIN_SCALE and self._delta.size:
-            step = self._delta if self.scale == 1.0 else self.scale * self._delta
+            s = self.scale
+            if (a * s + b) * s + c > margin:     # farther for certain: no trial to test
+                self.scale *= 0.5
+                continue
+            step = self._delta if s == 1.0 else s * self._delta
             trial = clip(self._primary + step, self._lower, self._upper)
             if self.closer(trial) is not None:
                 return trial

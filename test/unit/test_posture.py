@@ -7,7 +7,8 @@ import dataclasses
 from hypothesis import example, given, HealthCheck, settings, strategies as st
 import numpy as np
 from pa10_active_set_ik import ActiveSetIK, ArmModel, ConfigError, SolverSettings
-from pa10_active_set_ik.ik.posture import COST_FLOOR, Posture, SINGULAR
+from pa10_active_set_ik.ik.posture import (COST_FLOOR, MIN_POSTURE_STEP, MIN_SCALE, Posture,
+                                           PostureStage, SINGULAR)
 import pytest
 
 ARM = ArmModel.from_urdf()
@@ -111,6 +112,42 @@ def test_a_shortened_posture_step_is_the_projection_cut_at_the_box(problem):
         tolerance = (1e-8 + 10 * SINGULAR * condition) * (1 + np.linalg.norm(goal))
         assert np.allclose(delta, scale * projection, atol=tolerance)
     assert np.sum((delta - goal) ** 2) <= np.sum(goal ** 2) + 1e-12
+
+
+def halved(primary, delta, rest, reference, lower, upper, scale):
+    """Return (trial, scale): the plain halving from ``scale`` until a trial is closer."""
+    while scale >= MIN_SCALE:
+        trial = np.clip(primary + scale * delta, lower, upper)
+        if np.sum((trial - rest) ** 2) < reference:
+            return trial, scale
+        scale *= 0.5
+    return None, scale
+
+
+@settings(max_examples=300, deadline=None)
+@given(qp_problems(), st.booleans(), st.sampled_from([1.0, 1e-4, 1e-7]), st.integers(0, 3))
+def test_a_stage_takes_the_first_halving_that_is_closer_to_the_rest(problem, relative, near,
+                                                                    shrinks):
+    """Skipping the scales that are farther for certain changes neither the trial nor the scale."""
+    jacobian, q, trial, lower, upper, held, rest, gain = problem
+    # A primary trial near q + gain (rest - q), shifted with its box: a posture step ~near
+    # against distances ~1, so that some halvings differ from the reference by little.
+    shift = q + gain * (rest - q) + near * (trial - q) - trial
+    trial, lower, upper = trial + shift, lower + shift, upper + shift
+    posture = Posture(rest, gain, relative=relative, shorten=True)
+    stage = PostureStage(posture)
+    proposed = stage.propose(jacobian, q, trial, held, lower, upper)
+    delta = posture.step(jacobian, q, trial, held, lower, upper)
+    if delta @ delta < MIN_POSTURE_STEP ** 2:
+        assert proposed is None
+        return
+    reference = np.sum(((trial if relative else q) - rest) ** 2)
+    expected, scale = halved(trial, delta, rest, reference, lower, upper, 1.0)
+    for _ in range(shrinks + 1):
+        assert (proposed is None and expected is None) or proposed.tobytes() == expected.tobytes()
+        assert stage.scale == scale
+        proposed = stage.shrink()
+        expected, scale = halved(trial, delta, rest, reference, lower, upper, 0.5 * scale)
 
 
 @slow
