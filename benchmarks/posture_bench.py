@@ -14,7 +14,9 @@ Posture benchmark: repeatable cycles with ``posture_weight``, and the primary ta
    the packaged node configuration, both methods: no lap worse than the first.
 3. Primary task: single-point success on the shared target set (benchmarks/targets.py, budget
    5 ms; success by forward kinematics) and the streaming runs of stream_bench.py (tracking
-   error, p99 per period) with the posture at WEIGHT against off, in the same run. Targets:
+   error, p99 per period) with the posture at WEIGHT against off, in the same run (ROUNDS
+   interleaved runs each, p99 the median of theirs: one run's p99 moves by 10-20 % on a
+   shared machine, more than the target's margin). Targets:
    success and tracking error within 1 %, p99 at 1 kHz within +20 %. A stream with
    acceleration limits is chaotic: the posture-off run from a start PERTURBED rad away (every
    joint) is shown beside it, as the spread a tracking-error ratio has without any posture,
@@ -53,6 +55,7 @@ REPEAT_DEG = 0.1                      # target: lap-start difference to lap 2
 WORSE_M = 1e-9                        # a lap "exceeds" the first by more than this
 PERTURBED = 1e-9                      # rad, the start of the noise-floor run
 NEARBY_WALKS = 5                      # random walks of the `nearby` streams
+ROUNDS = 5                            # interleaved off / on repetitions of the streams
 # name: (lap time s, point on the path at phase a in [0, 2 pi)); the yz circle in 8 s, as in
 # 4 s joint 1's velocity limit binds for the held orientation.
 PATHS = {
@@ -136,21 +139,38 @@ def single_point(arm: ArmModel, count: int) -> list:
     return rows
 
 
-def streaming(duration: float) -> list:
-    """Return stream_bench's point runs at 1 kHz and 100 Hz with the posture off and on."""
+def streaming(duration: float, rounds: int = ROUNDS) -> list:
+    """
+    Return stream_bench's point runs at 1 kHz and 100 Hz with the posture off and on.
+
+    Off and on run ``rounds`` times each, interleaved (off first in even rounds, on first in
+    odd ones), every time from a new solver: ``time_us`` holds each percentile's median over
+    the rounds and ``p99_rounds_us`` every round's p99, so that a ratio of p99s does not
+    measure one noisy run; the error and convergence figures are the first round's.
+    """
     rows = []
     base = load_config()
     start = start_configuration(base.model, Run('circle', SLOW, True))
     for rate in stream_bench.RATES:
         for task in ('circle', 'nearby'):
-            for weight in (0.0, WEIGHT):
-                config = load_config(overrides={'control_rate': rate, 'posture_weight': weight})
-                streams = ([stream_bench.nearby_targets(config.model, start, rate, duration,
-                                                        problem.RANDOM_SEED + walk)
-                            for walk in range(NEARBY_WALKS)] if task == 'nearby'
-                           else [stream_bench.path_targets(task, rate, duration)])
+            configs = {weight: load_config(overrides={'control_rate': rate,
+                                                      'posture_weight': weight})
+                       for weight in (0.0, WEIGHT)}
+            streams = ([stream_bench.nearby_targets(base.model, start, rate, duration,
+                                                    problem.RANDOM_SEED + walk)
+                        for walk in range(NEARBY_WALKS)] if task == 'nearby'
+                       else [stream_bench.path_targets(task, rate, duration)])
+            runs: dict = {weight: [] for weight in configs}
+            for round_ in range(rounds):
+                for weight in sorted(configs, reverse=bool(round_ % 2)):
+                    runs[weight].append(joined(configs[weight], streams, start))
+            for weight, config in configs.items():
+                times = [run['time_us'] for run in runs[weight]]
                 row = {'rate_hz': rate, 'target': task, 'posture_weight': weight,
-                       'streams': len(streams), **joined(config, streams, start)}
+                       'streams': len(streams), 'rounds': rounds, **runs[weight][0],
+                       'time_us': {key: float(np.median([t[key] for t in times]))
+                                   for key in times[0]},
+                       'p99_rounds_us': [t['p99'] for t in times]}
                 if weight:
                     checks = [same_state(config, targets, start) for targets in streams]
                     row['same_state'] = {
@@ -204,6 +224,8 @@ def main(argv=None) -> dict:
                         help="laps of the paper's circle (at least 3)")
     parser.add_argument('--count', type=int, default=problem.COUNT)
     parser.add_argument('--duration', type=float, default=SLOW.duration, help='s per stream')
+    parser.add_argument('--rounds', type=int, default=ROUNDS,
+                        help='interleaved off / on runs of each stream (timing: their medians)')
     parser.add_argument('--json', type=Path, default=Path('bench_output/posture_bench.json'))
     args = parser.parse_args(argv)
     arm = ArmModel.from_urdf()
@@ -231,9 +253,10 @@ def main(argv=None) -> dict:
               f"weight {r['posture_weight']:g}: success {r['success_rate']:.1%}, violations "
               f"{r['limit_violations']}, ms p50 {r['time_ms']['median']:.3f} "
               f"p99 {r['time_ms']['p99']:.3f}")
-    streams = streaming(args.duration)
+    streams = streaming(args.duration, args.rounds)
     print(f"{'Hz':>5} {'target':6} {'weight':>6} {'us p50':>7} {'us p99':>7} {'err max m':>9} "
-          f"{'err rms m':>9}  off from a perturbed start / same state per period")
+          f"{'err rms m':>9}  off from a perturbed start / same state per period "
+          f'(us: medians of {args.rounds} interleaved rounds)')
     for r in streams:
         if r['posture_weight']:
             check = r['same_state']
@@ -259,6 +282,8 @@ def main(argv=None) -> dict:
                 off['error_m']['rms'], off['perturbed_start_error_m']['rms'])
             ratios[prefix + '_error_max'] = ratio(off['error_m']['max'], on['error_m']['max'])
             ratios[prefix + '_p99'] = ratio(off['time_us']['p99'], on['time_us']['p99'])
+            print(f'{rate:5.0f} {task:6} p99 on / off by round: ' + ', '.join(
+                f'{ratio(a, b):.3f}' for a, b in zip(off['p99_rounds_us'], on['p99_rounds_us'])))
     print('ratios posture on / off: ' + ', '.join(f'{k} {v:.4f}' for k, v in ratios.items()))
     payload = {'machine': problem.machine(), 'weight': WEIGHT, 'repeatability': laps,
                'paper_circle': paper, 'single_point': points, 'streaming': streams,
