@@ -214,10 +214,10 @@ class _Problem(NamedTuple):
     jacobian: Array
     error: Array
     damping: float
-    inverse_weights: Array           # W^-1 (m, m)
-    columns: list[list[float]]       # J's columns
+    regulariser: Array | None        # mu W^-1 (m, m), for numpy's passes
+    columns: list[list[float]]       # J's columns (three rows)
+    diagonal: list[float]            # mu / w (three rows)
     errors: list[float]
-    diagonal: list[float]            # mu / w
     lows: list[float]
     highs: list[float]
     scale: float                     # |e| / mu, the scale of v = J^T y
@@ -227,9 +227,11 @@ class _Problem(NamedTuple):
            lower: Array, upper: Array) -> '_Problem':
         """Return the problem of :meth:`CoupledStepSolver.solve`'s arguments."""
         errors = error.tolist()
-        return cls(jacobian, error, damping, inverse_weights, jacobian.T.tolist(), errors,
-                   [damping * w for w in inverse_weights.diagonal().tolist()], lower.tolist(),
-                   upper.tolist(), max(map(abs, errors)) / damping)
+        floats = len(errors) == 3           # the passes' own data (see on_working_set)
+        return cls(jacobian, error, damping, None if floats else damping * inverse_weights,
+                   jacobian.T.tolist() if floats else [],
+                   [damping * w for w in inverse_weights.diagonal().tolist()] if floats else [],
+                   errors, lower.tolist(), upper.tolist(), max(map(abs, errors)) / damping)
 
     def on_working_set(self, sides: list[int]) -> tuple[list[float], list[float]]:
         """
@@ -239,11 +241,11 @@ class _Problem(NamedTuple):
         Python floats, where numpy's per-call overhead is most of the work; six through numpy.
         """
         values = _bounded(sides, self.lows, self.highs)
-        if len(self.errors) != 3:
+        if self.regulariser is not None:
             keep = np.array([0.0 if s else 1.0 for s in sides])
             jacobian = self.jacobian
-            y = _solve((jacobian * keep).dot(jacobian.T) + self.damping * self.inverse_weights,
-                       self.error + jacobian.dot(values))
+            y = _solve((jacobian * keep).dot(jacobian.T) + self.regulariser,
+                       self.error + jacobian.dot(np.array(values)))
             return jacobian.T.dot(y).tolist(), values
         g00 = g10 = g11 = g20 = g21 = g22 = 0.0
         r0, r1, r2 = self.errors
