@@ -21,7 +21,8 @@ joints at bounds c_A (and H at 0); on the others S the minimiser is
 
     delta_S = g_S - J_S^T y,    (J_S J_S^T) y = J_S g_S + J_A c_A,
 
-an m x m system (3 or 6 rows) built with masks; it satisfies J delta = 0 exactly (up to
+an m x m system (3 or 6 rows) built with masks (a control period's three rows on Python
+floats, as the box QP's passes); it satisfies J delta = 0 exactly (up to
 rounding and a 1e-13 relative regularisation, checked). A candidate that leaves the box is
 walked to the first bound, which joins A; at an inside candidate a held joint whose multiplier
 side_k (g_k - c_k - (J^T y)_k) is negative leaves A. Every iterate satisfies the constraints
@@ -43,7 +44,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .box_qp import first_blocking, outside
 from .motion_limits import braking_reach, clipped
-from .numerics import clip, solve
+from .numerics import clip, solve, solve3
 
 Array = NDArray[np.float64]
 # A step whose J delta exceeds this (relative to |g|) is a numerically singular J_S: not taken.
@@ -108,6 +109,15 @@ class Posture:
         jt = jacobian.T
         tolerance = NULL_SPACE_RESIDUAL * (1.0 + math.sqrt(goal.dot(goal)))
         n = len(q)
+        m = jacobian.shape[0]
+        if self.shorten and m == 3:     # a control period's position target, on floats
+            free = None if held is None else np.logical_not(held)
+            if free is not None and np.count_nonzero(free) <= m:    # no null space left on S
+                return np.zeros(n)
+            candidate = _on_free3(jacobian, goal, free)
+            if not _exact(jacobian, candidate, tolerance):       # a singular J_S
+                return np.zeros(n)
+            return _shortened(candidate, trial, lower, upper)
         if held is None:          # most steps: the projection of g alone is inside the box
             candidate = goal - jt.dot(solve(_regularised(jacobian.dot(jt)), jacobian.dot(goal)))
             exact = _exact(jacobian, candidate, tolerance)
@@ -116,7 +126,6 @@ class Posture:
             if self.shorten:
                 return _shortened(candidate, trial, lower, upper) if exact else np.zeros(n)
         free = np.ones(n, bool) if held is None else np.logical_not(held)
-        m = jacobian.shape[0]
         if self.shorten:          # the first pass of the loop below, shortened to the box
             if np.count_nonzero(free) <= m:     # no null space left on S
                 return np.zeros(n)
@@ -162,6 +171,34 @@ def _on_free(jacobian: Array, jt: Array, goal: Array, free: NDArray[np.bool_],
     """
     y = solve(_regularised((jacobian * free).dot(jt)), jacobian.dot(free * goal + values))
     return free * (goal - jt.dot(y)) + values, y
+
+
+def _on_free3(jacobian: Array, goal: Array, free: NDArray[np.bool_] | None) -> Array:
+    """
+    Return :func:`_on_free`'s delta with no joint held at a value, for three task rows.
+
+    On Python floats, as the box QP's passes (:mod:`.box_qp`): numpy's per-call overhead is
+    most of the work at this size. ``free`` None: every joint is in S.
+    """
+    columns, goals = jacobian.T.tolist(), goal.tolist()
+    flags = [True] * len(goals) if free is None else free.tolist()
+    g00 = g10 = g11 = g20 = g21 = g22 = r0 = r1 = r2 = 0.0
+    for (a, b, c), in_s, g in zip(columns, flags, goals):
+        if in_s:                    # J_S J_S^T and J_S g_S
+            g00 += a * a
+            g10 += b * a
+            g11 += b * b
+            g20 += c * a
+            g21 += c * b
+            g22 += c * c
+            r0 += a * g
+            r1 += b * g
+            r2 += c * g
+    scale, tiny = 1.0 + SINGULAR, 1e-300              # as _regularised
+    y0, y1, y2 = solve3(((g00 * scale + tiny, g10, g20), (g10, g11 * scale + tiny, g21),
+                         (g20, g21, g22 * scale + tiny)), r0, r1, r2)
+    return np.array([g - (a * y0 + b * y1 + c * y2) if in_s else 0.0
+                     for (a, b, c), in_s, g in zip(columns, flags, goals)])
 
 
 def _shortened(candidate: Array, trial: Array, lower: Array, upper: Array) -> Array:
@@ -221,13 +258,17 @@ class PostureStage:
         away = (primary if self.posture.relative else q) - self.posture.rest
         self._distance = float(away.dot(away))
         delta = self.posture.step(jacobian, q, primary, held, lower, upper)
-        if delta.dot(delta) < MIN_POSTURE_STEP ** 2:
+        a = float(delta.dot(delta))
+        if a < MIN_POSTURE_STEP ** 2:
             self._delta = np.empty(0)        # nothing for shrink() to shorten
             return None
         self._primary, self._delta, self._lower, self._upper = primary, delta, lower, upper
         # |primary + s delta - rest|^2 - reference = a s^2 + b s + c, for _trial's scales s.
-        offset = away if self.posture.relative else primary - self.posture.rest
-        a, squared = float(delta.dot(delta)), float(offset.dot(offset))
+        if self.posture.relative:
+            offset, squared = away, self._distance
+        else:
+            offset = primary - self.posture.rest
+            squared = float(offset.dot(offset))
         self._quadratic = (a, 2.0 * float(offset.dot(delta)), squared - self._distance,
                            FARTHER_MARGIN * (a + squared + self._distance
                                              + float(primary.dot(primary))))
