@@ -68,7 +68,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .bounds import Side
-from .numerics import solve as _solve, solve3
+from .numerics import gram3, solve as _solve, solve3
 
 Array = NDArray[np.float64]
 FREE, LOWER, UPPER = int(Side.FREE), int(Side.LOWER), int(Side.UPPER)
@@ -247,20 +247,9 @@ class _Problem(NamedTuple):
             y = _solve((jacobian * keep).dot(jacobian.T) + self.regulariser,
                        self.error + jacobian.dot(np.array(values)))
             return jacobian.T.dot(y).tolist(), values
-        g00 = g10 = g11 = g20 = g21 = g22 = 0.0
-        r0, r1, r2 = self.errors
-        for (a, b, c), s, x in zip(self.columns, sides, values):
-            if s:                   # J_A d_A joins the right-hand side
-                r0 += a * x
-                r1 += b * x
-                r2 += c * x
-            else:                   # J_F J_F^T
-                g00 += a * a
-                g10 += b * a
-                g11 += b * b
-                g20 += c * a
-                g21 += c * b
-                g22 += c * c
+        # J_F J_F^T, and e + J_A b_A (d_W is 0 on F)
+        (g00, g10, g11, g20, g21, g22), (r0, r1, r2) = gram3(self.columns, sides, values,
+                                                             self.errors)
         w0, w1, w2 = self.diagonal
         y0, y1, y2 = solve3(((g00 + w0, g10, g20), (g10, g11 + w1, g21), (g20, g21, g22 + w2)),
                             r0, r1, r2)

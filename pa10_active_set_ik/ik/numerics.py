@@ -15,7 +15,7 @@ numpy's wrappers costs more than the arithmetic (benchmarks/README.md has the fi
   which every caller treats as a failed step.
 """
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 import math
 
 import numpy as np
@@ -47,6 +47,32 @@ def solve(matrix: Array, rhs: Array) -> Array:
     if rhs.ndim == 1:
         return np.array(_substitute3(factor, *rhs.tolist()))
     return np.array([_substitute3(factor, *row) for row in rhs.tolist()]).reshape(rhs.shape)
+
+
+def gram3(columns: Iterable[Sequence[float]], held: Iterable[object], values: Iterable[float],
+          base: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, float, float]]:
+    """
+    Return the systems of a working set with three task rows, on Python floats.
+
+    (g00, g10, g11, g20, g21, g22), the lower triangle of the sum of c c^T over the columns c
+    whose ``held`` flag is false (J_F J_F^T), and ``base`` + the sum of c x over the nonzero
+    ``values`` x (base + J x).
+    """
+    g00 = g10 = g11 = g20 = g21 = g22 = 0.0
+    r0, r1, r2 = base
+    for (a, b, c), is_held, x in zip(columns, held, values):
+        if not is_held:
+            g00 += a * a
+            g10 += b * a
+            g11 += b * b
+            g20 += c * a
+            g21 += c * b
+            g22 += c * c
+        if x:
+            r0 += a * x
+            r1 += b * x
+            r2 += c * x
+    return (g00, g10, g11, g20, g21, g22), (r0, r1, r2)
 
 
 def solve3(matrix: Sequence[Sequence[float]], r1: float, r2: float,
@@ -88,4 +114,4 @@ def _substitute3(factor: tuple[float, ...], r1: float, r2: float,
     return (y1 - l21 * x2 - l31 * x3) / l11, x2, x3
 
 
-__all__ = ['clip', 'solve', 'solve3']
+__all__ = ['clip', 'gram3', 'solve', 'solve3']

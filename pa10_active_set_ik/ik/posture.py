@@ -44,7 +44,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .box_qp import first_blocking, outside
 from .motion_limits import braking_reach, clipped
-from .numerics import clip, solve, solve3
+from .numerics import clip, gram3, solve, solve3
 
 Array = NDArray[np.float64]
 # A step whose J delta exceeds this (relative to |g|) is a numerically singular J_S: not taken.
@@ -111,10 +111,9 @@ class Posture:
         n = len(q)
         m = jacobian.shape[0]
         if self.shorten and m == 3:     # a control period's position target, on floats
-            free = None if held is None else np.logical_not(held)
-            if free is not None and np.count_nonzero(free) <= m:    # no null space left on S
+            if held is not None and np.count_nonzero(held) >= n - m:    # no null space on S
                 return np.zeros(n)
-            candidate = _on_free3(jacobian, goal, free)
+            candidate = _on_free3(jacobian, goal, held)
             if not _exact(jacobian, candidate, tolerance):       # a singular J_S
                 return np.zeros(n)
             return _shortened(candidate, trial, lower, upper)
@@ -173,32 +172,24 @@ def _on_free(jacobian: Array, jt: Array, goal: Array, free: NDArray[np.bool_],
     return free * (goal - jt.dot(y)) + values, y
 
 
-def _on_free3(jacobian: Array, goal: Array, free: NDArray[np.bool_] | None) -> Array:
+def _on_free3(jacobian: Array, goal: Array, held: NDArray[np.bool_] | None) -> Array:
     """
     Return :func:`_on_free`'s delta with no joint held at a value, for three task rows.
 
     On Python floats, as the box QP's passes (:mod:`.box_qp`): numpy's per-call overhead is
-    most of the work at this size. ``free`` None: every joint is in S.
+    most of the work at this size. ``held`` marks the joints outside S (None: none).
     """
-    columns, goals = jacobian.T.tolist(), goal.tolist()
-    flags = [True] * len(goals) if free is None else free.tolist()
-    g00 = g10 = g11 = g20 = g21 = g22 = r0 = r1 = r2 = 0.0
-    for (a, b, c), in_s, g in zip(columns, flags, goals):
-        if in_s:                    # J_S J_S^T and J_S g_S
-            g00 += a * a
-            g10 += b * a
-            g11 += b * b
-            g20 += c * a
-            g21 += c * b
-            g22 += c * c
-            r0 += a * g
-            r1 += b * g
-            r2 += c * g
+    goals = goal.tolist()
+    flags = [False] * len(goals) if held is None else held.tolist()
+    columns = jacobian.T.tolist()
+    # J_S J_S^T and J_S g_S
+    (g00, g10, g11, g20, g21, g22), (r0, r1, r2) = gram3(
+        columns, flags, [0.0 if h else g for h, g in zip(flags, goals)], (0.0, 0.0, 0.0))
     scale, tiny = 1.0 + SINGULAR, 1e-300              # as _regularised
     y0, y1, y2 = solve3(((g00 * scale + tiny, g10, g20), (g10, g11 * scale + tiny, g21),
                          (g20, g21, g22 * scale + tiny)), r0, r1, r2)
-    return np.array([g - (a * y0 + b * y1 + c * y2) if in_s else 0.0
-                     for (a, b, c), in_s, g in zip(columns, flags, goals)])
+    return np.array([0.0 if h else g - (a * y0 + b * y1 + c * y2)
+                     for (a, b, c), h, g in zip(columns, flags, goals)])
 
 
 def _shortened(candidate: Array, trial: Array, lower: Array, upper: Array) -> Array:
