@@ -10,8 +10,9 @@ Posture benchmark: repeatable cycles with ``posture_weight``, and the primary ta
    k <= LAPS (target < 0.1 deg), each joint's drift from lap 2 to lap LAPS, and the laps whose
    largest tracking error exceeds the first lap's by more than 1 nm (target: none). The
    library's default tolerance 1e-4 m, every start solved onto the path's first point.
-2. The paper's circle (the slow constrained setting of the demo, 10 s) repeated 5 laps with
-   the packaged node configuration, both methods: no lap worse than the first.
+2. The paper's circle (the slow constrained setting of the demo, 10 s) repeated 5 laps, both
+   methods, in the paper's setting (no acceleration limits, the paper method's own stop) and
+   with the packaged node configuration as shipped: no lap worse than the first.
 3. Primary task: single-point success on the shared target set (benchmarks/targets.py, budget
    5 ms; success by forward kinematics) and the streaming runs of stream_bench.py (tracking
    error, p99 per period) with the posture at WEIGHT against off, in the same run (ROUNDS
@@ -40,6 +41,7 @@ import sys
 import numpy as np
 from pa10_active_set_ik import ActiveSetIK, ArmModel, Method, SolverSettings
 from pa10_active_set_ik.ros.config import load_config
+from pa10_active_set_ik_demo.offline import NO_ACCELERATION_LIMITS
 from pa10_active_set_ik_demo.paper_tasks import path_positions, Run, SLOW, start_configuration
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -109,19 +111,32 @@ def repeatability(arm: ArmModel, laps: int) -> list:
 
 
 def paper_circle(laps: int) -> list:
-    """Repeat the demo's slow constrained circle ``laps`` times with the packaged config."""
+    """
+    Repeat the demo's slow constrained circle ``laps`` times, posture off and on, both methods.
+
+    Two settings of the packaged config: ``paper``, the paper's (no acceleration limits, and
+    for ``method: paper`` its own stop, PeriodStop.TOLERANCE), as make demo's paper runs and its
+    repeated-laps figure; ``packaged``, the node's as shipped (acceleration limits, continuous
+    stop), under which neither method tracks this circle (README, the posture).
+    """
     rows = []
     run = Run('circle', SLOW, True)
-    for method in Method:
-        for weight in (0.0, WEIGHT):
-            config = load_config(overrides={'method': method, 'posture_weight': weight})
-            start = start_configuration(config.model, run)
-            lap = path_positions(run)[:-1]           # the last sample closes the circle
-            # The laps alone: without the braking periods after the last sample.
-            track = config.make_solver().track(np.tile(lap, (laps, 1)), config.period, start,
-                                               come_to_rest=False)
-            summary = laps_summary(track.q, track.position_error, len(lap))
-            rows.append({'method': method, 'posture_weight': weight, 'laps': laps, **summary})
+    for setting, method, weight in itertools.product(('paper', 'packaged'), Method,
+                                                     (0.0, WEIGHT)):
+        overrides = {'method': method, 'posture_weight': weight}
+        if setting == 'paper':
+            overrides.update(NO_ACCELERATION_LIMITS)
+            if method is Method.PAPER:
+                overrides['period_stop'] = 'tolerance'
+        config = load_config(overrides=overrides)
+        start = start_configuration(config.model, run)
+        lap = path_positions(run)[:-1]           # the last sample closes the circle
+        # The laps alone: without the braking periods after the last sample.
+        track = config.make_solver().track(np.tile(lap, (laps, 1)), config.period, start,
+                                           come_to_rest=False)
+        summary = laps_summary(track.q, track.position_error, len(lap))
+        rows.append({'setting': setting, 'method': method, 'posture_weight': weight,
+                     'laps': laps, **summary})
     return rows
 
 
@@ -244,7 +259,8 @@ def main(argv=None) -> dict:
     print(f'repeatability targets met with the posture: {met} of {len(on)} runs')
     paper = paper_circle(args.paper_laps)
     for r in paper:
-        print(f"paper circle x{args.paper_laps}, {r['method']}, weight {r['posture_weight']:g}: "
+        print(f"paper circle x{args.paper_laps}, {r['setting']} setting, {r['method']}, "
+              f"weight {r['posture_weight']:g}: "
               f"lap max error m {np.round(r['lap_error_max_m'], 6).tolist()}, laps worse than "
               f"the first {r['laps_worse_than_first']}, drift {r['drift_lap2_to_last_deg']} deg")
     points = single_point(arm, args.count)
