@@ -37,6 +37,7 @@ def test_solve_returns_nan_for_a_matrix_that_is_not_positive_definite(half):
                    np.array([[1.0, 0.0, 1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 1.0]])):
         solved = numerics.solve(matrix, np.ones(3))
         assert solved.shape == (3,) and np.isnan(solved).all()
+        assert np.isnan(numerics.solve3(matrix.tolist(), 1.0, 1.0, 1.0)).all()
     singular = np.zeros((6, 6))
     assert np.isnan(numerics.solve(singular, np.ones(6))).all()
     assert numerics.solve(singular, np.ones((2, 6))).shape == (2, 6)
@@ -49,3 +50,24 @@ def test_solve_returns_nan_for_a_matrix_that_is_not_positive_definite(half):
 def test_clip_equals_np_clip(values, lower, upper):
     np.testing.assert_array_equal(numerics.clip(values, lower, upper),
                                   np.clip(values, lower, upper))
+
+
+@settings(max_examples=300, deadline=None)
+@given(hnp.arrays(float, (3, 7), elements=FINITE), hnp.arrays(bool, 7),
+       hnp.arrays(float, 7, elements=FINITE), hnp.arrays(float, 3, elements=FINITE),
+       st.floats(1e-6, 10.0))
+def test_gram3_and_solve3_are_the_working_set_systems(jacobian, held, values, base, damping):
+    gram, rhs = numerics.gram3(jacobian.T.tolist(), held.tolist(), values.tolist(),
+                               base.tolist())
+    free = jacobian[:, ~held]
+    expected = free @ free.T
+    scale = 1.0 + np.abs(jacobian).max() ** 2
+    np.testing.assert_allclose(gram, expected[np.tril_indices(3)], atol=1e-12 * 7 * scale)
+    np.testing.assert_allclose(rhs, base + jacobian @ values,
+                               atol=1e-12 * (np.abs(base).max() + 7 * scale
+                                             * (1.0 + np.abs(values).max())))
+    g00, g10, g11, g20, g21, g22 = gram
+    matrix = np.array([[g00, g10, g20], [g10, g11, g21], [g20, g21, g22]]) + damping * np.eye(3)
+    solved = numerics.solve3(matrix.tolist(), *rhs)
+    np.testing.assert_allclose(matrix @ solved, rhs, atol=1e-8 * (1.0 + np.abs(rhs).max())
+                               * np.linalg.cond(matrix))
