@@ -214,24 +214,23 @@ class _Problem(NamedTuple):
     jacobian: Array
     error: Array
     damping: float
-    regulariser: Array | None        # mu W^-1 (m, m), for numpy's passes
+    regulariser: Array | None        # mu W^-1 (m, m), for numpy's passes (six rows)
     columns: list[list[float]]       # J's columns (three rows)
     diagonal: list[float]            # mu / w (three rows)
-    errors: list[float]
+    errors: list[float]              # e (three rows)
     lows: list[float]
     highs: list[float]
-    scale: float                     # |e| / mu, the scale of v = J^T y
 
     @classmethod
     def of(cls, jacobian: Array, error: Array, damping: float, inverse_weights: Array,
            lower: Array, upper: Array) -> '_Problem':
         """Return the problem of :meth:`CoupledStepSolver.solve`'s arguments."""
-        errors = error.tolist()
-        floats = len(errors) == 3           # the passes' own data (see on_working_set)
-        return cls(jacobian, error, damping, None if floats else damping * inverse_weights,
-                   jacobian.T.tolist() if floats else [],
-                   [damping * w for w in inverse_weights.diagonal().tolist()] if floats else [],
-                   errors, lower.tolist(), upper.tolist(), max(map(abs, errors)) / damping)
+        if len(error) != 3:
+            return cls(jacobian, error, damping, damping * inverse_weights, [], [], [],
+                       lower.tolist(), upper.tolist())
+        return cls(jacobian, error, damping, None, jacobian.T.tolist(),
+                   [damping * w for w in inverse_weights.diagonal().tolist()], error.tolist(),
+                   lower.tolist(), upper.tolist())
 
     def on_working_set(self, sides: list[int]) -> tuple[list[float], list[float]]:
         """
@@ -256,8 +255,8 @@ class _Problem(NamedTuple):
         return [a * y0 + b * y1 + c * y2 for a, b, c in self.columns], values
 
     def rounding(self, t: list[float]) -> float:
-        """Return the scale below which t = -lambda / mu is rounding, not a pull."""
-        return 1e-12 * (self.scale + max(map(abs, t)))
+        """Return the scale below which t = -lambda / mu is rounding, not a pull: v's, |e| / mu."""
+        return 1e-12 * (max(map(abs, self.error.tolist())) / self.damping + max(map(abs, t)))
 
     def result(self, d: list[float], sides: list[int], t: list[float],
                passes: int) -> CoupledStep:
