@@ -243,6 +243,8 @@ def main(argv=None) -> dict:
                         help='interleaved off / on runs of each stream (timing: their medians)')
     parser.add_argument('--json', type=Path, default=Path('bench_output/posture_bench.json'))
     args = parser.parse_args(argv)
+    if args.rounds < 1:
+        parser.error(f'--rounds must be at least 1, got {args.rounds}')
     arm = ArmModel.from_urdf()
     print(f"machine: {problem.machine()['cpu']}, load {stream_bench.load()}; posture weight "
           f'{WEIGHT:g} against 0, {args.laps} laps at {RATE:g} Hz')

@@ -47,7 +47,7 @@ which redistributes the error over the free joints (not what clamping the uncons
 does).
 
 Before that loop, up to EXCHANGES primal-dual active-set passes
-(:meth:`CoupledStepSolver._exchange`) change every joint that breaks a KKT condition at once:
+(:func:`_exchange`) change every joint that breaks a KKT condition at once:
 a warm start several joints off the answer, as a control period's moving acceleration window
 makes it, costs a pass or two instead of one per joint. They may cycle, so the primal loop,
 which cannot, finishes from where they stop; a working set either accepts is the same KKT
@@ -72,7 +72,7 @@ from .numerics import gram3, solve as _solve, solve3
 
 Array = NDArray[np.float64]
 FREE, LOWER, UPPER = int(Side.FREE), int(Side.LOWER), int(Side.UPPER)
-EXCHANGES = 4   # primal-dual passes before the primal loop (CoupledStepSolver._exchange)
+EXCHANGES = 4   # primal-dual passes before the primal loop (_exchange)
 
 
 class CoupledStep(NamedTuple):

@@ -1,7 +1,7 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
 """
-Two small kernels of the solver's steps, on numpy's public API.
+Small kernels of the solver's steps, on numpy's public API and on Python floats.
 
 The steps are a handful of operations on 3- to 7-element arrays, where the Python overhead of
 numpy's wrappers costs more than the arithmetic (benchmarks/README.md has the figures).
@@ -13,6 +13,9 @@ numpy's wrappers costs more than the arithmetic (benchmarks/README.md has the fi
   which costs several times the work; more rows through ``np.linalg.solve``. Contract: NaN
   instead of an exception where the matrix is not positive definite (3 rows) or singular,
   which every caller treats as a failed step.
+* :func:`gram3` and :func:`solve3`: the same for three task rows held as Python floats, for
+  the working-set passes of the box QP and of the posture, which stay in floats between
+  passes: the Gram matrix of the free columns with its right-hand side, and its solve.
 """
 
 from collections.abc import Iterable, Sequence

@@ -116,6 +116,8 @@ class Posture:
             candidate = _on_free3(jacobian, goal, held)
             if not _exact(jacobian, candidate, tolerance):       # a singular J_S
                 return np.zeros(n)
+            if held is None and not outside(trial + candidate, lower, upper):
+                return candidate    # as below: a rounding-sized part at a bound is absorbed
             return _shortened(candidate, trial, lower, upper)
         if held is None:          # most steps: the projection of g alone is inside the box
             candidate = goal - jt.dot(solve(_regularised(jacobian.dot(jt)), jacobian.dot(goal)))

@@ -313,3 +313,15 @@ def test_without_rest_positions_the_rest_is_the_middle_of_the_limits():
     ik = ActiveSetIK(ARM, SolverSettings(method='coupled', posture_weight=1.0))
     result = ik.solve(ARM.position(HOME), q)
     assert result.converged and abs(result.q[6]) < 1e-6
+
+
+def test_a_rounding_sized_part_at_a_bound_does_not_block_a_period_step():
+    """A joint at its window's edge that the projection leaves still (to rounding) is no block."""
+    jacobian = np.array([[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+    q = trial = np.ones(4)
+    rest = q + np.array([0.5, 0.0, 0.0, 1e-3])
+    upper = trial + np.array([1.0, 1.0, 1.0, 0.0])       # joint 4 at the top of its window
+    step = Posture(rest, 0.1, relative=True, shorten=True).step(jacobian, q, trial, None,
+                                                                trial - 1.0, upper)
+    assert step[0] == pytest.approx(0.05)
+    np.testing.assert_allclose(step[1:], 0.0, atol=1e-15)
