@@ -141,8 +141,7 @@ class CoupledStepSolver:
         current = _bounded(sides, problem.lows, problem.highs)   # feasible: free joints at 0
         while True:
             passes += 1
-            v, values = problem.on_working_set(sides)
-            solution = [x if s else -v_i for v_i, x, s in zip(v, values, sides)]
+            solution, t = problem.on_working_set(sides)
             # Walk towards the solution until the first free joint meets a bound, if one does.
             k, bound, alpha, bound_side = first_blocking(current, solution, problem.lows,
                                                          problem.highs)
@@ -152,9 +151,6 @@ class CoupledStepSolver:
                 sides[k] = bound_side
             else:
                 current = solution
-                # On the held joints the gradient is r = mu (v + d) and the multiplier is
-                # lambda = -side r; t = (v + d) side = -lambda / mu, and 0 on the free joints.
-                t = [(v_i + x) * s for v_i, x, s in zip(v, values, sides)]
                 worst = max(t)
                 # Negligible against the scale of v = J^T y (|e| / mu): rounding, not a pull.
                 if worst <= 0.0 or worst <= problem.rounding(t):
@@ -234,10 +230,12 @@ class _Problem(NamedTuple):
 
     def on_working_set(self, sides: list[int]) -> tuple[list[float], list[float]]:
         """
-        Return (v, d_W): v = J^T y of the working set ``sides`` (module docstring) and d on it.
+        Return (d, t): the minimiser on the working set ``sides`` and t = -lambda / mu.
 
-        d_W is each held joint's bound, 0 for the free ones. Three rows (a position target) on
-        Python floats, where numpy's per-call overhead is most of the work; six through numpy.
+        d is each held joint's bound and -v on the free ones, v = J^T y (module docstring). On
+        the held joints the gradient is r = mu (v + d) and the multiplier lambda = -side r, so
+        t = (v + d) side, 0 on the free joints. Three rows (a position target) on Python floats,
+        where numpy's per-call overhead is most of the work; six through numpy.
         """
         values = _bounded(sides, self.lows, self.highs)
         if self.regulariser is not None:
@@ -245,14 +243,17 @@ class _Problem(NamedTuple):
             jacobian = self.jacobian
             y = _solve((jacobian * keep).dot(jacobian.T) + self.regulariser,
                        self.error + jacobian.dot(np.array(values)))
-            return jacobian.T.dot(y).tolist(), values
-        # J_F J_F^T, and e + J_A b_A (d_W is 0 on F)
-        (g00, g10, g11, g20, g21, g22), (r0, r1, r2) = gram3(self.columns, sides, values,
-                                                             self.errors)
-        w0, w1, w2 = self.diagonal
-        y0, y1, y2 = solve3(((g00 + w0, g10, g20), (g10, g11 + w1, g21), (g20, g21, g22 + w2)),
-                            r0, r1, r2)
-        return [a * y0 + b * y1 + c * y2 for a, b, c in self.columns], values
+            v = jacobian.T.dot(y).tolist()
+        else:
+            # J_F J_F^T, and e + J_A b_A (d_W is 0 on F)
+            (g00, g10, g11, g20, g21, g22), (r0, r1, r2) = gram3(self.columns, sides, values,
+                                                                 self.errors)
+            w0, w1, w2 = self.diagonal
+            y0, y1, y2 = solve3(((g00 + w0, g10, g20), (g10, g11 + w1, g21),
+                                 (g20, g21, g22 + w2)), r0, r1, r2)
+            v = [a * y0 + b * y1 + c * y2 for a, b, c in self.columns]
+        return ([x if s else -v_i for v_i, x, s in zip(v, values, sides)],
+                [(v_i + x) * s for v_i, x, s in zip(v, values, sides)])
 
     def rounding(self, t: list[float]) -> float:
         """Return the scale below which t = -lambda / mu is rounding, not a pull: v's, |e| / mu."""
@@ -283,9 +284,7 @@ def _exchange(problem: _Problem, sides: list[int], passes: int,
     lows, highs = problem.lows, problem.highs
     for _ in range(min(EXCHANGES, limit - passes)):
         passes += 1
-        v, values = problem.on_working_set(sides)
-        candidate = [x if s else -v_i for v_i, x, s in zip(v, values, sides)]
-        t = [(v_i + x) * s for v_i, x, s in zip(v, values, sides)]   # as in solve()
+        candidate, t = problem.on_working_set(sides)
         worst = max(t)
         threshold = math.inf if worst <= 0.0 else problem.rounding(t)
         changed = [(0 if t_i > threshold else s) if s else

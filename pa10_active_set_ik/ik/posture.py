@@ -110,30 +110,22 @@ class Posture:
         tolerance = NULL_SPACE_RESIDUAL * (1.0 + math.sqrt(goal.dot(goal)))
         n = len(q)
         m = jacobian.shape[0]
-        if self.shorten and m == 3:     # a control period's position target, on floats
+        if self.shorten:          # the first pass of the loop below, shortened to the box
             if held is not None and np.count_nonzero(held) >= n - m:    # no null space on S
                 return np.zeros(n)
-            candidate = _on_free3(jacobian, goal, held)
+            candidate = (_on_free3(jacobian, goal, held) if m == 3 else _on_free(   # 3: floats
+                jacobian, jt, goal, np.ones(n, bool) if held is None else ~held, np.zeros(n))[0])
             if not _exact(jacobian, candidate, tolerance):       # a singular J_S
                 return np.zeros(n)
             if held is None and not outside(trial + candidate, lower, upper):
-                return candidate    # as below: a rounding-sized part at a bound is absorbed
+                return candidate    # whole: a rounding-sized part at a bound is absorbed
             return _shortened(candidate, trial, lower, upper)
         if held is None:          # most steps: the projection of g alone is inside the box
             candidate = goal - jt.dot(solve(_regularised(jacobian.dot(jt)), jacobian.dot(goal)))
-            exact = _exact(jacobian, candidate, tolerance)
-            if exact and not outside(trial + candidate, lower, upper):
+            if _exact(jacobian, candidate, tolerance) and not outside(trial + candidate, lower,
+                                                                      upper):
                 return candidate
-            if self.shorten:
-                return _shortened(candidate, trial, lower, upper) if exact else np.zeros(n)
         free = np.ones(n, bool) if held is None else np.logical_not(held)
-        if self.shorten:          # the first pass of the loop below, shortened to the box
-            if np.count_nonzero(free) <= m:     # no null space left on S
-                return np.zeros(n)
-            candidate, _ = _on_free(jacobian, jt, goal, free, np.zeros(n))
-            if not _exact(jacobian, candidate, tolerance):       # a singular J_S
-                return np.zeros(n)
-            return _shortened(candidate, trial, lower, upper)
         lo, hi = lower - trial, upper - trial
         side = np.zeros(n, np.int8)
         values = np.zeros(n)               # delta on the working set, 0 elsewhere
