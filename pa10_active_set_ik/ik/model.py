@@ -25,6 +25,11 @@ PACKAGED_URDF_NAME = 'pa10.urdf'
 DEFAULT_BASE_FRAME = 'base_link'
 DEFAULT_TIP_FRAME = 'tool0'
 _LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+# A target may be at most this many times the arm's reach from the base (target_bound).
+TARGET_REACH_FACTOR = 10.0
+MAX_TARGET_DISTANCE = 1e6      # m; target_bound of an arm whose reach is unbounded
+# rad/s^2 (m/s^2); the smallest acceleration limit: braking distances stay finite floats.
+MIN_ACCELERATION = 1e-6
 
 
 def packaged_file(*parts: str) -> Path:
@@ -110,6 +115,7 @@ class ArmModel:
         pin.framesForwardKinematics(model, self._data, pin.neutral(model))
         world_base = self._data.oMf[self._base]
         self._base_inv = None if world_base.isIdentity() else world_base.inverse()
+        self._links = _link_lengths(model, self._data, world_base, self._tip)
 
     @classmethod
     def from_urdf(cls, urdf_path: str | Path | None = None, base_frame: str = DEFAULT_BASE_FRAME,
@@ -146,8 +152,8 @@ class ArmModel:
         ``deceleration_limits`` bound how fast a joint may slow down; not given, they follow
         ``acceleration_limits`` when those are given (as in ros2_control), else stay. +inf is
         no acceleration (deceleration) limit. Raises ConfigError for wrong lengths, non-finite
-        values (but those infinities), lower >= upper or a velocity, acceleration or
-        deceleration limit <= 0.
+        values (but those infinities), lower >= upper, a velocity limit <= 0 or an acceleration
+        or deceleration limit below MIN_ACCELERATION.
         """
         new = object.__new__(ArmModel)
         new.__dict__.update(self.__dict__)
@@ -167,14 +173,31 @@ class ArmModel:
         for name, given in (('acceleration_limits', acceleration_limits),
                             ('deceleration_limits', deceleration_limits)):
             limits = getattr(self, name) if given is None else np.asarray(given, dtype=float)
-            if limits.shape != (self.n,) or np.any(np.isnan(limits)) or np.any(limits <= 0):
-                raise ConfigError(f'{name} must be {self.n} values > 0 (inf: none), got '
-                                  f'{np.asarray(limits).tolist()}')
+            if (limits.shape != (self.n,) or np.any(np.isnan(limits))
+                    or np.any(limits < MIN_ACCELERATION)):
+                raise ConfigError(f'{name} must be {self.n} values >= {MIN_ACCELERATION:g} '
+                                  f'(inf: none), got {np.asarray(limits).tolist()}')
             setattr(new, name, limits.copy())
         # Known once here: step_period asks every control period.
         new._acceleration_limited = bool(np.isfinite(new.acceleration_limits).any()
                                          or np.isfinite(new.deceleration_limits).any())
         return new
+
+    @property
+    def reach(self) -> float:
+        """
+        Return an upper bound (m) on the tip's distance from the base over the joint limits.
+
+        The sum of the chain's link lengths (joint origin to joint origin, then to the tip)
+        and of its prismatic joints' travel.
+        """
+        travel = np.maximum(abs(self.lower), abs(self.upper))
+        return float(self._links[0] + np.sum(travel[self._links[1]]))
+
+    @property
+    def target_bound(self) -> float:
+        """Return how far (m) from the base a target may be: TARGET_REACH_FACTOR x reach."""
+        return min(TARGET_REACH_FACTOR * self.reach, MAX_TARGET_DISTANCE)
 
     @property
     def acceleration_limited(self) -> bool:
@@ -267,6 +290,19 @@ def _joint_path(model: pin.Model, joint: int) -> list[int]:
         path.append(joint)
         joint = model.parents[joint]
     return path[::-1]
+
+
+def _link_lengths(model: pin.Model, data: pin.Data, world_base: pin.SE3,
+                  tip: int) -> tuple[float, NDArray[np.bool_]]:
+    """Return the chain's summed link lengths (m) and which of its joints are prismatic."""
+    lengths = float(np.linalg.norm(data.oMi[1].translation - world_base.translation))
+    lengths += sum(float(np.linalg.norm(model.jointPlacements[j].translation))
+                   for j in range(2, model.njoints))
+    lengths += float(np.linalg.norm(model.frames[tip].placement.translation))
+    # Of the 1-DoF joints, the prismatic ones: JointModelPX, PY, PZ, PrismaticUnaligned.
+    prismatic = np.array([model.joints[j].shortname().startswith('JointModelP')
+                          for j in range(1, model.njoints)])
+    return lengths, prismatic
 
 
 def pose_errors(model: ArmModel, q: ArrayLike, position: ArrayLike,

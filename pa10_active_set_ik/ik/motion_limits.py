@@ -60,6 +60,7 @@ _HUGE = 1e300          # stands for an infinite h = b dt^2 in stopping_distance
 ROUNDING = 1e-9        # relative allowance of unbrakeable() for the rounding of dq / dt
 STOP_SLACK = 1e-9      # relative margin of stops_within against the rounding of B1 and B2
 GOAL_DAMPING = 1e-4     # m^2 (task units squared); keeps goal_step finite near singularities
+EXACT_ROOT = 1e15       # beyond this many braking periods, B2 takes its continuous limit
 
 
 def velocity_window(v0: float, up: float, down: float) -> tuple[float, float]:
@@ -102,6 +103,11 @@ def braking_reach(r: float, h: float) -> float:
     r -= BRAKING_MARGIN
     if r < 0.0:
         r = 0.0
+    if r == math.inf:               # an unbounded joint
+        return r
+    root = math.sqrt(r) / math.sqrt(h)      # sqrt(r / h), which cannot overflow
+    if root > EXACT_ROOT:           # m past exact floats: B2's limit sqrt(2 b r) dt, shortened
+        return math.sqrt(2.0 * r) * math.sqrt(h) * (1.0 - STOP_SLACK)
     ratio = r / h
     m = float(math.floor((math.sqrt(1.0 + 8.0 * ratio) - 1.0) / 2.0))
     # The rounded square root may be one off: step m to the largest h m (m + 1) / 2 <= r.
@@ -123,6 +129,8 @@ def stops_within(d: float, r: float, h: float) -> bool:
     """
     longer = d * (1.0 + STOP_SLACK)
     m = longer // h
+    if not m < EXACT_ROOT:          # or not finite: left to braking_reach
+        return False
     return (m + 1.0) * (longer - 0.5 * m * h) <= (r - BRAKING_MARGIN) * (1.0 - STOP_SLACK)
 
 

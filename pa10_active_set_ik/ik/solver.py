@@ -74,7 +74,7 @@ from .posture import COST_FLOOR, Posture
 from .results import IKResult, PeriodResult, Status, TrackResult
 from .rule import StepRule
 from .settings import Method, PeriodStop, SolverSettings
-from .target import checked_request, finite, Target
+from .target import bounded, checked_request, MAX_COORDINATE, Target
 from ..exceptions import ConfigError, RequestError
 
 Array = NDArray[np.float64]
@@ -86,6 +86,7 @@ PLATEAU_ITERATIONS = 3   # ... or once its cost has not halved over this many (l
 SETTLE_PERIODS = 200     # track(): periods onto the last target before braking to rest
 POSTURE_CORRECTIONS = 2  # step_period(): primary iterations that may correct a posture step
 _CUT_SHORT = (Status.TIME_BUDGET, Status.INTERRUPTED)    # no restart after these
+MIN_PERIOD, MAX_PERIOD = 1e-6, 3600.0     # s; the control periods a call may ask for
 
 
 class ActiveSetIK:
@@ -114,8 +115,9 @@ class ActiveSetIK:
         """
         settings, model = self.settings, self.model
         target, start = checked_request(settings, target_position, target_orientation, 'seed',
-                                        seed, model.n)
-        budget = time_budget if time_budget is not None else settings.time_budget
+                                        seed, model.n, model.target_bound)
+        budget = _budget('time_budget', time_budget if time_budget is not None
+                         else settings.time_budget)
         deadline = None if budget is None else time.perf_counter() + budget
         q = clip(start, model.lower, model.upper) if settings.enforce_limits else start
         # Clamping changes a bit of the seed only if it changes a joint (or a -0.0).
@@ -153,12 +155,12 @@ class ActiveSetIK:
         """
         start_time = time.perf_counter()
         settings = self.settings
-        if not (math.isfinite(dt) and dt > 0):
-            raise RequestError(f'dt must be a positive number of seconds, got {dt}')
+        _check_period(dt)
         model = self.model
         target, start = checked_request(settings, target_position, target_orientation, 'q', q,
-                                        model.n)
+                                        model.n, model.target_bound)
         previous = self._velocity(velocity)
+        compute_budget = _budget('compute_budget', compute_budget)
         seed = start
         if not settings.enforce_limits:
             bounds = self._bounds()
@@ -209,8 +211,9 @@ class ActiveSetIK:
         """
         start_time = time.perf_counter()
         model, settings = self.model, self.settings
+        _check_period(dt)
         target, start = checked_request(settings, target_position, target_orientation, 'q', q,
-                                        model.n)
+                                        model.n, model.target_bound)
         previous = self._velocity(velocity)
         moved = start
         if settings.enforce_limits:
@@ -334,9 +337,9 @@ class ActiveSetIK:
         if velocity is None:
             return np.zeros(self.model.n)
         array = np.asarray(velocity, dtype=float)
-        if array.shape != (self.model.n,) or not finite(array):
-            raise RequestError(f'velocity must be {self.model.n} finite values (rad/s), got '
-                               f'{array.tolist()}')
+        if array.shape != (self.model.n,) or not bounded(array, MAX_COORDINATE):
+            raise RequestError(f'velocity must be {self.model.n} finite values within '
+                               f'+-{MAX_COORDINATE:g} rad/s, got {array.tolist()}')
         return array
 
     def _progress_stop(self) -> ProgressStop | None:
@@ -431,3 +434,17 @@ class ActiveSetIK:
             restarts += 1
         best.iterations, best.backtracks = total, backtracks
         return best, restarts
+
+
+def _check_period(dt: float) -> None:
+    """Refuse a control period outside [MIN_PERIOD, MAX_PERIOD] (NaN too)."""
+    if not MIN_PERIOD <= dt <= MAX_PERIOD:
+        raise RequestError(f'dt must be a number of seconds in [{MIN_PERIOD:g}, '
+                           f'{MAX_PERIOD:g}], got {dt}')
+
+
+def _budget(name: str, seconds: float | None) -> float | None:
+    """Return a time budget in seconds (None: none); refuse one that is not positive."""
+    if seconds is not None and not seconds > 0:
+        raise RequestError(f'{name} must be a positive number of seconds or None, got {seconds}')
+    return seconds

@@ -6,7 +6,7 @@ A checked target and its cost J (Eq. 1, with an optional orientation term beyond
     J(theta) = 1/2 ||p(theta) - p_d||^2 + 1/2 w ||log(R(theta) R_d^T)||^2
 """
 
-import math
+import sys
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -19,6 +19,10 @@ Array = NDArray[np.float64]
 Evaluation = tuple[float, bool, Array, Array | None]
 _EYE3 = np.eye(3)
 _ROTATION_TOLERANCE = 1e-6 + 1e-5 * _EYE3   # np.allclose(R R^T, I, atol=1e-6), elementwise
+_ROTATION_SLACK = 1e-5      # how far past 1 the entries of a rotation within that test can be
+# rad, m, rad/s: no joint coordinate or velocity of a request is larger (MAX_COORDINATE m is
+# also the farthest any target may be).
+MAX_COORDINATE = 1e6
 SETTLED_FRACTION = 0.01     # of the tolerances: where a continuous period has nothing to gain
 
 
@@ -69,43 +73,65 @@ class Target:
 
 
 def checked_request(settings: SolverSettings, position: ArrayLike, rotation: ArrayLike | None,
-                    name: str, q: ArrayLike, n: int) -> tuple[Target, Array]:
+                    name: str, q: ArrayLike, n: int,
+                    reach: float = MAX_COORDINATE) -> tuple[Target, Array]:
     """
     Return the checked target and configuration ``q`` (called ``name``) of one request.
 
-    Raises RequestError for wrong shapes, non-finite numbers or a target orientation (used
-    when ``orientation_weight`` > 0) that is not a rotation matrix.
+    Raises RequestError for wrong shapes, non-finite or absurd numbers (a target farther than
+    ``reach`` m from the base, coordinates beyond MAX_COORDINATE) or a target orientation (used
+    when ``orientation_weight`` > 0) that is not a rotation matrix. Whatever passes keeps every
+    product of the solver finite (doc/design.md, "What a request may be").
     """
     position = np.asarray(position, dtype=float)
     if position.shape != (3,):
         raise RequestError(f'target position must have 3 values, got shape {position.shape}')
-    require_finite('target position', position)
+    check_position(position, reach)
     if rotation is None or settings.orientation_weight == 0:
         matrix = None
     else:
         matrix = np.asarray(rotation, dtype=float)
-        # All 9 entries of R R^T within the tolerance of I; nan or inf fail this test too.
-        if matrix.shape != (3, 3) or np.count_nonzero(
-                abs(matrix.dot(matrix.T) - _EYE3) <= _ROTATION_TOLERANCE) != 9:
+        # A rotation's entries are within [-1, 1]: checked first, so that R R^T cannot overflow;
+        # then all 9 entries of R R^T within the tolerance of I.
+        if matrix.shape != (3, 3) or not bounded(matrix.ravel(), 1.0 + _ROTATION_SLACK):
             if matrix.shape != (3, 3) or not np.isfinite(matrix).all():
                 raise RequestError(f'target orientation must be a finite 3x3 rotation matrix, '
                                    f'got shape {matrix.shape}')
             raise RequestError('target orientation is not a rotation matrix')
+        if np.count_nonzero(abs(matrix.dot(matrix.T) - _EYE3) <= _ROTATION_TOLERANCE) != 9:
+            raise RequestError('target orientation is not a rotation matrix')
     configuration = np.asarray(q, dtype=float)
     if configuration.shape != (n,):
         raise RequestError(f'{name} must have {n} values, got shape {configuration.shape}')
-    require_finite(name, configuration)
+    require_bounded(name, configuration)
     return Target(position, matrix, settings), configuration
 
 
-def require_finite(name: str, values: Array) -> None:
-    """Raise RequestError unless every value is finite."""
-    if not finite(values):
-        raise RequestError(f'{name} must be finite, got {values.tolist()}')
+def check_position(position: Array, reach: float) -> None:
+    """Raise RequestError unless ``position`` (3,) is finite and within ``reach`` of the base."""
+    x, y, z = position.tolist()
+    # Each coordinate first (NaN fails every comparison), so that the norm cannot overflow.
+    if not (abs(x) <= reach and abs(y) <= reach and abs(z) <= reach
+            and x * x + y * y + z * z <= reach * reach):
+        if not finite(position):
+            raise RequestError(f'target position must be finite, got {position.tolist()}')
+        raise RequestError(f'target position {position.tolist()} is farther than {reach:.4g} m '
+                           'from the base frame: beyond any pose this arm can approach')
+
+
+def require_bounded(name: str, values: Array, bound: float = MAX_COORDINATE) -> None:
+    """Raise RequestError unless every value is finite and within +-``bound``."""
+    if not bounded(values, bound):
+        if not finite(values):
+            raise RequestError(f'{name} must be finite, got {values.tolist()}')
+        raise RequestError(f'{name} must be within +-{bound:g}, got {values.tolist()}')
+
+
+def bounded(values: Array, bound: float) -> bool:
+    """Return whether every value of a float vector is within [-bound, bound] (NaN is not)."""
+    return all(-bound <= value <= bound for value in values.tolist())
 
 
 def finite(values: Array) -> bool:
-    """Return whether no value of a float vector is infinite or NaN (on every request)."""
-    # v.v is finite only if every v_i is (and cheaper than isfinite().all()); it also
-    # overflows for entries beyond 1e154, so the exact test decides whenever it is not.
-    return math.isfinite(values.dot(values)) or bool(np.isfinite(values).all())
+    """Return whether no value of a float vector is infinite or NaN."""
+    return bounded(values, sys.float_info.max)

@@ -18,7 +18,8 @@ import numpy as np
 import yaml
 
 from ..exceptions import ConfigError, ModelError
-from ..ik.model import ArmModel, DEFAULT_BASE_FRAME, DEFAULT_TIP_FRAME, PACKAGE, packaged_file
+from ..ik.model import ArmModel, DEFAULT_BASE_FRAME, DEFAULT_TIP_FRAME, MIN_ACCELERATION, \
+    PACKAGE, packaged_file
 from ..ik.settings import Method, PeriodStop, SolverSettings
 from ..ik.solver import ActiveSetIK
 
@@ -301,7 +302,8 @@ def _acceleration_limits(values, urdf: ArmModel):
         for kind, limits in (('acceleration', acceleration), ('deceleration', deceleration)):
             if values[f'{prefix}has_{kind}_limits']:
                 limits[i] = values[f'{prefix}max_{kind}']
-                _check(limits[i] > 0, f'{prefix}max_{kind} must be positive (rad/s^2)',
+                _check(limits[i] >= MIN_ACCELERATION,
+                       f'{prefix}max_{kind} must be at least {MIN_ACCELERATION:g} rad/s^2',
                        limits[i])
         if not values[prefix + 'has_deceleration_limits']:
             deceleration[i] = acceleration[i]

@@ -3,7 +3,7 @@
 """ROS messages to the core's arrays and back: plain functions, no node state."""
 
 from builtin_interfaces.msg import Duration, Time
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import Point, PoseStamped
 import numpy as np
 from numpy.typing import NDArray
 from pa10_active_set_ik_interfaces.msg import IKStatus
@@ -13,8 +13,10 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from .tracker import CycleReport
 from ..exceptions import RequestError
+from ..ik.model import ArmModel
 from ..ik.results import TrackResult
 from ..ik.rotations import quaternion_to_rotation, quaternions_to_rotations
+from ..ik.target import check_position, require_bounded
 
 Array = NDArray[np.float64]
 
@@ -26,19 +28,24 @@ def check_frame(frame_id: str, base_frame: str) -> None:
                            'does not transform between frames')
 
 
-def unpack_pose(msg: PoseStamped, base_frame: str,
+def unpack_point(msg: Point, model: ArmModel) -> Array:
+    """Return a Point as a target position (3,), checked to be within the arm's target_bound."""
+    position = np.array([msg.x, msg.y, msg.z])
+    check_position(position, model.target_bound)
+    return position
+
+
+def unpack_pose(msg: PoseStamped, model: ArmModel,
                 orientation: bool = True) -> tuple[Array, Array | None]:
     """
-    Return the position (3,) and rotation (3, 3) of a PoseStamped in the base frame.
+    Return the position (3,) and rotation (3, 3) of a PoseStamped in the model's base frame.
 
-    ``orientation`` False: the quaternion is not used, so only checked to be finite, and the
-    rotation is None.
+    The position must be within the arm's ``target_bound``. ``orientation`` False: the
+    quaternion is not used, so only checked to be finite, and the rotation is None.
     """
-    check_frame(msg.header.frame_id, base_frame)
-    p, o = msg.pose.position, msg.pose.orientation
-    position = np.array([p.x, p.y, p.z])
-    if not np.all(np.isfinite(position)):
-        raise RequestError(f'position not finite: {position.tolist()}')
+    check_frame(msg.header.frame_id, model.base_frame)
+    position = unpack_point(msg.pose.position, model)
+    o = msg.pose.orientation
     quaternion = [o.x, o.y, o.z, o.w]
     if orientation:
         return position, quaternion_to_rotation(quaternion)
@@ -47,7 +54,7 @@ def unpack_pose(msg: PoseStamped, base_frame: str,
     return position, None
 
 
-def unpack_poses(poses: list[PoseStamped], base_frame: str) -> tuple[Array, Array, Array]:
+def unpack_poses(poses: list[PoseStamped], model: ArmModel) -> tuple[Array, Array, Array]:
     """
     Return the stamps (N,) in seconds, positions (N, 3) and rotations (N, 3, 3) of many poses.
 
@@ -55,15 +62,22 @@ def unpack_poses(poses: list[PoseStamped], base_frame: str) -> tuple[Array, Arra
     converted at once: a long path is accepted in a fraction of the time.
     """
     for frame_id in {pose.header.frame_id for pose in poses}:
-        check_frame(frame_id, base_frame)
+        check_frame(frame_id, model.base_frame)
     values = np.array([(m.header.stamp.sec, m.header.stamp.nanosec, m.pose.position.x,
                         m.pose.position.y, m.pose.position.z, m.pose.orientation.x,
                         m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w)
                        for m in poses], dtype=float).reshape(-1, 9)
     positions = values[:, 2:5]
-    bad = np.flatnonzero(~np.all(np.isfinite(positions), axis=1))
-    if len(bad):
-        raise RequestError(f'pose {bad[0]}: position not finite: {positions[bad[0]].tolist()}')
+    bound = model.target_bound
+    # Each coordinate first (NaN fails), so that the squared norms cannot overflow.
+    inside = np.all(np.abs(positions) <= bound, axis=1)
+    inside[inside] = np.einsum('ij,ij->i', positions[inside], positions[inside]) <= bound ** 2
+    if not inside.all():
+        k = int(np.flatnonzero(~inside)[0])
+        try:
+            check_position(positions[k], bound)
+        except RequestError as error:
+            raise RequestError(f'pose {k}: {error}') from None
     return values[:, 0] + 1e-9 * values[:, 1], positions, quaternions_to_rotations(values[:, 5:])
 
 
@@ -83,8 +97,7 @@ def seed_positions(seed: JointState, names: list[str]) -> Array | None:
         raise RequestError(f'seed joint names must be {names}; unknown {unknown}, '
                            f'missing {missing}')
     values = np.array([by_name[name] for name in names])
-    if not np.all(np.isfinite(values)):
-        raise RequestError(f'seed positions must be finite, got {values.tolist()}')
+    require_bounded('seed positions', values)
     return values
 
 

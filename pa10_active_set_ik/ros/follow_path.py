@@ -131,7 +131,7 @@ class FollowPathServer:
         outcome = plan.outcome
         message = plan.reason or outcome.name.lower()
         if plan.catch_ups:
-            message += f'; playback caught up with the solver in {plan.catch_ups} periods'
+            message += f'; playback solved {plan.catch_ups} late samples itself'
         result = FollowPath.Result(
             outcome=int(outcome), message=message, samples_played=summary.played,
             samples=plan.length, max_position_error=summary.max_position_error,

@@ -68,10 +68,11 @@ def main(args=None):
         return 1
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    spinner = threading.Thread(target=_spin, args=(executor, stop), name='executor', daemon=True)
+    spinner = threading.Thread(target=_spin, args=(executor, stop, node), name='executor',
+                               daemon=True)
     node.start()
     spinner.start()
-    while not stop.requested and spinner.is_alive():
+    while not stop.requested and spinner.is_alive() and not node.failed:
         spinner.join(WAKE_PERIOD)      # a signal's handler runs meanwhile
     for signum in (signal.SIGINT, signal.SIGTERM):
         # Stopping already; Python's finalisation would restore the default action (death).
@@ -91,12 +92,15 @@ def main(args=None):
     return code
 
 
-def _spin(executor: SingleThreadedExecutor, stop: StopRequest):
+def _spin(executor: SingleThreadedExecutor, stop: StopRequest, node: IKNode):
     """Run the executor; what it raises once the node is stopping is not a failure."""
     try:
         executor.spin()
     except ExternalShutdownException:
-        pass           # the control loop failed and shut ROS down
-    except Exception:
+        pass           # another thread failed and shut ROS down
+    except Exception as error:
         if not stop.requested:
-            raise
+            node.fail('the executor thread ended on an exception', error)
+    else:
+        if not stop.requested and not node.failed:
+            node.fail('the executor thread ended', RuntimeError('executor.spin() returned'))

@@ -21,10 +21,10 @@ The process around it (signals, rclpy, the executor thread) is :mod:`.main`.
 
 import os
 import threading
+import traceback
 
 from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import Path
-import numpy as np
 from pa10_active_set_ik_interfaces.msg import IKStatus
 from pa10_active_set_ik_interfaces.srv import SolveIK
 from rcl_interfaces.msg import SetParametersResult
@@ -69,9 +69,10 @@ class IKNode(Node):
         self._names = list(config.model.joint_names)
         self._should_stop = should_stop      # true once the process is stopping
         self._stopping = threading.Event()
-        self._control_thread = threading.Thread(target=self._control_loop, name='control')
+        self._control_thread = self.thread(self._control_loop, 'control')
         self._planner = None         # the thread waiting to publish the newest trajectory
-        self.failed = False          # the control loop stopped on an exception
+        self.failed = False          # a thread of the node ended on an exception
+        self._faults: set[str] = set()   # control cycle errors logged with their traceback
         self._overruns = 0           # control periods skipped because the loop was late
         self._reported_overruns = 0
 
@@ -126,6 +127,24 @@ class IKNode(Node):
             thread.join(SHUTDOWN_WAIT)
         return not any(thread.is_alive() for thread in threads)
 
+    def thread(self, target, name: str) -> threading.Thread:
+        """Return a thread running ``target`` whose unexpected end stops the node (exit 1)."""
+        def run():
+            try:
+                target()
+            except Exception as error:
+                if self._stopping.is_set() or not self.context.ok():
+                    return        # SIGTERM shut ROS down meanwhile: main() is stopping
+                self.fail(f'thread {name!r} ended on an exception', error)
+        return threading.Thread(target=run, name=name)
+
+    def fail(self, what: str, error: BaseException) -> None:
+        """Log ``what`` happened with the traceback (FATAL) and stop the node: exit code 1."""
+        self.failed = True
+        trace = ''.join(traceback.format_exception(error)).rstrip()
+        self.get_logger().fatal(f'{what}; ik_node stops:\n{trace}')
+        self.context.try_shutdown()
+
     def _control_loop(self):
         """
         Run one control cycle per period; ``ik_status.overruns`` counts skipped periods.
@@ -133,25 +152,37 @@ class IKNode(Node):
         The periods count from the end of the first cycle, whose one-off costs (the first
         publications, the executor starting beside it) are not the loop being late.
         """
+        self._raise_priority(self._tracker.config.thread_priority)
+        period = self._tracker.config.period             # control_rate: read-only
+        report = self._cycle()
+        schedule = PeriodSchedule(period)
+        epoch = self.get_clock().now().nanoseconds - round(
+            (schedule.clock() - schedule.start) * 1e9)
+        schedule.begin()                    # the cycle just run is period 0
+        self._publish(report, conversions.period_stamp(epoch, period, schedule.current))
+        while not self._stopping.wait(schedule.delay()):
+            self._overruns += schedule.begin()
+            self._publish(self._cycle(), conversions.period_stamp(epoch, period,
+                                                                  schedule.current))
+
+    def _cycle(self):
+        """
+        Run one control cycle; one that raises brakes instead, and its goal is dropped.
+
+        The error is logged with its traceback the first time it is seen, in one line after.
+        """
         try:
-            self._raise_priority(self._tracker.config.thread_priority)
-            period = self._tracker.config.period             # control_rate: read-only
-            report = self._tracker.cycle()
-            schedule = PeriodSchedule(period)
-            epoch = self.get_clock().now().nanoseconds - round(
-                (schedule.clock() - schedule.start) * 1e9)
-            schedule.begin()                    # the cycle just run is period 0
-            self._publish(report, conversions.period_stamp(epoch, period, schedule.current))
-            while not self._stopping.wait(schedule.delay()):
-                self._overruns += schedule.begin()
-                self._publish(self._tracker.cycle(),
-                              conversions.period_stamp(epoch, period, schedule.current))
-        except Exception:
-            if not self.context.ok():
-                return        # SIGTERM shut ROS down during this cycle: main() is stopping
-            self.failed = True
-            self.context.try_shutdown()     # a bug: stop the node rather than fall silent
-            raise
+            return self._tracker.cycle()
+        except Exception as error:
+            report = self._tracker.fault(error)
+            key = f'{type(error).__name__}: {error}'
+            if key in self._faults:
+                self.get_logger().error(report.message, throttle_duration_sec=THROTTLE)
+            else:
+                self._faults.add(key)
+                trace = ''.join(traceback.format_exception(error)).rstrip()
+                self.get_logger().error(f'{report.message}\n{trace}')
+            return report
 
     def _publish(self, report, stamp):
         """Publish one control period's joint_states and ik_status, stamped at its end."""
@@ -197,15 +228,16 @@ class IKNode(Node):
     # Streaming targets and paths ----------------------------------------------------------
 
     def _on_point(self, msg: Point):
-        position = np.array([msg.x, msg.y, msg.z])
-        if np.all(np.isfinite(position)):
-            self._tracker.follow(Goal(Mode.POINT, position))
-        else:
-            self._reject('target_point', f'not finite: {position.tolist()}')
+        try:
+            position = conversions.unpack_point(msg, self._tracker.config.model)
+        except IKError as error:
+            self._reject('target_point', str(error))
+            return
+        self._tracker.follow(Goal(Mode.POINT, position))
 
     def _on_pose(self, msg: PoseStamped):
         try:
-            position, rotation = conversions.unpack_pose(msg, self._base_frame())
+            position, rotation = conversions.unpack_pose(msg, self._tracker.config.model)
         except IKError as error:
             self._reject('target_pose', str(error))
             return
@@ -225,8 +257,7 @@ class IKNode(Node):
         if not msg.poses:
             raise RequestError('the path has no poses')
         conversions.check_frame(msg.header.frame_id, config.model.base_frame)
-        stamps, positions, rotations = conversions.unpack_poses(msg.poses,
-                                                                config.model.base_frame)
+        stamps, positions, rotations = conversions.unpack_poses(msg.poses, config.model)
         return resample(path_times(stamps, config.path_default_period), positions, rotations,
                         config.period)
 
@@ -234,8 +265,7 @@ class IKNode(Node):
         """Follow a checked path from the next period; joint_trajectory once it is solved."""
         goal = self._tracker.follow_path(targets, rotations, use_orientation)
         self.get_logger().info(f'path accepted: {poses} poses, {len(targets)} periods')
-        self._planner = threading.Thread(target=self._publish_trajectory, name='trajectory',
-                                         args=(goal,))
+        self._planner = self.thread(lambda: self._publish_trajectory(goal), 'trajectory')
         self._planner.start()
         return goal
 
@@ -258,15 +288,16 @@ class IKNode(Node):
                                f'final error {result.position_error[-1]:.3g} m, '
                                f'solver lead at least {plan.min_lead} samples')
         if plan.catch_ups:
-            self.get_logger().warning(f'path playback caught up with the solver: held '
-                                      f'{plan.catch_ups} periods waiting for samples')
+            self.get_logger().warning(f'path playback caught up with the solver: solved '
+                                      f'{plan.catch_ups} late samples itself')
 
     # solve_ik ---------------------------------------------------------------------------
 
     def _on_solve_ik(self, request, response):
         response.solution.name = self._names
         try:
-            position, rotation = conversions.unpack_pose(request.target, self._base_frame(),
+            position, rotation = conversions.unpack_pose(request.target,
+                                                         self._tracker.config.model,
                                                          request.use_orientation)
             seed = conversions.seed_positions(request.seed, self._names)
             budget = conversions.time_budget(request.timeout)
@@ -283,6 +314,3 @@ class IKNode(Node):
         response.orientation_error = outcome.orientation_error
         response.iterations = outcome.iterations
         return response
-
-    def _base_frame(self) -> str:
-        return self._tracker.config.model.base_frame

@@ -26,6 +26,7 @@ from ..ik.solver import ActiveSetIK
 Array = NDArray[np.float64]
 COLUMNS = ('q', 'velocity', 'position_error', 'orientation_error', 'converged', 'iterations',
            'cases', 'backtracked', 'compute_time', 'acceleration')     # TrackResult's order
+END_SOLVE_BUDGET = 0.05     # s; the solve that tells whether a path's last pose is reachable
 
 
 class PathOutcome(IntEnum):
@@ -88,13 +89,17 @@ class PathPlan:
 
     def __init__(self, ik: ActiveSetIK, targets: Array, rotations: Array | None,
                  period: float, q0: Array, velocity0: Array | None = None):
-        self._ik, self._targets = ik, targets
+        self._ik, self._targets, self._rotations = ik, targets, rotations
         self.last_pose = targets[-1], None if rotations is None else rotations[-1]
         self.period = period
         self._periods = ik.periods(targets, period, q0, rotations, velocity0,
                                    should_stop=self._stopping)
         self._columns = self._allocate(len(targets))
         self._solved = 0
+        self._generation = 0        # counts insert(): a sample solved before one is dropped
+        self._rebased: tuple[int, Array, Array] | None = None     # insert()'s: solve on from
+        self._exhausted = False     # every sample is solved (the solver may still be ending)
+        self._playback_ik: ActiveSetIK | None = None     # solve_late()'s, made when needed
         self._finished = False
         self._changed = threading.Condition()
         self._stopped = threading.Event()
@@ -105,11 +110,12 @@ class PathPlan:
         self.solved_at = np.full(len(targets), np.nan)     # time.monotonic() of each sample
         self.started_at = time.monotonic()
         self.min_lead = len(targets)     # fewest samples solved beyond the one played, k > 0
-        self.catch_ups = 0               # periods playback found its sample not yet solved
+        self.catch_ups = 0               # samples playback needed before they were solved
         self._played = 0
         self.last: PathSample | None = None     # the sample played last
         self.outcome: PathOutcome | None = None
         self.reason = ''
+        self.end_message = ''     # why the solved path ends off its last pose ('' if on it)
 
     @property
     def length(self) -> int:
@@ -138,7 +144,9 @@ class PathPlan:
 
     def solve_first(self) -> None:
         """Solve sample 0 in the calling thread: it is ready before playback first asks."""
-        self._publish(next(self._periods))
+        result = next(self._periods)
+        with self._changed:
+            self._write(result)
 
     def start(self) -> None:
         """Solve the samples not solved yet, in the plan's own thread."""
@@ -149,6 +157,38 @@ class PathPlan:
         if self._thread.is_alive():
             self._thread.join(timeout)
 
+    def target(self, index: int) -> tuple[Array, Array | None]:
+        """Return the target position and rotation (or None) of sample ``index``."""
+        k = min(index, len(self._targets) - 1)       # the settling periods: the last pose
+        return self._targets[k], None if self._rotations is None else self._rotations[k]
+
+    def late(self, index: int) -> bool:
+        """Return whether sample ``index`` is still to be solved (not solved, not past the end)."""
+        with self._changed:
+            return index >= self._solved and not (self._exhausted or self._finished)
+
+    def solve_late(self, index: int, q: Array, velocity: Array,
+                   budget: float) -> PathSample | None:
+        """
+        Solve sample ``index`` here, from the arm's state, for playback; the solver goes on.
+
+        For a sample playback needs before the solver has it (:meth:`late`): it is solved as
+        a streamed target is, within ``budget`` s, by a solver of playback's own; the samples
+        the solver had solved from there on, and the one it is solving, are dropped, and it
+        solves on from this one. None if the plan has no such sample.
+        """
+        if self._playback_ik is None:
+            self._playback_ik = ActiveSetIK(self._ik.model.with_limits(), self._ik.settings)
+        position, rotation = self.target(index)
+        result = self._playback_ik.step_period(q, position, self.period, rotation,
+                                               compute_budget=budget, velocity=velocity)
+        with self._changed:
+            if index == self._solved and not (self._exhausted or self._finished):
+                self._generation += 1
+                self._write(result)
+                self._rebased = index + 1, result.q, result.velocity
+        return self.take(index, 0.0)
+
     def take(self, index: int, wait: float) -> PathSample | None:
         """
         Return sample ``index`` for playback, waiting up to ``wait`` s for the solver.
@@ -156,14 +196,15 @@ class PathPlan:
         None if it is not solved by then (counted in ``catch_ups``) or does not exist.
         """
         with self._changed:
-            if index >= self._solved and not self._finished:
-                self._changed.wait_for(lambda: index < self._solved or self._finished, wait)
+            if index >= self._solved and not (self._exhausted or self._finished):
+                self._changed.wait_for(
+                    lambda: index < self._solved or self._exhausted or self._finished, wait)
             solved = self._solved
         if index >= solved:
-            if not self._finished:
+            if not (self._exhausted or self._finished):
                 self.catch_ups += 1
             return None
-        if index > 0 and not self._finished:     # the lead while the solver still works
+        if index > 0 and not (self._exhausted or self._finished):     # the solver's lead
             self.min_lead = min(self.min_lead, solved - index - 1)
         self._played = max(self._played, index + 1)
         columns = self._columns
@@ -197,10 +238,23 @@ class PathPlan:
 
     def _solve(self) -> None:
         try:
-            for result in self._periods:
+            while True:
+                with self._changed:
+                    generation = self._generation
+                    if self._rebased is not None:
+                        self._restart(*self._rebased)
                 if self._stopped.is_set():
                     return
-                self._publish(result)
+                result = next(self._periods, None)
+                with self._changed:
+                    if generation != self._generation:
+                        continue           # insert() meanwhile: solved from another state
+                    if result is None:
+                        self._exhausted = True
+                        self._changed.notify_all()
+                        break
+                    self._write(result)
+            self.end_message = path_end_message(self._ik, self.result(), *self.last_pose)
             self.complete = True
         except Exception as error:      # a solver bug: playback stops at the last sample
             self.error = error
@@ -212,18 +266,54 @@ class PathPlan:
     def _stopping(self) -> bool:
         return self._stopped.is_set()
 
-    def _publish(self, result: PeriodResult) -> None:
-        """Write the next sample, then make it available (the row before the count)."""
+    def _restart(self, index: int, q: Array, velocity: Array) -> None:
+        """Solve on from sample ``index`` at the state (``q``, ``velocity``) (lock held)."""
+        first = min(index, len(self._targets) - 1)   # past the targets: settle on the last
+        rotations = None if self._rotations is None else self._rotations[first:]
+        self._periods = self._ik.periods(self._targets[first:], self.period, q, rotations,
+                                         velocity, should_stop=self._stopping)
+        self._rebased = None
+
+    def _write(self, result: PeriodResult) -> None:
+        """Write the next sample and make it available (the lock held)."""
         k = self._solved
-        columns = self._columns
-        if k == len(columns['q']):      # a braking period beyond the path's targets
-            columns = {name: np.concatenate([column, np.empty_like(column[:1])])
-                       for name, column in columns.items()}
+        if k == len(self._columns['q']):      # a braking period beyond the path's targets
+            self._columns = {name: np.concatenate([column, np.empty_like(column[:1])])
+                             for name, column in self._columns.items()}
         for name in COLUMNS:
-            columns[name][k] = getattr(result, name)
+            self._columns[name][k] = getattr(result, name)
         if k < len(self.solved_at):
             self.solved_at[k] = time.monotonic()
-        with self._changed:
-            self._columns = columns
-            self._solved = k + 1
-            self._changed.notify_all()
+        self._solved = k + 1
+        self._changed.notify_all()
+
+
+def path_end_message(ik: ActiveSetIK, path: TrackResult, position: Array,
+                     rotation: Array | None = None) -> str:
+    """
+    Say why a solved path ends off its last pose (``position``, ``rotation``); '' if on it.
+
+    The pose is reachable from where the arm stopped (a solve from there reaches it): the path
+    was too fast for the joints' limits, those the last solved period held at a velocity or
+    acceleration bound named. Otherwise the position limits that held joints keep the arm from
+    it, or it is out of reach.
+    """
+    if path.converged[-1]:
+        return ''
+    names = ik.model.joint_names
+    solved = np.flatnonzero(path.iterations)
+    cases = path.cases[solved[-1] if len(solved) else -1].tolist()
+    ending = (f'path ended {path.position_error[-1]:.4g} m, {path.orientation_error[-1]:.4g} '
+              'rad from its last pose: ')
+    reached = ik.solve(position, path.q[-1], rotation, time_budget=END_SOLVE_BUDGET)
+    if reached.converged:
+        limits = [f'the {kind} limits of {", ".join(joints)}' for kind, joints in (
+            ('velocity', [n for n, c in zip(names, cases) if c in (Case.VELOCITY, Case.BOTH)]),
+            ('acceleration', [n for n, c in zip(names, cases) if c == Case.ACCELERATION]))
+            if joints]
+        return (ending + 'it was too fast for ' + (' and '.join(limits) or "the joints' limits")
+                + '; the pose is reachable from where the arm stopped')
+    stopped = [name for name, case in zip(names, cases) if case in (Case.POSITION, Case.BOTH)]
+    if stopped:
+        return ending + f'the position limits of {", ".join(stopped)} keep the arm from it'
+    return ending + 'it is out of reach; the arm is at the closest point found'

@@ -13,9 +13,11 @@ import pinocchio as pin
 
 from ..exceptions import RequestError
 from ..ik.rotations import exp_rotations
+from ..ik.target import bounded, MAX_COORDINATE
 
 
 MAX_PATH_SAMPLES = 100_000   # control periods of one path (1000 s at 100 Hz)
+MAX_STAMP = 1e10             # s; a builtin_interfaces/Time is at most 2^31 s + 2^32 ns
 
 
 def path_times(stamps, default_period: float) -> np.ndarray:
@@ -26,8 +28,8 @@ def path_times(stamps, default_period: float) -> np.ndarray:
     path) the poses are spaced evenly by ``default_period``.
     """
     stamps = np.asarray(stamps, dtype=float)
-    if not np.all(np.isfinite(stamps)):
-        raise RequestError('path stamps must be finite')
+    if not bounded(stamps, MAX_STAMP):
+        raise RequestError(f'path stamps must be finite seconds within +-{MAX_STAMP:g}')
     if np.all(stamps == stamps[0]):
         return default_period * np.arange(len(stamps), dtype=float)
     steps = np.diff(stamps)
@@ -46,12 +48,14 @@ def resample(times, positions, rotations, dt: float):
     """
     times = np.asarray(times, dtype=float)
     positions = np.asarray(positions, dtype=float)
-    if not np.all(np.isfinite(positions)):
-        raise RequestError('path positions must be finite (no NaN or inf)')
-    count = int(np.ceil(times[-1] / dt - 1e-9)) + 1
+    if not bounded(positions.ravel(), MAX_COORDINATE):
+        raise RequestError(f'path positions must be finite and within +-{MAX_COORDINATE:g} m')
+    # Compared before the periods are counted, which would overflow for absurd times.
+    count = int(np.ceil(times[-1] / dt - 1e-9)) + 1 if times[-1] <= MAX_PATH_SAMPLES * dt \
+        else MAX_PATH_SAMPLES + 1
     if count > MAX_PATH_SAMPLES:
-        raise RequestError(f'path lasts {times[-1]:.1f} s = {count} control periods; at most '
-                           f'{MAX_PATH_SAMPLES} are accepted')
+        raise RequestError(f'path lasts {times[-1]:.1f} s, more than {MAX_PATH_SAMPLES} control '
+                           f'periods; at most {MAX_PATH_SAMPLES} are accepted')
     t = np.minimum(dt * np.arange(count), times[-1])
     sampled = np.column_stack([np.interp(t, times, positions[:, k]) for k in range(3)])
     if rotations is None:

@@ -12,10 +12,12 @@ the configuration consistent under one lock that is never held while solving. Th
   path's outcome says it was preempted.
 * A path plays while it is still being solved (:mod:`.path_plan`): from the first period after
   it is followed, one solved sample per period (sample 0 is solved before it is followed, if
-  the arm does not move meanwhile); a period whose sample is not solved yet holds.
-* A period whose result would follow a path or a configuration that arrived while it was
-  being computed is dropped (the arm brakes for that period): those were checked against, or
-  solved from, the state as it was when they arrived.
+  the arm does not move meanwhile); a period whose sample is not solved yet solves it itself,
+  as a streamed target, and the path's solver goes on from there.
+* A period whose result would follow a configuration that arrived while it was being
+  computed is dropped (the arm brakes for that period): that was checked against the state as
+  it was when it arrived. A path is followed only between two cycles, so that the state it is
+  solved from is the one its first sample moves from.
 * The joint velocity carries across periods and goals: a newer goal starts from the arm's
   motion, and with no goal (idle, or while playback waits for the path's solver) the arm
   brakes to rest as hard as the deceleration limits allow (at once without them). A path is
@@ -37,21 +39,17 @@ from numpy.typing import NDArray
 from .config import NodeConfig, outside_limits
 from .path_plan import PathOutcome, PathPlan
 from ..exceptions import ConfigError
-from ..ik.bounds import Case
 from ..ik.loop import ShouldStop
-from ..ik.model import ArmModel, pose_errors
+from ..ik.model import pose_errors
 from ..ik.motion_limits import braking_step, unbrakeable
 from ..ik.numerics import clip
-from ..ik.results import TrackResult
 from ..ik.solver import ActiveSetIK
 
 Array = NDArray[np.float64]
 SERVICE_ORIENTATION_WEIGHT = 1.0   # m^2/rad^2 for use_orientation while orientation_weight = 0
 STALLED_STEP = 1e-9         # rad; a period moving less than this has stopped
-# A path that ended off its pose was held back by its joints' limits if the arm still closed
-# on the pose by this fraction over its last CLOSING_PERIODS solved periods.
-CLOSING = 1e-3
-CLOSING_PERIODS = 10
+# Of a path period's cycle budget: the share left to solve a late sample, after waiting for it.
+LATE_SHARE = 0.25
 
 
 class Mode(IntEnum):
@@ -141,49 +139,15 @@ def braked(config: NodeConfig, q: Array, velocity: Array) -> tuple[Array, Array]
     return moved, (moved - q) / config.period
 
 
-def path_end_message(plan: TrackResult, model: ArmModel, position: Array,
-                     rotation: Array | None = None) -> str:
-    """
-    Say why a path ended off its last pose (``position``, ``rotation``); '' if it ended on it.
-
-    From the last period that was solved (the braking periods that end a path under
-    acceleration limits hold no bound): the limits of the joints held at their velocity or
-    acceleration bounds there, if the arm was still closing on the pose (its distance to it
-    fell by CLOSING over the last CLOSING_PERIODS solved periods); else the position limits
-    that held joints, else the pose is out of reach.
-    """
-    if plan.converged[-1]:
-        return ''
-    solved = np.flatnonzero(plan.iterations)
-    if not len(solved):
-        solved = np.array([len(plan.q) - 1])
-    last, earlier = solved[-1], solved[max(0, len(solved) - CLOSING_PERIODS)]
-    now, before = (pose_errors(model, plan.q[k], position, rotation) for k in (last, earlier))
-    closing = any(error < (1.0 - CLOSING) * previous for error, previous in zip(now, before))
-    names = model.joint_names
-    cases = plan.cases[last].tolist()
-    limits = {kind: [name for name, case in zip(names, cases) if case in kinds]
-              for kind, kinds in (('velocity', (Case.VELOCITY, Case.BOTH)),
-                                  ('acceleration', (Case.ACCELERATION,)))}
-    held = ' and '.join(f'the {kind} limits of {", ".join(joints)}'
-                        for kind, joints in limits.items() if joints)
-    stopped = [name for name, case in zip(names, cases) if case in (Case.POSITION, Case.BOTH)]
-    if held and closing:
-        reason = f'{held} held the arm back'
-    elif stopped:
-        reason = f'the position limits of {", ".join(stopped)} keep the arm from it'
-    else:
-        reason = 'it is out of reach; the arm is at the closest point found'
-    return (f'path ended {plan.position_error[-1]:.4g} m, {plan.orientation_error[-1]:.4g} rad '
-            f'from its last pose: {reason}')
-
-
 class GoalTracker:
     """The state ik_node runs on, shared by its threads (see the module docstring)."""
 
     def __init__(self, config: NodeConfig):
         check_state(config, config.initial_positions, 'initial_positions')
         self._lock = threading.Lock()
+        # Notified when a cycle has written the state it computed (``_computing`` false).
+        self._written = threading.Condition(self._lock)
+        self._computing = False
         self._config = config
         self._q = config.initial_positions.copy()
         self._velocity = np.zeros_like(self._q)     # rad/s of the last period
@@ -192,7 +156,8 @@ class GoalTracker:
         self._errors = (0.0, 0.0, False)     # position, orientation error, converged
         self._message = ''
         self._closed = False
-        self._ik, self._ik_config = config.make_solver(), config
+        self._ik: ActiveSetIK = config.make_solver()
+        self._ik_config: NodeConfig | None = config     # None: make the solver anew
         self._service_ik, self._service_config = config.make_solver(), config
 
     @property
@@ -261,6 +226,8 @@ class GoalTracker:
         plan = PathPlan(ik, targets, rotations, config.period, q0, v0)
         plan.solve_first()         # ready for the first period after acceptance
         with self._lock:
+            # A cycle being computed would move the arm from the state the plan starts from.
+            self._written.wait_for(lambda: not self._computing)
             if self._config is not config:
                 ik = self._path_solver(self._config, use_orientation)
             # Sample 0 holds if the arm is where it was (typically at rest on its last goal);
@@ -285,6 +252,28 @@ class GoalTracker:
             self._goal, self._path_index = IDLE, 0
             return True
 
+    def fault(self, error: Exception) -> CycleReport:
+        """
+        Run the control period in which :meth:`cycle` raised ``error``: brake and drop the goal.
+
+        The goal is dropped (a path is aborted) and the solver is made anew for the next
+        cycle, whose state it may have left behind; ``message`` says what happened.
+        """
+        with self._lock:
+            self._computing = False
+            self._written.notify_all()
+            self._message = (f'control cycle failed ({type(error).__name__}: {error}); the '
+                             f'{self._goal.mode.name.lower()} goal is dropped and the arm '
+                             'brakes to rest')
+            if self._goal.plan is not None:
+                self._goal.plan.end(PathOutcome.ABORTED, self._message)
+            self._goal, self._path_index, self._ik_config = IDLE, 0, None
+            self._q, self._velocity = braked(self._config, self._q, self._velocity)
+            position_error, orientation_error, converged = self._errors
+            return CycleReport(self._q, self._velocity, float(position_error),
+                               float(orientation_error), bool(converged), Mode.IDLE,
+                               message=self._message)
+
     def reject(self, message: str) -> None:
         """Record why an input was refused, for ik_status.message."""
         with self._lock:
@@ -295,6 +284,7 @@ class GoalTracker:
         with self._lock:
             config, goal, q, index = self._config, self._goal, self._q, self._path_index
             previous = self._velocity
+            self._computing = True
         if self._ik_config is not config:
             self._ik, self._ik_config = config.make_solver(), config
         report = {}
@@ -314,8 +304,11 @@ class GoalTracker:
             stalled = (not result.converged
                        and np.max(np.abs(result.q - q), initial=0.0) < STALLED_STEP)
         elif goal.plan is not None:
-            sample = goal.plan.take(index, config.cycle_budget)
-            if sample is None:     # playback caught up with the solver, or the plan is over
+            sample = goal.plan.take(index, (1.0 - LATE_SHARE) * config.cycle_budget)
+            if sample is None and goal.plan.late(index):     # playback caught up: solve here
+                sample = goal.plan.solve_late(index, q, previous,
+                                              LATE_SHARE * config.cycle_budget)
+            if sample is None:     # the plan is over
                 (moved, velocity), errors = braked(config, q, previous), self._errors
             else:
                 moved, velocity = sample.q, sample.velocity
@@ -328,8 +321,10 @@ class GoalTracker:
         else:     # idle: brake to rest
             (moved, velocity), errors = braked(config, q, previous), self._errors
         with self._lock:
+            self._computing = False
+            self._written.notify_all()
             current = self._goal
-            if self._config is not config or (current is not goal and current.mode == Mode.PATH):
+            if self._config is not config:
                 (moved, velocity), errors = braked(self._config, q, previous), self._errors
                 self._q, self._velocity = moved, velocity
             else:
@@ -400,8 +395,7 @@ class GoalTracker:
         """After the plan's last sample (the lock held), the arm rests: the path is over."""
         if plan.finished and self._path_index >= plan.solved:
             if plan.error is None:      # succeeded if it ended on its last pose
-                self._message = path_end_message(plan.result(), self._config.model,
-                                                 *plan.last_pose)
+                self._message = plan.end_message
                 plan.end(PathOutcome.ABORTED if self._message else PathOutcome.SUCCEEDED,
                          self._message, played=True)
             else:

@@ -9,7 +9,7 @@ from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import PoseStamped
 from hypothesis import given, strategies as st
 import numpy as np
-from pa10_active_set_ik import RequestError
+from pa10_active_set_ik import ArmModel, RequestError
 from pa10_active_set_ik.ik.results import TrackResult
 from pa10_active_set_ik.ros import conversions
 from pa10_active_set_ik.ros.tracker import CycleReport, Mode
@@ -18,6 +18,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
 NAMES = [f'joint{i}' for i in range(1, 8)]
+MODEL = ArmModel.from_urdf()
 
 
 def pose(frame='', x=0.3, w=1.0, z_turn=0.0):
@@ -30,19 +31,27 @@ def pose(frame='', x=0.3, w=1.0, z_turn=0.0):
 
 
 def test_a_pose_in_the_base_frame_unpacks_to_a_position_and_a_rotation():
-    position, rotation = conversions.unpack_pose(pose('base_link', z_turn=0.4), 'base_link')
+    position, rotation = conversions.unpack_pose(pose('base_link', z_turn=0.4), MODEL)
     np.testing.assert_array_equal(position, [0.3, 0.0, 0.5])
     np.testing.assert_allclose(rotation[:2, :2], [[math.cos(0.4), -math.sin(0.4)],
                                                   [math.sin(0.4), math.cos(0.4)]], atol=1e-15)
-    conversions.unpack_pose(pose(''), 'base_link')          # empty frame_id = the base frame
+    conversions.unpack_pose(pose(''), MODEL)          # empty frame_id = the base frame
     with pytest.raises(RequestError, match="frame_id 'world' is not 'base_link'"):
-        conversions.unpack_pose(pose('world'), 'base_link')
-    with pytest.raises(RequestError, match='position not finite'):
-        conversions.unpack_pose(pose(x=math.nan), 'base_link')
+        conversions.unpack_pose(pose('world'), MODEL)
+    with pytest.raises(RequestError, match='target position must be finite'):
+        conversions.unpack_pose(pose(x=math.nan), MODEL)
+
+
+@pytest.mark.parametrize('x', [1e308, -1e30, 14.0])
+def test_a_target_beyond_ten_times_the_reach_is_refused(x):
+    assert 13.0 < MODEL.target_bound < 14.0           # the PA-10 reaches 1.317 m
+    with pytest.raises(RequestError, match='farther than 13.17 m from the base frame'):
+        conversions.unpack_pose(pose(x=x), MODEL)
+    conversions.unpack_pose(pose(x=13.0), MODEL)
 
 
 @given(st.lists(st.tuples(st.integers(0, 2**31 - 1), st.integers(0, 10**9 - 1),
-                          *[st.floats(-1e3, 1e3)] * 3,
+                          *[st.floats(-7, 7)] * 3,
                           *[st.floats(-1, 1)] * 4).filter(lambda v: np.linalg.norm(v[5:]) > 1e-3),
                 min_size=1, max_size=20))
 def test_many_poses_unpack_as_each_one_does(values):
@@ -53,8 +62,8 @@ def test_many_poses_unpack_as_each_one_does(values):
         p, o = msg.pose.position, msg.pose.orientation
         p.x, p.y, p.z, o.x, o.y, o.z, o.w = numbers
         poses.append(msg)
-    stamps, positions, rotations = conversions.unpack_poses(poses, 'base_link')
-    one_by_one = [conversions.unpack_pose(msg, 'base_link') for msg in poses]
+    stamps, positions, rotations = conversions.unpack_poses(poses, MODEL)
+    one_by_one = [conversions.unpack_pose(msg, MODEL) for msg in poses]
     np.testing.assert_array_equal(stamps, [sec + 1e-9 * nanosec for sec, nanosec, *_ in values])
     np.testing.assert_array_equal(positions, [position for position, _ in one_by_one])
     np.testing.assert_allclose(rotations, [rotation for _, rotation in one_by_one], atol=1e-15)
@@ -63,10 +72,12 @@ def test_many_poses_unpack_as_each_one_does(values):
 def test_many_poses_are_refused_by_the_first_bad_one():
     good = pose('base_link')
     for bad, message in ((pose('world'), "frame_id 'world' is not 'base_link'"),
-                         (pose(x=math.inf), r'pose 1: position not finite: \[inf'),
+                         (pose(x=math.inf), r'pose 1: target position must be finite'),
+                         (pose(x=1e200), r'pose 1: target position \[1e\+200, 0.0, 0.5\] is '
+                                         'farther than'),
                          (pose(w=0.0), 'pose 1: quaternion must have a non-zero norm')):
         with pytest.raises(RequestError, match=message):
-            conversions.unpack_poses([good, bad, good], 'base_link')
+            conversions.unpack_poses([good, bad, good], MODEL)
 
 
 def test_seeds_are_matched_by_name():

@@ -9,14 +9,17 @@ from builtin_interfaces.msg import Time
 from nav_msgs.msg import Path
 import node_harness
 from node_harness import assert_stream_within_limits, packaged_model, packaged_parameters, \
-    point, pose, stream_until_reached
+    PARAMS_FILE, point, pose, stream_until_reached
 import numpy as np
+from pa10_active_set_ik.ros.config import load_config
 from pa10_active_set_ik_interfaces.action import FollowPath
 from pa10_active_set_ik_interfaces.msg import IKStatus
 import pytest
 from rclpy.action import ActionClient
 
 MODEL = packaged_model()
+CONFIG = load_config(PARAMS_FILE)
+HOME = CONFIG.initial_positions
 PARAMETERS = packaged_parameters()
 TOLERANCE = PARAMETERS['position_tolerance']
 PERIOD = 1.0 / PARAMETERS['control_rate']
@@ -123,6 +126,24 @@ def test_a_goal_played_to_an_end_off_its_last_pose_is_aborted_with_the_reason(cl
     error = np.linalg.norm(MODEL.position(last) - [3.0, 0.0, 0.5])       # recomputed here
     assert outcome.message.startswith(f'path ended {error:.4g} m'), outcome.message
     assert 'out of reach' in outcome.message
+
+
+def test_a_path_too_fast_for_the_limits_ends_saying_so(client, action):
+    """Two poses a default period apart, joint 1 turned by 2.8 rad: more than 2 s at 1 rad/s."""
+    home = stream_until_reached(client, MODEL, MODEL.position(HOME), TOLERANCE)
+    turned = np.array(home.position) + [2.8, 0, 0, 0, 0, 0, 0]
+    goal = FollowPath.Goal()
+    goal.path.poses = [pose(MODEL.position(home.position)), pose(MODEL.position(turned))]
+    handle, result = send(action, goal)
+    assert handle.accepted
+    answer = wait(result)
+    assert answer.result.outcome == FollowPath.Result.ABORTED
+    message = answer.result.message
+    assert 'it was too fast for the ' in message and 'limits of joint1' in message, message
+    assert message.endswith('the pose is reachable from where the arm stopped'), message
+    # Reachable indeed: from where the arm stopped, as the node's solver found.
+    stopped = np.array(client.joint_states.last().position)
+    assert CONFIG.make_solver().solve(MODEL.position(turned), stopped).converged
 
 
 def test_cancel_brings_the_arm_to_rest_then_reports_canceled(client, action):

@@ -91,7 +91,7 @@ def test_acceleration_limits_follow_ros2_control_and_are_validated():
     assert config.model.acceleration_limits[:3].tolist() == [4.0, 4.0, math.inf]
     assert config.model.deceleration_limits[:3].tolist() == [4.0, 9.0, math.inf]
     for kind in ('acceleration', 'deceleration'):
-        with pytest.raises(ConfigError, match=f'joint_limits.joint3.max_{kind} must be positive'):
+        with pytest.raises(ConfigError, match=f'joint_limits.joint3.max_{kind} must be at least '):
             build_config(defaults(**{f'joint_limits__joint3__has_{kind}_limits': True,
                                      f'joint_limits__joint3__max_{kind}': 0.0}), URDF)
     with pytest.raises(ConfigError, match='period_stop must be one of'):

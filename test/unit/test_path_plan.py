@@ -4,7 +4,7 @@
 
 from hypothesis import given, settings, strategies as st
 import numpy as np
-from pa10_active_set_ik import ActiveSetIK, ArmModel
+from pa10_active_set_ik import ActiveSetIK, ArmModel, SolverSettings
 from pa10_active_set_ik.ros.path_plan import PathOutcome, PathPlan
 
 MODEL = ArmModel.from_urdf()
@@ -112,3 +112,25 @@ def test_the_lead_is_measured_only_while_the_solver_works():
     for k in range(len(targets)):
         assert plan.take(k, wait=0.0).index == k
     assert plan.min_lead == len(targets) and plan.catch_ups == 0
+
+
+def test_a_sample_solved_late_by_playback_is_played_and_the_solver_goes_on_from_it():
+    """A late sample is step_period's from the arm's state; the later ones track() from it."""
+    targets = circle(40)
+    ik = ActiveSetIK(MODEL, SolverSettings(method='coupled'))
+    plan = PathPlan(ik, targets, None, PERIOD, HOME)
+    plan.solve_first()
+    first = plan.take(0, wait=0.0)
+    assert plan.late(1) and plan.take(1, wait=0.0) is None and plan.catch_ups == 1
+    late = plan.solve_late(1, first.q, first.velocity, budget=0.5)
+    expected = ActiveSetIK(MODEL, SolverSettings(method='coupled')).step_period(
+        first.q, targets[1], PERIOD, velocity=first.velocity)
+    np.testing.assert_array_equal(late.q, expected.q)
+    plan.start()
+    plan.join(30.0)
+    result = plan.result()
+    rest = ActiveSetIK(MODEL, SolverSettings(method='coupled')).track(
+        targets[2:], PERIOD, late.q, velocity0=late.velocity)
+    np.testing.assert_array_equal(result.q[:2], [first.q, late.q])
+    np.testing.assert_array_equal(result.q[2:], rest.q)
+    assert not plan.late(len(result.q))      # the end: no sample to wait for

@@ -3,12 +3,13 @@
 """A checked request and its cost J, against an independent axis-angle computation."""
 
 import math
+import sys
 
 from hypothesis import assume, given, settings, strategies as st
 import hypothesis.extra.numpy as hnp
 import numpy as np
 from pa10_active_set_ik import RequestError, SolverSettings
-from pa10_active_set_ik.ik.target import checked_request, finite
+from pa10_active_set_ik.ik.target import bounded, checked_request, finite
 import pytest
 
 SETTINGS = SolverSettings(orientation_weight=0.3, position_tolerance=1e-3,
@@ -54,13 +55,19 @@ def test_orientation_is_ignored_without_an_orientation_weight():
     ([0, 0, 1], 2 * np.eye(3), np.zeros(7), 'is not a rotation matrix'),
     ([0, 0, 1], None, np.zeros(6), 'q must have 7 values'),
     ([0, 0, 1], None, np.full(7, np.nan), 'q must be finite'),
+    ([0, 0, 1], None, np.full(7, 1e7), r'q must be within \+-1e\+06'),
+    ([0, 0, 1e300], None, np.zeros(7), 'target position .* is farther than 1e\\+06 m'),
+    ([0, 0, 1], np.full((3, 3), 1e308), np.zeros(7), 'is not a rotation matrix'),
 ])
 def test_bad_requests_are_request_errors(position, rotation, q, message):
     with pytest.raises(RequestError, match=message):
         checked_request(SETTINGS, position, rotation, 'q', q, 7)
 
 
-@given(hnp.arrays(float, 7, elements=st.floats(allow_nan=True, allow_infinity=True)))
-def test_finite_is_isfinite_all_even_where_the_dot_product_overflows(values):
-    with np.errstate(over='ignore'):        # entries beyond 1e154 overflow v.v on purpose
-        assert finite(values) == bool(np.isfinite(values).all())
+@given(hnp.arrays(float, 7, elements=st.floats(allow_nan=True, allow_infinity=True)),
+       st.sampled_from([1.0, 1e6, sys.float_info.max]))
+def test_bounded_is_every_value_finite_and_within_the_bound(values, bound):
+    with np.errstate(invalid='ignore'):
+        inside = bool(np.isfinite(values).all() and (np.abs(values) <= bound).all())
+    assert bounded(values, bound) == inside
+    assert finite(values) == bool(np.isfinite(values).all())

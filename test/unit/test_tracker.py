@@ -3,9 +3,9 @@
 """The goal tracker without ROS: goals, precedence, parameter swaps and solve_ik."""
 
 import numpy as np
-from pa10_active_set_ik import Case, ConfigError
+from pa10_active_set_ik import ActiveSetIK, Case, ConfigError
 from pa10_active_set_ik.ros.config import load_config
-from pa10_active_set_ik.ros.path_plan import PathOutcome
+from pa10_active_set_ik.ros.path_plan import PathOutcome, PathPlan
 from pa10_active_set_ik.ros.tracker import Goal, GoalTracker, IDLE, Mode
 import pytest
 
@@ -254,8 +254,8 @@ def test_a_path_that_ends_off_its_last_pose_says_why():
         f'joint_limits.{joint}.has_acceleration_limits': False for joint in MODEL.joint_names}))
     plan, reports = play_path(tracker, np.linspace(start, far, 3))
     assert not plan.converged[-1]
-    assert 'the velocity limits of joint1' in reports[-1].message and \
-        reports[-1].message.endswith('held the arm back')
+    assert 'it was too fast for the velocity limits of joint1' in reports[-1].message and \
+        reports[-1].message.endswith('the pose is reachable from where the arm stopped')
     assert tracker.message == reports[-1].message        # until the next goal
     # With the packaged acceleration limits the path ends braking to rest, with no bound
     # held: the reason comes from the last period solved, which the window held back.
@@ -265,7 +265,7 @@ def test_a_path_that_ends_off_its_last_pose_says_why():
     assert not plan.converged[-1] and solved < len(plan.q) - 1 and not plan.cases[-1].any()
     assert Case.ACCELERATION in plan.cases[solved].tolist()
     assert 'the acceleration limits of ' in reports[-1].message and \
-        reports[-1].message.endswith('held the arm back')
+        reports[-1].message.endswith('the pose is reachable from where the arm stopped')
 
 
 def test_a_closed_tracker_holds_and_ignores_newer_goals():
@@ -275,3 +275,37 @@ def test_a_closed_tracker_holds_and_ignores_newer_goals():
     tracker.follow(Goal(Mode.POINT, REACHABLE))
     assert tracker.goal is IDLE
     assert all(np.array_equal(r.q, HOME) for r in run(tracker, 3))
+
+
+def test_a_cycle_that_raises_brakes_drops_its_goal_and_the_next_goal_is_followed(monkeypatch):
+    tracker = GoalTracker(CONFIG)
+    tracker.follow(Goal(Mode.POINT, REACHABLE))
+    run(tracker, 20)
+    q, velocity = tracker.q.copy(), tracker.velocity.copy()
+    assert velocity.any()            # moving when the cycle fails
+
+    def broken(*args, **kwargs):
+        raise FloatingPointError('injected')
+    monkeypatch.setattr(ActiveSetIK, 'step_period', broken)
+    with pytest.raises(FloatingPointError):
+        tracker.cycle()
+    report = tracker.fault(FloatingPointError('injected'))
+    assert_inside(report, q, velocity)          # one period braking within the limits
+    assert report.mode == Mode.IDLE and tracker.goal is IDLE
+    assert report.message.startswith('control cycle failed (FloatingPointError: injected); '
+                                     'the point goal is dropped')
+    monkeypatch.undo()
+    tracker.follow(Goal(Mode.POINT, REACHABLE))
+    assert run(tracker, 300)[-1].converged      # from the braked state, within the limits
+
+
+def test_a_path_whose_cycle_raises_is_aborted(monkeypatch):
+    tracker = GoalTracker(CONFIG)
+    goal = tracker.follow_path(np.linspace(MODEL.position(HOME), REACHABLE, 50), None)
+    run(tracker, 5)
+    monkeypatch.setattr(PathPlan, 'take', lambda *args: 1 / 0)
+    with pytest.raises(ZeroDivisionError):
+        tracker.cycle()
+    tracker.fault(ZeroDivisionError('division by zero'))
+    assert goal.plan.outcome == PathOutcome.ABORTED
+    assert goal.plan.reason.startswith('control cycle failed (ZeroDivisionError')

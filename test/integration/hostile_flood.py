@@ -1,0 +1,216 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""
+A hostile client: seeded random targets, paths, solve_ik calls and follow_path goals.
+
+Each number is uniform in [-2, 2] or one of NaN, +-inf, +-1e308, 0, 1e-300, +-5, 100; frame ids
+are empty, the base frame, other frames or 300 characters long; paths have 0 to 2000 poses.
+:func:`run` floods a freshly started ik_node for a while, then checks that it is alive, that
+every JointState it published stayed inside the limits and that it still follows a sane target.
+test_hostile_flood.py runs it briefly; run it longer from the command line:
+
+    scripts/with_env.sh python test/integration/hostile_flood.py --runs 20 --seconds 30
+"""
+
+import argparse
+from dataclasses import dataclass
+import json
+import math
+import os
+import pathlib
+import random
+import subprocess
+import sys
+import tempfile
+import time
+
+from builtin_interfaces.msg import Duration
+from geometry_msgs.msg import Point, PoseStamped
+from nav_msgs.msg import Path
+import numpy as np
+from pa10_active_set_ik_interfaces.action import FollowPath
+from pa10_active_set_ik_interfaces.srv import SolveIK
+from rclpy.action import ActionClient
+from rclpy.qos import QoSProfile
+from sensor_msgs.msg import JointState
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+import node_harness  # noqa: E402, I100  (found beside this file when run as a script)
+
+SPECIAL = (math.nan, math.inf, -math.inf, 1e308, -1e308, 0.0, 1e-300, 5.0, -5.0, 100.0)
+FRAMES = ('', 'base_link', 'world', 'map', 'tool0', 'x' * 300)
+JOINTS = [f'joint{i}' for i in range(1, 8)]
+KINDS = ('target_point', 'target_pose', 'target_path', 'solve_ik', 'follow_path')
+SANE_TARGET = np.array([0.45, 0.15, 0.75])
+DRAIN_TIME = 120.0      # s the node may take to answer the solve_ik calls a flood queued
+
+
+def number(rng: random.Random) -> float:
+    return rng.uniform(-2, 2) if rng.random() < 0.5 else rng.choice(SPECIAL)
+
+
+def point(rng: random.Random) -> Point:
+    return Point(x=number(rng), y=number(rng), z=number(rng))
+
+
+def pose(rng: random.Random, stamp: float = 0.0) -> PoseStamped:
+    msg = PoseStamped()
+    msg.header.frame_id = rng.choice(FRAMES)
+    seconds = min(max(stamp, 0.0), 2.0**31 - 1)
+    msg.header.stamp.sec, msg.header.stamp.nanosec = int(seconds), int(seconds % 1 * 1e9)
+    msg.pose.position = point(rng)
+    o = msg.pose.orientation
+    o.x, o.y, o.z, o.w = (number(rng) for _ in range(4))
+    return msg
+
+
+def path(rng: random.Random) -> Path:
+    """Return a path of 0-2000 poses: untimed, timed, decreasing or absurdly long."""
+    count = rng.choice((0, 1, 2, rng.randint(3, 50), rng.randint(50, 2000)))
+    spacing = rng.choice((0.0, 0.01, 0.5, -0.1, 1e6))
+    msg = Path()
+    msg.header.frame_id = rng.choice(FRAMES)
+    msg.poses = [pose(rng, k * spacing) for k in range(count)]
+    if rng.random() < 0.5:        # mostly sane poses, so that some paths are followed
+        for k, each in enumerate(msg.poses):
+            each.header.frame_id = ''
+            each.pose.position = Point(x=0.4 + 0.1 * math.sin(k / 50), y=0.1, z=0.7)
+            each.pose.orientation.x = each.pose.orientation.y = each.pose.orientation.z = 0.0
+            each.pose.orientation.w = 1.0
+    return msg
+
+
+def seed(rng: random.Random) -> JointState:
+    names = rng.choice(([], JOINTS, JOINTS[::-1], JOINTS[:3], JOINTS + ['joint1'], ['x'] * 7))
+    count = rng.choice((len(names), 7, 3))
+    return JointState(name=names, position=[number(rng) for _ in range(count)])
+
+
+def solve_request(rng: random.Random) -> SolveIK.Request:
+    # Budgets up to 68 years: max_iterations ends such a search.
+    timeout = Duration(sec=rng.choice((0, 0, 1, 2**31 - 1)),
+                       nanosec=rng.choice((0, 1, 20_000_000, 999_999_999)))
+    return SolveIK.Request(target=pose(rng), use_orientation=rng.random() < 0.5,
+                           seed=seed(rng), timeout=timeout)
+
+
+@dataclass
+class Counts:
+    """Messages sent, per kind."""
+
+    sent: dict
+
+    def total(self) -> int:
+        return sum(self.sent.values())
+
+
+def flood(seconds: float, rng: random.Random) -> Counts:
+    """Send hostile messages of every kind for ``seconds``; do not wait for any answer."""
+    client = node_harness.Client('hostile_client')
+    publishers = {kind: client.publisher(msg_type, kind, 10) for kind, msg_type in (
+        ('target_point', Point), ('target_pose', PoseStamped), ('target_path', Path))}
+    for publisher in publishers.values():
+        client.wait_for_subscriber(publisher)
+    solver = client.node.create_client(SolveIK, 'solve_ik', qos_profile=QoSProfile(depth=1000))
+    action = ActionClient(client.node, FollowPath, 'follow_path')
+    make = {'target_point': point, 'target_pose': pose, 'target_path': path}
+    sent = dict.fromkeys(KINDS, 0)
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        kind = rng.choice(KINDS)
+        if kind in publishers:
+            publishers[kind].publish(make[kind](rng))
+        elif kind == 'solve_ik':
+            solver.call_async(solve_request(rng))
+        elif action.server_is_ready():
+            action.send_goal_async(FollowPath.Goal(path=path(rng),
+                                                   use_orientation=rng.random() < 0.5))
+        sent[kind] += 1
+        time.sleep(rng.uniform(0.0, 0.02))
+    client.close()
+    return Counts(sent)
+
+
+def flooder(seconds: float, seed_value: int) -> Counts:
+    """Run :func:`flood` in a process of its own, so that it does not starve the recorder."""
+    command = [sys.executable, __file__, '--flood', '--seconds', str(seconds),
+               '--seed', str(seed_value)]
+    output = subprocess.run(command, capture_output=True, text=True, timeout=seconds + 60,
+                            check=True).stdout
+    return Counts(json.loads(output.strip().splitlines()[-1]))
+
+
+@dataclass
+class Outcome:
+    """What one run found."""
+
+    counts: Counts
+    joint_states: int
+    rejections: set        # the distinct reasons ik_status gave for rejected input
+
+
+def run(log: pathlib.Path, seconds: float, seed_value: int) -> Outcome:
+    """Start ik_node, flood it, then check it streams sanely; AssertionError if not."""
+    model = node_harness.packaged_model()
+    process = node_harness.IKNodeProcess(log)
+    try:
+        client = node_harness.ik_client(process)
+        try:
+            counts = flooder(seconds, seed_value)
+            assert process.process.poll() is None, f'ik_node died:\n{process.output()}'
+            # The calls queued by the flood are answered before this one.
+            drained = client.call(SolveIK, 'solve_ik', SolveIK.Request(), timeout=DRAIN_TIME)
+            assert not drained.success and 'invalid request' not in drained.message
+            rejections = {msg.message for msg in client.status.messages()
+                          if 'rejected' in msg.message}
+            parameters = node_harness.packaged_parameters()
+            node_harness.stream_until_reached(client, model, SANE_TARGET,
+                                              parameters['position_tolerance'], timeout=30.0)
+            states = client.joint_states.messages()
+            period = 1.0 / parameters['control_rate']
+            node_harness.assert_stream_within_limits(model, states, period)
+        finally:
+            client.close()
+        assert process.process.poll() is None, f'ik_node died:\n{process.output()}'
+        assert process.interrupt() == 0
+    finally:
+        process.stop()
+    output = process.output()
+    for sign in ('RuntimeWarning', 'Traceback', 'FATAL'):
+        assert sign not in output, f'{sign} in the log of ik_node:\n{output}'
+    return Outcome(counts, len(states), rejections)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--runs', type=int, default=20)
+    parser.add_argument('--seconds', type=float, default=30.0)
+    parser.add_argument('--seed', type=int, default=1, help='seed of the first run')
+    parser.add_argument('--flood', action='store_true',
+                        help='only flood a running ik_node (one run, --seconds, --seed)')
+    args = parser.parse_args()
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
+    if args.flood:
+        print(json.dumps(flood(args.seconds, random.Random(args.seed)).sent))
+        return 0
+    failures = 0
+    with tempfile.TemporaryDirectory() as folder:
+        for k in range(args.runs):
+            seed_value = args.seed + k
+            try:
+                outcome = run(pathlib.Path(folder) / f'run{k}.log', args.seconds, seed_value)
+            except AssertionError as error:
+                failures += 1
+                print(f'seed {seed_value}: FAILED {str(error)[:2000]}', flush=True)
+                continue
+            print(f'seed {seed_value}: alive, {outcome.counts.total()} messages '
+                  f'{outcome.counts.sent}, {outcome.joint_states} JointStates inside the '
+                  f'limits, {len(outcome.rejections)} distinct rejections, no RuntimeWarning',
+                  flush=True)
+    print(f'{args.runs - failures} of {args.runs} runs passed')
+    return 1 if failures else 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,122 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""
+Faults inside ik_node: a control cycle that raises is survived; a thread that dies stops it.
+
+ik_node's main() runs in this process (its real threads, rclpy and DDS), so that a fault can be
+put into the solver or the node's code; a client in a context of its own talks to it.
+"""
+
+import os
+import signal
+import threading
+
+from geometry_msgs.msg import Point
+import node_harness
+from node_harness import assert_stream_within_limits, packaged_model, packaged_parameters, \
+    PARAMS_FILE, point, stream_until_reached, wait_until
+import numpy as np
+from pa10_active_set_ik import ActiveSetIK
+from pa10_active_set_ik.ros import conversions, main as ik_main
+from pa10_active_set_ik.ros.node import IKNode
+from pa10_active_set_ik_interfaces.msg import IKStatus
+import pytest
+from sensor_msgs.msg import JointState
+
+MODEL = packaged_model()
+PARAMETERS = packaged_parameters()
+PERIOD = 1.0 / PARAMETERS['control_rate']
+TARGET = np.array([0.45, 0.15, 0.75])
+
+
+@pytest.fixture
+def run_node(monkeypatch):
+    """Return run(scenario): main() here, scenario(client) beside it; main's exit code."""
+    saved = {signum: signal.getsignal(signum) for signum in (signal.SIGINT, signal.SIGTERM)}
+    failures = []
+
+    def run(scenario, stop: bool = True) -> int:
+        def beside():
+            client = node_harness.Client('fault_client')
+            client.joint_states = client.subscribe(JointState, 'joint_states')
+            client.status = client.subscribe(IKStatus, 'ik_status')
+            client.points = client.publisher(Point, 'target_point')
+            try:
+                client.joint_states.wait_for(timeout=node_harness.STARTUP_TIMEOUT)
+                client.wait_for_subscriber(client.points)
+                scenario(client)
+            except BaseException as error:      # reported by the test, not by the thread
+                failures.append(error)
+            finally:
+                client.close()
+                if stop:
+                    os.kill(os.getpid(), signal.SIGINT)
+        thread = threading.Thread(target=beside)
+        thread.start()
+        code = ik_main.main(['ik_node', '--ros-args', '--params-file', str(PARAMS_FILE)])
+        thread.join(60.0)
+        if failures:
+            raise failures[0]
+        return code
+
+    yield run
+    for signum, handler in saved.items():
+        signal.signal(signum, handler)
+
+
+def test_a_cycle_that_raises_brakes_drops_its_goal_and_the_loop_goes_on(
+        run_node, monkeypatch, capfd):
+    step_period = ActiveSetIK.step_period
+    calls = []
+
+    def failing_once(self, *args, **kwargs):
+        calls.append(1)
+        if len(calls) == 40:         # moving towards the first target by then
+            raise FloatingPointError('injected fault')
+        return step_period(self, *args, **kwargs)
+    monkeypatch.setattr(ActiveSetIK, 'step_period', failing_once)
+
+    def scenario(client):
+        client.points.publish(point(TARGET))
+        failed = client.status.wait_for(
+            lambda s: s.message.startswith('control cycle failed (FloatingPointError: '
+                                           'injected fault); the point goal is dropped'))
+        assert failed.mode == IKStatus.MODE_IDLE
+        # It keeps streaming, brakes to rest, and follows the next goal.
+        client.joint_states.wait_for(lambda s: not np.any(s.velocity))
+        stream_until_reached(client, MODEL, TARGET + [0.0, 0.05, 0.0],
+                             PARAMETERS['position_tolerance'])
+        gaps = assert_stream_within_limits(MODEL, client.joint_states.messages(), PERIOD)
+        assert gaps <= 5
+    assert run_node(scenario) == 0
+    log = capfd.readouterr().err
+    assert log.count('Traceback') == 1 and 'FloatingPointError: injected fault' in log
+    assert 'FATAL' not in log
+
+
+def test_a_control_thread_that_dies_stops_the_node_with_a_fatal_line_and_code_1(
+        run_node, monkeypatch, capfd):
+    joint_state = conversions.joint_state
+    published = []
+
+    def failing(*args):
+        published.append(1)
+        if len(published) > 30:
+            raise RuntimeError('injected publishing fault')
+        return joint_state(*args)
+    monkeypatch.setattr(conversions, 'joint_state', failing)
+    assert run_node(lambda client: wait_until(lambda: len(published) > 30), stop=False) == 1
+    log = capfd.readouterr().err
+    assert '[FATAL]' in log and "thread 'control' ended on an exception; ik_node stops" in log
+    assert 'RuntimeError: injected publishing fault' in log
+
+
+def test_an_executor_thread_that_dies_stops_the_node_with_a_fatal_line_and_code_1(
+        run_node, monkeypatch, capfd):
+    def broken(self, msg):
+        raise RuntimeError('injected callback fault')
+    monkeypatch.setattr(IKNode, '_on_point', broken)
+    assert run_node(lambda client: client.points.publish(point(TARGET)), stop=False) == 1
+    log = capfd.readouterr().err
+    assert '[FATAL]' in log and 'the executor thread ended on an exception; ik_node stops' in log
+    assert 'RuntimeError: injected callback fault' in log
