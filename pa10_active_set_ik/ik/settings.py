@@ -9,6 +9,9 @@ import numpy as np
 
 from ..exceptions import ConfigError
 
+# m^2/rad^2; the weight of a target orientation given while orientation_weight is 0.
+DEFAULT_ORIENTATION_WEIGHT = 1.0
+
 
 class Method(StrEnum):
     """The step rule: the paper's per-joint steps, or the exact coupled step."""
@@ -37,19 +40,24 @@ class SolverSettings:
     """
     Tuning of :class:`~pa10_active_set_ik.ActiveSetIK`; invalid values raise ``ConfigError``.
 
-    ``method='paper'`` takes the per-joint steps of Section 2 (``q_gain``, ``learning_rate``);
-    ``method='coupled'`` takes the exact coupled step of :mod:`.coupled_rule` with adapted
-    damping and ignores those two. A method given as a string is turned into a :class:`Method`,
-    a ``period_stop`` into a :class:`PeriodStop` (it applies to ``step_period`` and ``track``).
+    ``method='coupled'`` (the default, as the node's) takes the exact coupled step of
+    :mod:`.coupled_rule` with adapted damping; ``method='paper'`` takes the per-joint steps of
+    Section 2 (``q_gain``, ``learning_rate``, which the coupled step ignores). A method given
+    as a string is turned into a :class:`Method`, a ``period_stop`` into a :class:`PeriodStop`
+    (it applies to ``step_period`` and ``track``).
+
+    ``orientation_weight`` (m^2/rad^2) weighs the orientation error of a target that has an
+    orientation; 0 weighs it by DEFAULT_ORIENTATION_WEIGHT, as the node's solve_ik does: an
+    orientation that is given always counts (pass none for a position-only target).
 
     ``posture_weight`` in [0, 1] (0: off, the paper) turns on the secondary objective of
     :mod:`.posture`: the joints the target leaves free move towards ``rest_positions`` (rad, one
-    per joint; None: the middle of the joint limits) in the task's null space, by this fraction
-    of the way per control period; ``solve`` then returns the converged solution slid to where
-    the posture prefers it.
+    per joint; None: the middle of the joint limits, 0 for a continuous joint) in the task's
+    null space, by this fraction of the way per control period; ``solve`` then returns the
+    converged solution slid to where the posture prefers it.
     """
 
-    method: Method = Method.PAPER
+    method: Method = Method.COUPLED
     q_gain: float | tuple[float, ...] = 1.0
     learning_rate: float = 0.5
     position_tolerance: float = 1e-4
@@ -103,9 +111,9 @@ class SolverSettings:
 
     @classmethod
     def paper(cls, **changes: object) -> 'SolverSettings':
-        """Return the paper's Section 5 settings: q_i = 1, eta = 0.5, ||e||^2 < 1e-6."""
-        values: dict = {'q_gain': 1.0, 'learning_rate': 0.5, 'position_tolerance': 1e-3,
-                        **changes}
+        """Return the paper's method and Section 5 settings: q_i = 1, eta = 0.5, ||e||^2 < 1e-6."""
+        values: dict = {'method': Method.PAPER, 'q_gain': 1.0, 'learning_rate': 0.5,
+                        'position_tolerance': 1e-3, **changes}
         return cls(**values)
 
 

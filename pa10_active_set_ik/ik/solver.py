@@ -229,7 +229,7 @@ class ActiveSetIK:
 
     def track(self, positions: ArrayLike, dt: float, q0: ArrayLike,
               orientations: ArrayLike | None = None, velocity0: ArrayLike | None = None,
-              come_to_rest: bool = True,
+              come_to_rest: bool = True, compute_budget: float | None = None,
               should_stop: ShouldStop | None = None) -> TrackResult:
         """
         Follow one target per control period ``dt`` (the paper's "for t = 1 to t_final").
@@ -237,19 +237,20 @@ class ActiveSetIK:
         The periods of :meth:`periods`, as arrays.
         """
         periods = list(self.periods(positions, dt, q0, orientations, velocity0, come_to_rest,
-                                    should_stop))
+                                    compute_budget, should_stop))
         return TrackResult(*(np.array([getattr(p, name) for p in periods]) for name in (
             'q', 'velocity', 'position_error', 'orientation_error', 'converged',
             'iterations', 'cases', 'backtracked', 'compute_time', 'acceleration')))
 
     def periods(self, positions: ArrayLike, dt: float, q0: ArrayLike,
                 orientations: ArrayLike | None = None, velocity0: ArrayLike | None = None,
-                come_to_rest: bool = True,
+                come_to_rest: bool = True, compute_budget: float | None = None,
                 should_stop: ShouldStop | None = None) -> Iterator[PeriodResult]:
         """
         Yield the control periods that follow one target each, computed as they are asked for.
 
-        From the joint velocity ``velocity0`` (None: at rest). With acceleration limits and
+        Each is :meth:`step_period` with ``compute_budget`` (seconds per period; None: no
+        limit), from the joint velocity ``velocity0`` (None: at rest). With acceleration limits and
         ``come_to_rest``, periods towards the last target follow until it is reached slowly
         enough to stop in one period (at most SETTLE_PERIODS of them), then braking periods
         (:meth:`brake`) until the arm is at rest, so the motion ends at rest. Once
@@ -267,7 +268,7 @@ class ActiveSetIK:
         for t, position in enumerate(points):
             period = self.step_period(q, position, dt,
                                       None if rotations is None else rotations[t],
-                                      velocity=velocity, should_stop=should_stop)
+                                      compute_budget, velocity, should_stop)
             yield period
             q, velocity = period.q, period.velocity
         if come_to_rest and self.settings.enforce_limits and self.model.acceleration_limited:
@@ -277,8 +278,8 @@ class ActiveSetIK:
                 assert period is not None
                 if period.converged and np.all(np.abs(velocity) <= stop):
                     break
-                period = self.step_period(q, points[-1], dt, last, velocity=velocity,
-                                          should_stop=should_stop)
+                period = self.step_period(q, points[-1], dt, last, compute_budget, velocity,
+                                          should_stop)
                 yield period
                 q, velocity = period.q, period.velocity
             while np.any(velocity):

@@ -12,7 +12,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 import pinocchio as pin
 
-from .settings import SolverSettings
+from .settings import DEFAULT_ORIENTATION_WEIGHT, SolverSettings
 from ..exceptions import RequestError
 
 Array = NDArray[np.float64]
@@ -26,10 +26,11 @@ class Target:
     """A target pose with its tolerances: the cost, errors and convergence at a tip pose."""
 
     def __init__(self, position: Array, rotation: Array | None, settings: SolverSettings):
-        """Take a position (3,) and, if orientation is weighted, a rotation, both checked."""
+        """Take a position (3,) and a rotation or None, both checked; see orientation_weight."""
         self.position = position
         self.rotation = rotation
-        self.weight = settings.orientation_weight
+        self.weight = settings.orientation_weight or (
+            0.0 if rotation is None else DEFAULT_ORIENTATION_WEIGHT)
         self._half_weight = 0.5 * self.weight
         # The rotation error's product runs every evaluation: a C-ordered transpose, once.
         self._rotation_t = None if rotation is None else np.ascontiguousarray(rotation.T)
@@ -73,14 +74,14 @@ def checked_request(settings: SolverSettings, position: ArrayLike, rotation: Arr
     """
     Return the checked target and configuration ``q`` (called ``name``) of one request.
 
-    Raises RequestError for wrong shapes, non-finite numbers or a target orientation (used
-    when ``orientation_weight`` > 0) that is not a rotation matrix.
+    Raises RequestError for wrong shapes, non-finite numbers or a target orientation that
+    is not a rotation matrix.
     """
     position = np.asarray(position, dtype=float)
     if position.shape != (3,):
         raise RequestError(f'target position must have 3 values, got shape {position.shape}')
     require_finite('target position', position)
-    if rotation is None or settings.orientation_weight == 0:
+    if rotation is None:
         matrix = None
     else:
         matrix = np.asarray(rotation, dtype=float)

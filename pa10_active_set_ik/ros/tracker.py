@@ -27,7 +27,7 @@ the configuration consistent under one lock that is never held while solving. Th
 * Once closed (the node is stopping), it follows no goal any more.
 """
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from enum import IntEnum
 import threading
 
@@ -43,10 +43,8 @@ from ..ik.model import ArmModel, pose_errors
 from ..ik.motion_limits import braking_step, unbrakeable
 from ..ik.numerics import clip
 from ..ik.results import TrackResult
-from ..ik.solver import ActiveSetIK
 
 Array = NDArray[np.float64]
-SERVICE_ORIENTATION_WEIGHT = 1.0   # m^2/rad^2 for use_orientation while orientation_weight = 0
 STALLED_STEP = 1e-9         # rad; a period moving less than this has stopped
 # A path that ended off its pose was held back by its joints' limits if the arm still closed
 # on the pose by this fraction over its last CLOSING_PERIODS solved periods.
@@ -127,6 +125,20 @@ def check_motion(config: NodeConfig, q: Array, velocity: Array) -> None:
         raise ConfigError(f'{model.joint_names[i]} moves at {velocity[i]:.6g} rad/s: beyond '
                           'the new max_velocity, or unable to stop before its position limit '
                           'with the new max_deceleration; change them when it is slower')
+
+
+def followed_rotation(config: NodeConfig, rotation: Array | None,
+                      use_orientation: bool | None = None) -> Array | None:
+    """
+    Return the target orientation(s) the solver is given: ``rotation``, or None to ignore it.
+
+    ``use_orientation`` None (target_pose, target_path): it counts while orientation_weight
+    is > 0; True: it counts, weighted by the core's DEFAULT_ORIENTATION_WEIGHT while
+    orientation_weight is 0 (solve_ik, follow_path); False: it is ignored.
+    """
+    if use_orientation or (use_orientation is None and config.settings.orientation_weight):
+        return rotation
+    return None
 
 
 def braked(config: NodeConfig, q: Array, velocity: Array) -> tuple[Array, Array]:
@@ -253,22 +265,22 @@ class GoalTracker:
         ``use_orientation`` None: the orientation counts as ``orientation_weight`` says; True
         with a zero weight weighs it as solve_ik does; False ignores ``rotations``.
         """
-        if use_orientation is False:
-            rotations = None
         with self._lock:
             config, q0, v0 = self._config, self._q, self._velocity
-        ik = self._path_solver(config, use_orientation)     # outside the lock: copies the model
-        plan = PathPlan(ik, targets, rotations, config.period, q0, v0)
+        ik = config.make_solver()       # outside the lock: copies the model
+        plan = PathPlan(ik, targets, followed_rotation(config, rotations, use_orientation),
+                        config.period, q0, v0)
         plan.solve_first()         # ready for the first period after acceptance
         with self._lock:
             if self._config is not config:
-                ik = self._path_solver(self._config, use_orientation)
+                ik = self._config.make_solver()
             # Sample 0 holds if the arm is where it was (typically at rest on its last goal);
             # otherwise the plan's thread solves it from the state the path starts from.
             moved = not (np.array_equal(self._q, q0) and np.array_equal(self._velocity, v0))
             if self._config is not config or moved:
-                plan = PathPlan(ik, targets, rotations, self._config.period, self._q,
-                                self._velocity)
+                plan = PathPlan(ik, targets,
+                                followed_rotation(self._config, rotations, use_orientation),
+                                self._config.period, self._q, self._velocity)
             goal = Goal(Mode.PATH, plan=plan, path_length=len(targets))
             if self._closed:
                 return goal
@@ -302,7 +314,8 @@ class GoalTracker:
         sample = None
         if goal.mode in (Mode.POINT, Mode.POSE):
             assert goal.position is not None
-            result = self._ik.step_period(q, goal.position, config.period, goal.rotation,
+            result = self._ik.step_period(q, goal.position, config.period,
+                                          followed_rotation(config, goal.rotation),
                                           compute_budget=config.cycle_budget,
                                           velocity=previous)
             moved, velocity = result.q, result.velocity
@@ -362,11 +375,7 @@ class GoalTracker:
             self._service_ik, self._service_config = config.make_solver(), config
         ik = self._service_ik
         settings = config.settings
-        if not use_orientation:
-            rotation = None
-        elif settings.orientation_weight == 0:
-            settings = replace(settings, orientation_weight=SERVICE_ORIENTATION_WEIGHT)
-        ik.settings = settings
+        rotation = followed_rotation(config, rotation, use_orientation)
         result = ik.solve(position, current if seed is None else seed, rotation,
                           time_budget=config.service_time_budget if time_budget is None
                           else time_budget, should_stop=should_stop)
@@ -388,13 +397,6 @@ class GoalTracker:
             message += '; the seed was outside the limits and was clamped'
         return SolveOutcome(success, message, result.q, position_error, orientation_error,
                             int(result.iterations))
-
-    @staticmethod
-    def _path_solver(config: NodeConfig, use_orientation: bool | None) -> ActiveSetIK:
-        ik = config.make_solver()
-        if use_orientation and config.settings.orientation_weight == 0:
-            ik.settings = replace(config.settings, orientation_weight=SERVICE_ORIENTATION_WEIGHT)
-        return ik
 
     def _end_if_played(self, plan: PathPlan) -> None:
         """After the plan's last sample (the lock held), the arm rests: the path is over."""

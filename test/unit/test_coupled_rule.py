@@ -8,6 +8,7 @@ from hypothesis import given, HealthCheck, settings, strategies as st
 import numpy as np
 from pa10_active_set_ik import ActiveSetIK, ArmModel, Case, SolverSettings
 from pa10_active_set_ik.ik import loop
+from pa10_active_set_ik.ik.settings import DEFAULT_ORIENTATION_WEIGHT
 from pa10_active_set_ik_demo.paper_tasks import CIRCLE_CENTRE, CIRCLE_HEIGHT, CIRCLE_RADIUS, Run, \
     SLOW, start_configuration
 
@@ -43,7 +44,8 @@ def test_iterates_stay_inside_the_limits_and_the_cost_never_rises(target, seed, 
         result = ik.solve(target, seed, rotation)
         assert np.all(result.q >= ARM.lower) and np.all(result.q <= ARM.upper)
         assert result.iterations <= k
-        cost = total_cost(result, target, config.orientation_weight)
+        cost = total_cost(result, target,   # a rotation is given: 0 weighs it by the default
+                          config.orientation_weight or DEFAULT_ORIENTATION_WEIGHT)
         assert cost <= previous + 1e-12
         previous = cost
         if result.converged:
@@ -209,7 +211,8 @@ def test_velocity_bound_period_ends_when_steps_stop_paying(monkeypatch):
     # The paper's steps approach a velocity bound geometrically and go on until they round to
     # zero; a target within the budget is reached by both.
     far = ARM.position(np.array([1.0, 0.2, 0.0, 0.5, 0.0, 0.2, 0.0]))
-    paper = ActiveSetIK(ARM, SolverSettings(max_iterations=1000)).step_period(HOME, far, 0.01)
+    paper = ActiveSetIK(ARM, SolverSettings(method='paper', max_iterations=1000)).step_period(
+        HOME, far, 0.01)
     assert paper.iterations > 40 and paper.status == 'velocity_limited'
     assert np.any(np.isclose(np.abs(paper.velocity), ARM.velocity_limits))
     near = ARM.position(HOME + 0.002)

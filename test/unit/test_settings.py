@@ -2,7 +2,8 @@
 # SPDX-License-Identifier: Apache-2.0
 """Solver settings: validated once, the paper's values one call away."""
 
-from pa10_active_set_ik import ConfigError, Method, SolverSettings
+from pa10_active_set_ik import ActiveSetIK, ArmModel, ConfigError, Method, SolverSettings
+from pa10_active_set_ik.ros.config import SETTINGS_SPECS
 import pytest
 
 
@@ -11,6 +12,12 @@ def test_the_papers_settings():
     assert (paper.method, paper.q_gain, paper.learning_rate) == (Method.PAPER, 1.0, 0.5)
     assert paper.position_tolerance == pytest.approx(1e-6 ** 0.5)     # ||e||^2 < 1e-6
     assert SolverSettings.paper(max_iterations=5).max_iterations == 5
+
+
+def test_the_default_method_is_the_nodes():
+    node_default = next(spec.default for spec in SETTINGS_SPECS if spec.name == 'method')
+    assert SolverSettings().method is Method.COUPLED == Method(node_default)
+    assert ActiveSetIK(ArmModel.from_urdf()).settings.method is Method.COUPLED
 
 
 def test_a_method_name_becomes_the_enum():

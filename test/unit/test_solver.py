@@ -8,6 +8,7 @@ from hypothesis import given, HealthCheck, settings, strategies as st
 import numpy as np
 from pa10_active_set_ik import ActiveSetIK, ArmModel, Case, SolverSettings
 from pa10_active_set_ik.ik import loop
+from pa10_active_set_ik.ik.settings import DEFAULT_ORIENTATION_WEIGHT
 import pytest
 
 HOME = np.array([0.0, 0.5, 0.0, 1.2, 0.0, 0.5, 0.0])
@@ -32,7 +33,8 @@ configurations = st.lists(st.floats(-1, 1), min_size=7, max_size=7).map(
     lambda u: ARM.lower + (np.array(u) + 1) / 2 * (ARM.upper - ARM.lower))
 points = st.lists(st.floats(-1.6, 1.6), min_size=3, max_size=3).map(np.array)
 solver_settings = st.builds(
-    SolverSettings, q_gain=st.floats(0.05, 5), learning_rate=st.floats(0.05, 1.0),
+    SolverSettings, method=st.just('paper'), q_gain=st.floats(0.05, 5),
+    learning_rate=st.floats(0.05, 1.0),
     max_step=st.one_of(st.none(), st.floats(0.01, 1.0)),
     orientation_weight=st.sampled_from([0.0, 0.1, 1.0]))
 rotations = st.lists(st.floats(-1, 1), min_size=7, max_size=7).map(
@@ -44,7 +46,7 @@ rotations = st.lists(st.floats(-1, 1), min_size=7, max_size=7).map(
 def test_every_iterate_is_inside_the_limits_and_the_cost_never_rises(
         target, seed, config, rotation):
     ik = ActiveSetIK(ARM, config)
-    weight = config.orientation_weight
+    weight = config.orientation_weight or DEFAULT_ORIENTATION_WEIGHT   # a rotation is given
     previous = np.inf
     for result in iterates(ik, target, seed, 25, rotation):
         assert np.all(result.q >= ARM.lower) and np.all(result.q <= ARM.upper)
@@ -67,7 +69,7 @@ def test_unconstrained_cost_never_rises(target, seed, config):
        st.sampled_from([0.001, 0.01, 0.05]), st.floats(0.05, 2.0))
 def test_tracked_periods_respect_position_and_velocity_limits(ends, seed, dt, q_gain):
     path = np.linspace(ends[0], ends[1], 30)
-    ik = ActiveSetIK(ARM, SolverSettings(q_gain=q_gain, max_iterations=50))
+    ik = ActiveSetIK(ARM, SolverSettings(method='paper', q_gain=q_gain, max_iterations=50))
     track = ik.track(path, dt, seed)
     assert np.all(track.q >= ARM.lower) and np.all(track.q <= ARM.upper)
     assert np.all(np.abs(track.velocity) <= ARM.velocity_limits + 1e-12)
@@ -83,7 +85,7 @@ def reachable_targets(count, seed=2026):
 
 def test_reaches_random_reachable_targets():
     _, targets = reachable_targets(500)
-    ik = ActiveSetIK(ARM, SolverSettings(max_iterations=20000))
+    ik = ActiveSetIK(ARM, SolverSettings(method='paper', max_iterations=20000))
     results = [ik.solve(target, HOME) for target in targets]
     errors = np.array([np.linalg.norm(ARM.position(r.q) - t) for r, t in zip(results, targets)])
     success = np.mean(errors <= 1e-4)
@@ -95,8 +97,8 @@ def test_reaches_random_reachable_targets():
 
 def test_reaches_random_reachable_poses():
     configurations, _ = reachable_targets(60, seed=11)
-    ik = ActiveSetIK(ARM, SolverSettings(orientation_weight=0.3, max_iterations=20000,
-                                         q_gain=0.5, learning_rate=1.0))
+    ik = ActiveSetIK(ARM, SolverSettings(method='paper', orientation_weight=0.3,
+                                         max_iterations=20000, q_gain=0.5, learning_rate=1.0))
     reached = 0
     for q_true in configurations:
         pose = ARM.pose(q_true)
@@ -113,19 +115,19 @@ def test_unconstrained_mode_ignores_the_limits():
     narrow = ARM.with_limits(lower=np.full(7, -0.2), upper=np.full(7, 0.2))
     q_far = np.array([0.6, 0.8, 0.0, 0.9, 0.0, 0.4, 0.0])
     target = ARM.position(q_far)
-    free = ActiveSetIK(narrow, SolverSettings(enforce_limits=False, max_iterations=20000))
+    paper = SolverSettings(method='paper', max_iterations=20000)
+    free = ActiveSetIK(narrow, dataclasses.replace(paper, enforce_limits=False))
     unconstrained = free.solve(target, np.zeros(7))
     assert unconstrained.converged
     assert not narrow.within_limits(unconstrained.q)
-    constrained = ActiveSetIK(narrow, SolverSettings(max_iterations=20000)).solve(
-        target, np.zeros(7))
+    constrained = ActiveSetIK(narrow, paper).solve(target, np.zeros(7))
     assert not constrained.converged
     assert narrow.within_limits(constrained.q)
     assert constrained.position_error > 0.1
 
 
 def test_unreachable_target_ends_at_the_closest_point():
-    ik = ActiveSetIK(ARM, SolverSettings(max_iterations=5000))
+    ik = ActiveSetIK(ARM, SolverSettings(method='paper', max_iterations=5000))
     target = np.array([3.0, 0.0, 0.5])
     result = ik.solve(target, HOME)
     assert not result.converged and result.status in ('stalled', 'max_iterations')
@@ -197,21 +199,23 @@ def test_bad_orientation_and_settings_are_rejected():
         with pytest.raises(ValueError):
             SolverSettings(**bad)
     with pytest.raises(ValueError, match='q_gain must be one value or 7'):
-        ActiveSetIK(ARM, SolverSettings(q_gain=(1.0, 2.0))).solve([0.3, 0, 0.5], HOME)
+        ActiveSetIK(ARM, SolverSettings(method='paper', q_gain=(1.0, 2.0))).solve(
+            [0.3, 0, 0.5], HOME)
 
 
 def test_joint_seven_moves_only_with_orientation():
     target = ARM.position(np.array([0.3, 0.7, -0.2, 1.0, 0.4, 0.6, 1.0]))
-    position_only = ActiveSetIK(ARM).solve(target, HOME)
+    paper = SolverSettings(method='paper')
+    position_only = ActiveSetIK(ARM, paper).solve(target, HOME)
     assert abs(position_only.q[6] - HOME[6]) < 1e-12    # c_7 = 0: tip on joint 7's axis
     pose = ARM.pose(np.array([0.3, 0.7, -0.2, 1.0, 0.4, 0.6, 1.0]))
-    with_orientation = ActiveSetIK(ARM, SolverSettings(orientation_weight=1.0)).solve(
-        pose[:3, 3], HOME, pose[:3, :3])
+    with_orientation = ActiveSetIK(ARM, dataclasses.replace(paper, orientation_weight=1.0)
+                                   ).solve(pose[:3, 3], HOME, pose[:3, :3])
     assert abs(with_orientation.q[6] - HOME[6]) > 1e-3
 
 
 def test_velocity_budget_is_shared_by_the_inner_iterations():
-    ik = ActiveSetIK(ARM, SolverSettings(max_iterations=1000))
+    ik = ActiveSetIK(ARM, SolverSettings(method='paper', max_iterations=1000))
     far = ARM.position(np.array([1.0, 0.2, 0.0, 0.5, 0.0, 0.2, 0.0]))
     period = ik.step_period(HOME, far, 0.01)
     assert period.iterations > 1

@@ -8,6 +8,7 @@ from hypothesis import assume, given, settings, strategies as st
 import hypothesis.extra.numpy as hnp
 import numpy as np
 from pa10_active_set_ik import RequestError, SolverSettings
+from pa10_active_set_ik.ik.settings import DEFAULT_ORIENTATION_WEIGHT
 from pa10_active_set_ik.ik.target import checked_request, finite
 import pytest
 
@@ -41,10 +42,20 @@ def test_cost_is_half_the_weighted_squared_errors(position, offset, axis, angle)
     assert reached == (np.linalg.norm(offset) <= 1e-3 and angle <= 1e-2)
 
 
-def test_orientation_is_ignored_without_an_orientation_weight():
-    target, _ = checked_request(SolverSettings(), [0, 0, 1], np.full((3, 3), 5.0), 'q',
-                                np.zeros(7), 7)
-    assert target.rotation is None
+def test_an_orientation_given_without_an_orientation_weight_is_weighted_by_the_default():
+    """A given orientation always counts: with orientation_weight 0 it weighs 1 m^2/rad^2."""
+    unweighted = SolverSettings(position_tolerance=1e-3, orientation_tolerance=1e-2)
+    desired = rodrigues(np.array([0.0, 0.6, 0.8]), 0.7)
+    target, _ = checked_request(unweighted, [0, 0, 1], desired, 'q', np.zeros(7), 7)
+    turned = desired @ rodrigues(np.array([1.0, 0.0, 0.0]), 0.5)
+    cost, reached, _, rotation_error = target.evaluate(np.array([0.0, 0.0, 1.0]), turned)
+    assert DEFAULT_ORIENTATION_WEIGHT == 1.0
+    assert cost == pytest.approx(0.5 * 1.0 * 0.5 ** 2, rel=1e-12) and not reached
+    assert np.linalg.norm(rotation_error) == pytest.approx(0.5, abs=1e-12)
+    position_only, _ = checked_request(unweighted, [0, 0, 1], None, 'q', np.zeros(7), 7)
+    assert position_only.evaluate(np.array([0.0, 0.0, 1.0]), turned)[:2] == (0.0, True)
+    with pytest.raises(RequestError, match='is not a rotation matrix'):
+        checked_request(unweighted, [0, 0, 1], np.full((3, 3), 0.5), 'q', np.zeros(7), 7)
 
 
 @pytest.mark.parametrize('position, rotation, q, message', [
