@@ -5,18 +5,23 @@ Forward kinematics and Jacobians of a serial arm, from a URDF through Pinocchio.
 
 ``ArmModel`` is ROS-free: it imports numpy and Pinocchio only. Every quantity is
 expressed in the base frame, in SI units and radians (REP 103). Joints of the URDF
-that are not on the base-to-tip chain are locked at zero (Pinocchio's reduced
-model), so any serial arm described in a larger URDF can be used.
+that are not on the base-to-tip chain are locked, so any serial arm described in a larger
+URDF can be used; :mod:`.chain` says which joints a chain may have. A continuous joint's
+angle is a number of radians like any other, without position limits, and is never wrapped:
+past pi it goes on to 3.5, 7, ... rad.
 """
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+import math
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 import pinocchio as pin
 
-from ..exceptions import ConfigError, ModelError, RequestError
+from .chain import mimic_joints, PINOCCHIO_ERRORS, serial_chain
+from ..exceptions import ConfigError, IKError, ModelError, RequestError
 
 Array = NDArray[np.float64]
 PACKAGE = 'pa10_active_set_ik'
@@ -25,6 +30,8 @@ PACKAGED_URDF_NAME = 'pa10.urdf'
 DEFAULT_BASE_FRAME = 'base_link'
 DEFAULT_TIP_FRAME = 'tool0'
 _LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+# rad; an unbounded joint's seeds (solve's restarts) and default rest are within this of 0.
+UNBOUNDED_HALF_RANGE = math.pi
 
 
 def packaged_file(*parts: str) -> Path:
@@ -64,37 +71,32 @@ class ArmModel:
     """
     Kinematics of the base-to-tip chain of a URDF, in the base frame.
 
-    Attributes ``joint_names``, ``lower``, ``upper`` (rad) and ``velocity_limits``
-    (rad/s) come from the URDF and can be overridden with :meth:`with_limits`, which also
-    sets ``acceleration_limits`` and ``deceleration_limits`` (rad/s^2; +inf, none, unless
-    given: a URDF has no acceleration limits).
+    Attributes ``joint_names``, ``lower``, ``upper`` (rad; -inf and +inf for a continuous
+    joint) and ``velocity_limits`` (rad/s) come from the URDF and can be overridden with
+    :meth:`with_limits`, which also sets ``acceleration_limits`` and ``deceleration_limits``
+    (rad/s^2; +inf, none, unless given: a URDF has no acceleration limits).
+    ``finite_lower`` and ``finite_upper`` are the limits with every infinite end replaced
+    (:func:`finite_range`): where random seeds are drawn and the default rest lies.
     """
 
-    def __init__(self, model: pin.Model, base_frame: str, tip_frame: str):
-        for name in (base_frame, tip_frame):
-            if not model.existFrame(name):
-                raise ModelError(f'unknown frame {name!r}; the URDF has '
-                                 f'{sorted(f.name for f in model.frames)}')
-        base_joint = model.frames[model.getFrameId(base_frame)].parentJoint
-        tip_joint = model.frames[model.getFrameId(tip_frame)].parentJoint
-        chain = _joint_path(model, tip_joint)
-        if base_joint not in (0, *chain):
-            raise ModelError(f'base frame {base_frame!r} is not on the path from the root '
-                             f'to tip frame {tip_frame!r}: not a serial chain')
-        chain = chain[chain.index(base_joint) + 1:] if base_joint else chain
-        if not chain:
-            raise ModelError(f'no joint between {base_frame!r} and {tip_frame!r}')
-        for j in chain:
-            if model.nqs[j] != 1 or model.nvs[j] != 1:
-                raise ModelError(f'joint {model.names[j]!r} has {model.nqs[j]} position '
-                                 'coordinates; only 1-DoF joints (revolute, prismatic) are '
-                                 'supported')
-        locked = [j for j in range(1, model.njoints) if j not in chain]
-        if locked:
-            model = pin.buildReducedModel(model, locked, pin.neutral(model))
+    def __init__(self, model: pin.Model, base_frame: str, tip_frame: str,
+                 mimic: Mapping[str, str] | None = None):
+        """
+        Take the chain from ``base_frame`` to ``tip_frame`` of a whole URDF's Pinocchio model.
+
+        ``mimic`` maps each mimic joint of the URDF to its leader (:func:`.chain.mimic_joints`;
+        Pinocchio builds them as independent joints). The chain rules are :mod:`.chain`'s; a
+        Pinocchio error comes out as a ModelError naming the frames. The chain's model has the
+        base frame as its world (:func:`.chain.serial_chain`).
+        """
+        try:
+            model, self._tip = serial_chain(model, base_frame, tip_frame, mimic or {})
+        except IKError:
+            raise
+        except PINOCCHIO_ERRORS as error:
+            raise ModelError(f'base_frame {base_frame!r}, tip_frame {tip_frame!r}: '
+                             f'{_first_line(error)}') from error
         self._model = model
-        self._tip = model.getFrameId(tip_frame)
-        self._base = model.getFrameId(base_frame)
         self._use_data(model.createData())
         self.base_frame = base_frame
         self.tip_frame = tip_frame
@@ -102,14 +104,11 @@ class ArmModel:
         self.n = len(self.joint_names)       # joints in the chain
         self.lower = np.array(model.lowerPositionLimit, dtype=float)
         self.upper = np.array(model.upperPositionLimit, dtype=float)
+        self.finite_lower, self.finite_upper = finite_range(self.lower, self.upper)
         self.velocity_limits = np.array(model.velocityLimit, dtype=float)
         self.acceleration_limits = np.full(self.n, np.inf)
         self.deceleration_limits = np.full(self.n, np.inf)
         self._acceleration_limited = False
-        # The base frame is fixed once the chain is cut above it.
-        pin.framesForwardKinematics(model, self._data, pin.neutral(model))
-        world_base = self._data.oMf[self._base]
-        self._base_inv = None if world_base.isIdentity() else world_base.inverse()
 
     @classmethod
     def from_urdf(cls, urdf_path: str | Path | None = None, base_frame: str = DEFAULT_BASE_FRAME,
@@ -119,22 +118,29 @@ class ArmModel:
         if not path.is_file():
             raise ModelError(f'URDF file not found: {path}')
         try:
-            model = pin.buildModelFromUrdf(str(path))
-        except (RuntimeError, ValueError) as error:
-            raise ModelError(f'cannot parse URDF {path}: {error}') from error
-        return cls(model, base_frame, tip_frame)
+            text = path.read_text(encoding='utf-8')
+        except (OSError, UnicodeDecodeError) as error:
+            raise ModelError(f'cannot read URDF {path}: {error}') from error
+        return cls._load(text, f'URDF {path}', base_frame, tip_frame)
 
     @classmethod
     def from_urdf_string(cls, urdf: str, base_frame: str = DEFAULT_BASE_FRAME,
                          tip_frame: str = DEFAULT_TIP_FRAME) -> 'ArmModel':
         """Load URDF XML text, e.g. the ``robot_description`` robot_state_publisher serves."""
+        return cls._load(urdf, 'the URDF text', base_frame, tip_frame)
+
+    @classmethod
+    def _load(cls, urdf: str, source: str, base_frame: str, tip_frame: str) -> 'ArmModel':
+        """Build the model of URDF XML ``urdf``; every error a ModelError naming ``source``."""
         try:
             model = pin.buildModelFromXML(urdf)
-        except (RuntimeError, ValueError) as error:
+        except PINOCCHIO_ERRORS as error:
             # urdfdom's own message names the XML error only on stderr; keep the first line.
-            raise ModelError(f'cannot parse the URDF text: {str(error).splitlines()[0]}') \
-                from error
-        return cls(model, base_frame, tip_frame)
+            raise ModelError(f'cannot parse {source}: {_first_line(error)}') from error
+        try:
+            return cls(model, base_frame, tip_frame, mimic_joints(urdf))
+        except ModelError as error:
+            raise ModelError(f'{source}: {error}') from error
 
     def with_limits(self, lower: ArrayLike | None = None, upper: ArrayLike | None = None,
                     velocity_limits: ArrayLike | None = None,
@@ -144,33 +150,33 @@ class ArmModel:
         Return a copy whose limits are replaced where given (each array of length n).
 
         ``deceleration_limits`` bound how fast a joint may slow down; not given, they follow
-        ``acceleration_limits`` when those are given (as in ros2_control), else stay. +inf is
-        no acceleration (deceleration) limit. Raises ConfigError for wrong lengths, non-finite
-        values (but those infinities), lower >= upper or a velocity, acceleration or
-        deceleration limit <= 0.
+        ``acceleration_limits`` when those are given (as in ros2_control), else stay. An
+        infinite limit is none: -inf or +inf for a position limit (a continuous joint's), +inf
+        for a velocity, acceleration or deceleration limit. Raises ConfigError for wrong
+        lengths, NaN, lower >= upper or a velocity, acceleration or deceleration limit <= 0.
         """
         new = object.__new__(ArmModel)
         new.__dict__.update(self.__dict__)
         new._use_data(self._model.createData())
-        new.lower = self._checked('lower', self.lower if lower is None else lower, ConfigError)
-        new.upper = self._checked('upper', self.upper if upper is None else upper, ConfigError)
-        new.velocity_limits = self._checked(
-            'velocity_limits', self.velocity_limits if velocity_limits is None
-            else velocity_limits, ConfigError)
+        new.lower, new.upper, new.velocity_limits = (
+            _limits(name, self.n, getattr(self, name) if given is None else given)
+            for name, given in (('lower', lower), ('upper', upper),
+                                ('velocity_limits', velocity_limits)))
         if np.any(new.lower >= new.upper):
             bad = [self.joint_names[i] for i in np.flatnonzero(new.lower >= new.upper)]
             raise ConfigError(f'lower limit must be below upper limit for joints {bad}')
         if np.any(new.velocity_limits <= 0):
             raise ConfigError('velocity limits must be positive')
+        new.finite_lower, new.finite_upper = finite_range(new.lower, new.upper)
         if deceleration_limits is None and acceleration_limits is not None:
             deceleration_limits = acceleration_limits
         for name, given in (('acceleration_limits', acceleration_limits),
                             ('deceleration_limits', deceleration_limits)):
-            limits = getattr(self, name) if given is None else np.asarray(given, dtype=float)
-            if limits.shape != (self.n,) or np.any(np.isnan(limits)) or np.any(limits <= 0):
+            limits = _limits(name, self.n, getattr(self, name) if given is None else given)
+            if np.any(limits <= 0):
                 raise ConfigError(f'{name} must be {self.n} values > 0 (inf: none), got '
-                                  f'{np.asarray(limits).tolist()}')
-            setattr(new, name, limits.copy())
+                                  f'{limits.tolist()}')
+            setattr(new, name, limits)
         # Known once here: step_period asks every control period.
         new._acceleration_limited = bool(np.isfinite(new.acceleration_limits).any()
                                          or np.isfinite(new.deceleration_limits).any())
@@ -202,19 +208,14 @@ class ArmModel:
         Return (jacobian, position, rotation) at ``q``: :meth:`frame_state` for solver loops.
 
         No input checks and no copies, for iterates that are finite arrays of n values by
-        construction. ``jacobian`` is a new array; ``position`` and ``rotation`` are, when the
-        base frame is the model's root (the PA-10), views of Pinocchio's data, which the next
-        call on this model overwrites: use them at once or copy them. Pinocchio's frame
-        Jacobian pass also updates the tip placement, so one C++ call gives all three.
+        construction. ``jacobian`` is a new array; ``position`` and ``rotation`` are views of
+        Pinocchio's data, which the next call on this model overwrites: use them at once or
+        copy them. Pinocchio's frame Jacobian pass also updates the tip placement, so one C++
+        call gives all three (in the base frame: the chain's world).
         """
         jacobian = pin.computeFrameJacobian(self._model, self._data, q, self._tip,
                                             _LOCAL_WORLD_ALIGNED)
-        if self._base_inv is None:
-            return jacobian, self._tip_position, self._tip_rotation
-        tip = self._base_inv * self._data.oMf[self._tip]
-        rot = self._base_inv.rotation
-        jacobian = np.vstack((rot @ jacobian[:3], rot @ jacobian[3:]))
-        return jacobian, tip.translation.copy(), tip.rotation.copy()
+        return jacobian, self._tip_position, self._tip_rotation
 
     def position(self, q: ArrayLike) -> Array:
         """Return the tip position, shape (3,), in metres."""
@@ -234,8 +235,7 @@ class ArmModel:
 
     def _placement(self, q: ArrayLike) -> pin.SE3:
         pin.framesForwardKinematics(self._model, self._data, self._checked('q', q))
-        tip = self._data.oMf[self._tip]
-        return tip if self._base_inv is None else self._base_inv * tip
+        return self._data.oMf[self._tip]
 
     def _use_data(self, data: pin.Data) -> None:
         """
@@ -249,24 +249,41 @@ class ArmModel:
         tip = data.oMf[self._tip]
         self._tip_position, self._tip_rotation = tip.translation, tip.rotation
 
-    def _checked(self, name: str, values: ArrayLike,
-                 error: type[ValueError] = RequestError) -> Array:
+    def _checked(self, name: str, values: ArrayLike) -> Array:
         array = np.asarray(values, dtype=float)
         if array.shape != (self.n,):
-            raise error(f'{name} must have {self.n} values (one per joint '
-                        f'{list(self.joint_names)}), got shape {array.shape}')
+            raise RequestError(f'{name} must have {self.n} values (one per joint '
+                               f'{list(self.joint_names)}), got shape {array.shape}')
         if not np.all(np.isfinite(array)):
-            raise error(f'{name} must be finite, got {array.tolist()}')
+            raise RequestError(f'{name} must be finite, got {array.tolist()}')
         return array
 
 
-def _joint_path(model: pin.Model, joint: int) -> list[int]:
-    """Joint indices from the root (excluded) down to ``joint`` (included)."""
-    path = []
-    while joint:
-        path.append(joint)
-        joint = model.parents[joint]
-    return path[::-1]
+def finite_range(lower: Array, upper: Array) -> tuple[Array, Array]:
+    """
+    Return the joint ranges with each infinite end replaced, for seeds and the default rest.
+
+    An unbounded joint (a continuous one) gets [-UNBOUNDED_HALF_RANGE, +UNBOUNDED_HALF_RANGE]
+    about 0; a joint bounded on one side only, the range of that length ending at its limit.
+    """
+    span = 2.0 * UNBOUNDED_HALF_RANGE
+    finite_lower = np.where(np.isfinite(lower), lower,
+                            np.where(np.isfinite(upper), upper - span, -UNBOUNDED_HALF_RANGE))
+    finite_upper = np.where(np.isfinite(upper), upper,
+                            np.where(np.isfinite(lower), lower + span, UNBOUNDED_HALF_RANGE))
+    return finite_lower, finite_upper
+
+
+def _limits(name: str, n: int, values: ArrayLike) -> Array:
+    """Return a copy of ``values`` as n limits, infinities allowed; ConfigError otherwise."""
+    limits = np.array(values, dtype=float)
+    if limits.shape != (n,) or np.any(np.isnan(limits)):
+        raise ConfigError(f'{name} must be {n} numbers (inf: none), got {limits.tolist()}')
+    return limits
+
+
+def _first_line(error: Exception) -> str:
+    return str(error).splitlines()[0] if str(error) else type(error).__name__
 
 
 def pose_errors(model: ArmModel, q: ArrayLike, position: ArrayLike,

@@ -95,9 +95,9 @@ def braking_reach(r: float, h: float) -> float:
 
     With a deceleration limit, r is shortened by BRAKING_MARGIN first: the velocities dq / dt
     of the periods that follow are rounded, and the braking they add up to must not round
-    onto the limit.
+    onto the limit. r = +inf (a joint without that position limit) gives +inf.
     """
-    if h == math.inf:               # no deceleration limit: m = 0 and d_max = r
+    if h == math.inf or r == math.inf:   # no deceleration or position limit: m = 0, d_max = r
         return r if r > 0.0 else 0.0
     r -= BRAKING_MARGIN
     if r < 0.0:

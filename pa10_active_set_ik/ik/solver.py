@@ -369,7 +369,8 @@ class ActiveSetIK:
         if not settings.posture_weight:
             return None
         if settings.rest_positions is None:
-            return Posture(0.5 * (model.lower + model.upper), gain, relative, braking, shorten)
+            return Posture(0.5 * (model.finite_lower + model.finite_upper), gain, relative,
+                           braking, shorten)
         if len(settings.rest_positions) != model.n:
             raise ConfigError(f'rest_positions must have {model.n} values (one per joint), '
                               f'got {len(settings.rest_positions)}')
@@ -398,7 +399,8 @@ class ActiveSetIK:
         An attempt that neither converges nor runs out of time within ATTEMPT_ITERATIONS, or
         whose cost stops falling (a plateau: not halved over PLATEAU_ITERATIONS, typically a
         local minimum with joints at their limits), is followed by one from a configuration
-        drawn uniformly over the middle RESTART_SPAN of each joint's range, away from the
+        drawn uniformly over the middle RESTART_SPAN of each joint's range (its finite range,
+        ``ArmModel.finite_lower`` to ``finite_upper``, for a continuous joint), away from the
         limits where such minima lie, by a generator seeded from the request (target and
         seed), so the same request gives the same answer (unless the time budget cuts the
         sequence short). Returns the converged attempt, else
@@ -426,8 +428,9 @@ class ActiveSetIK:
             if rng is None:
                 rng = np.random.default_rng(np.frombuffer(target.key() + seed.tobytes(),
                                                           dtype=np.uint32))
-            middle = 0.5 * (self.model.upper + self.model.lower)
-            half = RESTART_SPAN * 0.5 * (self.model.upper - self.model.lower)
+            lower, upper = self.model.finite_lower, self.model.finite_upper
+            middle = 0.5 * (upper + lower)
+            half = RESTART_SPAN * 0.5 * (upper - lower)
             q = rng.uniform(middle - half, middle + half)
             restarts += 1
         best.iterations, best.backtracks = total, backtracks

@@ -179,3 +179,35 @@ def test_an_empty_list_is_refused_by_name_before_rcl_reads_it_as_unset(tmp_path)
     other = tmp_path / 'other.yaml'             # another node's empty list is not ours
     other.write_text('robot_state_publisher:\n  ros__parameters:\n    ignore: []\n')
     assert parameters_file_error(['ik_node', '--ros-args', '--params-file', str(other)]) == ''
+
+
+def test_a_continuous_joint_has_no_position_limits_unless_configured(tmp_path):
+    urdf = tmp_path / 'wrist.urdf'
+    urdf.write_text("""<robot name="wrist"><link name="base_link"/><link name="a"/>
+      <link name="tool0"/>
+      <joint name="lift" type="revolute"><parent link="base_link"/><child link="a"/>
+        <origin xyz="0 0 0.3"/><axis xyz="0 1 0"/>
+        <limit lower="-1" upper="1" velocity="1" effort="1"/></joint>
+      <joint name="spin" type="continuous"><parent link="a"/><child link="tool0"/>
+        <origin xyz="0.2 0 0"/><axis xyz="1 0 0"/><limit velocity="3" effort="1"/></joint>
+    </robot>""")
+
+    def config(**spin):
+        parameters = {'robot_description_file': str(urdf), 'initial_positions': [0.2, 9.0],
+                      'joint_limits': {'spin': spin}}
+        path = tmp_path / 'wrist.yaml'
+        path.write_text(yaml.safe_dump({'/**': {'ros__parameters': parameters}}))
+        return load_config(path)
+
+    specs = {spec.name: spec for spec in joint_specs(config().model)}
+    assert specs['joint_limits.spin.min_position'].default == -math.inf
+    assert specs['joint_limits.spin.max_position'].bounds == (-math.inf, math.inf)
+    free = config()
+    assert free.model.lower[1] == -math.inf and free.model.upper[1] == math.inf
+    assert free.outside_limits(np.array([0.2, 100.0])) == ''       # 100 rad: no limit
+    bounded = config(has_position_limits=True, min_position=-10.0, max_position=10.0)
+    assert (bounded.model.lower[1], bounded.model.upper[1]) == (-10.0, 10.0)
+    assert bounded.outside_limits(np.array([0.0, 11.0])) == \
+        'spin = 11 rad is outside [-10, 10]'
+    with pytest.raises(ConfigError, match='joint_limits.spin.min_position .* both finite'):
+        config(has_position_limits=True, max_position=10.0)
