@@ -175,6 +175,50 @@ def test_should_stop_ends_every_remaining_period_of_a_track():
     assert np.all(track.iterations == 0) and np.all(track.q == HOME)
 
 
+@pytest.mark.parametrize('method', ['coupled', 'paper'])
+def test_track_and_periods_take_the_compute_budget_of_step_period(method):
+    """A budget spent before the first iteration: every period holds, as in step_period."""
+    ik = ActiveSetIK(ARM, SolverSettings(method=method))
+    targets = np.linspace([0.3, 0.2, 0.6], [0.5, -0.2, 0.4], 20)
+    spent = ik.track(targets, 0.01, HOME, compute_budget=1e-12)
+    assert np.all(spent.iterations == 0) and np.all(spent.q == HOME)
+    assert all(p.status == 'time_budget' for p in ik.periods(targets, 0.01, HOME,
+                                                               compute_budget=1e-12))
+    assert np.all(ik.track(targets, 0.01, HOME, compute_budget=1.0).iterations > 0)
+
+
+def angle_between(a, b):
+    """Return the rotation angle from a to b, from the trace (independent of the solver)."""
+    return float(np.arccos(np.clip((np.trace(a.T @ b) - 1) / 2, -1, 1)))
+
+
+@pytest.mark.parametrize('method', ['coupled', 'paper'])
+def test_an_orientation_given_with_orientation_weight_0_counts(method):
+    """With the default weight 0 a given orientation is weighted, never ignored."""
+    configurations, _ = reachable_targets(12, seed=5)
+    ik = ActiveSetIK(ARM, SolverSettings(method=method, max_iterations=3000))
+    assert ik.settings.orientation_weight == 0.0
+    converged = 0
+    for q_true in configurations:
+        pose = ARM.pose(q_true)
+        result = ik.solve(pose[:3, 3], HOME, pose[:3, :3])
+        achieved = ARM.pose(result.q)
+        angle = angle_between(achieved[:3, :3], pose[:3, :3])
+        assert result.orientation_error == pytest.approx(angle, abs=1e-6)
+        assert result.converged == (np.linalg.norm(achieved[:3, 3] - pose[:3, 3]) <= 1e-4
+                                    and angle <= 1e-3)
+        converged += result.converged
+    assert converged >= (11 if method == 'coupled' else 8)
+    # Streamed: every period reports its orientation error, and converges only within it.
+    path = np.array([ARM.pose(HOME + s * np.array([0.2, 0.1, -0.1, 0.2, 0.3, -0.2, 0.4]))
+                     for s in np.linspace(0.0, 1.0, 60)])
+    track = ik.track(path[:, :3, 3], 0.01, HOME, path[:, :3, :3])
+    angles = [angle_between(ARM.pose(q)[:3, :3], pose[:3, :3]) for q, pose in zip(track.q, path)]
+    np.testing.assert_allclose(track.orientation_error, angles, atol=1e-6)
+    assert np.all(np.array(angles)[track.converged] <= 1e-3)
+    assert track.converged[-1]
+
+
 @pytest.mark.parametrize('target, seed, message', [
     ([0, 0, np.nan], HOME, 'target position must be finite'),
     ([0, 0, np.inf], HOME, 'target position must be finite'),
