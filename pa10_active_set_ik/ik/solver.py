@@ -399,11 +399,11 @@ class ActiveSetIK:
         An attempt that neither converges nor runs out of time within ATTEMPT_ITERATIONS, or
         whose cost stops falling (a plateau: not halved over PLATEAU_ITERATIONS, typically a
         local minimum with joints at their limits), is followed by one from a configuration
-        drawn uniformly over the middle RESTART_SPAN of each joint's range (its finite range,
-        ``ArmModel.finite_lower`` to ``finite_upper``, for a continuous joint), away from the
-        limits where such minima lie, by a generator seeded from the request (target and
-        seed), so the same request gives the same answer (unless the time budget cuts the
-        sequence short). Returns the converged attempt, else
+        drawn uniformly over the middle RESTART_SPAN of each joint's range, away from the
+        limits where such minima lie (over the whole turn [-pi, pi], ``ArmModel.finite_lower``
+        to ``finite_upper``, for a joint without limits), by a generator seeded from the
+        request (target and seed), so the same request gives the same answer (unless the time
+        budget cuts the sequence short). Returns the converged attempt, else
         the lowest-cost one, with the iterations and backtracks of all, and the restarts.
         """
         remaining = self.settings.max_iterations
@@ -429,8 +429,10 @@ class ActiveSetIK:
                 rng = np.random.default_rng(np.frombuffer(target.key() + seed.tobytes(),
                                                           dtype=np.uint32))
             lower, upper = self.model.finite_lower, self.model.finite_upper
+            span = np.where(np.isfinite(self.model.lower) & np.isfinite(self.model.upper),
+                            RESTART_SPAN, 1.0)
             middle = 0.5 * (upper + lower)
-            half = RESTART_SPAN * 0.5 * (upper - lower)
+            half = span * 0.5 * (upper - lower)
             q = rng.uniform(middle - half, middle + half)
             restarts += 1
         best.iterations, best.backtracks = total, backtracks
