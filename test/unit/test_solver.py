@@ -182,8 +182,8 @@ def test_track_and_periods_take_the_compute_budget_of_step_period(method):
     targets = np.linspace([0.3, 0.2, 0.6], [0.5, -0.2, 0.4], 20)
     spent = ik.track(targets, 0.01, HOME, compute_budget=1e-12)
     assert np.all(spent.iterations == 0) and np.all(spent.q == HOME)
-    assert all(p.status == 'time_budget' for p in ik.periods(targets, 0.01, HOME,
-                                                               compute_budget=1e-12))
+    periods = ik.periods(targets, 0.01, HOME, compute_budget=1e-12)
+    assert all(p.status == 'time_budget' for p in periods)
     assert np.all(ik.track(targets, 0.01, HOME, compute_budget=1.0).iterations > 0)
 
 
