@@ -217,6 +217,28 @@ def test_solve_ik_answers_without_moving_the_arm():
     assert not unreachable.success and unreachable.message.startswith('not reached')
 
 
+def test_an_orientation_counts_as_orientation_weight_and_use_orientation_say():
+    """Weight 0: target_pose follows the position alone; solve_ik's use_orientation weighs it."""
+    pose = MODEL.pose(HOME + np.array([0.3, -0.2, 0.2, 0.3, 0.1, -0.2, 0.5]))
+    turned = pose[:3, :3] @ np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    assert CONFIG.settings.orientation_weight == 0.0
+    point, pose_goal = GoalTracker(CONFIG), GoalTracker(CONFIG)
+    point.follow(Goal(Mode.POINT, pose[:3, 3]))
+    pose_goal.follow(Goal(Mode.POSE, pose[:3, 3], turned))
+    for on_point, on_pose in zip(run(point, 100), run(pose_goal, 100)):
+        np.testing.assert_array_equal(on_pose.q, on_point.q)      # the orientation: unused
+    weighted = GoalTracker(load_config(overrides={'orientation_weight': 0.5}))
+    weighted.follow(Goal(Mode.POSE, pose[:3, 3], pose[:3, :3]))
+    last = run(weighted, 300, weighted.config.model)[-1]
+    assert last.converged and last.orientation_error <= CONFIG.settings.orientation_tolerance
+    outcome = GoalTracker(CONFIG).solve_ik(pose[:3, 3], pose[:3, :3], None, None,
+                                           use_orientation=True)
+    reached = MODEL.pose(outcome.q)[:3, :3]
+    angle = np.arccos(np.clip((np.trace(reached.T @ pose[:3, :3]) - 1) / 2, -1, 1))
+    assert outcome.success and angle <= CONFIG.settings.orientation_tolerance
+    assert outcome.orientation_error == pytest.approx(angle, abs=1e-6)
+
+
 def test_solve_ik_reports_a_clamped_seed():
     tracker = GoalTracker(CONFIG)
     seed = HOME.copy()
