@@ -232,7 +232,7 @@ class ActiveSetIK:
 
     def track(self, positions: ArrayLike, dt: float, q0: ArrayLike,
               orientations: ArrayLike | None = None, velocity0: ArrayLike | None = None,
-              come_to_rest: bool = True,
+              come_to_rest: bool = True, compute_budget: float | None = None,
               should_stop: ShouldStop | None = None) -> TrackResult:
         """
         Follow one target per control period ``dt`` (the paper's "for t = 1 to t_final").
@@ -240,19 +240,20 @@ class ActiveSetIK:
         The periods of :meth:`periods`, as arrays.
         """
         periods = list(self.periods(positions, dt, q0, orientations, velocity0, come_to_rest,
-                                    should_stop))
+                                    compute_budget, should_stop))
         return TrackResult(*(np.array([getattr(p, name) for p in periods]) for name in (
             'q', 'velocity', 'position_error', 'orientation_error', 'converged',
             'iterations', 'cases', 'backtracked', 'compute_time', 'acceleration')))
 
     def periods(self, positions: ArrayLike, dt: float, q0: ArrayLike,
                 orientations: ArrayLike | None = None, velocity0: ArrayLike | None = None,
-                come_to_rest: bool = True,
+                come_to_rest: bool = True, compute_budget: float | None = None,
                 should_stop: ShouldStop | None = None) -> Iterator[PeriodResult]:
         """
         Yield the control periods that follow one target each, computed as they are asked for.
 
-        From the joint velocity ``velocity0`` (None: at rest). With acceleration limits and
+        Each is :meth:`step_period` with ``compute_budget`` (seconds per period; None: no
+        limit), from the joint velocity ``velocity0`` (None: at rest). With acceleration limits and
         ``come_to_rest``, periods towards the last target follow until it is reached slowly
         enough to stop in one period (at most SETTLE_PERIODS of them), then braking periods
         (:meth:`brake`) until the arm is at rest, so the motion ends at rest. Once
@@ -270,7 +271,7 @@ class ActiveSetIK:
         for t, position in enumerate(points):
             period = self.step_period(q, position, dt,
                                       None if rotations is None else rotations[t],
-                                      velocity=velocity, should_stop=should_stop)
+                                      compute_budget, velocity, should_stop)
             yield period
             q, velocity = period.q, period.velocity
         if come_to_rest and self.settings.enforce_limits and self.model.acceleration_limited:
@@ -280,8 +281,8 @@ class ActiveSetIK:
                 assert period is not None
                 if period.converged and np.all(np.abs(velocity) <= stop):
                     break
-                period = self.step_period(q, points[-1], dt, last, velocity=velocity,
-                                          should_stop=should_stop)
+                period = self.step_period(q, points[-1], dt, last, compute_budget, velocity,
+                                          should_stop)
                 yield period
                 q, velocity = period.q, period.velocity
             while np.any(velocity):
@@ -371,7 +372,8 @@ class ActiveSetIK:
         if not settings.posture_weight:
             return None
         if settings.rest_positions is None:
-            return Posture(0.5 * (model.lower + model.upper), gain, relative, braking, shorten)
+            return Posture(0.5 * (model.finite_lower + model.finite_upper), gain, relative,
+                           braking, shorten)
         if len(settings.rest_positions) != model.n:
             raise ConfigError(f'rest_positions must have {model.n} values (one per joint), '
                               f'got {len(settings.rest_positions)}')
@@ -401,9 +403,10 @@ class ActiveSetIK:
         whose cost stops falling (a plateau: not halved over PLATEAU_ITERATIONS, typically a
         local minimum with joints at their limits), is followed by one from a configuration
         drawn uniformly over the middle RESTART_SPAN of each joint's range, away from the
-        limits where such minima lie, by a generator seeded from the request (target and
-        seed), so the same request gives the same answer (unless the time budget cuts the
-        sequence short). Returns the converged attempt, else
+        limits where such minima lie (over the whole turn [-pi, pi], ``ArmModel.finite_lower``
+        to ``finite_upper``, for a joint without limits), by a generator seeded from the
+        request (target and seed), so the same request gives the same answer (unless the time
+        budget cuts the sequence short). Returns the converged attempt, else
         the lowest-cost one, with the iterations and backtracks of all, and the restarts.
         """
         remaining = self.settings.max_iterations
@@ -428,8 +431,11 @@ class ActiveSetIK:
             if rng is None:
                 rng = np.random.default_rng(np.frombuffer(target.key() + seed.tobytes(),
                                                           dtype=np.uint32))
-            middle = 0.5 * (self.model.upper + self.model.lower)
-            half = RESTART_SPAN * 0.5 * (self.model.upper - self.model.lower)
+            lower, upper = self.model.finite_lower, self.model.finite_upper
+            span = np.where(np.isfinite(self.model.lower) & np.isfinite(self.model.upper),
+                            RESTART_SPAN, 1.0)
+            middle = 0.5 * (upper + lower)
+            half = span * 0.5 * (upper - lower)
             q = rng.uniform(middle - half, middle + half)
             restarts += 1
         best.iterations, best.backtracks = total, backtracks
