@@ -27,6 +27,7 @@ setup(
     entry_points={
         'console_scripts': [
             'ik_node = pa10_active_set_ik.ros.main:main',
+            'mock_arm = pa10_active_set_ik.ros.mock_arm:main',
         ],
     },
 )

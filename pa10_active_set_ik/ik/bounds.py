@@ -175,6 +175,18 @@ class StepBounds:
         return np.array(cases, np.int8)
 
 
+def containing(lower: Array, upper: Array, q: Array) -> Interval:
+    """
+    Return the position limits widened to contain ``q`` where it is outside them.
+
+    A start outside its limits (a measured state a hair beyond a soft limit) then moves only
+    back towards them: the widened side is where it is. The same arrays when it is inside.
+    """
+    if ((q >= lower) & (q <= upper)).all():
+        return lower, upper
+    return np.minimum(lower, q), np.maximum(upper, q)
+
+
 def velocity_held(cases: NDArray[np.int8]) -> bool:
     """Return whether some joint's step is held by its velocity or motion bound (``Case``)."""
     return any(case in VELOCITY_CASES for case in cases.tolist())

@@ -35,6 +35,7 @@ TARGET_REACH_FACTOR = 10.0
 MAX_TARGET_DISTANCE = 1e6      # m; target_bound of an arm whose reach is unbounded
 # rad/s^2 (m/s^2); the smallest acceleration limit: braking distances stay finite floats.
 MIN_ACCELERATION = 1e-6
+MAX_LIMIT = 1e6         # the largest finite limit of any kind (rad, m, rad/s, rad/s^2)
 # rad; an unbounded joint's seeds (solve's restarts) and default rest are within this of 0.
 UNBOUNDED_HALF_RANGE = math.pi
 
@@ -107,10 +108,14 @@ class ArmModel:
         self.tip_frame = tip_frame
         self.joint_names = tuple(model.names[1:])
         self.n = len(self.joint_names)       # joints in the chain
-        self.lower = np.array(model.lowerPositionLimit, dtype=float)
-        self.upper = np.array(model.upperPositionLimit, dtype=float)
+        try:
+            self.lower, self.upper, self.velocity_limits = _position_velocity_limits(
+                self.joint_names, model.lowerPositionLimit, model.upperPositionLimit,
+                model.velocityLimit, ModelError)
+        except ModelError as error:
+            raise ModelError(f"the URDF's limits of the chain {base_frame!r} -> "
+                             f'{tip_frame!r}: {error}') from None
         self.finite_lower, self.finite_upper = finite_range(self.lower, self.upper)
-        self.velocity_limits = np.array(model.velocityLimit, dtype=float)
         self.acceleration_limits = np.full(self.n, np.inf)
         self.deceleration_limits = np.full(self.n, np.inf)
         self._acceleration_limited = False
@@ -159,21 +164,16 @@ class ArmModel:
         ``acceleration_limits`` when those are given (as in ros2_control), else stay. An
         infinite limit is none: -inf or +inf for a position limit (a continuous joint's), +inf
         for a velocity, acceleration or deceleration limit. Raises ConfigError for wrong
-        lengths, NaN, lower >= upper, a velocity limit <= 0 or an acceleration or deceleration
-        limit below MIN_ACCELERATION.
+        lengths, NaN, lower >= upper, a velocity limit <= 0, an acceleration or deceleration
+        limit below MIN_ACCELERATION, or a finite limit beyond +-MAX_LIMIT.
         """
         new = object.__new__(ArmModel)
         new.__dict__.update(self.__dict__)
         new._use_data(self._model.createData())
-        new.lower, new.upper, new.velocity_limits = (
-            _limits(name, self.n, getattr(self, name) if given is None else given)
-            for name, given in (('lower', lower), ('upper', upper),
-                                ('velocity_limits', velocity_limits)))
-        if np.any(new.lower >= new.upper):
-            bad = [self.joint_names[i] for i in np.flatnonzero(new.lower >= new.upper)]
-            raise ConfigError(f'lower limit must be below upper limit for joints {bad}')
-        if np.any(new.velocity_limits <= 0):
-            raise ConfigError('velocity limits must be positive')
+        new.lower, new.upper, new.velocity_limits = _position_velocity_limits(
+            self.joint_names, self.lower if lower is None else lower,
+            self.upper if upper is None else upper,
+            self.velocity_limits if velocity_limits is None else velocity_limits)
         new.finite_lower, new.finite_upper = finite_range(new.lower, new.upper)
         if deceleration_limits is None and acceleration_limits is not None:
             deceleration_limits = acceleration_limits
@@ -297,12 +297,34 @@ def finite_range(lower: Array, upper: Array) -> tuple[Array, Array]:
     return finite_lower, finite_upper
 
 
-def _limits(name: str, n: int, values: ArrayLike) -> Array:
-    """Return a copy of ``values`` as n limits, infinities allowed; ConfigError otherwise."""
+def _limits(name: str, n: int, values: ArrayLike, error: type[IKError] = ConfigError) -> Array:
+    """
+    Return a copy of ``values`` as n limits: infinite (none) or within +-MAX_LIMIT.
+
+    A finite limit beyond MAX_LIMIT would overflow the products of a period (limit dt^2).
+    """
     limits = np.array(values, dtype=float)
-    if limits.shape != (n,) or np.any(np.isnan(limits)):
-        raise ConfigError(f'{name} must be {n} numbers (inf: none), got {limits.tolist()}')
+    if limits.shape != (n,) or np.any(np.isnan(limits)) or np.any(
+            np.isfinite(limits) & (np.abs(limits) > MAX_LIMIT)):
+        raise error(f'{name} must be {n} numbers, each infinite (none) or within '
+                    f'+-{MAX_LIMIT:g}, got {limits.tolist()}')
     return limits
+
+
+def _position_velocity_limits(names: tuple[str, ...], lower: ArrayLike, upper: ArrayLike,
+                              velocity: ArrayLike, error: type[IKError] = ConfigError
+                              ) -> tuple[Array, Array, Array]:
+    """Return checked position and velocity limits: lower < upper, velocity > 0."""
+    n = len(names)
+    lower, upper, velocity = (_limits(name, n, values, error) for name, values in (
+        ('lower', lower), ('upper', upper), ('velocity_limits', velocity)))
+    if np.any(lower >= upper):
+        bad = [names[i] for i in np.flatnonzero(lower >= upper)]
+        raise error(f'lower limit must be below upper limit for joints {bad}')
+    if np.any(velocity <= 0):
+        bad = [names[i] for i in np.flatnonzero(velocity <= 0)]
+        raise error(f'velocity limits must be positive for joints {bad}')
+    return lower, upper, velocity
 
 
 def _first_line(error: Exception) -> str:

@@ -47,6 +47,7 @@ forbid it.
 
 from functools import lru_cache
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -61,6 +62,7 @@ ROUNDING = 1e-9        # relative allowance of unbrakeable() for the rounding of
 STOP_SLACK = 1e-9      # relative margin of stops_within against the rounding of B1 and B2
 GOAL_DAMPING = 1e-4     # m^2 (task units squared); keeps goal_step finite near singularities
 EXACT_ROOT = 1e15       # beyond this many braking periods, B2 takes its continuous limit
+_SQRT2 = math.sqrt(2.0)
 
 
 def velocity_window(v0: float, up: float, down: float) -> tuple[float, float]:
@@ -103,11 +105,9 @@ def braking_reach(r: float, h: float) -> float:
     r -= BRAKING_MARGIN
     if r < 0.0:
         r = 0.0
-    if r == math.inf:               # an unbounded joint
-        return r
     root = math.sqrt(r) / math.sqrt(h)      # sqrt(r / h), which cannot overflow
     if root > EXACT_ROOT:           # m past exact floats: B2's limit sqrt(2 b r) dt, shortened
-        return math.sqrt(2.0 * r) * math.sqrt(h) * (1.0 - STOP_SLACK)
+        return _SQRT2 * math.sqrt(r) * math.sqrt(h) * (1.0 - STOP_SLACK)
     ratio = r / h
     m = float(math.floor((math.sqrt(1.0 + 8.0 * ratio) - 1.0) / 2.0))
     # The rounded square root may be one off: step m to the largest h m (m + 1) / 2 <= r.
@@ -159,9 +159,22 @@ def damped_identity(m: int, damping: float) -> Array:
     return identity
 
 
+class Leash(NamedTuple):
+    """
+    The band (``lower``, ``upper``; rad) a period's motion keeps to as far as its limits allow.
+
+    Around the arm's measured state, which commands must not run away from: the motion brakes
+    before its edges as before a position limit (doc/design.md, "The arm in the loop").
+    """
+
+    lower: Array
+    upper: Array
+
+
 def motion_box(q: Array, v0: Array, dt: float, lower: Array, upper: Array,
                velocity_limits: Array, acceleration: Array, deceleration: Array,
-               goal: Array | None = None, goal_velocity: Array | None = None) -> Interval:
+               goal: Array | None = None, goal_velocity: Array | None = None,
+               leash: Leash | None = None) -> Interval:
     """
     Return the bounds (lo, hi) on this period's d from the velocity, acceleration and braking.
 
@@ -173,7 +186,8 @@ def motion_box(q: Array, v0: Array, dt: float, lower: Array, upper: Array,
 
         d <= w dt + d_max(g)   for g > 0,     d >= w dt - d_max(-g)   for g < 0       (G)
 
-    so an arm that follows a moving target is not held back by it.
+    so an arm that follows a moving target is not held back by it. ``leash`` (L, after B and
+    before G): the same braking before each edge of the band, which stands still.
 
     The box is built inside the position limits (P n V first, then A, then B, see the module
     docstring), so that the caller's StepBounds, which adds them, keeps it non-empty; an end
@@ -185,10 +199,11 @@ def motion_box(q: Array, v0: Array, dt: float, lower: Array, upper: Array,
     n = len(q)
     goals = [0.0] * n if goal is None else goal.tolist()
     follows = [0.0] * n if goal_velocity is None else (goal_velocity * dt).tolist()
+    edges = [None] * n if leash is None else zip(leash.lower.tolist(), leash.upper.tolist())
     los, his = [], []
-    for q_i, v_i, low, high, v_max, a, b, g, follow in zip(
+    for q_i, v_i, low, high, v_max, a, b, g, follow, edge in zip(
             q.tolist(), v0.tolist(), lower.tolist(), upper.tolist(), velocity_limits.tolist(),
-            acceleration.tolist(), deceleration.tolist(), goals, follows):
+            acceleration.tolist(), deceleration.tolist(), goals, follows, edges):
         below, above = low - q_i, high - q_i                # P
         reach = v_max * dt
         lo, hi = clipped(-reach, below, above), clipped(reach, below, above)   # P n V
@@ -201,17 +216,31 @@ def motion_box(q: Array, v0: Array, dt: float, lower: Array, upper: Array,
                   else clipped(-braking_reach(-below, h), lo, hi),
                   hi if hi <= 0.0 or stops_within(hi, above, h)
                   else clipped(braking_reach(above, h), lo, hi))
-        # G, skipped where the rounded sum is past the side for certain: the slack on |w dt|
-        # covers the rounding of the difference and of the sum.
-        if g > 0.0 and not (follow >= hi or stops_within(
-                hi - follow + STOP_SLACK * abs(follow), g, h)):
-            hi = clipped(follow + braking_reach(g, h), lo, hi)
-        elif g < 0.0 and not (follow <= lo or stops_within(
-                follow - lo + STOP_SLACK * abs(follow), -g, h)):
-            lo = clipped(follow - braking_reach(-g, h), lo, hi)
+        if edge is not None:                                 # L
+            edge_low, edge_high = edge
+            hi = _brake_before(hi, lo, 0.0, edge_high - q_i, h)
+            lo = -_brake_before(-lo, -hi, 0.0, q_i - edge_low, h)
+        if g > 0.0:                                          # G
+            hi = _brake_before(hi, lo, follow, g, h)
+        elif g < 0.0:
+            lo = -_brake_before(-lo, -hi, -follow, -g, h)
         los.append(-math.inf if lo <= below else lo)
         his.append(math.inf if hi >= above else hi)
     return np.array(los), np.array(his)
+
+
+def _brake_before(hi: float, lo: float, follow: float, room: float, h: float) -> float:
+    """
+    Return ``hi`` lowered so that the joint stops within ``room`` of an edge moving ``follow``.
+
+    Relative to an edge ahead that moves by ``follow`` per period, the joint moves d - follow
+    and must stop within ``room`` of it (Eq. G). Skipped where the rounded sum is past ``hi``
+    for certain: the slack on |follow| covers the rounding of the difference and of the sum.
+    The lower side is the mirror image: -_brake_before(-lo, -hi, -follow, room, h).
+    """
+    if follow >= hi or stops_within(hi - follow + STOP_SLACK * abs(follow), room, h):
+        return hi
+    return clipped(follow + braking_reach(room, h), lo, hi)
 
 
 def braking_step(v0: Array, deceleration: Array, dt: float) -> Array:

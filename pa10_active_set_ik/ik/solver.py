@@ -63,11 +63,11 @@ import time
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .bounds import StepBounds
+from .bounds import containing, StepBounds
 from .coupled_rule import CoupledRule
 from .loop import iterate, ProgressStop, Run, ShouldStop
 from .model import ArmModel
-from .motion_limits import braking_step, goal_step, motion_box
+from .motion_limits import braking_step, goal_step, Leash, motion_box
 from .numerics import clip
 from .paper_rule import PaperRule
 from .posture import COST_FLOOR, Posture
@@ -130,7 +130,7 @@ class ActiveSetIK:
             run = iterate(self._rule(target, bounds), model.tip_state, target, q, deadline,
                           settings.max_iterations, should_stop=should_stop)
             restarts = 0
-        posture = self._posture(1.0)
+        posture = self._posture(run.q, 1.0)
         if posture is not None and run.status is _CONVERGED:
             run = self._settled(run, target, bounds, deadline, posture)
         return IKResult(run.q, run.status is _CONVERGED, run.position_error,
@@ -141,7 +141,8 @@ class ActiveSetIK:
                     target_orientation: ArrayLike | None = None,
                     compute_budget: float | None = None,
                     velocity: ArrayLike | None = None,
-                    should_stop: ShouldStop | None = None) -> PeriodResult:
+                    should_stop: ShouldStop | None = None,
+                    leash: Leash | None = None) -> PeriodResult:
         """
         One control period of the paper's outer loop, warm-started from ``q``.
 
@@ -151,7 +152,9 @@ class ActiveSetIK:
         starts from the bounds held at the last step of the previous call (a joint at its
         velocity budget tends to stay there): this saves working-set passes, never changes the
         step, which is the unique minimiser of a strictly convex problem. ``should_stop`` as in
-        :meth:`solve`.
+        :meth:`solve`. A joint of ``q`` outside its position limits moves only back towards
+        them. ``leash`` (with limits enforced): the motion also keeps to that band as far as
+        the limits allow (:class:`.motion_limits.Leash`).
         """
         start_time = time.perf_counter()
         settings = self.settings
@@ -162,26 +165,26 @@ class ActiveSetIK:
         previous = self._velocity(velocity)
         compute_budget = _budget('compute_budget', compute_budget)
         seed = start
+        lower, upper = containing(model.lower, model.upper, start)
         if not settings.enforce_limits:
             bounds = self._bounds()
-        elif model.acceleration_limited:
-            start = clip(start, model.lower, model.upper)
-            goal, goal_velocity = self._goal_motion(target, start, dt)
-            bounds = StepBounds(model.lower, model.upper, start=start, motion=motion_box(
-                start, previous, dt, model.lower, model.upper, model.velocity_limits,
-                model.acceleration_limits, model.deceleration_limits, goal, goal_velocity),
-                velocity_reach=model.velocity_limits * dt)
+        elif model.acceleration_limited or leash is not None:
+            goal, goal_velocity = (self._goal_motion(target, start, dt)
+                                   if model.acceleration_limited else (None, None))
+            bounds = StepBounds(lower, upper, start=start, motion=motion_box(
+                start, previous, dt, lower, upper, model.velocity_limits,
+                model.acceleration_limits, model.deceleration_limits, goal, goal_velocity,
+                leash), velocity_reach=model.velocity_limits * dt)
             seed = clip(start, *bounds.box(start))
         else:
-            start = seed = clip(start, model.lower, model.upper)
-            bounds = self._bounds(model.velocity_limits * dt, start=start)
+            bounds = StepBounds(lower, upper, model.velocity_limits * dt, start)
         deadline = None if compute_budget is None else start_time + compute_budget
         held = self._period_held
         if held is not None and (held.shape != start.shape or bounds.motion is None):
             held = None
         limited = (settings.posture_weight and settings.enforce_limits
                    and model.acceleration_limited)
-        posture = self._posture(settings.posture_weight, relative=True, braking=(
+        posture = self._posture(start, settings.posture_weight, relative=True, braking=(
             model.deceleration_limits * dt * dt if limited else None), shorten=True)
         run = iterate(self._rule(target, bounds, held, posture), self.model.tip_state, target,
                       seed, deadline, settings.max_iterations, period=settings.enforce_limits,
@@ -192,8 +195,10 @@ class ActiveSetIK:
                       correct=POSTURE_CORRECTIONS, should_stop=should_stop)
         if run.iterations:
             self._period_held = run.held
-        moved = (run.q - start) / dt
-        return PeriodResult(run.q, moved, run.position_error,
+        # A step to a bound, from a state the box cannot brake, can round past a limit.
+        end = clip(run.q, lower, upper) if settings.enforce_limits else run.q
+        moved = (end - start) / dt
+        return PeriodResult(end, moved, run.position_error,
                             run.orientation_error, run.status is _CONVERGED,
                             run.iterations, run.cases, run.backtracks > 0,
                             time.perf_counter() - start_time, run.status,
@@ -218,7 +223,7 @@ class ActiveSetIK:
         moved = start
         if settings.enforce_limits:
             moved = clip(start + braking_step(previous, model.deceleration_limits, dt) * dt,
-                         model.lower, model.upper)
+                         *containing(model.lower, model.upper, start))
         _, position, rotation = model.tip_state(moved)
         _, reached, position_error, rotation_error = target.evaluate(position, rotation)
         rate = (moved - start) / dt
@@ -365,19 +370,29 @@ class ActiveSetIK:
             return CoupledRule(target.weight, self.model.n, bounds, held, posture)
         return PaperRule(self.settings, target.weight, self.model.n, bounds, posture)
 
-    def _posture(self, gain: float, relative: bool = False, braking: Array | None = None,
-                 shorten: bool = False) -> Posture | None:
-        """Return the settings' posture objective (:class:`.posture.Posture`), None if off."""
+    def _posture(self, q: Array, gain: float, relative: bool = False,
+                 braking: Array | None = None, shorten: bool = False) -> Posture | None:
+        """
+        Return the settings' posture objective (:class:`.posture.Posture`), None if off.
+
+        A joint without position limits rests at the turn of its rest angle nearest to ``q``:
+        its posture never unwinds whole turns.
+        """
         settings, model = self.settings, self.model
         if not settings.posture_weight:
             return None
         if settings.rest_positions is None:
-            return Posture(0.5 * (model.finite_lower + model.finite_upper), gain, relative,
-                           braking, shorten)
-        if len(settings.rest_positions) != model.n:
+            rest = 0.5 * (model.finite_lower + model.finite_upper)
+        elif len(settings.rest_positions) != model.n:
             raise ConfigError(f'rest_positions must have {model.n} values (one per joint), '
                               f'got {len(settings.rest_positions)}')
-        return Posture(settings.rest_positions, gain, relative, braking, shorten)
+        else:
+            rest = np.array(settings.rest_positions)
+        unbounded = ~(np.isfinite(model.lower) & np.isfinite(model.upper))
+        if unbounded.any():
+            turns = np.round((q - rest) / (2.0 * np.pi))
+            rest = np.where(unbounded, rest + 2.0 * np.pi * turns, rest)
+        return Posture(rest, gain, relative, braking, shorten)
 
     def _settled(self, run: Run, target: Target, bounds: StepBounds, deadline: float | None,
                  posture: Posture) -> Run:
@@ -431,11 +446,11 @@ class ActiveSetIK:
             if rng is None:
                 rng = np.random.default_rng(np.frombuffer(target.key() + seed.tobytes(),
                                                           dtype=np.uint32))
+            bounded = np.isfinite(self.model.lower) & np.isfinite(self.model.upper)
             lower, upper = self.model.finite_lower, self.model.finite_upper
-            span = np.where(np.isfinite(self.model.lower) & np.isfinite(self.model.upper),
-                            RESTART_SPAN, 1.0)
-            middle = 0.5 * (upper + lower)
-            half = span * 0.5 * (upper - lower)
+            # An unbounded joint: a whole turn about the seed's angle, not about 0.
+            middle = np.where(bounded, 0.5 * (upper + lower), seed)
+            half = np.where(bounded, RESTART_SPAN * 0.5 * (upper - lower), np.pi)
             q = rng.uniform(middle - half, middle + half)
             restarts += 1
         best.iterations, best.backtracks = total, backtracks

@@ -99,7 +99,9 @@ def checked_request(settings: SolverSettings, position: ArrayLike, rotation: Arr
                 raise RequestError(f'target orientation must be a finite 3x3 rotation matrix, '
                                    f'got shape {matrix.shape}')
             raise RequestError('target orientation is not a rotation matrix')
-        if np.count_nonzero(abs(matrix.dot(matrix.T) - _EYE3) <= _ROTATION_TOLERANCE) != 9:
+        # R R^T = I within the tolerance, and det R = +1: a reflection is no rotation.
+        if (np.count_nonzero(abs(matrix.dot(matrix.T) - _EYE3) <= _ROTATION_TOLERANCE) != 9
+                or not np.cross(matrix[0], matrix[1]).dot(matrix[2]) > 0.0):
             raise RequestError('target orientation is not a rotation matrix')
     configuration = np.asarray(q, dtype=float)
     if configuration.shape != (n,):

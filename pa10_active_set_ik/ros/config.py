@@ -17,11 +17,13 @@ import sys
 import numpy as np
 import yaml
 
+from .feedback import CommandInterface, FeedbackConfig
 from ..exceptions import ConfigError, ModelError
 from ..ik.model import ArmModel, DEFAULT_BASE_FRAME, DEFAULT_TIP_FRAME, MIN_ACCELERATION, \
     PACKAGE, packaged_file
 from ..ik.settings import Method, PeriodStop, SolverSettings
 from ..ik.solver import ActiveSetIK
+from ..ik.target import bounded, MAX_COORDINATE
 
 NODE_NAME = 'pa10_ik'
 EXECUTABLE = 'ik_node'
@@ -29,6 +31,7 @@ MAX_CONTROL_RATE = 1000.0  # Hz
 MAX_THREAD_PRIORITY = 99   # Linux SCHED_FIFO
 MAX_WEIGHT = 1e6           # largest q_gain and orientation_weight
 MAX_SECONDS = 3600.0       # largest path_default_period and service_time_budget
+MAX_STOPPING = 60.0        # s; the longest a joint may take to stop from its velocity limit
 # Relative slack at a range's ends, rclpy's Node.PARAM_REL_TOL: a limit written with fewer digits
 # than the URDF's counts as the URDF's.
 RANGE_TOLERANCE = 1e-6
@@ -132,6 +135,29 @@ POSTURE_SPECS = (
 )
 
 
+FEEDBACK_SPECS = (
+    Spec('feedback', False,
+         "true: read the arm's measured state on joint_states and send commands on "
+         'joint_command (a real robot, a simulator, mock_arm); false: publish the state the '
+         'node integrates on joint_states', read_only=True),
+    Spec('command_interface', CommandInterface.JOINT_STATE.value,
+         'form of the commands on joint_command (feedback true): joint_state (positions and '
+         'velocities), position or velocity (Float64MultiArray in joint_names order, for '
+         "ros2_control's JointGroup*Controller), trajectory (JointTrajectory for "
+         'joint_trajectory_controller)', read_only=True,
+         constraints='one of: ' + ', '.join(CommandInterface)),
+    Spec('resync_tolerance', 0.2,
+         'rad; a command keeps within half of this of the measured state as far as its limits '
+         'allow; further apart on any joint, the node starts again from the measured state',
+         bounds=(0.0, math.pi), constraints='0 < value <= pi'),
+    Spec('state_timeout', 0.25,
+         "s on the node's clock; no measured state for this long: brake to rest and hold",
+         bounds=(0.0, MAX_SECONDS), constraints='0 < value'),
+)
+# The parameters after the robot's and the joints' (whose specs come from the URDF).
+NODE_SPECS = SETTINGS_SPECS + POSTURE_SPECS + FEEDBACK_SPECS
+
+
 def joint_specs(model: ArmModel) -> tuple:
     """
     Specs of ``joint_names`` and of ``joint_limits.<joint>.*``, defaulting to the URDF.
@@ -184,6 +210,7 @@ class NodeConfig:
     path_default_period: float
     service_time_budget: float
     thread_priority: int
+    feedback: FeedbackConfig | None = None      # None: feedback false
 
     @property
     def period(self) -> float:
@@ -224,7 +251,13 @@ def build_config(values, urdf: ArmModel) -> NodeConfig:
         raise ConfigError(f'joint_names {list(names)} must be the joints from '
                           f'{urdf.base_frame} to {urdf.tip_frame}: {list(urdf.joint_names)}')
     model = urdf.with_limits(*_limits(values, urdf), *_acceleration_limits(values, urdf))
-    for spec in SETTINGS_SPECS + POSTURE_SPECS:
+    stopping = model.velocity_limits / model.deceleration_limits       # s, from full speed
+    slow = [name for name, seconds in zip(model.joint_names, stopping)
+            if MAX_STOPPING < seconds < math.inf]
+    if slow:
+        raise ConfigError(f'{", ".join(slow)}: max_deceleration (or max_acceleration) must '
+                          f'stop the joint from its max_velocity within {MAX_STOPPING:g} s')
+    for spec in NODE_SPECS:
         _check_range(spec, values[spec.name])
     n = model.n
 
@@ -249,7 +282,22 @@ def build_config(values, urdf: ArmModel) -> NodeConfig:
         _check(values[name] > 0, f'{name} must be a positive number of seconds', values[name])
     return NodeConfig(model, settings, float(values['control_rate']), initial, float(fraction),
                       float(values['path_default_period']), float(values['service_time_budget']),
-                      int(values['thread_priority']))
+                      int(values['thread_priority']), _feedback(values))
+
+
+def _feedback(values) -> FeedbackConfig | None:
+    """Return the feedback parameters, None while feedback is false."""
+    try:
+        interface = CommandInterface(values['command_interface'])
+    except ValueError:
+        raise ConfigError(f"command_interface must be one of {', '.join(CommandInterface)}, "
+                          f"got {values['command_interface']!r}") from None
+    for name in ('resync_tolerance', 'state_timeout'):
+        _check(values[name] > 0, f'{name} must be positive', values[name])
+    if not values['feedback']:
+        return None
+    return FeedbackConfig(interface, float(values['resync_tolerance']),
+                          float(values['state_timeout']))
 
 
 def outside_limits(model: ArmModel, q) -> str:
@@ -353,7 +401,7 @@ def unknown_parameters(given, urdf: ArmModel) -> str:
     UNUSED_JOINT_LIMIT_KEYS), under the URDF's joints only.
     """
     names = [spec.name for spec in
-             ROBOT_SPECS + joint_specs(urdf) + SETTINGS_SPECS + POSTURE_SPECS]
+             ROBOT_SPECS + joint_specs(urdf) + NODE_SPECS]
     known = {*names, *ROS_PARAMETERS, *(f'joint_limits.{joint}.{key}' for joint in
                                         urdf.joint_names for key in UNUSED_JOINT_LIMIT_KEYS)}
     joints = [f'joint_limits.{joint}' for joint in urdf.joint_names]
@@ -397,9 +445,11 @@ def parameters_file_error(args) -> str:
 
 
 def _floats(values, name) -> np.ndarray:
+    """Return a list parameter as floats: finite, and within +-MAX_COORDINATE (rad, m)."""
     array = np.asarray(values[name], dtype=float)
-    if array.ndim != 1 or not np.all(np.isfinite(array)):
-        raise ConfigError(f'{name} must be a list of finite numbers, got {values[name]}')
+    if array.ndim != 1 or not bounded(array, MAX_COORDINATE):
+        raise ConfigError(f'{name} must be a list of finite numbers within '
+                          f'+-{MAX_COORDINATE:g}, got {values[name]}')
     return array
 
 
@@ -449,7 +499,7 @@ def load_config(parameters_file: Path | None = None, overrides: dict | None = No
     if unknown:
         raise ConfigError(f'unknown parameters: {unknown}')
     values = {**robot, **{spec.name: given.get(spec.name, spec.default)
-                          for spec in joint_specs(urdf) + SETTINGS_SPECS + POSTURE_SPECS}}
+                          for spec in joint_specs(urdf) + NODE_SPECS}}
     return build_config(values, urdf)
 
 

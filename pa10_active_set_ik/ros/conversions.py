@@ -8,9 +8,10 @@ import numpy as np
 from numpy.typing import NDArray
 from pa10_active_set_ik_interfaces.msg import IKStatus
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Header
+from std_msgs.msg import Float64MultiArray, Header
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from .feedback import CommandInterface
 from .tracker import CycleReport
 from ..exceptions import RequestError
 from ..ik.model import ArmModel
@@ -136,7 +137,58 @@ def ik_status(report: CycleReport, names: list[str], header: Header, overruns: i
         iterations=report.iterations, backtracked=report.backtracked,
         compute_time=report.compute_time, joint_names=names, active_set=list(report.cases),
         path_index=report.path_index, path_length=report.path_length, message=report.message,
-        overruns=overruns)
+        overruns=overruns, feedback=int(report.feedback), measured_age=report.measured_age,
+        measured_stamp=time(report.measured_stamp), measured_gap=report.measured_gap,
+        resyncs=report.resyncs,
+        resync_joints=list(report.resync_joints), measured_rejected=report.measured_rejected)
+
+
+def command(interface: CommandInterface, report: CycleReport, names: list[str],
+            header: Header, period: float):
+    """
+    Return one control period's command on joint_command, in the form of ``interface``.
+
+    joint_state: the period's end state (positions, and velocities dq / dt); position and
+    velocity: Float64MultiArray in ``names`` order (a JointGroup*Controller's ~/commands), the
+    velocity with the arm's drift corrected (``command_velocity``);
+    trajectory: one point at the period's end, positions only, starting now (stamp 0), so that
+    joint_trajectory_controller's Jazzy defaults take it (no velocity at the trajectory's end).
+    """
+    if interface is CommandInterface.JOINT_STATE:
+        return joint_state(report, names, header)
+    if interface is CommandInterface.POSITION:
+        return Float64MultiArray(data=report.q.tolist())
+    if interface is CommandInterface.VELOCITY:
+        velocity = report.velocity if report.command_velocity is None else report.command_velocity
+        return Float64MultiArray(data=velocity.tolist())
+    return JointTrajectory(joint_names=names, points=[JointTrajectoryPoint(
+        positions=report.q.tolist(), time_from_start=duration(period))])
+
+
+def duration(seconds: float) -> Duration:
+    """Return a Duration of ``seconds`` (>= 0), to the nearest nanosecond."""
+    nanoseconds = round(seconds * 1e9)
+    return Duration(sec=nanoseconds // 10**9, nanosec=nanoseconds % 10**9)
+
+
+def command_type(interface: CommandInterface):
+    """Return the message type of ``interface``'s commands."""
+    return {CommandInterface.JOINT_STATE: JointState, CommandInterface.POSITION: Float64MultiArray,
+            CommandInterface.VELOCITY: Float64MultiArray,
+            CommandInterface.TRAJECTORY: JointTrajectory}[interface]
+
+
+def stamp_seconds(stamp: Time) -> float:
+    """Return a builtin_interfaces/Time in seconds."""
+    return stamp.sec + 1e-9 * stamp.nanosec
+
+
+def time(seconds: float) -> Time:
+    """Return seconds (>= 0; NaN: none) as a builtin_interfaces/Time, to the nanosecond."""
+    if not seconds >= 0:
+        return Time()
+    nanoseconds = round(seconds * 1e9)
+    return Time(sec=nanoseconds // 10**9, nanosec=nanoseconds % 10**9)
 
 
 def joint_trajectory(plan: TrackResult, names: list[str], period: float,

@@ -15,10 +15,10 @@ condition when a path ends.
 
 from dataclasses import dataclass
 
-from builtin_interfaces.msg import Duration
 from pa10_active_set_ik_interfaces.action import FollowPath
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 
+from .conversions import duration
 from .path_plan import PathOutcome
 from .tracker import CycleReport, Goal, GoalTracker
 from ..exceptions import IKError
@@ -34,12 +34,6 @@ class Run:
     goal: Goal
     canceled_at: int = -1       # control cycle of the cancel; -1: not canceled
     woken: bool = False         # the control loop has reported the end
-
-
-def duration(seconds: float) -> Duration:
-    """Return a Duration of ``seconds`` (>= 0)."""
-    nanoseconds = round(seconds * 1e9)
-    return Duration(sec=nanoseconds // 10**9, nanosec=nanoseconds % 10**9)
 
 
 class FollowPathServer:
@@ -68,16 +62,16 @@ class FollowPathServer:
             self._wake.trigger()
 
     def _on_goal(self, request) -> GoalResponse:
-        try:
-            targets, rotations = self._node.path_targets(request.path)
-        except IKError as error:
-            self._reject('follow_path', str(error))
-            return GoalResponse.REJECT
         # rclpy runs the goal callback, the response and the accepted callback in one go, so
         # one slot suffices; if the client vanished before the response, the path plays on as
         # a target_path would, and the slot is reused by the next goal.
-        self._followed = self._node.start_path(
-            targets, rotations, len(request.path.poses), request.use_orientation)
+        try:
+            targets, rotations = self._node.path_targets(request.path)
+            self._followed = self._node.start_path(
+                targets, rotations, len(request.path.poses), request.use_orientation)
+        except IKError as error:
+            self._reject('follow_path', str(error))
+            return GoalResponse.REJECT
         return GoalResponse.ACCEPT
 
     def _on_accepted(self, handle) -> None:
@@ -131,7 +125,7 @@ class FollowPathServer:
         outcome = plan.outcome
         message = plan.reason or outcome.name.lower()
         if plan.catch_ups:
-            message += f'; playback solved {plan.catch_ups} late samples itself'
+            message += f'; playback waited for the solver in {plan.catch_ups} periods'
         result = FollowPath.Result(
             outcome=int(outcome), message=message, samples_played=summary.played,
             samples=plan.length, max_position_error=summary.max_position_error,

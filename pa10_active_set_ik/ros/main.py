@@ -14,6 +14,7 @@ import os
 import signal
 import sys
 import threading
+import warnings
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -61,6 +62,7 @@ def main(args=None):
     # A thread waiting for the GIL gets it within SWITCH_INTERVAL: the control loop starts on
     # time while a solve_ik call computes, and the main thread while a message is converted.
     sys.setswitchinterval(SWITCH_INTERVAL)
+    warnings.showwarning = _client_gone(logger, warnings.showwarning)
     try:
         node = IKNode(stop)
     except ConfigError:
@@ -90,6 +92,21 @@ def main(args=None):
     node.destroy_node()
     rclpy.try_shutdown()
     return code
+
+
+def _client_gone(logger, show):
+    """
+    Return ``show`` that says in one line when a client left before its answer.
+
+    rclpy warns (RuntimeWarning, with its C++ sources) when it cannot send a service or action
+    response: the client has gone. That is not the node's fault, and not worth a warning each.
+    """
+    def showwarning(message, category, filename, lineno, file=None, line=None):
+        if category is RuntimeWarning and 'failed to send response' in str(message):
+            logger.info('a client left before its answer', throttle_duration_sec=10.0)
+        else:
+            show(message, category, filename, lineno, file, line)
+    return showwarning
 
 
 def _spin(executor: SingleThreadedExecutor, stop: StopRequest, node: IKNode):

@@ -45,6 +45,8 @@ from ..exceptions import ConfigError, IKError, RequestError
 
 STREAMING_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 GOAL_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+# Matches reliable and best-effort joint_states publishers; the newest state is what counts.
+MEASURED_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 # Requests and responses queue this deep: at the default 10, a burst of concurrent calls drops
 # some unanswered (benchmarks/service_bench.py). Otherwise the services' default profile.
 SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
@@ -72,11 +74,18 @@ class IKNode(Node):
         self._control_thread = self.thread(self._control_loop, 'control')
         self._planner = None         # the thread waiting to publish the newest trajectory
         self.failed = False          # a thread of the node ended on an exception
-        self._faults: set[str] = set()   # control cycle errors logged with their traceback
+        self._faults: set[str] = set()   # where the cycle errors logged with a traceback arose
         self._overruns = 0           # control periods skipped because the loop was late
         self._reported_overruns = 0
 
-        self._joint_states = self.create_publisher(JointState, 'joint_states', 10)
+        self._feedback = config.feedback
+        if self._feedback is None:
+            self._joint_states = self.create_publisher(JointState, 'joint_states', 10)
+        else:    # the robot publishes joint_states; commands go to joint_command
+            self._commands = self.create_publisher(
+                conversions.command_type(self._feedback.command_interface), 'joint_command', 10)
+            self.create_subscription(JointState, 'joint_states', self._on_measured,
+                                     MEASURED_QOS)
         self._status = self.create_publisher(IKStatus, 'ik_status', 10)
         self._trajectory = self.create_publisher(JointTrajectory, 'joint_trajectory', 10)
         self.create_subscription(Point, 'target_point', self._on_point, STREAMING_QOS)
@@ -154,28 +163,32 @@ class IKNode(Node):
         """
         self._raise_priority(self._tracker.config.thread_priority)
         period = self._tracker.config.period             # control_rate: read-only
-        report = self._cycle()
+        report = self._cycle(period)
         schedule = PeriodSchedule(period)
         epoch = self.get_clock().now().nanoseconds - round(
             (schedule.clock() - schedule.start) * 1e9)
         schedule.begin()                    # the cycle just run is period 0
-        self._publish(report, conversions.period_stamp(epoch, period, schedule.current))
+        self._publish(report, conversions.period_stamp(epoch, period, schedule.current), period)
         while not self._stopping.wait(schedule.delay()):
             self._overruns += schedule.begin()
-            self._publish(self._cycle(), conversions.period_stamp(epoch, period,
-                                                                  schedule.current))
+            self._publish(self._cycle(period),
+                          conversions.period_stamp(epoch, period, schedule.current), period)
 
-    def _cycle(self):
+    def _cycle(self, period: float):
         """
         Run one control cycle; one that raises brakes instead, and its goal is dropped.
 
         The error is logged with its traceback the first time it is seen, in one line after.
+        With feedback, the cycle ages the measured state on the node's clock (sim time too).
         """
         try:
-            return self._tracker.cycle()
+            if self._feedback is None:
+                return self._tracker.cycle()
+            return self._tracker.cycle(self.get_clock().now().nanoseconds * 1e-9)
         except Exception as error:
             report = self._tracker.fault(error)
-            key = f'{type(error).__name__}: {error}'
+            frame = traceback.extract_tb(error.__traceback__)[-1]
+            key = f'{type(error).__name__} at {frame.filename}:{frame.lineno}'
             if key in self._faults:
                 self.get_logger().error(report.message, throttle_duration_sec=THROTTLE)
             else:
@@ -184,11 +197,15 @@ class IKNode(Node):
                 self.get_logger().error(f'{report.message}\n{trace}')
             return report
 
-    def _publish(self, report, stamp):
-        """Publish one control period's joint_states and ik_status, stamped at its end."""
+    def _publish(self, report, stamp, period: float):
+        """Publish one control period's joint_states or command, and ik_status, at its end."""
         self._follow_path.cycled(report)
         header = Header(stamp=stamp)
-        self._joint_states.publish(conversions.joint_state(report, self._names, header))
+        if self._feedback is None:
+            self._joint_states.publish(conversions.joint_state(report, self._names, header))
+        elif report.command:
+            self._commands.publish(conversions.command(
+                self._feedback.command_interface, report, self._names, header, period))
         self._status.publish(conversions.ik_status(report, self._names, header, self._overruns))
 
     def _raise_priority(self, priority: int):
@@ -225,6 +242,18 @@ class IKNode(Node):
         self._tracker.reject(message)
         self.get_logger().warning(message, throttle_duration_sec=THROTTLE)
 
+    # The measured state ------------------------------------------------------------------
+
+    def _on_measured(self, msg: JointState):
+        """Take the robot's joint state; a bad one is ignored, counted and warned about."""
+        try:
+            self._tracker.measure(msg.name, msg.position, msg.velocity,
+                                  conversions.stamp_seconds(msg.header.stamp),
+                                  self.get_clock().now().nanoseconds * 1e-9)
+        except IKError as error:
+            self.get_logger().warning(f'joint_states ignored: {error}',
+                                      throttle_duration_sec=THROTTLE)
+
     # Streaming targets and paths ----------------------------------------------------------
 
     def _on_point(self, msg: Point):
@@ -246,10 +275,9 @@ class IKNode(Node):
     def _on_path(self, msg: Path):
         try:
             targets, rotations = self.path_targets(msg)
+            self.start_path(targets, rotations, len(msg.poses))
         except IKError as error:
             self._reject('target_path', str(error))
-            return
-        self.start_path(targets, rotations, len(msg.poses))
 
     def path_targets(self, msg: Path):
         """Check a path and resample it to one target per control period (RequestError)."""
@@ -262,7 +290,11 @@ class IKNode(Node):
                         config.period)
 
     def start_path(self, targets, rotations, poses: int, use_orientation: bool | None = None):
-        """Follow a checked path from the next period; joint_trajectory once it is solved."""
+        """
+        Follow a checked path from the next period; joint_trajectory once it is solved.
+
+        RequestError while feedback waits for a measured state, which a path starts from.
+        """
         goal = self._tracker.follow_path(targets, rotations, use_orientation)
         self.get_logger().info(f'path accepted: {poses} poses, {len(targets)} periods')
         self._planner = self.thread(lambda: self._publish_trajectory(goal), 'trajectory')
@@ -288,8 +320,8 @@ class IKNode(Node):
                                f'final error {result.position_error[-1]:.3g} m, '
                                f'solver lead at least {plan.min_lead} samples')
         if plan.catch_ups:
-            self.get_logger().warning(f'path playback caught up with the solver: solved '
-                                      f'{plan.catch_ups} late samples itself')
+            self.get_logger().warning(f'path playback caught up with the solver: waited for '
+                                      f'{plan.catch_ups} samples')
 
     # solve_ik ---------------------------------------------------------------------------
 
@@ -301,12 +333,12 @@ class IKNode(Node):
                                                          request.use_orientation)
             seed = conversions.seed_positions(request.seed, self._names)
             budget = conversions.time_budget(request.timeout)
+            outcome = self._tracker.solve_ik(position, rotation, seed, budget,
+                                             request.use_orientation, self._should_stop)
         except IKError as error:
             response.message = f'invalid request: {error}'
             response.position_error = response.orientation_error = float('nan')
             return response
-        outcome = self._tracker.solve_ik(position, rotation, seed, budget,
-                                         request.use_orientation, self._should_stop)
         response.success, response.message = outcome.success, outcome.message
         response.solution.header.stamp = self.get_clock().now().to_msg()
         response.solution.position = outcome.q.tolist()

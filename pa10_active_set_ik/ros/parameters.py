@@ -14,8 +14,8 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from .config import build_config, joint_specs, load_model, NodeConfig, POSTURE_SPECS, \
-    range_error, ROBOT_SPECS, ROS_PARAMETERS, SETTINGS_SPECS, unknown_parameters
+from .config import build_config, joint_specs, load_model, NODE_SPECS, NodeConfig, \
+    range_error, ROBOT_SPECS, ROS_PARAMETERS, unknown_parameters
 from ..exceptions import ConfigError
 from ..ik.model import ArmModel
 
@@ -28,8 +28,7 @@ def declare_parameters(node: Node) -> tuple[ArmModel, dict, NodeConfig]:
     unknown = unknown_parameters(given, urdf)
     if unknown:
         raise ConfigError(f'unknown parameters: {unknown}')
-    values = {**robot, **_declare(node, joint_specs(urdf) + SETTINGS_SPECS + POSTURE_SPECS,
-                                  given)}
+    values = {**robot, **_declare(node, joint_specs(urdf) + NODE_SPECS, given)}
     return urdf, values, build_config(values, urdf)
 
 

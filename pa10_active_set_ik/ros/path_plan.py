@@ -21,12 +21,13 @@ from numpy.typing import NDArray
 
 from ..ik.bounds import Case, velocity_held
 from ..ik.results import PeriodResult, TrackResult
-from ..ik.solver import ActiveSetIK
+from ..ik.solver import ActiveSetIK, SETTLE_PERIODS
 
 Array = NDArray[np.float64]
 COLUMNS = ('q', 'velocity', 'position_error', 'orientation_error', 'converged', 'iterations',
            'cases', 'backtracked', 'compute_time', 'acceleration')     # TrackResult's order
 END_SOLVE_BUDGET = 0.05     # s; the solve that tells whether a path's last pose is reachable
+MAX_TAIL = 4096             # rows allocated for braking after a path; more grow the columns
 
 
 class PathOutcome(IntEnum):
@@ -89,17 +90,13 @@ class PathPlan:
 
     def __init__(self, ik: ActiveSetIK, targets: Array, rotations: Array | None,
                  period: float, q0: Array, velocity0: Array | None = None):
-        self._ik, self._targets, self._rotations = ik, targets, rotations
+        self._ik, self._targets = ik, targets
         self.last_pose = targets[-1], None if rotations is None else rotations[-1]
         self.period = period
         self._periods = ik.periods(targets, period, q0, rotations, velocity0,
                                    should_stop=self._stopping)
-        self._columns = self._allocate(len(targets))
+        self._columns = self._allocate(len(targets) + _tail(ik, period))
         self._solved = 0
-        self._generation = 0        # counts insert(): a sample solved before one is dropped
-        self._rebased: tuple[int, Array, Array] | None = None     # insert()'s: solve on from
-        self._exhausted = False     # every sample is solved (the solver may still be ending)
-        self._playback_ik: ActiveSetIK | None = None     # solve_late()'s, made when needed
         self._finished = False
         self._changed = threading.Condition()
         self._stopped = threading.Event()
@@ -110,7 +107,7 @@ class PathPlan:
         self.solved_at = np.full(len(targets), np.nan)     # time.monotonic() of each sample
         self.started_at = time.monotonic()
         self.min_lead = len(targets)     # fewest samples solved beyond the one played, k > 0
-        self.catch_ups = 0               # samples playback needed before they were solved
+        self.catch_ups = 0               # samples playback waited for beyond its budget
         self._played = 0
         self.last: PathSample | None = None     # the sample played last
         self.outcome: PathOutcome | None = None
@@ -141,6 +138,8 @@ class PathPlan:
         if self.outcome is None:
             self.outcome, self.reason, self.played_to_end = outcome, reason, played
         self._stopped.set()
+        with self._changed:
+            self._changed.notify_all()        # playback waiting for a sample: it ends
 
     def solve_first(self) -> None:
         """Solve sample 0 in the calling thread: it is ready before playback first asks."""
@@ -157,54 +156,24 @@ class PathPlan:
         if self._thread.is_alive():
             self._thread.join(timeout)
 
-    def target(self, index: int) -> tuple[Array, Array | None]:
-        """Return the target position and rotation (or None) of sample ``index``."""
-        k = min(index, len(self._targets) - 1)       # the settling periods: the last pose
-        return self._targets[k], None if self._rotations is None else self._rotations[k]
+    def take(self, index: int, budget: float) -> PathSample | None:
+        """
+        Return sample ``index`` for playback, waiting for the solver as long as it solves.
 
-    def late(self, index: int) -> bool:
-        """Return whether sample ``index`` is still to be solved (not solved, not past the end)."""
+        A sample not solved within ``budget`` s is counted in ``catch_ups`` and still waited
+        for: a period that moved the arm meanwhile would leave it where no later sample starts
+        from. None once the plan has ended without that sample (played out, or stopped).
+        """
+        def ready() -> bool:
+            return index < self._solved or self._finished or self._stopped.is_set()
         with self._changed:
-            return index >= self._solved and not (self._exhausted or self._finished)
-
-    def solve_late(self, index: int, q: Array, velocity: Array,
-                   budget: float) -> PathSample | None:
-        """
-        Solve sample ``index`` here, from the arm's state, for playback; the solver goes on.
-
-        For a sample playback needs before the solver has it (:meth:`late`): it is solved as
-        a streamed target is, within ``budget`` s, by a solver of playback's own; the samples
-        the solver had solved from there on, and the one it is solving, are dropped, and it
-        solves on from this one. None if the plan has no such sample.
-        """
-        if self._playback_ik is None:
-            self._playback_ik = ActiveSetIK(self._ik.model.with_limits(), self._ik.settings)
-        position, rotation = self.target(index)
-        result = self._playback_ik.step_period(q, position, self.period, rotation,
-                                               compute_budget=budget, velocity=velocity)
-        with self._changed:
-            if index == self._solved and not (self._exhausted or self._finished):
-                self._generation += 1
-                self._write(result)
-                self._rebased = index + 1, result.q, result.velocity
-        return self.take(index, 0.0)
-
-    def take(self, index: int, wait: float) -> PathSample | None:
-        """
-        Return sample ``index`` for playback, waiting up to ``wait`` s for the solver.
-
-        None if it is not solved by then (counted in ``catch_ups``) or does not exist.
-        """
-        with self._changed:
-            if index >= self._solved and not (self._exhausted or self._finished):
-                self._changed.wait_for(
-                    lambda: index < self._solved or self._exhausted or self._finished, wait)
+            if not self._changed.wait_for(ready, budget):
+                self.catch_ups += 1
+                self._changed.wait_for(ready)
             solved = self._solved
         if index >= solved:
-            if not (self._exhausted or self._finished):
-                self.catch_ups += 1
             return None
-        if index > 0 and not (self._exhausted or self._finished):     # the solver's lead
+        if index > 0 and not self._finished:     # the lead while the solver still works
             self.min_lead = min(self.min_lead, solved - index - 1)
         self._played = max(self._played, index + 1)
         columns = self._columns
@@ -238,21 +207,10 @@ class PathPlan:
 
     def _solve(self) -> None:
         try:
-            while True:
-                with self._changed:
-                    generation = self._generation
-                    if self._rebased is not None:
-                        self._restart(*self._rebased)
+            for result in self._periods:
                 if self._stopped.is_set():
                     return
-                result = next(self._periods, None)
                 with self._changed:
-                    if generation != self._generation:
-                        continue           # insert() meanwhile: solved from another state
-                    if result is None:
-                        self._exhausted = True
-                        self._changed.notify_all()
-                        break
                     self._write(result)
             self.end_message = path_end_message(self._ik, self.result(), *self.last_pose)
             self.complete = True
@@ -266,19 +224,11 @@ class PathPlan:
     def _stopping(self) -> bool:
         return self._stopped.is_set()
 
-    def _restart(self, index: int, q: Array, velocity: Array) -> None:
-        """Solve on from sample ``index`` at the state (``q``, ``velocity``) (lock held)."""
-        first = min(index, len(self._targets) - 1)   # past the targets: settle on the last
-        rotations = None if self._rotations is None else self._rotations[first:]
-        self._periods = self._ik.periods(self._targets[first:], self.period, q, rotations,
-                                         velocity, should_stop=self._stopping)
-        self._rebased = None
-
     def _write(self, result: PeriodResult) -> None:
         """Write the next sample and make it available (the lock held)."""
         k = self._solved
-        if k == len(self._columns['q']):      # a braking period beyond the path's targets
-            self._columns = {name: np.concatenate([column, np.empty_like(column[:1])])
+        if k == len(self._columns['q']):      # beyond the rows allocated: twice as many
+            self._columns = {name: np.concatenate([column, np.empty_like(column)])
                              for name, column in self._columns.items()}
         for name in COLUMNS:
             self._columns[name][k] = getattr(result, name)
@@ -288,32 +238,50 @@ class PathPlan:
         self._changed.notify_all()
 
 
+def _tail(ik: ActiveSetIK, period: float) -> int:
+    """
+    Return the rows to allocate for the periods after a path's targets: settling and braking.
+
+    So that the plan's solver does not grow its columns while playback waits for a sample.
+    """
+    model = ik.model
+    if not (ik.settings.enforce_limits and model.acceleration_limited):
+        return 0
+    with np.errstate(divide='ignore', invalid='ignore'):
+        braking = np.nan_to_num(model.velocity_limits / (model.deceleration_limits * period),
+                                nan=0.0, posinf=MAX_TAIL)
+    return SETTLE_PERIODS + int(min(np.ceil(braking.max()) + 1, MAX_TAIL))
+
+
 def path_end_message(ik: ActiveSetIK, path: TrackResult, position: Array,
                      rotation: Array | None = None) -> str:
     """
     Say why a solved path ends off its last pose (``position``, ``rotation``); '' if on it.
 
-    The pose is reachable from where the arm stopped (a solve from there reaches it): the path
-    was too fast for the joints' limits, those the last solved period held at a velocity or
-    acceleration bound named. Otherwise the position limits that held joints keep the arm from
-    it, or it is out of reach.
+    The pose is reachable from where the arm stopped (a solve from there reaches it in its
+    first attempt, a descent from there rather than another branch of the arm's solutions):
+    the path was too fast for the joints' limits, those the last solved period held at a
+    velocity or acceleration bound named. Otherwise the joints the arm stopped at a position
+    limit keep it from the pose, or it is out of reach.
     """
     if path.converged[-1]:
         return ''
-    names = ik.model.joint_names
+    model, q = ik.model, path.q[-1]
+    names = model.joint_names
     solved = np.flatnonzero(path.iterations)
     cases = path.cases[solved[-1] if len(solved) else -1].tolist()
     ending = (f'path ended {path.position_error[-1]:.4g} m, {path.orientation_error[-1]:.4g} '
               'rad from its last pose: ')
-    reached = ik.solve(position, path.q[-1], rotation, time_budget=END_SOLVE_BUDGET)
-    if reached.converged:
+    reached = ik.solve(position, q, rotation, time_budget=END_SOLVE_BUDGET)
+    if reached.converged and not reached.restarts:
         limits = [f'the {kind} limits of {", ".join(joints)}' for kind, joints in (
             ('velocity', [n for n, c in zip(names, cases) if c in (Case.VELOCITY, Case.BOTH)]),
             ('acceleration', [n for n, c in zip(names, cases) if c == Case.ACCELERATION]))
             if joints]
         return (ending + 'it was too fast for ' + (' and '.join(limits) or "the joints' limits")
                 + '; the pose is reachable from where the arm stopped')
-    stopped = [name for name, case in zip(names, cases) if case in (Case.POSITION, Case.BOTH)]
+    stopped = [name for name, low, high, value in zip(names, model.lower, model.upper, q)
+               if value <= low or value >= high]
     if stopped:
         return ending + f'the position limits of {", ".join(stopped)} keep the arm from it'
     return ending + 'it is out of reach; the arm is at the closest point found'

@@ -12,8 +12,9 @@ the configuration consistent under one lock that is never held while solving. Th
   path's outcome says it was preempted.
 * A path plays while it is still being solved (:mod:`.path_plan`): from the first period after
   it is followed, one solved sample per period (sample 0 is solved before it is followed, if
-  the arm does not move meanwhile); a period whose sample is not solved yet solves it itself,
-  as a streamed target, and the path's solver goes on from there.
+  the arm does not move meanwhile); a period whose sample is not solved yet waits for it (the
+  loop is late, which the node counts), rather than move the arm where no later sample starts
+  from.
 * A period whose result would follow a configuration that arrived while it was being
   computed is dropped (the arm brakes for that period): that was checked against the state as
   it was when it arrived. A path is followed only between two cycles, so that the state it is
@@ -31,24 +32,26 @@ the configuration consistent under one lock that is never held while solving. Th
 
 from dataclasses import dataclass
 from enum import IntEnum
+import math
 import threading
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .config import NodeConfig, outside_limits
+from .feedback import ArmFeedback, CommandInterface, corrected_velocity, Feedback, \
+    FeedbackStep
 from .path_plan import PathOutcome, PathPlan
-from ..exceptions import ConfigError
+from ..exceptions import ConfigError, RequestError
+from ..ik.bounds import containing
 from ..ik.loop import ShouldStop
 from ..ik.model import pose_errors
-from ..ik.motion_limits import braking_step, unbrakeable
+from ..ik.motion_limits import braking_step, Leash, unbrakeable
 from ..ik.numerics import clip
 from ..ik.solver import ActiveSetIK
 
 Array = NDArray[np.float64]
 STALLED_STEP = 1e-9         # rad; a period moving less than this has stopped
-# Of a path period's cycle budget: the share left to solve a late sample, after waiting for it.
-LATE_SHARE = 0.25
 
 
 class Mode(IntEnum):
@@ -91,6 +94,15 @@ class CycleReport:
     compute_time: float = 0.0           # s; for a path, when the sample was solved
     cases: tuple[int, ...] = ()
     message: str = ''
+    command: bool = True          # false: nothing to command (waiting for a measured state)
+    command_velocity: Array | None = None     # a velocity command (None: ``velocity``)
+    feedback: Feedback = Feedback.OFF
+    measured_age: float = math.nan      # s since the newest measured state arrived
+    measured_stamp: float = math.nan    # s: that state's header stamp
+    measured_gap: float = math.nan      # rad: largest |command - measured| before the period
+    resyncs: int = 0
+    resync_joints: tuple[str, ...] = ()
+    measured_rejected: int = 0
 
 
 @dataclass(frozen=True)
@@ -126,6 +138,17 @@ def check_motion(config: NodeConfig, q: Array, velocity: Array) -> None:
                           'with the new max_deceleration; change them when it is slower')
 
 
+def _errors(result) -> tuple[float, float, bool]:
+    """Return (position error, orientation error, converged) of a period or a sample."""
+    return result.position_error, result.orientation_error, result.converged
+
+
+def _solved(result) -> dict:
+    """Return the solver's fields of a period's report, from a period or a sample."""
+    return {'iterations': int(result.iterations), 'backtracked': bool(result.backtracked),
+            'compute_time': float(result.compute_time), 'cases': tuple(result.cases.tolist())}
+
+
 def followed_rotation(config: NodeConfig, rotation: Array | None,
                       use_orientation: bool | None = None) -> Array | None:
     """
@@ -148,7 +171,7 @@ def braked(config: NodeConfig, q: Array, velocity: Array) -> tuple[Array, Array]
         return q, np.zeros_like(velocity)
     model = config.model
     moved = clip(q + braking_step(velocity, model.deceleration_limits, config.period)
-                 * config.period, model.lower, model.upper)
+                 * config.period, *containing(model.lower, model.upper, q))
     return moved, (moved - q) / config.period
 
 
@@ -161,6 +184,7 @@ class GoalTracker:
         # Notified when a cycle has written the state it computed (``_computing`` false).
         self._written = threading.Condition(self._lock)
         self._computing = False
+        self._cycled = IDLE         # the goal of the cycle computed last
         self._config = config
         self._q = config.initial_positions.copy()
         self._velocity = np.zeros_like(self._q)     # rad/s of the last period
@@ -169,6 +193,12 @@ class GoalTracker:
         self._errors = (0.0, 0.0, False)     # position, orientation error, converged
         self._message = ''
         self._closed = False
+        self._feedback = (None if config.feedback is None
+                          else ArmFeedback(config.feedback, config.model.joint_names))
+        # Velocity commands correct the drift of the arm that integrates them.
+        self._corrects_velocity = (config.feedback is not None and config.feedback.
+                                   command_interface is CommandInterface.VELOCITY)
+        self._sent_velocity = np.zeros_like(self._q)
         self._ik: ActiveSetIK = config.make_solver()
         self._ik_config: NodeConfig | None = config     # None: make the solver anew
         self._service_ik, self._service_config = config.make_solver(), config
@@ -204,11 +234,11 @@ class GoalTracker:
             check_state(config, self._q, 'the current joint state (move it first)')
             check_motion(config, self._q, self._velocity)
             self._config = config
+            if self._feedback is not None and config.feedback is not None:
+                self._feedback.config = config.feedback
             if self._goal.plan is not None:
-                self._message = ('path stopped: it was solved with the previous parameters; '
-                                 'send it again')
-                self._goal.plan.end(PathOutcome.ABORTED, self._message)
-                self._goal = IDLE
+                self._end_path(self._goal.plan, 'path stopped: it was solved with the previous '
+                               'parameters; send it again')
 
     def follow(self, goal: Goal) -> None:
         """Follow ``goal`` (a point, a pose, or IDLE) from now on."""
@@ -231,6 +261,8 @@ class GoalTracker:
         ``use_orientation`` None: the orientation counts as ``orientation_weight`` says; True
         with a zero weight weighs it as solve_ik does; False ignores ``rotations``.
         """
+        if self._feedback is not None and self._feedback.newest is None:
+            raise RequestError('no measured joint state yet: a path starts from one')
         with self._lock:
             config, q0, v0 = self._config, self._q, self._velocity
         ik = config.make_solver()       # outside the lock: copies the model
@@ -275,75 +307,74 @@ class GoalTracker:
         with self._lock:
             self._computing = False
             self._written.notify_all()
+            failed = self._cycled
             self._message = (f'control cycle failed ({type(error).__name__}: {error}); the '
-                             f'{self._goal.mode.name.lower()} goal is dropped and the arm '
-                             'brakes to rest')
-            if self._goal.plan is not None:
-                self._goal.plan.end(PathOutcome.ABORTED, self._message)
-            self._goal, self._path_index, self._ik_config = IDLE, 0, None
+                             f'{failed.mode.name.lower()} goal is dropped and the arm brakes '
+                             'to rest')
+            if self._goal is failed:        # not a newer goal that arrived meanwhile
+                if failed.plan is not None:
+                    self._end_path(failed.plan, self._message)
+                self._goal = IDLE
+            self._ik_config = None
             self._q, self._velocity = braked(self._config, self._q, self._velocity)
             position_error, orientation_error, converged = self._errors
             return CycleReport(self._q, self._velocity, float(position_error),
                                float(orientation_error), bool(converged), Mode.IDLE,
                                message=self._message)
 
+    def measure(self, names, positions, velocities, stamp: float, received: float) -> None:
+        """Take a measured joint state (RequestError if it is refused; feedback on only)."""
+        assert self._feedback is not None
+        self._feedback.measure(names, positions, velocities, stamp, received)
+
     def reject(self, message: str) -> None:
         """Record why an input was refused, for ik_status.message."""
         with self._lock:
             self._message = message
 
-    def cycle(self) -> CycleReport:
-        """Run one control period: step towards the goal, or play the path's next sample."""
+    def cycle(self, now: float = 0.0) -> CycleReport:
+        """
+        Run one control period: step towards the goal, or play the path's next sample.
+
+        ``now`` (s, the node's clock) ages the measured state when feedback is on.
+        """
         with self._lock:
             config, goal, q, index = self._config, self._goal, self._q, self._path_index
             previous = self._velocity
-            self._computing = True
+            self._computing, self._cycled = True, goal
         if self._ik_config is not config:
             self._ik, self._ik_config = config.make_solver(), config
-        report = {}
-        stalled = False
-        sample = None
-        if goal.mode in (Mode.POINT, Mode.POSE):
-            assert goal.position is not None
-            result = self._ik.step_period(q, goal.position, config.period,
-                                          followed_rotation(config, goal.rotation),
-                                          compute_budget=config.cycle_budget,
-                                          velocity=previous)
-            moved, velocity = result.q, result.velocity
-            errors = (result.position_error, result.orientation_error, result.converged)
-            report = {'iterations': int(result.iterations),
-                      'backtracked': bool(result.backtracked),
-                      'compute_time': float(result.compute_time),
-                      'cases': tuple(result.cases.tolist())}
-            stalled = (not result.converged
-                       and np.max(np.abs(result.q - q), initial=0.0) < STALLED_STEP)
-        elif goal.plan is not None:
-            sample = goal.plan.take(index, (1.0 - LATE_SHARE) * config.cycle_budget)
-            if sample is None and goal.plan.late(index):     # playback caught up: solve here
-                sample = goal.plan.solve_late(index, q, previous,
-                                              LATE_SHARE * config.cycle_budget)
-            if sample is None:     # the plan is over
-                (moved, velocity), errors = braked(config, q, previous), self._errors
-            else:
-                moved, velocity = sample.q, sample.velocity
-                errors = (sample.position_error, sample.orientation_error, sample.converged)
-                report = {'iterations': int(sample.iterations),
-                          'backtracked': bool(sample.backtracked),
-                          'compute_time': float(sample.compute_time),
-                          'cases': tuple(sample.cases.tolist())}
-            report['path_index'] = index
-        else:     # idle: brake to rest
-            (moved, velocity), errors = braked(config, q, previous), self._errors
+        measured = None if self._feedback is None else self._feedback.step(
+            now, config.period, q, previous, config.model)
+        if measured is not None and measured.status is Feedback.WAITING:
+            return self._wait(goal, measured)
+        if measured is not None:
+            q, previous = measured.q, measured.velocity
+        held = measured is not None and (measured.status is Feedback.STALE
+                                         or (measured.resynced and goal.plan is not None))
+        leash = None if measured is None else measured.leash
+        moved, velocity, errors, report, stalled, sample = self._step(
+            config, IDLE if held else goal, q, previous, index, leash)
+        command_velocity = velocity
+        if measured is not None and self._corrects_velocity:
+            command_velocity = self._sent_velocity = corrected_velocity(
+                velocity, q - self._feedback.newest.q, self._sent_velocity, config.period,
+                config.model.velocity_limits, config.model.acceleration_limits,
+                config.model.deceleration_limits)
         with self._lock:
             self._computing = False
             self._written.notify_all()
             current = self._goal
+            if measured is not None and measured.message:
+                self._message = measured.message
+            if held and current is goal and goal.plan is not None:
+                self._end_path(goal.plan, f'path stopped: {self._message}')
             if self._config is not config:
                 (moved, velocity), errors = braked(self._config, q, previous), self._errors
                 self._q, self._velocity = moved, velocity
             else:
                 self._q, self._velocity, self._errors = moved, velocity, errors
-                if current is goal and goal.plan is not None:
+                if current is goal and goal.plan is not None and not held:
                     self._path_index = index + (sample is not None)
                     self._end_if_played(goal.plan)
                 if current is goal and stalled:
@@ -352,13 +383,65 @@ class GoalTracker:
             message = self._message
         return CycleReport(moved, velocity, float(errors[0]), float(errors[1]), bool(errors[2]),
                            goal.mode, message=message, path_length=goal.path_length
-                           if goal.plan is None else goal.plan.length, **report)
+                           if goal.plan is None else goal.plan.length,
+                           command_velocity=command_velocity, **report,
+                           **self._measured_report(measured))
+
+    def _step(self, config: NodeConfig, goal: Goal, q: Array, previous: Array, index: int,
+              leash: Leash | None) -> tuple:
+        """
+        Return this period's (q, velocity, errors, report, stalled, sample) towards ``goal``.
+
+        From the state (``q``, ``previous``); a streamed target keeps to ``leash``.
+        """
+        if goal.mode in (Mode.POINT, Mode.POSE):
+            assert goal.position is not None
+            result = self._ik.step_period(q, goal.position, config.period,
+                                          followed_rotation(config, goal.rotation),
+                                          compute_budget=config.cycle_budget,
+                                          velocity=previous, leash=leash)
+            stalled = (not result.converged
+                       and np.max(np.abs(result.q - q), initial=0.0) < STALLED_STEP)
+            return (result.q, result.velocity, _errors(result), _solved(result), stalled, None)
+        if goal.plan is None:       # idle: brake to rest
+            return (*braked(config, q, previous), self._errors, {}, False, None)
+        sample = goal.plan.take(index, config.cycle_budget)
+        if sample is None:     # the plan is over
+            return (*braked(config, q, previous), self._errors, {'path_index': index}, False,
+                    None)
+        return (sample.q, sample.velocity, _errors(sample),
+                {**_solved(sample), 'path_index': index}, False, sample)
+
+    def _wait(self, goal: Goal, measured: FeedbackStep) -> CycleReport:
+        """End a period that commands nothing: no complete measured state yet."""
+        with self._lock:
+            self._computing = False
+            self._written.notify_all()
+            self._message = measured.message
+            position_error, orientation_error, converged = self._errors
+            return CycleReport(self._q, self._velocity, float(position_error),
+                               float(orientation_error), bool(converged), goal.mode,
+                               message=self._message, command=False,
+                               **self._measured_report(measured))
+
+    def _measured_report(self, measured: FeedbackStep | None) -> dict:
+        """Return the feedback fields of a period's report."""
+        feedback = self._feedback
+        if measured is None or feedback is None:
+            return {}
+        return {'feedback': measured.status, 'measured_age': measured.age,
+                'measured_stamp': measured.stamp, 'measured_gap': measured.gap,
+                'resyncs': feedback.resyncs,
+                'resync_joints': feedback.resync_joints,
+                'measured_rejected': feedback.rejected}
 
     def solve_ik(self, position: Array, rotation: Array | None, seed: Array | None,
                  time_budget: float | None, use_orientation: bool,
                  should_stop: ShouldStop | None = None) -> SolveOutcome:
         """
-        Answer one solve_ik request, from ``seed`` (None: the joint state); never moves the arm.
+        Answer one solve_ik request, from ``seed``; never moves the arm.
+
+        ``seed`` None: the newest measured joint state (feedback on), else the joint state.
 
         ``should_stop()`` true ends the search early (the node is stopping).
 
@@ -367,6 +450,9 @@ class GoalTracker:
         """
         with self._lock:
             config, current = self._config, self._q
+        measured = None if self._feedback is None else self._feedback.newest
+        if measured is not None:
+            current = measured.q
         if self._service_config is not config:
             self._service_ik, self._service_config = config.make_solver(), config
         ik = self._service_ik
@@ -405,6 +491,12 @@ class GoalTracker:
                 self._message = f'path stopped: the solver failed ({plan.error})'
                 plan.end(PathOutcome.ABORTED, self._message)
             self._goal = IDLE
+
+    def _end_path(self, plan: PathPlan, message: str) -> None:
+        """Abort the path followed (the lock held): the arm brakes to rest; say why."""
+        self._message = message
+        plan.end(PathOutcome.ABORTED, message)
+        self._goal, self._path_index = IDLE, 0
 
     def _replace(self, goal: Goal) -> None:
         """Make ``goal`` the one followed (the lock held); a path it replaces is preempted."""

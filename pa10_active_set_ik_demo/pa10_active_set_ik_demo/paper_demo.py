@@ -77,6 +77,24 @@ def _run_all(runs, model, online: bool, output: Path):
     return series
 
 
+def _closed_loop(model, output: Path):
+    """Run the fast line on a lagging mock_arm with ik_node's feedback on."""
+    from . import closed_loop      # imports rclpy: online only
+    run = closed_loop.RUN
+    print(f'[closed loop] {run.task} task, {run.setting.name} setting, ik_node with feedback '
+          f'on a mock_arm lagging {closed_loop.LAG:g} s', flush=True)
+    return closed_loop.record(start_configuration(model, run), output / 'logs')
+
+
+def _write_closed_loop(loop, model, output: Path) -> tuple:
+    """Write the closed loop's CSV and figure; return its results.md section and figure."""
+    from . import closed_loop
+    closed_loop.write_csv(loop, output / 'series' / 'closed_loop.csv')
+    tolerance = node_config({'feedback': True}).feedback.resync_tolerance
+    return (closed_loop.markdown(loop, model, tolerance),
+            closed_loop.write_figure(loop, output / 'figures' / 'closed_loop.png'))
+
+
 def main(argv=None) -> int:
     """Run every task and write the results; return the exit code."""
     arguments = _arguments(argv)
@@ -101,6 +119,7 @@ def main(argv=None) -> int:
         print('paper_demo --offline: the solver library, no ROS graph', flush=True)
     try:
         series = _run_all(all_runs(), model, online, output)
+        loop = _closed_loop(model, output) if online else None
     except RuntimeError as error:
         print(f'paper_demo: {error}', file=sys.stderr)
         return 1
@@ -114,10 +133,14 @@ def main(argv=None) -> int:
     for s in series:
         write_csv(s, output / 'series' / f'{s.run.name}.csv')
     table = markdown(summaries, model, settings)
+    figures = []
+    if loop is not None:
+        section, figure = _write_closed_loop(loop, model, output)
+        table += '\n' + section
+        figures.append(figure)
     (output / 'results.md').write_text(table)
     (output / 'summary.json').write_text(summary_json(summaries))
     print('writing figures', flush=True)
-    figures = []
     paper = [s for s in summaries if not s.series.run.acceleration_limited]
     for pair in zip(paper[::2], paper[1::2]):
         figures += write_figures(pair, model, output / 'figures')
@@ -129,7 +152,8 @@ def main(argv=None) -> int:
     write_laps_csv(laps, output / 'series' / 'circle_repeated_laps.csv')
     figures.append(write_laps_figure(laps, model, output / 'figures' / 'circle_repeated_laps.png'))
     print('\n' + table)
-    print(f'paper_demo: wrote {output}/results.md, summary.json, {len(series)} series/*.csv, '
+    print(f'paper_demo: wrote {output}/results.md, summary.json, '
+          f'{len(series) + (loop is not None)} series/*.csv, '
           f'{len(figures)} figures/*.png in {time.monotonic() - began:.0f} s')
     return 0
 

@@ -35,8 +35,9 @@ PERIOD = 0.01          # s: the demo's control period
 SLACK = 1e-9           # rad, rad/s: what the demo counts as rounding at a limit
 FIGURE_SIZES = {'configuration': (1200, 600), 'angles': (1200, 800),
                 'velocities': (1200, 800), 'error': (1000, 500), 'laps': (1200, 800),
-                'accelerations': (1200, 800)}
+                'accelerations': (1200, 800), 'loop': (900, 600)}
 DEMO_TIMEOUT = 600     # s; a stuck run fails the fixture instead of hanging the suite
+CLOSED_LOOP = '## The arm in the loop'     # results.md's section of the closed loop
 
 
 @pytest.fixture(scope='module')
@@ -233,7 +234,7 @@ def test_the_cost_never_rises_within_a_period(online):
 def test_figures_are_written_with_their_pixel_sizes(online):
     directory, _ = online
     figures = sorted((directory / 'figures').glob('*.png'))
-    assert len(figures) == 29
+    assert len(figures) == 30          # 29 of the paper's runs, the closed loop's
     for figure in figures:
         header = figure.read_bytes()[:24]
         assert header[:8] == b'\x89PNG\r\n\x1a\n', figure
@@ -277,8 +278,32 @@ def test_online_and_offline_give_the_same_numbers(online, offline):
         for column in a:
             assert np.array_equal(a[column], b[column]), (
                 run, column, np.max(np.abs(a[column] - b[column])))
-    assert (on / 'results.md').read_text() == (off / 'results.md').read_text()
+    # The closed loop (online only) follows, timed by a real mock_arm: not repeatable.
+    paper, closed = (on / 'results.md').read_text().split(CLOSED_LOOP)
+    assert paper.rstrip('\n') == (off / 'results.md').read_text().rstrip('\n')
+    assert CLOSED_LOOP not in (off / 'results.md').read_text()
     assert reported(on) == reported(off)
+
+
+def test_the_closed_loop_commands_keep_every_limit_and_the_arm_within_the_tolerance(online):
+    """From the CSV: commands by their stamps against the YAML's limits; the measured gap."""
+    directory, _ = online
+    with open(directory / 'series' / 'closed_loop.csv', newline='') as stream:
+        rows = list(csv.DictReader(stream))
+    time = np.array([float(row['time']) for row in rows])
+    commanded = np.array([[float(row[f'commanded_{j}']) for j in range(1, 8)] for row in rows])
+    measured = np.array([[float(row[f'measured_{j}']) for j in range(1, 8)] for row in rows])
+    lower, upper, velocity_limits = yaml_limits()
+    assert np.all(commanded >= lower) and np.all(commanded <= upper)
+    periods = np.round(np.diff(time) / PERIOD)
+    assert np.all(periods >= 1) and np.allclose(np.diff(time), periods * PERIOD, atol=1e-6)
+    velocity = np.diff(commanded, axis=0) / PERIOD      # one period's step per command
+    assert np.all(np.abs(velocity) <= velocity_limits * (1 + 1e-9))
+    acceleration = np.abs(np.diff(velocity, axis=0)) / PERIOD
+    assert np.all(acceleration <= yaml_acceleration_limits() * (1 + 1e-6) + 1e-6)
+    gap = np.max(np.abs(commanded - measured), axis=1)
+    assert 0.01 < gap.max() <= 0.2              # it lags, within resync_tolerance's default
+    assert gap[-1] < 1e-3                       # and catches up at rest
 
 
 def test_acceleration_limited_runs_keep_every_limit_on_every_sample_and_end_at_rest(online):

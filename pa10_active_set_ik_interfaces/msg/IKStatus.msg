@@ -29,3 +29,16 @@ uint32 path_index            # index of the path sample being tracked (MODE_PATH
 uint32 path_length           # number of samples of the current path (MODE_PATH)
 string message               # why the last target was rejected or not reached, if it was
 uint64 overruns              # control periods skipped since start-up: the loop was late
+
+# The arm in the loop (parameter feedback: true): the measured joint state on joint_states.
+uint8 FEEDBACK_OFF = 0        # feedback false: the node drives the arm it integrates
+uint8 FEEDBACK_WAITING = 1    # no measured state with every joint of the chain yet: no command
+uint8 FEEDBACK_TRACKING = 2   # commands follow the goal, within reach of the measured state
+uint8 FEEDBACK_STALE = 3      # no measured state for state_timeout: braking to rest, holding
+uint8 feedback
+float64 measured_age          # s (node clock) from the newest measured state's arrival to now
+builtin_interfaces/Time measured_stamp   # header stamp of that measured state
+float64 measured_gap          # rad: largest |command - measured state| before this period
+uint32 resyncs                # starts again from the measured state (after the first start)
+string[] resync_joints        # the joints that had left their command at the last resync
+uint32 measured_rejected      # measured messages ignored since start-up (bad or out of order)

@@ -177,7 +177,8 @@ def run(log: pathlib.Path, seconds: float, seed_value: int) -> Outcome:
         process.stop()
     output = process.output()
     for sign in ('RuntimeWarning', 'Traceback', 'FATAL'):
-        assert sign not in output, f'{sign} in the log of ik_node:\n{output}'
+        at = output.find(sign)
+        assert at < 0, f'{sign} in the log of ik_node:\n{output[max(0, at - 1500):at + 1500]}'
     return Outcome(counts, len(states), rejections)
 
 

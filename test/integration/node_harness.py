@@ -134,10 +134,10 @@ class Inbox:
 class Client:
     """A test-side node in a context of its own, spun in a background thread."""
 
-    def __init__(self, name: str = 'ik_test_client'):
+    def __init__(self, name: str = 'ik_test_client', namespace: str = ''):
         self.context = Context()
         rclpy.init(context=self.context)
-        self.node = Node(name, context=self.context)
+        self.node = Node(name, namespace=namespace, context=self.context)
         self._executor = SingleThreadedExecutor(context=self.context)
         self._executor.add_node(self.node)
         self._thread = threading.Thread(target=self._executor.spin, daemon=True)

@@ -169,3 +169,16 @@ def test_every_loading_error_is_a_model_error_naming_the_urdf(tmp_path):
         ArmModel.from_urdf(spinner, tip_frame='hand')
     with pytest.raises(ModelError, match="the URDF text: joint 'finger_joint2' mimics"):
         ArmModel.from_urdf_string(SPINNER, tip_frame='finger2')
+
+
+def test_restarts_and_the_posture_keep_an_unbounded_joint_on_its_turn():
+    """Seeds a few turns out: restarts within a turn of them, the posture never unwinds."""
+    turns = 4 * 2 * math.pi
+    seed = np.array([turns + 0.4, 0.7, -turns + 0.3])
+    unreachable = ActiveSetIK(ARM).solve([3.0, 0.0, 0.0], seed)
+    assert unreachable.restarts > 0
+    assert abs(unreachable.q[0] - seed[0]) <= math.pi + 1.0
+    assert abs(unreachable.q[2] - seed[2]) <= math.pi + 1.0
+    posture = ActiveSetIK(ARM, SolverSettings(posture_weight=0.5))
+    result = posture.solve(ARM.position(seed + [0.1, 0.1, 0.1]), seed)
+    assert result.converged and np.all(np.abs(result.q - seed) < math.pi)

@@ -9,8 +9,8 @@ from hypothesis import assume, given, strategies as st
 import numpy as np
 from pa10_active_set_ik import ArmModel, ConfigError
 from pa10_active_set_ik.ros.config import build_config, joint_specs, load_config, load_model, \
-    packaged_parameters_file, parameters_file_error, POSTURE_SPECS, read_parameters_file, \
-    ROBOT_SPECS, SETTINGS_SPECS, unknown_parameters
+    NODE_SPECS, packaged_parameters_file, parameters_file_error, read_parameters_file, \
+    ROBOT_SPECS, unknown_parameters
 import pytest
 import yaml
 
@@ -18,7 +18,7 @@ URDF = ArmModel.from_urdf()
 
 
 def defaults(**changes) -> dict:
-    specs = ROBOT_SPECS + joint_specs(URDF) + SETTINGS_SPECS + POSTURE_SPECS
+    specs = ROBOT_SPECS + joint_specs(URDF) + NODE_SPECS
     values = {spec.name: spec.default for spec in specs}
     return {**values, **{name.replace('__', '.'): value for name, value in changes.items()}}
 
@@ -211,3 +211,13 @@ def test_a_continuous_joint_has_no_position_limits_unless_configured(tmp_path):
         'spin = 11 rad is outside [-10, 10]'
     with pytest.raises(ConfigError, match='joint_limits.spin.min_position .* both finite'):
         config(has_position_limits=True, max_position=10.0)
+
+
+@pytest.mark.parametrize('changes, message', [
+    ({'initial_positions': [2e6, 0.5, 0, 1.2, 0, 0.5, 0]}, r'within \+-1e\+06'),
+    ({'joint_limits__joint1__has_acceleration_limits': True,
+      'joint_limits__joint1__max_acceleration': 0.01}, 'joint1: max_deceleration'),
+])
+def test_values_a_period_cannot_compute_with_are_refused(changes, message):
+    with pytest.raises(ConfigError, match=message):
+        build_config(defaults(**changes), URDF)

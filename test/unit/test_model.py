@@ -184,3 +184,23 @@ def test_acceleration_limits_default_to_none_and_deceleration_follows_accelerati
     for bad in (np.zeros(7), np.full(7, np.nan), np.ones(6)):
         with pytest.raises(ConfigError, match='acceleration_limits'):
             arm.with_limits(acceleration_limits=bad)
+
+
+def test_the_reach_bounds_every_tip_distance_and_the_target_bound_is_ten_of_it():
+    arm = ArmModel.from_urdf()
+    rng = np.random.default_rng(3)
+    q = arm.lower + rng.random((2000, arm.n)) * (arm.upper - arm.lower)
+    farthest = max(np.linalg.norm(arm.position(each)) for each in q)
+    # The links of the DH table add up to the reach (every a_i is 0): the arm stretched out.
+    assert farthest <= arm.reach == pytest.approx(sum(DH_D), abs=1e-12)
+    assert arm.target_bound == pytest.approx(10 * arm.reach)
+
+
+@pytest.mark.parametrize('limits, message', [
+    ({'lower': np.full(7, -2e6)}, 'each infinite'),
+    ({'velocity_limits': np.full(7, 1e7)}, 'each infinite'),
+    ({'acceleration_limits': np.full(7, 1e-7)}, '>= 1e-06'),
+])
+def test_limits_are_infinite_or_of_a_size_a_period_can_compute_with(limits, message):
+    with pytest.raises(ConfigError, match=message):
+        ArmModel.from_urdf().with_limits(**limits)

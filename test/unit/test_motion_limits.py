@@ -8,8 +8,8 @@ from hypothesis import given, settings, strategies as st
 import numpy as np
 from pa10_active_set_ik.ik import motion_limits
 from pa10_active_set_ik.ik.motion_limits import (BRAKING_MARGIN, braking_reach, braking_step,
-                                                 motion_box, stopping_distance, stops_within,
-                                                 unbrakeable, velocity_window)
+                                                 Leash, motion_box, stopping_distance,
+                                                 stops_within, unbrakeable, velocity_window)
 
 RELATIVE = 1e-9       # rounding allowance of the independent checks, relative to the limit
 
@@ -220,3 +220,36 @@ def test_skipping_braking_reach_changes_no_bit(state):
     with mock.patch.object(motion_limits, 'stops_within', lambda d, r, h: False):
         computing = motion_box(*state)
     assert all(a.tobytes() == b.tobytes() for a, b in zip(skipping, computing))
+
+
+@settings(max_examples=150, deadline=None)
+@given(limits, st.sampled_from([1e-3, 1e-2, 0.05]), st.floats(1e-3, 0.5),
+       st.lists(st.floats(0, 1), min_size=3 * 80, max_size=3 * 80),
+       st.lists(st.floats(-1, 1), min_size=joints, max_size=joints))
+def test_a_walk_through_the_box_never_leaves_a_leash_it_starts_in(
+        bounds, dt, half, choices, goals):
+    """
+    From rest inside a band, every step of the box with the band as a leash stays in it.
+
+    The leash only narrows the box, which stays non-empty; the band's edges are braked
+    before as position limits are, so no walk, even towards a goal beyond, leaves the band.
+    """
+    lower, upper, velocity, acceleration, deceleration = bounds
+    centre = 0.5 * (lower + upper)
+    leash = Leash(np.maximum(centre - half, lower), np.minimum(centre + half, upper))
+    q, v = centre.copy(), np.zeros(joints)
+    goal = 10 * np.array(goals)                          # far beyond the band, both ways
+    for k in range(80):
+        free = motion_box(q, v, dt, lower, upper, velocity, acceleration, deceleration,
+                          goal - q)
+        lo, hi = motion_box(q, v, dt, lower, upper, velocity, acceleration, deceleration,
+                            goal - q, leash=leash)
+        assert np.all(lo >= free[0]) and np.all(hi <= free[1])      # it only narrows
+        lo, hi = np.maximum(lo, lower - q), np.minimum(hi, upper - q)
+        assert np.all(lo <= hi)
+        fraction = np.array(choices[3 * k:3 * k + 3])
+        d = np.where(fraction > 0.8, hi, np.where(fraction < 0.2, lo, lo + fraction * (hi - lo)))
+        v1 = d / dt
+        assert np.all(accelerations_allowed(v, v1, acceleration, deceleration, dt))
+        q, v = q + d, v1
+        assert np.all((q >= leash.lower - 1e-9) & (q <= leash.upper + 1e-9)), (q, leash)

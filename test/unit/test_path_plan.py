@@ -2,9 +2,11 @@
 # SPDX-License-Identifier: Apache-2.0
 """The incremental plan: solved ahead of playback, in order, as track() solves a path."""
 
+import threading
+
 from hypothesis import given, settings, strategies as st
 import numpy as np
-from pa10_active_set_ik import ActiveSetIK, ArmModel, SolverSettings
+from pa10_active_set_ik import ActiveSetIK, ArmModel
 from pa10_active_set_ik.ros.path_plan import PathOutcome, PathPlan
 
 MODEL = ArmModel.from_urdf()
@@ -33,7 +35,7 @@ def test_the_samples_are_those_of_track_bit_for_bit():
 def test_the_first_sample_is_played_while_a_100000_period_path_is_still_being_solved():
     plan = PathPlan(ActiveSetIK(MODEL), circle(100_000), None, PERIOD, HOME)
     plan.start()
-    first = plan.take(0, wait=30.0)
+    first = plan.take(0, budget=30.0)
     solved = plan.solved
     plan.end(PathOutcome.PREEMPTED)
     plan.join(10.0)
@@ -43,30 +45,40 @@ def test_the_first_sample_is_played_while_a_100000_period_path_is_still_being_so
 
 @settings(max_examples=20, deadline=None)
 @given(st.lists(st.floats(0.0, 2e-4), min_size=30, max_size=80))
-def test_playback_never_gets_ahead_of_the_solver(waits):
-    """Every taken sample was solved before it was taken, in order; a miss holds the index."""
-    targets = circle(len(waits))
+def test_playback_waits_for_every_sample_in_order(budgets):
+    """Every taken sample is the solver's, in order; one not ready within its budget counts."""
+    targets = circle(len(budgets))
     plan = PathPlan(ActiveSetIK(MODEL), targets, None, PERIOD, HOME)
     plan.start()
-    index, taken = 0, []
-    for wait in waits:
-        sample = plan.take(index, wait)
-        if sample is not None:
-            assert sample.index == index and index < plan.solved
-            taken.append(sample)
-            index += 1
+    taken = []
+    for index, budget in enumerate(budgets):
+        sample = plan.take(index, budget)
+        assert sample.index == index and index < plan.solved
+        taken.append(sample)
     plan.join(30.0)
     expected = ActiveSetIK(MODEL).track(targets, PERIOD, HOME)
-    np.testing.assert_array_equal(np.array([s.q for s in taken]).reshape(-1, MODEL.n),
-                                  expected.q[:len(taken)])
-    assert plan.catch_ups == len(waits) - len(taken)
+    np.testing.assert_array_equal(np.array([s.q for s in taken]), expected.q[:len(taken)])
+    assert 0 <= plan.catch_ups <= len(budgets)
     assert plan.take(len(targets), 0.0) is None
+
+
+def test_playback_waiting_for_a_sample_ends_with_the_plan():
+    plan = PathPlan(ActiveSetIK(MODEL), circle(100), None, PERIOD, HOME)
+    plan.solve_first()          # the solver's thread never starts: sample 1 never comes
+    waiting = threading.Thread(target=lambda: taken.append(plan.take(1, budget=0.01)))
+    taken = []
+    waiting.start()
+    waiting.join(0.2)
+    assert waiting.is_alive() and plan.catch_ups == 1
+    plan.end(PathOutcome.PREEMPTED, 'newer goal')
+    waiting.join(5.0)
+    assert taken == [None]
 
 
 def test_ending_the_plan_stops_the_solver_at_once():
     plan = PathPlan(ActiveSetIK(MODEL), circle(100_000), None, PERIOD, HOME)
     plan.start()
-    plan.take(5, wait=30.0)
+    plan.take(5, budget=30.0)
     plan.end(PathOutcome.PREEMPTED, 'newer goal')
     plan.join(1.0)
     stopped_at = plan.solved
@@ -81,7 +93,7 @@ def test_the_summary_is_the_max_and_rms_over_the_samples_played():
     plan = PathPlan(ActiveSetIK(MODEL), targets, None, PERIOD, HOME)
     plan.start()
     for k in range(25):
-        assert plan.take(k, wait=30.0) is not None
+        assert plan.take(k, budget=30.0) is not None
     plan.join(30.0)
     errors = np.array([np.linalg.norm(MODEL.position(q) - t)
                        for q, t in zip(plan.result().q[:25], targets)])
@@ -110,27 +122,5 @@ def test_the_lead_is_measured_only_while_the_solver_works():
     plan.start()
     plan.join(30.0)
     for k in range(len(targets)):
-        assert plan.take(k, wait=0.0).index == k
+        assert plan.take(k, budget=0.0).index == k
     assert plan.min_lead == len(targets) and plan.catch_ups == 0
-
-
-def test_a_sample_solved_late_by_playback_is_played_and_the_solver_goes_on_from_it():
-    """A late sample is step_period's from the arm's state; the later ones track() from it."""
-    targets = circle(40)
-    ik = ActiveSetIK(MODEL, SolverSettings(method='coupled'))
-    plan = PathPlan(ik, targets, None, PERIOD, HOME)
-    plan.solve_first()
-    first = plan.take(0, wait=0.0)
-    assert plan.late(1) and plan.take(1, wait=0.0) is None and plan.catch_ups == 1
-    late = plan.solve_late(1, first.q, first.velocity, budget=0.5)
-    expected = ActiveSetIK(MODEL, SolverSettings(method='coupled')).step_period(
-        first.q, targets[1], PERIOD, velocity=first.velocity)
-    np.testing.assert_array_equal(late.q, expected.q)
-    plan.start()
-    plan.join(30.0)
-    result = plan.result()
-    rest = ActiveSetIK(MODEL, SolverSettings(method='coupled')).track(
-        targets[2:], PERIOD, late.q, velocity0=late.velocity)
-    np.testing.assert_array_equal(result.q[:2], [first.q, late.q])
-    np.testing.assert_array_equal(result.q[2:], rest.q)
-    assert not plan.late(len(result.q))      # the end: no sample to wait for

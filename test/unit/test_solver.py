@@ -399,3 +399,28 @@ def test_acceleration_limits_with_orientation_weighted_point_and_pose_targets():
             result = ik.step_period(q, goal[:3, 3], 0.01, rotation, velocity=v)
             q, v = result.q, result.velocity
         assert result.converged
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 6), st.booleans(), st.floats(1e-6, 0.1), points, configurations,
+       st.booleans())
+def test_a_joint_that_starts_beyond_its_limit_moves_only_back_inside(joint, above, excess,
+                                                                     target, start, limited):
+    """A measured state a hair beyond a limit: never clamped (a jump), never further out."""
+    arm = ARM.with_limits(acceleration_limits=np.full(7, 8.0)) if limited else ARM
+    q = start.copy()
+    q[joint] = arm.upper[joint] + excess if above else arm.lower[joint] - excess
+    ik = ActiveSetIK(arm, SolverSettings())
+    velocity = np.zeros(7)
+    for _ in range(5):
+        result = ik.step_period(q, target, 0.01, velocity=velocity)
+        # Never farther out than it was; once back inside, inside.
+        if above:
+            assert result.q[joint] <= max(q[joint], arm.upper[joint])
+        else:
+            assert result.q[joint] >= min(q[joint], arm.lower[joint])
+        others = np.delete(np.arange(7), joint)
+        assert np.all(result.q[others] >= arm.lower[others])
+        assert np.all(result.q[others] <= arm.upper[others])
+        assert np.all(np.abs(result.velocity) <= arm.velocity_limits * (1 + 1e-9))
+        q, velocity = result.q, result.velocity

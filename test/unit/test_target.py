@@ -69,6 +69,8 @@ def test_an_orientation_given_without_an_orientation_weight_is_weighted_by_the_d
     ([0, 0, 1], None, np.full(7, 1e7), r'q must be within \+-1e\+06'),
     ([0, 0, 1e300], None, np.zeros(7), 'target position .* is farther than 1e\\+06 m'),
     ([0, 0, 1], np.full((3, 3), 1e308), np.zeros(7), 'is not a rotation matrix'),
+    ([0, 0, 1], -np.eye(3), np.zeros(7), 'is not a rotation matrix'),              # det -1
+    ([0, 0, 1], np.diag([1.0, 1.0, -1.0]), np.zeros(7), 'is not a rotation matrix'),  # mirror
 ])
 def test_bad_requests_are_request_errors(position, rotation, q, message):
     with pytest.raises(RequestError, match=message):

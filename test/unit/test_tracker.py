@@ -2,6 +2,8 @@
 # SPDX-License-Identifier: Apache-2.0
 """The goal tracker without ROS: goals, precedence, parameter swaps and solve_ik."""
 
+import threading
+
 import numpy as np
 from pa10_active_set_ik import ActiveSetIK, Case, ConfigError
 from pa10_active_set_ik.ros.config import load_config
@@ -222,11 +224,13 @@ def test_an_orientation_counts_as_orientation_weight_and_use_orientation_say():
     pose = MODEL.pose(HOME + np.array([0.3, -0.2, 0.2, 0.3, 0.1, -0.2, 0.5]))
     turned = pose[:3, :3] @ np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
     assert CONFIG.settings.orientation_weight == 0.0
-    point, pose_goal = GoalTracker(CONFIG), GoalTracker(CONFIG)
+    # 10 Hz: a 50 ms budget per period, which a loaded machine does not cut short.
+    slow = load_config(overrides={'control_rate': 10.0})
+    point, pose_goal = GoalTracker(slow), GoalTracker(slow)
     point.follow(Goal(Mode.POINT, pose[:3, 3]))
     pose_goal.follow(Goal(Mode.POSE, pose[:3, 3], turned))
-    for on_point, on_pose in zip(run(point, 100), run(pose_goal, 100)):
-        np.testing.assert_array_equal(on_pose.q, on_point.q)      # the orientation: unused
+    for _ in range(30):
+        np.testing.assert_array_equal(pose_goal.cycle().q, point.cycle().q)    # unused
     weighted = GoalTracker(load_config(overrides={'orientation_weight': 0.5}))
     weighted.follow(Goal(Mode.POSE, pose[:3, 3], pose[:3, :3]))
     last = run(weighted, 300, weighted.config.model)[-1]
@@ -331,3 +335,53 @@ def test_a_path_whose_cycle_raises_is_aborted(monkeypatch):
     tracker.fault(ZeroDivisionError('division by zero'))
     assert goal.plan.outcome == PathOutcome.ABORTED
     assert goal.plan.reason.startswith('control cycle failed (ZeroDivisionError')
+
+
+def test_a_failed_cycle_drops_its_own_goal_not_a_newer_one(monkeypatch):
+    tracker = GoalTracker(CONFIG)
+    tracker.follow(Goal(Mode.POINT, REACHABLE))
+    newer = Goal(Mode.POINT, MODEL.position(HOME))
+
+    def broken(*args, **kwargs):
+        tracker.follow(newer)            # arrives while the failing cycle computes
+        raise FloatingPointError('injected')
+    monkeypatch.setattr(ActiveSetIK, 'step_period', broken)
+    with pytest.raises(FloatingPointError):
+        tracker.cycle()
+    report = tracker.fault(FloatingPointError('injected'))
+    assert 'the point goal is dropped' in report.message and tracker.goal is newer
+
+
+def test_a_path_is_installed_between_cycles_so_it_starts_from_the_state_it_moves_from(
+        monkeypatch):
+    """follow_path waits for a cycle being computed; the path then starts from its result."""
+    tracker = GoalTracker(CONFIG)
+    tracker.follow(Goal(Mode.POINT, REACHABLE))
+    q, velocity = tracker.q, tracker.velocity
+    for _ in range(10):                  # moving
+        report = tracker.cycle()
+        q, velocity = report.q, report.velocity
+    entered, release = threading.Event(), threading.Event()
+    step_period = ActiveSetIK.step_period
+    reports = []
+    cycle = threading.Thread(target=lambda: reports.append(tracker.cycle()))
+
+    def held(self, *args, **kwargs):
+        if threading.current_thread() is cycle:      # the cycle, not the path's solver
+            entered.set()
+            release.wait(10.0)
+        return step_period(self, *args, **kwargs)
+    monkeypatch.setattr(ActiveSetIK, 'step_period', held)
+    cycle.start()
+    entered.wait(10.0)
+    targets = np.linspace(MODEL.position(q), MODEL.position(HOME), 50)
+    path = threading.Thread(target=lambda: tracker.follow_path(targets, None))
+    path.start()
+    path.join(0.3)
+    assert path.is_alive()               # it waits for the cycle being computed
+    release.set()
+    cycle.join(10.0)
+    path.join(10.0)
+    monkeypatch.undo()
+    assert_inside(reports[0], q, velocity)
+    run(tracker, 60)                     # every played sample moves from the arm's state

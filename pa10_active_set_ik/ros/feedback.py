@@ -1,0 +1,251 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""
+The arm's measured joint state, without ROS: checked, put in chain order, and its band.
+
+With ``feedback`` on, ik_node commands a real arm and reads back where it is: the tracker
+(:mod:`.tracker`) starts from the first complete measured state, keeps its commands within a
+band around the newest one, and starts again from it when the arm has left its commands
+(doc/design.md, "The arm in the loop").
+"""
+
+from dataclasses import dataclass
+from enum import IntEnum, StrEnum
+import math
+import threading
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..exceptions import RequestError
+from ..ik.model import ArmModel
+from ..ik.motion_limits import Leash, velocity_window
+from ..ik.numerics import clip
+
+Array = NDArray[np.float64]
+# Of resync_tolerance: how far a command may run ahead of the measured state it follows.
+LEASH_FRACTION = 0.5
+# s: a velocity command corrects the position error its arm has summed up over this time.
+CORRECTION_TIME = 0.1
+
+
+class CommandInterface(StrEnum):
+    """The form of the commands on joint_command (the ``command_interface`` parameter)."""
+
+    JOINT_STATE = 'joint_state'     # sensor_msgs/JointState, positions and velocities
+    POSITION = 'position'           # std_msgs/Float64MultiArray, joint_names order
+    VELOCITY = 'velocity'           # std_msgs/Float64MultiArray, joint_names order
+    TRAJECTORY = 'trajectory'       # trajectory_msgs/JointTrajectory, one point
+
+
+class Feedback(IntEnum):
+    """What the measured joint state allows (values match IKStatus.FEEDBACK_*)."""
+
+    OFF = 0          # feedback false: the node drives the arm it integrates
+    WAITING = 1      # no measured state with every joint of the chain yet: nothing commanded
+    TRACKING = 2     # commands follow the goal within the band around the measured state
+    STALE = 3        # no measured state for state_timeout: braking to rest, holding
+
+
+@dataclass(frozen=True)
+class FeedbackConfig:
+    """The feedback parameters: the commands' form and the measured state's tolerances."""
+
+    command_interface: CommandInterface
+    resync_tolerance: float       # rad: a command and the measured state further apart resync
+    state_timeout: float          # s on the node's clock: a measured state older is stale
+
+    def leash(self, measured: 'Measured') -> Leash:
+        """Return the band the commands keep to: LEASH_FRACTION of the tolerance either side."""
+        half = LEASH_FRACTION * self.resync_tolerance
+        return Leash(measured.q - half, measured.q + half)
+
+
+@dataclass(frozen=True)
+class Measured:
+    """One measured joint state, in the chain's order."""
+
+    q: Array               # rad
+    velocity: Array        # rad/s; 0 where the message gave none
+    stamp: float           # s: its header stamp
+    received: float        # s: the node's clock when it arrived
+
+
+def chain_state(names, positions, velocities,
+                chain: tuple[str, ...]) -> tuple[Array, Array]:
+    """
+    Return the positions and velocities of the ``chain`` joints from a JointState's arrays.
+
+    In any order; other joints (a gripper's) are ignored; velocities that do not name every
+    chain joint with a finite value (empty, NaN: a joint without that interface) are 0.
+    RequestError for names and positions of different lengths, a joint named twice, or a
+    chain joint missing or not finite.
+    """
+    q = chain_positions(names, positions, chain)
+    if len(velocities) != len(names):
+        return q, np.zeros_like(q)
+    by_name = dict(zip(names, velocities))
+    velocity = np.array([by_name[name] for name in chain], dtype=float)
+    return q, velocity if np.all(np.isfinite(velocity)) else np.zeros_like(q)
+
+
+def chain_positions(names, positions, chain: tuple[str, ...]) -> Array:
+    """
+    Return the positions of the ``chain`` joints from a JointState's names and positions.
+
+    In any order; other joints (a gripper's) are ignored. RequestError for names and positions
+    of different lengths, a joint named twice, or a chain joint missing or not finite.
+    """
+    if len(names) != len(positions):
+        raise RequestError(f'{len(names)} names but {len(positions)} positions')
+    by_name = dict(zip(names, positions))
+    if len(by_name) != len(names):
+        twice = sorted({name for name in names if list(names).count(name) > 1})
+        raise RequestError(f'joints named more than once: {twice}')
+    missing = [name for name in chain if name not in by_name]
+    if missing:
+        raise RequestError(f'chain joints missing: {missing}')
+    q = np.array([by_name[name] for name in chain], dtype=float)
+    bad = [name for name, value in zip(chain, q.tolist()) if not math.isfinite(value)]
+    if bad:
+        raise RequestError(f'positions not finite: {bad}')
+    return q
+
+
+@dataclass(frozen=True)
+class FeedbackStep:
+    """What the measured state makes of one control period (:meth:`ArmFeedback.step`)."""
+
+    status: Feedback
+    q: Array | None = None            # the state to step from: the command's or the measured
+    velocity: Array | None = None
+    leash: Leash | None = None        # the band around the measured state
+    resynced: bool = False            # q, velocity: the measured state
+    message: str = ''                 # '' when there is nothing new to say
+    age: float = math.nan             # s since the newest measured state arrived
+    stamp: float = math.nan           # s: its header stamp
+    gap: float = math.nan             # rad: the largest |command - measured| before the step
+
+
+class ArmFeedback:
+    """The newest measured joint state and what it makes of each period (thread-safe)."""
+
+    def __init__(self, config: FeedbackConfig, joint_names: tuple[str, ...]):
+        self.config = config
+        self._names = joint_names
+        self._lock = threading.Lock()
+        self._newest: Measured | None = None
+        self._started = False
+        self._stale = False
+        self._seen: Measured | None = None     # the newest state at the last period
+        self._unchanged = 0       # periods run since a new measured state arrived
+        self.rejected = 0         # measured messages refused (bad or out of order)
+        self.resyncs = 0          # starts again from the measured state, after the first
+        self.resync_joints: tuple[str, ...] = ()     # those of the last one
+
+    @property
+    def newest(self) -> Measured | None:
+        """Return the newest measured state, None before the first."""
+        return self._newest
+
+    def measure(self, names, positions, velocities, stamp: float, received: float) -> None:
+        """Take a measured state (RequestError, counted, for one that is bad or out of order)."""
+        try:
+            q, velocity = chain_state(names, positions, velocities, self._names)
+            with self._lock:
+                newest = self._newest
+                if newest is not None and stamp < newest.stamp:
+                    raise RequestError(f'stamp {stamp:.9f} s is older than the last measured '
+                                       f"state's, {newest.stamp:.9f} s")
+                self._newest = Measured(q, velocity, stamp, received)
+        except RequestError:
+            with self._lock:
+                self.rejected += 1
+            raise
+
+    def step(self, now: float, period: float, q: Array, velocity: Array,
+             model: ArmModel) -> FeedbackStep:
+        """
+        Say where this period steps from: the command's state, or the measured one.
+
+        ``now`` is the node's clock (s), ``period`` the control period; ``q`` and ``velocity``
+        the state of the last command; ``model`` has the limits, which a measured state may be
+        beyond. A state is stale once it is older than state_timeout and as many periods have
+        run without a newer one: a node that stalled has not seen the newest yet.
+        """
+        newest = self._newest
+        if newest is None:
+            return FeedbackStep(Feedback.WAITING, message=(
+                'waiting for a measured joint state with every joint of the chain on '
+                'joint_states; nothing is commanded until then'))
+        self._unchanged = self._unchanged + 1 if newest is self._seen else 0
+        self._seen = newest
+        age = now - newest.received
+        timeout = self.config.state_timeout
+        if age > timeout and self._unchanged * period > timeout:
+            first = not self._stale
+            self._stale = True
+            message = (f'no measured joint state for {age:.3g} s (state_timeout {timeout:g} '
+                       's): braking to rest and holding') if first else ''
+            return FeedbackStep(Feedback.STALE, q, velocity, age=age, stamp=newest.stamp,
+                                message=message)
+        leash = self.config.leash(newest)
+        gap = float(np.max(np.abs(q - newest.q)))
+        beyond = np.abs(q - newest.q) > self.config.resync_tolerance
+        if self._started and not self._stale and not beyond.any():
+            return FeedbackStep(Feedback.TRACKING, q, velocity, leash, age=age, gap=gap,
+                                stamp=newest.stamp)
+        if not self._started:
+            message = 'started from the measured joint state'
+        else:
+            self.resyncs += 1
+            if self._stale:
+                self.resync_joints = self._names
+                message = 'measured joint state back: started again from it'
+            else:
+                self.resync_joints = tuple(n for n, b in zip(self._names, beyond.tolist()) if b)
+                message = (f'resynchronised: {", ".join(self.resync_joints)} left the command '
+                           f'by more than resync_tolerance ({self.config.resync_tolerance:g} '
+                           'rad; the arm was stopped, blocked or moved): started again from the '
+                           'measured state')
+        # At start-up at rest; a resync from the arm's motion, so that its commands do not
+        # stop it short where it still moves (pushed by hand, or after the node stalled).
+        limits = model.velocity_limits
+        moving = (clip(newest.velocity, -limits, limits) if self._started
+                  else np.zeros_like(newest.q))
+        self._started, self._stale = True, False
+        outside = outside_message(self._names, newest.q, model.lower, model.upper)
+        return FeedbackStep(Feedback.TRACKING, newest.q, moving, leash, True,
+                            message + (f'; {outside}' if outside else ''), age, newest.stamp,
+                            gap)
+
+
+def outside_message(names, q: Array, lower: Array, upper: Array) -> str:
+    """Say which joints of a measured state are beyond their limits; '' if none."""
+    beyond = [f'{name} {value - high:.4g} rad beyond its upper limit' if value > high
+              else f'{name} {low - value:.4g} rad beyond its lower limit'
+              for name, value, low, high in zip(names, q.tolist(), lower.tolist(),
+                                                upper.tolist()) if not low <= value <= high]
+    if not beyond:
+        return ''
+    return f'measured {", ".join(beyond)}: moving it only back inside'
+
+
+def corrected_velocity(velocity: Array, error: Array, sent: Array, dt: float,
+                       velocity_limits: Array, acceleration: Array,
+                       deceleration: Array) -> Array:
+    """
+    Return a velocity command: the period's ``velocity`` and the correction of ``error``.
+
+    An arm that integrates velocity commands drifts from the positions they add up to;
+    ``error`` (command - measured, rad) is corrected over CORRECTION_TIME, within the velocity
+    limits and the acceleration window after the command ``sent`` last (the window of
+    :func:`.motion_limits.velocity_window`), so that the velocity commands keep every limit.
+    """
+    wanted = velocity + error / CORRECTION_TIME
+    command = []
+    for v, last, v_max, a, b in zip(wanted.tolist(), sent.tolist(), velocity_limits.tolist(),
+                                    acceleration.tolist(), deceleration.tolist()):
+        low, high = velocity_window(last, a * dt, b * dt)
+        command.append(min(max(v, low, -v_max), high, v_max))
+    return np.array(command)

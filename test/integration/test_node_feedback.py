@@ -1,0 +1,219 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""
+ik_node with ``feedback: true`` against a fake arm (fake_arm.py).
+
+Every command is checked against the limits and against what the arm measured when it
+arrived.
+"""
+
+import math
+import time
+
+from fake_arm import assert_commands_within_limits, FakeArm
+from geometry_msgs.msg import Point
+from nav_msgs.msg import Path
+from node_harness import assert_stream_within_limits, IKNodeProcess, packaged_model, \
+    packaged_parameters, point, pose
+import numpy as np
+from pa10_active_set_ik_interfaces.msg import IKStatus
+import pytest
+
+MODEL = packaged_model()
+PARAMETERS = packaged_parameters()
+PERIOD = 1.0 / PARAMETERS['control_rate']
+TOLERANCE = 0.2          # resync_tolerance's default
+NAMES = list(MODEL.joint_names)
+HOME = np.array(PARAMETERS['initial_positions'])
+FAR = np.array([1.0, 0.2, -0.5, 1.8, 0.3, -0.4, 0.6])      # far from initial_positions
+TARGET = np.array([0.45, 0.15, 0.75])
+
+
+def start(tmp_path, q, interface='joint_state', silent=False, namespace='/arm'):
+    """
+    Start ik_node with feedback and a fake arm at ``q``, both in ``namespace``; return both.
+
+    A namespace of their own: the module's other node and arm run beside them.
+    """
+    node = IKNodeProcess(tmp_path / 'ik_node.log', '-p', 'feedback:=true',
+                         '-p', f'command_interface:={interface}', '-r', f'__ns:={namespace}')
+    arm = FakeArm(NAMES, q, interface, silent, namespace)
+    arm.status = arm.subscribe(IKStatus, 'ik_status')
+    arm.points = arm.publisher(Point, 'target_point')
+    arm.paths = arm.publisher(Path, 'target_path')
+    try:
+        arm.status.wait_for(timeout=30.0)
+        arm.wait_for_subscriber(arm.points)
+    except AssertionError:
+        arm.close()
+        node.stop()
+        raise AssertionError(f'ik_node does not start:\n{node.output()}')
+    return node, arm
+
+
+@pytest.fixture(scope='module')
+def loop(tmp_path_factory):
+    """One ik_node (joint_state commands) and its fake arm, silent at FAR until a test speaks."""
+    node, arm = start(tmp_path_factory.mktemp('feedback'), FAR, silent=True, namespace='/loop')
+    yield arm
+    arm.close()
+    assert node.interrupt() == 0
+    assert 'Traceback' not in node.output()
+
+
+def streamed_until(arm, target, timeout=20.0):
+    """Stream ``target`` until the arm, as it measures itself, reaches it at rest."""
+    deadline = time.monotonic() + timeout
+    while True:
+        arm.points.publish(point(target))
+        status = arm.status.wait_for()
+        if status.converged and np.linalg.norm(MODEL.position(arm.q) - target) < 2e-3:
+            return status
+        assert time.monotonic() < deadline, f'{target} not reached: at {MODEL.position(arm.q)}'
+
+
+def test_it_waits_for_a_measured_state_then_its_first_command_is_that_state(loop):
+    status = loop.status.wait_for()
+    assert status.feedback == IKStatus.FEEDBACK_WAITING
+    assert status.message.startswith('waiting for a measured joint state')
+    time.sleep(0.3)
+    assert not loop.commands                        # nothing commanded while waiting
+    loop.silent = False
+    loop.wait_for_commands(5)
+    first, _, measured = loop.commands[0]
+    np.testing.assert_array_equal(first.position, FAR)   # exactly where the arm is, at rest
+    np.testing.assert_array_equal(first.velocity, np.zeros(MODEL.n))
+    np.testing.assert_array_equal(measured, FAR)
+    assert loop.status.wait_for(lambda s: s.feedback == IKStatus.FEEDBACK_TRACKING).resyncs == 0
+
+
+def test_a_lagging_arm_chasing_a_moving_target_stays_within_the_tolerance(loop):
+    loop.lag = 5 * PERIOD                  # a first-order lag of five periods
+    streamed_until(loop, TARGET)
+    loop.status.clear()
+    count = len(loop.commands)
+    start = time.monotonic()
+    while time.monotonic() - start < 3.0:      # a 0.15 m circle in 3 s
+        angle = 2 * math.pi * (time.monotonic() - start) / 3.0
+        loop.points.publish(point(TARGET + 0.15 * np.array([math.cos(angle), math.sin(angle),
+                                                            0.0])))
+        time.sleep(PERIOD)
+    commands = loop.commands[count:]
+    gaps = [np.max(np.abs(np.array(msg.position) - measured)) for msg, _, measured in commands]
+    # The arm measured itself when each command arrived: a lag, bounded by the tolerance.
+    assert 0.005 < max(gaps) <= TOLERANCE, max(gaps)
+    assert loop.status.last().resyncs == 0 and loop.status.last().measured_gap <= TOLERANCE
+    assert_stream_within_limits(MODEL, [msg for msg, _, _ in commands], PERIOD)
+    loop.lag = 0.0
+
+
+def test_a_joint_blocked_mid_path_resynchronises_stops_the_path_and_does_not_jump(loop):
+    streamed_until(loop, TARGET)
+    resyncs = loop.status.last().resyncs
+    path = Path(poses=[pose(TARGET + s * np.array([-0.3, 0.2, -0.1]))
+                       for s in np.linspace(0, 1, 150)])       # 1.5 s
+    loop.paths.publish(path)
+    loop.status.wait_for(lambda s: s.mode == IKStatus.MODE_PATH)
+    time.sleep(0.1)
+    loop.blocked = {'joint1'}         # it turns 0.48 rad on this path
+    blocked_at = loop.q[0]
+    resynced = loop.status.wait_for(lambda s: s.resyncs > resyncs, timeout=10.0)
+    assert 'joint1' in resynced.resync_joints
+    assert resynced.message.startswith('path stopped: resynchronised: joint1')
+    time.sleep(0.5)
+    count = len(loop.commands)
+    loop.blocked = set()
+    loop.wait_for_commands(50)
+    after = [msg for msg, _, _ in loop.commands[count:]]
+    assert_stream_within_limits(MODEL, after, PERIOD)      # released: no jump
+    # The resync period's command (stamped as its status) starts from the blocked joint, at
+    # rest: one period's acceleration from it at most.
+    command = next(msg for msg, _, _ in loop.commands if msg.header.stamp == resynced.header.stamp)
+    reach = MODEL.acceleration_limits[0] * PERIOD ** 2
+    assert abs(command.position[0] - blocked_at) <= reach * (1 + 1e-9), (command.position[0],
+                                                                         blocked_at)
+
+
+def test_a_silent_arm_is_braked_to_rest_and_held_then_resynchronised(loop):
+    streamed_until(loop, TARGET)
+    loop.points.publish(point(TARGET + [0.0, 0.2, 0.0]))
+    loop.wait_for_commands(5)
+    resyncs = loop.status.last().resyncs
+    loop.silent = True
+    stale = loop.status.wait_for(lambda s: s.feedback == IKStatus.FEEDBACK_STALE, timeout=5.0)
+    assert stale.message.startswith('no measured joint state for')
+    count = len(loop.commands)
+    time.sleep(0.5)
+    held = [msg for msg, _, _ in loop.commands[count:]]
+    assert held and not np.any(held[-1].velocity)               # at rest, holding
+    assert_stream_within_limits(MODEL, [msg for msg, _, _ in loop.commands[count - 20:]],
+                                PERIOD)
+    loop.silent = False
+    back = loop.status.wait_for(lambda s: s.feedback == IKStatus.FEEDBACK_TRACKING)
+    assert back.resyncs == resyncs + 1
+    streamed_until(loop, TARGET)
+
+
+def test_joints_in_another_order_with_a_gripper_joint_are_followed(loop):
+    loop.shuffled = True
+    streamed_until(loop, TARGET + [0.05, -0.05, 0.0])
+    loop.shuffled = False
+
+
+@pytest.mark.parametrize('names, positions, offset', [
+    (NAMES, [0.0, math.nan, 0.0, 0.0, 0.0, 0.0, 0.0], 0),      # a chain joint not finite
+    (NAMES[1:], [0.0] * 6, 0),                                   # a chain joint missing
+    (NAMES, [0.0] * 6, 0),                                       # names and positions differ
+    (NAMES + ['joint3'], [0.0] * 8, 0),                          # a joint named twice
+    (NAMES, [0.0] * 7, -10**9),                                  # a stamp older than the last
+])
+def test_a_bad_measured_message_is_ignored_and_counted(loop, names, positions, offset):
+    rejected = loop.status.last().measured_rejected
+    now = loop.node.get_clock().now().nanoseconds
+    loop.publish_state(list(names), list(positions), now + offset)
+    counted = loop.status.wait_for(lambda s: s.measured_rejected == rejected + 1)
+    assert counted.feedback == IKStatus.FEEDBACK_TRACKING       # the arm's states go on
+    streamed_until(loop, TARGET)
+
+
+def test_a_state_beyond_a_limit_moves_only_back_inside(tmp_path):
+    outside = HOME.copy()
+    outside[1] = MODEL.upper[1] + 0.01
+    node, arm = start(tmp_path, outside)
+    try:
+        status = arm.status.wait_for(lambda s: 'beyond its upper limit' in s.message)
+        assert 'measured joint2 0.01 rad beyond its upper limit: moving it only back inside' \
+            in status.message
+        arm.points.publish(point(MODEL.position(outside)))     # a target out there
+        arm.wait_for_commands(50)
+        joint2 = arm.command_positions()[:, 1]
+        assert np.all(np.diff(joint2) <= 1e-15) and joint2[0] == outside[1]
+    finally:
+        arm.close()
+        node.stop()
+
+
+@pytest.mark.parametrize('interface', ['position', 'velocity', 'trajectory'])
+def test_each_command_interface_reaches_a_target_within_the_limits(tmp_path, interface):
+    node, arm = start(tmp_path, HOME, interface)
+    try:
+        arm.wait_for_commands(5)
+        streamed_until(arm, TARGET)
+        messages = [msg for msg, _, _ in arm.commands]
+        if interface == 'velocity':
+            velocity = np.array([m.data for m in messages])
+            assert np.all(np.abs(velocity) <= MODEL.velocity_limits * (1 + 1e-9))
+            positions = HOME + np.cumsum(velocity, axis=0) * PERIOD      # what they add up to
+            assert_commands_within_limits(MODEL, positions, PERIOD, velocity)
+        else:
+            assert_commands_within_limits(MODEL, arm.command_positions(), PERIOD)
+        if interface == 'trajectory':
+            for msg in messages:
+                assert msg.header.stamp.sec == msg.header.stamp.nanosec == 0   # start now
+                assert list(msg.joint_names) == NAMES and len(msg.points) == 1
+                assert not msg.points[0].velocities        # Jazzy's end-velocity default
+                t = msg.points[0].time_from_start
+                assert t.sec + 1e-9 * t.nanosec == pytest.approx(PERIOD)
+    finally:
+        arm.close()
+        node.stop()

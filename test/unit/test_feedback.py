@@ -1,0 +1,252 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""
+The arm in the loop without ROS: the tracker with feedback, a fake clock, a simulated arm.
+
+The arm simulated here lags (first order), blocks joints and goes silent.
+"""
+
+import math
+
+from hypothesis import given, HealthCheck, settings, strategies as st
+import numpy as np
+from pa10_active_set_ik import RequestError
+from pa10_active_set_ik.ros.config import load_config
+from pa10_active_set_ik.ros.feedback import chain_positions, Feedback, LEASH_FRACTION
+from pa10_active_set_ik.ros.tracker import Goal, GoalTracker, Mode
+import pytest
+
+CONFIG = load_config(overrides={'feedback': True})
+MODEL = CONFIG.model
+DT = CONFIG.period
+NAMES = list(MODEL.joint_names)
+TOLERANCE = CONFIG.feedback.resync_tolerance
+FAR = np.array([1.0, 0.2, -0.5, 1.8, 0.3, -0.4, 0.6])      # far from initial_positions
+TARGET = np.array([0.45, 0.15, 0.75])
+
+
+class SimulatedArm:
+    """The arm the node commands: a first-order lag of ``lag`` s; blocked joints hold."""
+
+    def __init__(self, q, lag: float = 0.0):
+        self.q, self.lag, self.blocked = np.array(q, dtype=float), lag, set()
+
+    def follow(self, command, dt: float):
+        share = 1.0 if self.lag == 0 else 1.0 - math.exp(-dt / self.lag)
+        moved = self.q + share * (np.asarray(command) - self.q)
+        held = np.array([name in self.blocked for name in NAMES])
+        self.q = np.where(held, self.q, moved)
+
+
+class Loop:
+    """The tracker, the arm and a fake clock, one control period per :meth:`period`."""
+
+    def __init__(self, arm: SimulatedArm, config=CONFIG):
+        self.tracker, self.arm, self.now = GoalTracker(config), arm, 0.0
+        self.silent = False
+        self.velocities = []         # a JointState without velocities: the arm's unknown
+        self.reports = []
+
+    def period(self, measured=True):
+        if measured and not self.silent:
+            self.measured = self.arm.q.copy()
+            self.tracker.measure(NAMES, self.measured.tolist(), self.velocities, self.now,
+                                 self.now)
+        self.now += DT
+        report = self.tracker.cycle(self.now)
+        if report.command:
+            self.arm.follow(report.q, DT)
+        self.reports.append(report)
+        return report
+
+
+def assert_command_within_limits(report, q, velocity, model=MODEL):
+    """Check a command's step from (q, velocity) against the limits."""
+    assert np.all(report.q >= model.lower) and np.all(report.q <= model.upper)
+    moved = (report.q - q) / DT
+    np.testing.assert_allclose(report.velocity, moved, atol=1e-9)
+    assert np.all(np.abs(moved) <= model.velocity_limits * (1 + 1e-9))
+    change = np.abs(moved - velocity) / DT
+    assert np.all(change <= model.acceleration_limits * (1 + 1e-9) + 1e-9), change
+
+
+def test_nothing_is_commanded_until_a_measured_state_then_it_starts_from_it_at_rest():
+    loop = Loop(SimulatedArm(FAR))
+    waiting = loop.period(measured=False)
+    assert not waiting.command and waiting.feedback == Feedback.WAITING
+    assert waiting.message.startswith('waiting for a measured joint state')
+    first = loop.period()
+    assert first.command and first.feedback == Feedback.TRACKING
+    np.testing.assert_array_equal(first.q, FAR)             # idle: the measured state itself
+    np.testing.assert_array_equal(first.velocity, np.zeros(MODEL.n))
+    assert first.message == 'started from the measured joint state' and first.resyncs == 0
+
+
+def test_a_lagging_arm_chasing_a_moving_target_keeps_the_gap_bounded_without_resyncs():
+    loop = Loop(SimulatedArm(CONFIG.initial_positions, lag=5 * DT))
+    loop.period()
+    q, velocity = loop.tracker.q, loop.tracker.velocity
+    for k in range(600):       # a 0.15 m circle, once around in 3 s
+        angle = 2 * math.pi * k * DT / 3.0
+        loop.tracker.follow(Goal(Mode.POINT, TARGET + 0.15 * np.array(
+            [math.cos(angle), math.sin(angle), 0.0])))
+        report = loop.period()
+        assert_command_within_limits(report, q, velocity)
+        assert np.all(np.abs(report.q - loop.arm.q) <= TOLERANCE)
+        q, velocity = report.q, report.velocity
+    assert loop.reports[-1].resyncs == 0
+    gaps = [r.measured_gap for r in loop.reports[2:]]
+    assert max(gaps) <= TOLERANCE and max(gaps) > 0.01      # it lags, within the band
+
+
+def test_a_blocked_joint_is_held_by_the_band_and_released_without_a_jump():
+    loop = Loop(SimulatedArm(CONFIG.initial_positions))
+    loop.period()
+    loop.tracker.follow(Goal(Mode.POINT, MODEL.position(
+        CONFIG.initial_positions + [0.0, 0.0, 0.0, -0.6, 0.0, 0.0, 0.0])))
+    loop.arm.blocked = {'joint4'}
+    blocked = loop.arm.q[3]
+    for _ in range(100):
+        report = loop.period()
+        assert abs(report.q[3] - blocked) <= LEASH_FRACTION * TOLERANCE + 1e-9
+    loop.arm.blocked = set()
+    q, velocity = loop.tracker.q, loop.tracker.velocity
+    for _ in range(200):
+        report = loop.period()
+        assert_command_within_limits(report, q, velocity)
+        q, velocity = report.q, report.velocity
+    assert report.converged and report.resyncs == 0
+
+
+def test_an_arm_moved_away_is_resynchronised_and_the_next_command_starts_from_it():
+    loop = Loop(SimulatedArm(CONFIG.initial_positions))
+    loop.period()
+    loop.tracker.follow(Goal(Mode.POINT, TARGET))
+    for _ in range(20):
+        loop.period()
+    loop.arm.q = loop.arm.q + np.array([0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 0.0])   # pushed by hand
+    report = loop.period()
+    assert report.resyncs == 1 and report.resync_joints == ('joint3',)
+    assert report.message.startswith('resynchronised: joint3 left the command by more than')
+    # From the measured state at rest: one period's acceleration at most.
+    assert_command_within_limits(report, loop.measured, np.zeros(MODEL.n))
+
+
+def test_a_silent_arm_makes_the_node_brake_and_hold_then_resynchronise():
+    loop = Loop(SimulatedArm(CONFIG.initial_positions))
+    loop.period()
+    loop.tracker.follow(Goal(Mode.POINT, TARGET))
+    for _ in range(30):
+        loop.period()
+    assert np.any(loop.tracker.velocity)
+    loop.silent = True
+    q, velocity = loop.tracker.q, loop.tracker.velocity
+    timeout = CONFIG.feedback.state_timeout
+    for _ in range(int(timeout / DT) + 60):
+        report = loop.period()
+        assert_command_within_limits(report, q, velocity)
+        q, velocity = report.q, report.velocity
+    assert report.feedback == Feedback.STALE and not np.any(report.velocity)
+    assert 'no measured joint state for' in report.message
+    loop.silent = False
+    back = loop.period()
+    assert back.feedback == Feedback.TRACKING and back.resyncs == 1
+    assert back.message.startswith('measured joint state back')
+
+
+def test_a_state_beyond_a_limit_moves_only_back_inside():
+    outside = CONFIG.initial_positions.copy()
+    outside[1] = MODEL.upper[1] + 0.01
+    loop = Loop(SimulatedArm(outside))
+    first = loop.period()
+    assert 'measured joint2 0.01 rad beyond its upper limit: moving it only back inside' in \
+        first.message
+    loop.tracker.follow(Goal(Mode.POINT, MODEL.position(outside)))    # it wants to stay out
+    previous = first.q[1]
+    for _ in range(50):
+        report = loop.period()
+        assert report.q[1] <= previous + 1e-15
+        previous = report.q[1]
+
+
+@pytest.mark.parametrize('names, positions, reason', [
+    (NAMES, [0.0] * 6, '7 names but 6 positions'),
+    (NAMES[:6] + ['joint6'], [0.0] * 7, r"joints named more than once: \['joint6'\]"),
+    (NAMES[1:] + ['gripper'], [0.0] * 7, r"chain joints missing: \['joint1'\]"),
+    (NAMES, [0.0, math.nan, 0, 0, 0, 0, 0], r"positions not finite: \['joint2'\]"),
+])
+def test_bad_measured_states_are_refused_and_counted(names, positions, reason):
+    loop = Loop(SimulatedArm(CONFIG.initial_positions))
+    loop.period()
+    with pytest.raises(RequestError, match=reason):
+        loop.tracker.measure(names, positions, [], loop.now, loop.now)
+    assert loop.period(measured=False).measured_rejected == 1
+
+
+def test_measured_states_come_in_any_order_with_other_joints_but_not_from_the_past():
+    order = NAMES[::-1] + ['gripper']
+    q = chain_positions(order, list(range(7, 0, -1)) + [5.0], tuple(NAMES))
+    np.testing.assert_array_equal(q, np.arange(1, 8))
+    loop = Loop(SimulatedArm(CONFIG.initial_positions))
+    loop.tracker.measure(NAMES, CONFIG.initial_positions.tolist(), [], 2.0, 2.0)
+    with pytest.raises(RequestError, match='older than the last measured state'):
+        loop.tracker.measure(NAMES, CONFIG.initial_positions.tolist(), [], 1.0, 2.1)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.floats(0.0, 0.1), st.lists(st.tuples(st.integers(0, 299), st.sampled_from(
+    ['block', 'release', 'push', 'silent', 'speak'])), max_size=6), st.integers(0, 10**6))
+def test_every_command_is_within_the_limits_from_the_last_or_the_measured_state(
+        lag, events, seed):
+    """Whatever the arm does, each command is one period's step within the limits."""
+    rng = np.random.default_rng(seed)
+    loop = Loop(SimulatedArm(CONFIG.initial_positions, lag))
+    loop.period()
+    events = dict(events)
+    q, velocity = loop.tracker.q, loop.tracker.velocity
+    resyncs = 0
+    for k in range(300):
+        loop.tracker.follow(Goal(Mode.POINT, TARGET + 0.2 * np.sin([k / 40, k / 55, k / 70])))
+        event = events.get(k)
+        if event == 'block':
+            loop.arm.blocked = {rng.choice(NAMES)}
+        elif event == 'release':
+            loop.arm.blocked = set()
+        elif event == 'push':
+            loop.arm.q = np.clip(loop.arm.q + rng.uniform(-0.4, 0.4, MODEL.n), MODEL.lower,
+                                 MODEL.upper)
+        loop.silent = {'silent': True, 'speak': False}.get(event, loop.silent)
+        report = loop.period()
+        if report.resyncs > resyncs:        # started again from the measured state, at rest
+            q, velocity, resyncs = loop.measured, np.zeros(MODEL.n), report.resyncs
+        assert_command_within_limits(report, q, velocity)
+        if report.feedback == Feedback.TRACKING:
+            assert np.all(np.abs(report.q - loop.measured) <= TOLERANCE + 1e-9) or \
+                report.resyncs > resyncs
+        q, velocity = report.q, report.velocity
+
+
+def test_a_resync_starts_from_the_measured_velocity_where_the_state_gives_one():
+    loop = Loop(SimulatedArm(CONFIG.initial_positions))
+    loop.period()
+    loop.tracker.follow(Goal(Mode.POINT, TARGET))
+    for _ in range(10):
+        loop.period()
+    moving = np.array([0.0, 0.0, 0.6, 0.0, 0.0, 0.0, 0.0])      # rad/s: pushed by hand
+    loop.arm.q = loop.arm.q + [0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 0.0]
+    loop.velocities = moving.tolist()
+    report = loop.period()
+    assert report.resyncs == 1
+    assert_command_within_limits(report, loop.measured, moving)     # from its motion
+
+
+def test_a_node_that_stalls_does_not_take_its_own_stall_for_a_silent_arm():
+    """The state is old only because no period ran: it is not stale, no resync follows."""
+    loop = Loop(SimulatedArm(CONFIG.initial_positions))
+    loop.period()
+    loop.tracker.follow(Goal(Mode.POINT, TARGET))
+    for _ in range(10):
+        loop.period()
+    loop.now += 2 * CONFIG.feedback.state_timeout              # the whole node stalled
+    report = loop.period(measured=False)
+    assert report.feedback == Feedback.TRACKING and report.resyncs == 0
