@@ -52,7 +52,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .bounds import Interval
-from .numerics import solve
+from .numerics import solve, solve_rows
 
 Array = NDArray[np.float64]
 BRAKING_MARGIN = 1e-10  # rad (m); see braking_reach
@@ -140,7 +140,7 @@ def goal_step(jacobian: Array, errors: Array, damping: float = GOAL_DAMPING) -> 
     """
     gram = jacobian.dot(jacobian.T)
     gram += damped_identity(len(gram), damping)
-    return -solve(gram, errors).dot(jacobian)
+    return -(solve(gram, errors) if errors.ndim == 1 else solve_rows(gram, errors)).dot(jacobian)
 
 
 @lru_cache(maxsize=16)

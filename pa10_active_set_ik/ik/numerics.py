@@ -1,25 +1,35 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
 """
-Small kernels of the solver's steps, on numpy's public API and on Python floats.
+Small kernels of the solver's steps: numpy's own, without the Python layers around them.
 
 The steps are a handful of operations on 3- to 7-element arrays, where the Python overhead of
 numpy's wrappers costs more than the arithmetic (benchmarks/README.md has the figures).
 
-* :func:`clip`: ``ndarray.clip``, the same ufunc as ``np.clip`` with fewer Python layers.
-* :func:`solve`: a symmetric positive definite system, every system the solver solves (damped
-  or regularised Gram matrices). Three rows (a position target) by Cholesky on Python floats,
-  close to numpy's LAPACK kernel and without ``np.linalg.solve``'s ``errstate`` context,
-  which costs several times the work; more rows through ``np.linalg.solve``. Contract: NaN
-  instead of an exception where the matrix is not positive definite (3 rows) or singular,
-  which every caller treats as a failed step.
-* :func:`gram3` and :func:`solve3`: the same for three task rows held as Python floats, for
-  the working-set passes of the box QP and of the posture, which stay in floats between
-  passes: the Gram matrix of the free columns with its right-hand side, and its solve.
+* :func:`clip`: the ufunc behind ``np.clip`` and ``ndarray.clip``, without their argument
+  handling.
+* :func:`solve` (one right-hand side) and :func:`solve_rows` (several, by row): the gufuncs
+  behind ``np.linalg.solve`` (LAPACK's LU solve), without its ``errstate`` context and type
+  checks, for every system the solver solves (damped or regularised Gram matrices, symmetric
+  positive definite). Contract: NaN (numpy may warn) instead of an exception where the
+  matrix is singular, and a non-finite result for a non-finite matrix, which every caller
+  treats as a failed step.
+
+Both kernels come from numpy's private modules (``numpy._core.umath``,
+``numpy.linalg._umath_linalg``). At import they are checked on a small system; if a numpy
+release has moved or changed them, :data:`PUBLIC` (``ndarray.clip`` and ``np.linalg.solve``
+with the same contract) takes their place; either way the hot path calls numpy's kernel
+without a Python function of its own around it. test/unit/test_numerics.py checks that both agree.
+
+* :func:`gram3` and :func:`solve3`: three task rows held as Python floats, for the
+  working-set passes of the box QP and of the posture, which stay in floats between passes:
+  the Gram matrix of the free columns with its right-hand side, and its solve by Cholesky (NaN
+  where the matrix is not positive definite).
 """
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -27,29 +37,63 @@ from numpy.typing import NDArray
 Array = NDArray[np.float64]
 
 
-def clip(values: Array, lower: Array | float, upper: Array | float) -> Array:
+class Kernels(NamedTuple):
+    """One implementation of each array kernel: :data:`PRIVATE` or :data:`PUBLIC`."""
+
+    clip: Callable[[Array, Array | float, Array | float], Array]
+    solve: Callable[[Array, Array], Array]
+    solve_rows: Callable[[Array, Array], Array]
+
+
+def _public_clip(values: Array, lower: Array | float, upper: Array | float) -> Array:
     """Return ``values`` clipped into [lower, upper] element by element, as np.clip does."""
     return values.clip(lower, upper)
 
 
-def solve(matrix: Array, rhs: Array) -> Array:
-    """
-    Return x with ``matrix`` x = ``rhs``; a 2-D ``rhs`` (k, m) is k right-hand sides, by row.
-
-    ``matrix`` (m, m) must be symmetric; NaN where it is not positive definite (m = 3) or is
-    singular.
-    """
-    if len(matrix) != 3:
-        try:
-            return np.asarray(np.linalg.solve(matrix, rhs.T).T, np.float64)   # 2-D rhs: by column
-        except np.linalg.LinAlgError:
-            return np.full(rhs.shape, np.nan)
-    factor = _cholesky3(matrix.tolist())
-    if factor is None:
+def _public_solve(matrix: Array, rhs: Array) -> Array:
+    """Return x with ``matrix`` x = ``rhs`` (m,) by np.linalg.solve, or NaN if singular."""
+    try:
+        return np.asarray(np.linalg.solve(matrix, rhs), np.float64)
+    except np.linalg.LinAlgError:
         return np.full(rhs.shape, np.nan)
-    if rhs.ndim == 1:
-        return np.array(_substitute3(factor, *rhs.tolist()))
-    return np.array([_substitute3(factor, *row) for row in rhs.tolist()]).reshape(rhs.shape)
+
+
+def _public_solve_rows(matrix: Array, rhs: Array) -> Array:
+    """Return X with ``matrix`` X^T = ``rhs``^T (k right-hand sides by row), NaN if singular."""
+    try:
+        return np.asarray(np.linalg.solve(matrix, rhs.T).T, np.float64)
+    except np.linalg.LinAlgError:
+        return np.full(rhs.shape, np.nan)
+
+
+PUBLIC = Kernels(_public_clip, _public_solve, _public_solve_rows)
+
+
+def _private() -> Kernels | None:
+    """Return numpy's private kernels if they are there and work as the public ones, else None."""
+    try:
+        from numpy._core.umath import clip as clip_ufunc  # type: ignore[attr-defined]
+        from numpy.linalg._umath_linalg import solve as solve_columns, solve1
+    except ImportError:
+        return None
+
+    def solve_rows(matrix: Array, rhs: Array) -> Array:
+        return solve_columns(matrix, rhs.T).T
+
+    kernels = Kernels(clip_ufunc, solve1, solve_rows)
+    probe = np.array([[4.0, 2.0, 0.0], [2.0, 5.0, 1.0], [0.0, 1.0, 3.0]])
+    rhs = np.array([1.0, -2.0, 0.5])
+    try:
+        agree = all(np.array_equal(getattr(kernels, name)(*args), getattr(PUBLIC, name)(*args))
+                    for name, args in (('clip', (rhs, -1.0, 0.75)), ('solve', (probe, rhs)),
+                                       ('solve_rows', (probe, np.vstack((rhs, 2.0 * rhs))))))
+    except (TypeError, ValueError):
+        return None
+    return kernels if agree else None
+
+
+PRIVATE = _private()
+clip, solve, solve_rows = PRIVATE or PUBLIC
 
 
 def gram3(columns: Iterable[Sequence[float]], held: Iterable[object], values: Iterable[float],
@@ -117,4 +161,4 @@ def _substitute3(factor: tuple[float, ...], r1: float, r2: float,
     return (y1 - l21 * x2 - l31 * x3) / l11, x2, x3
 
 
-__all__ = ['clip', 'gram3', 'solve', 'solve3']
+__all__ = ['clip', 'gram3', 'Kernels', 'PRIVATE', 'PUBLIC', 'solve', 'solve3', 'solve_rows']
