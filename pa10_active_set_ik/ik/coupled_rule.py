@@ -129,7 +129,8 @@ class CoupledRule(PostureSteps):
         """Record an accepted step: less damping, and its held bounds as the next warm start."""
         self.damping = max(self.damping / self.DAMPING_DOWN, self.MIN_DAMPING)
         self.held = self._trial_held
-        self._posture_accepted()
+        if self._refining:
+            self._posture_accepted()
 
     def cases(self, q: Array) -> NDArray[np.int8]:
         """Return the active constraint of each joint at the last step (from q), as ``Case``."""
@@ -185,10 +186,11 @@ class CoupledRule(PostureSteps):
         Otherwise (None) the exact solver decides. ``clamped`` is ``trial`` clamped to the box.
         """
         q = self._q
-        crossing = np.flatnonzero(clamped != trial)
+        crossing = (clamped != trial).nonzero()[0]
         if len(crossing) > self.HELD_CROSSINGS:
             return None
-        first = int(crossing[((clamped - q)[crossing] / v[crossing]).argmax()])
+        first = int(crossing[0] if len(crossing) == 1 else
+                    crossing[((clamped - q)[crossing] / v[crossing]).argmax()])
         joints: list[int] = [first]
         held_at: list[float] = [float(clamped[first])]
         for _ in range(2):
@@ -203,7 +205,7 @@ class CoupledRule(PostureSteps):
             trial = q - held[0]
             trial[joints] = held_at
             clamped = clip(trial, lower, upper)
-            outside = np.flatnonzero(clamped != trial)
+            outside = (clamped != trial).nonzero()[0]
             if not len(outside):
                 self._trial_held = np.zeros(self._n, np.int8)
                 self._trial_held[joints] = sides

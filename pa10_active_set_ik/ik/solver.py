@@ -397,15 +397,15 @@ class ActiveSetIK:
         An attempt that neither converges nor runs out of time within ATTEMPT_ITERATIONS, or
         whose cost stops falling (a plateau: not halved over PLATEAU_ITERATIONS, typically a
         local minimum with joints at their limits), is followed by one from a configuration
-        drawn uniformly over the middle RESTART_SPAN of each joint's range, away from the
-        limits where such minima lie, by a generator seeded from the request (target and
-        seed), so the same request gives the same answer (unless the time budget cuts the
-        sequence short). Returns the converged attempt, else
-        the lowest-cost one, with the iterations and backtracks of all, and the restarts.
+        of :func:`restart_seeds`, seeded from the request (target and seed), so the same
+        request gives the same answer (unless the time budget cuts the sequence short).
+        Returns the converged attempt, else the lowest-cost one, with the iterations and
+        backtracks of all, and the restarts.
         """
         remaining = self.settings.max_iterations
         best: Run | None = None
-        restarts, total, backtracks, rng = 0, 0, 0, None
+        restarts, total, backtracks = 0, 0, 0
+        seeds: Iterator[Array] | None = None
         while True:
             run = iterate(self._rule(target, bounds), self.model.tip_state, target, q, deadline,
                           min(remaining, ATTEMPT_ITERATIONS), plateau=PLATEAU_ITERATIONS,
@@ -422,12 +422,24 @@ class ActiveSetIK:
             if run.status in _CUT_SHORT or remaining <= 0:
                 best.status = run.status if run.status in _CUT_SHORT else Status.MAX_ITERATIONS
                 break
-            if rng is None:
-                rng = np.random.default_rng(np.frombuffer(target.key() + seed.tobytes(),
-                                                          dtype=np.uint32))
-            middle = 0.5 * (self.model.upper + self.model.lower)
-            half = RESTART_SPAN * 0.5 * (self.model.upper - self.model.lower)
-            q = rng.uniform(middle - half, middle + half)
+            if seeds is None:
+                seeds = restart_seeds(target.key() + seed.tobytes(), self.model.lower,
+                                      self.model.upper)
+            q = next(seeds)
             restarts += 1
         best.iterations, best.backtracks = total, backtracks
         return best, restarts
+
+
+def restart_seeds(key: bytes, lower: Array, upper: Array) -> Iterator[Array]:
+    """
+    Yield the restart configurations of one request, drawn by a generator seeded by ``key``.
+
+    Uniform over the middle RESTART_SPAN of each joint's range [lower, upper], away from the
+    limits where the minima that stall an attempt lie.
+    """
+    rng = np.random.default_rng(np.frombuffer(key, dtype=np.uint32))
+    middle = 0.5 * (upper + lower)
+    half = RESTART_SPAN * 0.5 * (upper - lower)
+    while True:
+        yield rng.uniform(middle - half, middle + half)

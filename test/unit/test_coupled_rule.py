@@ -3,11 +3,12 @@
 """ActiveSetIK with method='coupled': limits hold, the cost never rises, answers repeat."""
 
 import dataclasses
+import itertools
 
 from hypothesis import given, HealthCheck, settings, strategies as st
 import numpy as np
 from pa10_active_set_ik import ActiveSetIK, ArmModel, Case, SolverSettings
-from pa10_active_set_ik.ik import loop
+from pa10_active_set_ik.ik import loop, solver
 from pa10_active_set_ik_demo.paper_tasks import CIRCLE_CENTRE, CIRCLE_HEIGHT, CIRCLE_RADIUS, Run, \
     SLOW, start_configuration
 
@@ -72,6 +73,18 @@ def test_same_request_gives_the_same_answer_through_restarts():
         again.iterations, again.restarts, again.status)
     other_seed = ActiveSetIK(ARM, COUPLED).solve(far, HOME + 0.01)
     assert not np.array_equal(other_seed.q, first.q)
+
+
+@given(st.binary(min_size=4, max_size=200).filter(lambda key: len(key) % 4 == 0))
+def test_restart_seeds_repeat_for_a_request_and_stay_in_the_middle_of_the_ranges(key):
+    first = itertools.islice(solver.restart_seeds(key, ARM.lower, ARM.upper), 20)
+    again = itertools.islice(solver.restart_seeds(key, ARM.lower, ARM.upper), 20)
+    other = next(solver.restart_seeds(key + b'\x01\x00\x00\x00', ARM.lower, ARM.upper))
+    middle, half = 0.5 * (ARM.upper + ARM.lower), 0.5 * (ARM.upper - ARM.lower)
+    seeds = [q.tolist() for q in first]
+    assert seeds == [q.tolist() for q in again]
+    assert len({tuple(q) for q in seeds}) == 20 and not np.array_equal(other, seeds[0])
+    assert np.all(np.abs(np.array(seeds) - middle) <= solver.RESTART_SPAN * half)
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
