@@ -79,7 +79,8 @@ class StepBounds:
         self._tighter = None if motion is None or velocity_reach is None else (
             (motion[0] > -velocity_reach).tolist(), (motion[1] < velocity_reach).tolist())
         self._start = start
-        self._box: Interval | None = (lower, upper) if self.motion is None else (
+        # box(q) when it is the same for every iteration of the loop (a solve, a period).
+        self.fixed_box: Interval | None = (lower, upper) if self.motion is None else (
             None if start is None else (np.maximum(lower, start + self.motion[0]),
                                         np.minimum(upper, start + self.motion[1])))
         self._unbounded: Interval | None = None       # velocity() without a motion bound, once
@@ -88,8 +89,8 @@ class StepBounds:
 
     def box(self, q: Array) -> Interval:
         """Return (lower, upper) on the trial q + d: the same bounds, on configurations."""
-        if self._box is not None:          # the same for every iteration of the loop
-            return self._box
+        if self.fixed_box is not None:
+            return self.fixed_box
         assert self.motion is not None
         return (np.maximum(self.lower, q + self.motion[0]),
                 np.minimum(self.upper, q + self.motion[1]))

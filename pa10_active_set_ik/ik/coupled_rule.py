@@ -127,7 +127,8 @@ class CoupledRule(PostureSteps):
 
     def accepted(self) -> None:
         """Record an accepted step: less damping, and its held bounds as the next warm start."""
-        self.damping = max(self.damping / self.DAMPING_DOWN, self.MIN_DAMPING)
+        damping = self.damping / self.DAMPING_DOWN
+        self.damping = damping if damping > self.MIN_DAMPING else self.MIN_DAMPING
         self.held = self._trial_held
         if self._refining:
             self._posture_accepted()
@@ -153,7 +154,7 @@ class CoupledRule(PostureSteps):
         """Return q + d for the current damping (fast paths first), or None if d < MIN_STEP."""
         damping = self.damping + self._cost_damping
         q, solver, start = self._q, self._solver, self.held
-        lower, upper = self._bounds.box(q)
+        lower, upper = self._bounds.fixed_box or self._bounds.box(q)
         if start is None or self._bounds.motion is None:
             v, gram = solver.unconstrained(self._jacobian, self._error, damping)
             trial = q - v
@@ -192,13 +193,14 @@ class CoupledRule(PostureSteps):
         first = int(crossing[0] if len(crossing) == 1 else
                     crossing[((clamped - q)[crossing] / v[crossing]).argmax()])
         joints: list[int] = [first]
-        held_at: list[float] = [float(clamped[first])]
+        held_at: list[float] = [clamped.item(first)]
         for _ in range(2):
             held = self._solver.hold(self._jacobian, self._error, gram, joints,
-                                     [bound - q[k] for k, bound in zip(joints, held_at)])
+                                     [bound - q.item(k) for k, bound in zip(joints, held_at)])
             if held is None:
                 return None
-            sides = [UPPER if bound == upper[k] else LOWER for k, bound in zip(joints, held_at)]
+            sides = [UPPER if bound == upper.item(k) else LOWER
+                     for k, bound in zip(joints, held_at)]
             # lambda = -side r < 0: that bound would pull its joint back inside.
             if any(side * gradient > 0.0 for side, gradient in zip(sides, held[1])):
                 return None

@@ -114,7 +114,7 @@ def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
                 break
             else:
                 corrections += 1
-        posturing = before is None and reached and (not continuous
+        posturing = reached and before is None and (not continuous
                                                     or cost <= target.settled_cost)
         if posturing:                                                     # checked first:
             if (refined >= refine or (deadline is not None and clock() >= deadline)
