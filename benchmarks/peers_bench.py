@@ -4,8 +4,9 @@
 Peer IK solvers on the shared target set: TRAC-IK (pytracik) and Robotics Toolbox's ik_LM.
 
 Runs in .bench_venv (scripts/setup_bench_env.sh), which has neither Pinocchio nor ROS: it reads
-the targets that benchmarks/run_all.py exported (the same configurations, seed, tolerances and
-budget as solve_bench.py) and urdf/pa10.urdf. Success is judged here, not by the solvers' own
+the targets that benchmarks/run_all.py exported (the same arm, configurations, seeds,
+scenarios and budget as solve_bench.py) and the URDF they name: urdf/pa10.urdf, or an arm's
+chain URDF (benchmarks/arms.py). Success is judged here, not by the solvers' own
 flags: Robotics Toolbox's forward kinematics (first checked against the exported targets) puts
 the answer within the position (and orientation) tolerance, every joint is inside the exported
 limits, and the call returned within the time budget.
@@ -132,11 +133,19 @@ class RoboticsToolboxLM:
 
 
 def robot(data: dict):
-    """Return the PA-10 as a Robotics Toolbox model, read from the URDF."""
+    """Return the arm as a Robotics Toolbox model, read from the URDF."""
     with warnings.catch_warnings():
         warnings.simplefilter('ignore')
         from roboticstoolbox.models.URDF.URDFRobot import URDFRobot
         return URDFRobot(str(ROOT / str(data['urdf'])))
+
+
+def scenarios(data: dict) -> tuple:
+    """Return the exported scenarios as targets.Scenario, in their order."""
+    return tuple(problem.Scenario(str(seeds), float(position), float(orientation))
+                 for seeds, position, orientation in zip(
+                     data['scenario_seeds'], data['scenario_position_tolerance'],
+                     data['scenario_orientation_tolerance']))
 
 
 def run(solver, data: dict, task: str, fk, scenario: problem.Scenario) -> dict:
@@ -168,7 +177,8 @@ def run(solver, data: dict, task: str, fk, scenario: problem.Scenario) -> dict:
         if task == '6-D':
             reached &= rotation_angle(pose[:3, :3], rotation) <= scenario.orientation_tolerance
         successes += bool(reached and inside and elapsed <= budget)
-    return {'solver': solver.name, 'task': task, 'scenario': scenario.label,
+    return {'arm': str(data['arm']), 'solver': solver.name, 'task': task,
+            'scenario': scenario.label,
             'success_rate': successes / count,
             'claimed_success_rate': claimed / count, 'limit_violations': violations,
             'over_budget': over_budget, 'time_ms': problem.percentiles(np.array(times) * 1e3),
@@ -193,14 +203,14 @@ def main(argv=None) -> dict:
         raise SystemExit(f'Robotics Toolbox FK disagrees with the exported targets by {drift} m')
     machine = problem.machine()
     count = len(data['positions'])
-    print(f"machine: {machine['cpu']}, {machine['cores']} cores; {count} targets, home seed "
-          f"{data['seed'].tolist()} or random seeds, budget "
+    print(f"machine: {machine['cpu']}, {machine['cores']} cores; {data['arm']}, {count} "
+          f"targets, home seed {np.round(data['seed'], 4).tolist()} or random seeds, budget "
           f"{float(data['time_budget']) * 1e3:g} ms; FK check {drift:.1e} m")
     print(f"{'solver':10} {'task':4} {'scenario':22} {'success':>8} {'claimed':>8} {'viol':>5} "
           f"{'>budget':>7} {'ms p50':>8} {'ms p90':>8} {'ms p99':>8}")
     rows = []
     for solver_class, scenario in itertools.product((TracIK, RoboticsToolboxLM),
-                                                    problem.SCENARIOS):
+                                                    scenarios(data)):
         solver = solver_class(data, scenario)
         print(f'{solver.name}, {scenario.label}: {solver.settings}')
         for task in solver.tasks:

@@ -11,6 +11,10 @@ Run every benchmark of ``make bench``: one combined single-point table, then str
    comparison (benchmarks/coupled_bench.py).
 4. Print success, limit violations, median/p90/p99 ms and each median's ratio to the fastest
    peer's on the same task (all measured in this run), and write bench_output/bench_summary.json.
+   Then the same for each arm of benchmarks/arms.py (example-robot-data's 6- and 7-DOF arms,
+   installed in both environments), ours (``coupled``), TRAC-IK and ``ik_LM`` on the arm's
+   chain URDF, with each row's median and p99 ratios to each peer's, into
+   bench_output/arms_summary.json.
 5. Run the streaming benchmarks, each printing its table and writing its JSON:
    benchmarks/stream_bench.py (per-period compute time of the library at 1 kHz and 100 Hz) and
    benchmarks/ros_bench.py (the installed ik_node at 1 kHz over loopback DDS), then
@@ -32,10 +36,12 @@ import subprocess
 import sys
 
 import numpy as np
-from pa10_active_set_ik.ik.model import ArmModel, DEFAULT_BASE_FRAME, DEFAULT_TIP_FRAME
+from pa10_active_set_ik import Method
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import targets as problem  # noqa: E402  (the benchmarks folder is not a package)
+import arms  # noqa: E402, I100  (the benchmarks folder is not a package)
+import solve_bench  # noqa: E402
+import targets as problem  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 OUTPUT = ROOT / 'bench_output'
@@ -43,28 +49,23 @@ BENCH_PYTHON = ROOT / '.bench_venv' / 'bin' / 'python'
 POSTURE_ARGS = ['--laps', '5', '--paper-laps', '3', '--count', '200', '--duration', '5']
 
 
-def export_targets(path: Path, count: int) -> None:
-    """Write the target set and the shared settings as NPZ (numpy only to read)."""
-    arm = ArmModel.from_urdf()
-    target_set = problem.make_targets(arm, count)
+def export_targets(path: Path, name: str, count: int) -> None:
+    """Write an arm's target set and the shared settings as NPZ (numpy only to read)."""
+    arm, target_set, urdf, base, tip = solve_bench.arm_problem(name, count)
+    scenarios = problem.SCENARIOS if name == solve_bench.PA10 else arms.SCENARIOS
     path.parent.mkdir(parents=True, exist_ok=True)
-    np.savez(path, configurations=target_set.configurations, positions=target_set.positions,
-             rotations=target_set.rotations, seed=problem.SEED_CONFIGURATION,
-             random_seeds=target_set.seeds,
-             lower=arm.lower, upper=arm.upper,
-             position_tolerance=problem.POSITION_TOLERANCE,
-             orientation_tolerance=problem.ORIENTATION_TOLERANCE,
-             time_budget=problem.TIME_BUDGET, urdf='urdf/pa10.urdf',
-             base_frame=DEFAULT_BASE_FRAME, tip_frame=DEFAULT_TIP_FRAME)
+    np.savez(path, arm=name, configurations=target_set.configurations,
+             positions=target_set.positions, rotations=target_set.rotations,
+             seed=target_set.home, random_seeds=target_set.seeds, lower=arm.lower,
+             upper=arm.upper, scenario_seeds=[s.seeds for s in scenarios],
+             scenario_position_tolerance=[s.position_tolerance for s in scenarios],
+             scenario_orientation_tolerance=[s.orientation_tolerance for s in scenarios],
+             time_budget=problem.TIME_BUDGET, urdf=urdf, base_frame=base, tip_frame=tip)
 
 
-def our_rows(count: int, quick: bool) -> list:
-    """Run solve_bench.py in this process; return its rows at the shared budget."""
-    if not (ROOT / 'benchmarks' / 'solve_bench.py').is_file():
-        print('run_all: benchmarks/solve_bench.py is not there yet: skipping our solver')
-        return []
-    import solve_bench
-    argv = ['--count', str(count), '--json', str(OUTPUT / 'solve_bench.json')]
+def our_rows(name: str, count: int, quick: bool, json_path: Path) -> list:
+    """Run solve_bench.py for one arm in this process; return its rows at the shared budget."""
+    argv = ['--arm', name, '--count', str(count), '--json', str(json_path)]
     payload = solve_bench.main(argv + (['--no-unbudgeted'] if quick else []))
     budget_ms = problem.TIME_BUDGET * 1e3
     return [{**row, 'solver': f"ours ({row['method']})"} for row in payload['rows']
@@ -77,18 +78,52 @@ def in_bench_venv(script: str, *args) -> None:
                    cwd=ROOT)
 
 
-def combined_table(rows: list) -> list:
-    """Add to every row its median's ratio to the fastest peer's on the same task and scenario."""
+def combined_table(rows: list, scenarios: tuple = problem.SCENARIOS) -> list:
+    """
+    Add to every row its median's ratio to the fastest peer's on the same task and scenario.
+
+    Also, per peer, the ratios of its median and p99 to that peer's (``ratios``).
+    """
     table = []
-    for task, scenario in itertools.product(('3-D', '6-D'),
-                                            [s.label for s in problem.SCENARIOS]):
+    for task, scenario in itertools.product(('3-D', '6-D'), [s.label for s in scenarios]):
         same = [r for r in rows if r['task'] == task and r['scenario'] == scenario]
         peers = [r for r in same if not r['solver'].startswith('ours')]
         fastest = min(peers, key=lambda r: r['time_ms']['median']) if peers else None
         for row in same:
             ratio = row['time_ms']['median'] / fastest['time_ms']['median'] if fastest else None
+            ratios = {peer['solver']: {key: row['time_ms'][key] / peer['time_ms'][key]
+                                       for key in ('median', 'p99')} for peer in peers}
             table.append({**row, 'fastest_peer': fastest and fastest['solver'],
-                          'median_ratio_to_fastest_peer': ratio})
+                          'median_ratio_to_fastest_peer': ratio, 'ratios': ratios})
+    return table
+
+
+def print_arms_table(table: list) -> None:
+    """Print the multi-arm table: every row's median and p99 ratios to each peer's."""
+    names = ('TRAC-IK', 'RTB ik_LM')
+    print(f"\n{'arm':16} {'solver':16} {'task':4} {'scenario':22} {'success':>8} {'ms p50':>7} "
+          f"{'ms p90':>7} {'ms p99':>7} " + ' '.join(f'{n + " p50/p99":>19}' for n in names))
+    for row in table:
+        t = row['time_ms']
+        shown = [f"{row['ratios'][n]['median']:.2f} / {row['ratios'][n]['p99']:.2f}"
+                 if n in row['ratios'] else '-' for n in names]
+        print(f"{row['arm']:16} {row['solver']:16} {row['task']:4} {row['scenario']:22} "
+              f"{row['success_rate']:8.1%} {t['median']:7.3f} {t['p90']:7.3f} {t['p99']:7.3f} "
+              + ' '.join(f'{s:>19}' for s in shown))
+
+
+def arm_tables(count: int) -> list:
+    """Run ours and the peers on every arm of benchmarks/arms.py; return the combined rows."""
+    table = []
+    for arm in arms.ARMS:
+        stem = arm.name.replace(' ', '_')
+        targets_path, peers_path = OUTPUT / f'targets_{stem}.npz', OUTPUT / f'peers_{stem}.json'
+        export_targets(targets_path, arm.name, count)
+        rows = our_rows(arm.name, count, True, OUTPUT / f'solve_{stem}.json')
+        in_bench_venv('peers_bench.py', '--targets', str(targets_path), '--json',
+                      str(peers_path))
+        rows += json.loads(peers_path.read_text())['rows']
+        table += combined_table(rows, arms.SCENARIOS)
     return table
 
 
@@ -108,7 +143,7 @@ def print_table(table: list) -> None:
 def main(argv=None) -> dict:
     """Run everything, print the combined table, write bench_output/bench_summary.json."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    parser.add_argument('--count', type=int, default=problem.COUNT)
+    parser.add_argument('--count', type=int, default=problem.COUNT, help='PA-10 targets')
     parser.add_argument('--quick', action='store_true',
                         help='skip our runs without a time budget')
     args = parser.parse_args(argv)
@@ -118,8 +153,8 @@ def main(argv=None) -> dict:
           f'{problem.TIME_BUDGET * 1e3:g} ms, scenarios: '
           + ', '.join(s.label for s in problem.SCENARIOS))
     targets_path = OUTPUT / 'targets.npz'
-    export_targets(targets_path, args.count)
-    rows = our_rows(args.count, args.quick)
+    export_targets(targets_path, solve_bench.PA10, args.count)
+    rows = our_rows(solve_bench.PA10, args.count, args.quick, OUTPUT / 'solve_bench.json')
     subprocess.run([str(ROOT / 'scripts' / 'setup_bench_env.sh')], check=True)
     peers_path = OUTPUT / 'peers_bench.json'
     in_bench_venv('peers_bench.py', '--targets', str(targets_path), '--json', str(peers_path))
@@ -132,6 +167,15 @@ def main(argv=None) -> dict:
                'rows': table}
     problem.write_json(OUTPUT / 'bench_summary.json', payload)
     print(f"wrote {OUTPUT / 'bench_summary.json'}")
+    tighter = {s.label for s in arms.SCENARIOS}
+    arms_table = [{**row, 'arm': solve_bench.PA10} for row in table if row['scenario'] in tighter
+                  and row['solver'] != f'ours ({Method.PAPER})'] + arm_tables(arms.COUNT)
+    print_table(table)
+    print_arms_table(arms_table)
+    problem.write_json(OUTPUT / 'arms_summary.json', {
+        'date': str(datetime.date.today()), 'machine': machine, 'count': arms.COUNT,
+        'rows': arms_table})
+    print(f"wrote {OUTPUT / 'arms_summary.json'}")
     import path_latency_bench
     import ros_bench
     import stream_bench

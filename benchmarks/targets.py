@@ -59,22 +59,24 @@ class TargetSet:
     positions: np.ndarray
     rotations: np.ndarray
     seeds: np.ndarray            # uniform over the whole joint range, one per target
+    home: np.ndarray             # the home seed
 
     def seeds_for(self, scenario: Scenario) -> np.ndarray:
         """Return the seed of every target in ``scenario``."""
         if scenario.seeds == 'home':
-            return np.tile(SEED_CONFIGURATION, (len(self.positions), 1))
+            return np.tile(self.home, (len(self.positions), 1))
         return self.seeds
 
 
-def make_targets(arm: 'ArmModel', count: int = COUNT, seed: int = RANDOM_SEED) -> TargetSet:
-    """Draw ``count`` reachable targets from a fixed seed."""
+def make_targets(arm: 'ArmModel', count: int = COUNT, seed: int = RANDOM_SEED,
+                 home: np.ndarray = SEED_CONFIGURATION) -> TargetSet:
+    """Draw ``count`` reachable targets from a fixed seed; ``home`` is the home seed."""
     rng = np.random.default_rng(seed)
     middle, half = (arm.upper + arm.lower) / 2, (arm.upper - arm.lower) / 2 * LIMIT_FRACTION
     configurations = rng.uniform(middle - half, middle + half, size=(count, arm.n))
     poses = np.array([arm.pose(q) for q in configurations])
     seeds = rng.uniform(arm.lower, arm.upper, size=(count, arm.n))
-    return TargetSet(configurations, poses[:, :3, 3], poses[:, :3, :3], seeds)
+    return TargetSet(configurations, poses[:, :3, 3], poses[:, :3, :3], seeds, home)
 
 
 def machine() -> dict:
