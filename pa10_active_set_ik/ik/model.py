@@ -190,6 +190,11 @@ class ArmModel:
         return new
 
     @property
+    def unbounded(self) -> NDArray[np.bool_]:
+        """Return, per joint, whether it has no position limit on a side (a continuous joint)."""
+        return ~(np.isfinite(self.lower) & np.isfinite(self.upper))
+
+    @property
     def reach(self) -> float:
         """
         Return an upper bound (m) on the tip's distance from the base over the joint limits.

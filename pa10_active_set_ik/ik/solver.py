@@ -388,10 +388,9 @@ class ActiveSetIK:
                               f'got {len(settings.rest_positions)}')
         else:
             rest = np.array(settings.rest_positions)
-        unbounded = ~(np.isfinite(model.lower) & np.isfinite(model.upper))
-        if unbounded.any():
+        if model.unbounded.any():
             turns = np.round((q - rest) / (2.0 * np.pi))
-            rest = np.where(unbounded, rest + 2.0 * np.pi * turns, rest)
+            rest = np.where(model.unbounded, rest + 2.0 * np.pi * turns, rest)
         return Posture(rest, gain, relative, braking, shorten)
 
     def _settled(self, run: Run, target: Target, bounds: StepBounds, deadline: float | None,
@@ -417,16 +416,15 @@ class ActiveSetIK:
         An attempt that neither converges nor runs out of time within ATTEMPT_ITERATIONS, or
         whose cost stops falling (a plateau: not halved over PLATEAU_ITERATIONS, typically a
         local minimum with joints at their limits), is followed by one from a configuration
-        drawn uniformly over the middle RESTART_SPAN of each joint's range, away from the
-        limits where such minima lie (over the whole turn [-pi, pi], ``ArmModel.finite_lower``
-        to ``finite_upper``, for a joint without limits), by a generator seeded from the
-        request (target and seed), so the same request gives the same answer (unless the time
-        budget cuts the sequence short). Returns the converged attempt, else
-        the lowest-cost one, with the iterations and backtracks of all, and the restarts.
+        of :func:`restart_seeds`, seeded from the request (target and seed), so the same
+        request gives the same answer (unless the time budget cuts the sequence short).
+        Returns the converged attempt, else the lowest-cost one, with the iterations and
+        backtracks of all, and the restarts.
         """
         remaining = self.settings.max_iterations
         best: Run | None = None
-        restarts, total, backtracks, rng = 0, 0, 0, None
+        restarts, total, backtracks = 0, 0, 0
+        seeds: Iterator[Array] | None = None
         while True:
             run = iterate(self._rule(target, bounds), self.model.tip_state, target, q, deadline,
                           min(remaining, ATTEMPT_ITERATIONS), plateau=PLATEAU_ITERATIONS,
@@ -443,15 +441,10 @@ class ActiveSetIK:
             if run.status in _CUT_SHORT or remaining <= 0:
                 best.status = run.status if run.status in _CUT_SHORT else Status.MAX_ITERATIONS
                 break
-            if rng is None:
-                rng = np.random.default_rng(np.frombuffer(target.key() + seed.tobytes(),
-                                                          dtype=np.uint32))
-            bounded = np.isfinite(self.model.lower) & np.isfinite(self.model.upper)
-            lower, upper = self.model.finite_lower, self.model.finite_upper
-            # An unbounded joint: a whole turn about the seed's angle, not about 0.
-            middle = np.where(bounded, 0.5 * (upper + lower), seed)
-            half = np.where(bounded, RESTART_SPAN * 0.5 * (upper - lower), np.pi)
-            q = rng.uniform(middle - half, middle + half)
+            if seeds is None:
+                seeds = restart_seeds(target.key() + seed.tobytes(), self.model.finite_lower,
+                                      self.model.finite_upper, self.model.unbounded, seed)
+            q = next(seeds)
             restarts += 1
         best.iterations, best.backtracks = total, backtracks
         return best, restarts
@@ -469,3 +462,19 @@ def _budget(name: str, seconds: float | None) -> float | None:
     if seconds is not None and not seconds > 0:
         raise RequestError(f'{name} must be a positive number of seconds or None, got {seconds}')
     return seconds
+
+
+def restart_seeds(key: bytes, lower: Array, upper: Array, unbounded: NDArray[np.bool_],
+                  seed: Array) -> Iterator[Array]:
+    """
+    Yield the restart configurations of one request, drawn by a generator seeded by ``key``.
+
+    Uniform over the middle RESTART_SPAN of each joint's range [lower, upper], away from the
+    limits where the minima that stall an attempt lie; an ``unbounded`` joint (no limits to
+    keep away from) over a whole turn about its ``seed`` angle, so that no answer is turns away.
+    """
+    rng = np.random.default_rng(np.frombuffer(key, dtype=np.uint32))
+    middle = np.where(unbounded, seed, 0.5 * (upper + lower))
+    half = np.where(unbounded, np.pi, RESTART_SPAN * 0.5 * (upper - lower))
+    while True:
+        yield rng.uniform(middle - half, middle + half)
