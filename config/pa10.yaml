@@ -65,3 +65,4 @@
     path_default_period: 0.01       # s between target_path poses whose stamps are all equal
     service_time_budget: 0.05       # s per solve_ik call whose timeout is zero
     thread_priority: 50             # SCHED_FIFO priority of the control loop; 0 = normal
+    solver_workers: 1               # processes solving solve_ik calls (paths have one more)

@@ -71,3 +71,9 @@ class TrackResult:
     backtracked: NDArray[np.bool_]
     compute_time: NDArray[np.float64]      # s spent in each period's step_period
     acceleration: NDArray[np.float64]      # rad/s^2, from the velocity before each period
+
+    @classmethod
+    def of(cls, periods: list) -> 'TrackResult':
+        """Return the periods (a list of PeriodResult) as per-period arrays."""
+        return cls(*(np.array([getattr(p, name) for p in periods])
+                     for name in cls.__dataclass_fields__))

@@ -244,11 +244,8 @@ class ActiveSetIK:
 
         The periods of :meth:`periods`, as arrays.
         """
-        periods = list(self.periods(positions, dt, q0, orientations, velocity0, come_to_rest,
-                                    compute_budget, should_stop))
-        return TrackResult(*(np.array([getattr(p, name) for p in periods]) for name in (
-            'q', 'velocity', 'position_error', 'orientation_error', 'converged',
-            'iterations', 'cases', 'backtracked', 'compute_time', 'acceleration')))
+        return TrackResult.of(list(self.periods(positions, dt, q0, orientations, velocity0,
+                                                come_to_rest, compute_budget, should_stop)))
 
     def periods(self, positions: ArrayLike, dt: float, q0: ArrayLike,
                 orientations: ArrayLike | None = None, velocity0: ArrayLike | None = None,

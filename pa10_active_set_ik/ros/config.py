@@ -29,6 +29,7 @@ NODE_NAME = 'pa10_ik'
 EXECUTABLE = 'ik_node'
 MAX_CONTROL_RATE = 1000.0  # Hz
 MAX_THREAD_PRIORITY = 99   # Linux SCHED_FIFO
+MAX_WORKERS = 8            # solve_ik worker processes
 MAX_WEIGHT = 1e6           # largest q_gain and orientation_weight
 MAX_SECONDS = 3600.0       # largest path_default_period and service_time_budget
 MAX_STOPPING = 60.0        # s; the longest a joint may take to stop from its velocity limit
@@ -114,6 +115,10 @@ SETTINGS_SPECS = (
          'SCHED_FIFO priority of the control loop thread (needs CAP_SYS_NICE or an rtprio '
          "limit; ros2_control's default); 0 = normal scheduling", read_only=True,
          bounds=(0, MAX_THREAD_PRIORITY)),
+    Spec('solver_workers', 1,
+         'worker processes solving solve_ik calls, as many at once (paths have one more); '
+         "the control loop's process only steps, takes messages and publishes",
+         read_only=True, bounds=(1, MAX_WORKERS)),
     Spec('period_stop', 'continuous',
          'what ends a control period once the tolerances are met: continuous (the arm follows '
          "a moving target every period) or tolerance (the paper's rule: it stands still "
@@ -210,6 +215,7 @@ class NodeConfig:
     path_default_period: float
     service_time_budget: float
     thread_priority: int
+    solver_workers: int = 1
     feedback: FeedbackConfig | None = None      # None: feedback false
 
     @property
@@ -282,7 +288,8 @@ def build_config(values, urdf: ArmModel) -> NodeConfig:
         _check(values[name] > 0, f'{name} must be a positive number of seconds', values[name])
     return NodeConfig(model, settings, float(values['control_rate']), initial, float(fraction),
                       float(values['path_default_period']), float(values['service_time_budget']),
-                      int(values['thread_priority']), _feedback(values))
+                      int(values['thread_priority']), int(values['solver_workers']),
+                      _feedback(values))
 
 
 def _feedback(values) -> FeedbackConfig | None:

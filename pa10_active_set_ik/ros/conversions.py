@@ -3,6 +3,7 @@
 """ROS messages to the core's arrays and back: plain functions, no node state."""
 
 from builtin_interfaces.msg import Duration, Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PoseStamped
 import numpy as np
 from numpy.typing import NDArray
@@ -12,6 +13,7 @@ from std_msgs.msg import Float64MultiArray, Header
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from .feedback import CommandInterface
+from .health import Report
 from .tracker import CycleReport
 from ..exceptions import RequestError
 from ..ik.model import ArmModel
@@ -163,6 +165,15 @@ def command(interface: CommandInterface, report: CycleReport, names: list[str],
         return Float64MultiArray(data=velocity.tolist())
     return JointTrajectory(joint_names=names, points=[JointTrajectoryPoint(
         positions=report.q.tolist(), time_from_start=duration(period))])
+
+
+def diagnostics(report: Report, name: str, stamp: Time) -> DiagnosticArray:
+    """Return the node's health report as /diagnostics takes it: one status, its values."""
+    status = DiagnosticStatus(level=bytes([int(report.level)]), name=name,
+                              message=report.message, hardware_id='')
+    status.values = [KeyValue(key=key, value=f'{value:.6g}' if isinstance(value, float)
+                              else str(value)) for key, value in report.values.items()]
+    return DiagnosticArray(header=Header(stamp=stamp), status=[status])
 
 
 def duration(seconds: float) -> Duration:

@@ -64,7 +64,7 @@ def main(args=None):
     sys.setswitchinterval(SWITCH_INTERVAL)
     warnings.showwarning = _client_gone(logger, warnings.showwarning)
     try:
-        node = IKNode(stop)
+        node = IKNode()
     except ConfigError:
         rclpy.try_shutdown()
         return 1

@@ -19,10 +19,13 @@ goal can stop the solver at once.
 The process around it (signals, rclpy, the executor thread) is :mod:`.main`.
 """
 
+import math
 import os
 import threading
+import time
 import traceback
 
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import Path
 from pa10_active_set_ik_interfaces.msg import IKStatus
@@ -36,11 +39,14 @@ from trajectory_msgs.msg import JointTrajectory
 
 from . import conversions
 from .config import build_config, NODE_NAME
+from .deferred import DeferredResponses
 from .follow_path import FollowPathServer
+from .health import LoopHealth
 from .parameters import declare_parameters, integers_as_doubles
 from .paths import path_times, resample
 from .schedule import PeriodSchedule
 from .tracker import Goal, GoalTracker, Mode
+from .workers import close_all, PathWorker, ServicePool
 from ..exceptions import ConfigError, IKError, RequestError
 
 STREAMING_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -52,13 +58,14 @@ MEASURED_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 THROTTLE = 1.0              # s between two warnings about rejected input
 WAKE_PERIOD = 0.1           # s between two overrun checks on the executor
+DIAGNOSTICS_PERIOD = 1.0    # s between two /diagnostics reports
 SHUTDOWN_WAIT = 0.3         # s the executor and a path solve get to finish when the node stops
 
 
 class IKNode(Node):
     """Streams JointState towards the newest target, tracks paths and answers solve_ik."""
 
-    def __init__(self, should_stop=None):
+    def __init__(self):
         # rclpy declares what a --params-file or -p gave: their names are checked against ours.
         super().__init__(NODE_NAME, automatically_declare_parameters_from_overrides=True)
         try:
@@ -69,7 +76,6 @@ class IKNode(Node):
             self.destroy_node()
             raise
         self._names = list(config.model.joint_names)
-        self._should_stop = should_stop      # true once the process is stopping
         self._stopping = threading.Event()
         self._control_thread = self.thread(self._control_loop, 'control')
         self._planner = None         # the thread waiting to publish the newest trajectory
@@ -91,7 +97,13 @@ class IKNode(Node):
         self.create_subscription(Point, 'target_point', self._on_point, STREAMING_QOS)
         self.create_subscription(PoseStamped, 'target_pose', self._on_pose, STREAMING_QOS)
         self.create_subscription(Path, 'target_path', self._on_path, GOAL_QOS)
-        self.create_service(SolveIK, 'solve_ik', self._on_solve_ik, qos_profile=SERVICE_QOS)
+        self._paths = self._tracker.paths = PathWorker(self._values)
+        self._solvers = ServicePool(self._values, config.solver_workers)
+        self._responses = DeferredResponses(self.create_service(
+            SolveIK, 'solve_ik', self._on_solve_ik, qos_profile=SERVICE_QOS))
+        self._health = LoopHealth(config.period)
+        self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_timer(DIAGNOSTICS_PERIOD, self._report_health)
         self._follow_path = FollowPathServer(self, self._tracker, self._reject)
         self.add_pre_set_parameters_callback(lambda changes: integers_as_doubles(self, changes))
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -114,6 +126,8 @@ class IKNode(Node):
         except ConfigError as error:
             return SetParametersResult(successful=False, reason=str(error))
         self._values = values
+        for workers in (self._solvers, self._paths):    # before any later request
+            workers.reconfigure(values)
         self.get_logger().info(f'parameters changed: {changes}')
         return SetParametersResult(successful=True)
 
@@ -125,15 +139,16 @@ class IKNode(Node):
 
     def stop(self) -> bool:
         """
-        Hold from now on, stop a path being solved and the control loop after its cycle.
+        Hold from now on; stop the control loop after its cycle, and the solver workers.
 
-        Returns whether both ended within SHUTDOWN_WAIT.
+        Returns whether the threads ended within SHUTDOWN_WAIT.
         """
         self._tracker.close()
         self._stopping.set()
         threads = [t for t in (self._control_thread, self._planner) if t is not None]
         for thread in threads:
             thread.join(SHUTDOWN_WAIT)
+        close_all([self._solvers, self._paths])
         return not any(thread.is_alive() for thread in threads)
 
     def thread(self, target, name: str) -> threading.Thread:
@@ -170,9 +185,13 @@ class IKNode(Node):
         schedule.begin()                    # the cycle just run is period 0
         self._publish(report, conversions.period_stamp(epoch, period, schedule.current), period)
         while not self._stopping.wait(schedule.delay()):
-            self._overruns += schedule.begin()
+            skipped = schedule.begin()
+            self._overruns += skipped
+            start = schedule.clock()
             self._publish(self._cycle(period),
                           conversions.period_stamp(epoch, period, schedule.current), period)
+            self._health.record(start, start - schedule.due(), schedule.clock() - start,
+                                skipped)
 
     def _cycle(self, period: float):
         """
@@ -333,16 +352,37 @@ class IKNode(Node):
                                                          request.use_orientation)
             seed = conversions.seed_positions(request.seed, self._names)
             budget = conversions.time_budget(request.timeout)
-            outcome = self._tracker.solve_ik(position, rotation, seed, budget,
-                                             request.use_orientation, self._should_stop)
+            solve = self._tracker.solve_request(position, rotation, seed, budget,
+                                                request.use_orientation)
         except IKError as error:
             response.message = f'invalid request: {error}'
             response.position_error = response.orientation_error = float('nan')
             return response
+        # Answered by a worker; the executor goes on at once (:mod:`.deferred`).
+        self._responses.defer(response)
+        self._solvers.submit(solve).add_done_callback(
+            lambda future: self._answer(response, future.result()))
+        return response
+
+    def _answer(self, response, outcome):
+        """Fill in a solve_ik response from its worker's outcome and send it."""
         response.success, response.message = outcome.success, outcome.message
         response.solution.header.stamp = self.get_clock().now().to_msg()
         response.solution.position = outcome.q.tolist()
         response.position_error = outcome.position_error
         response.orientation_error = outcome.orientation_error
         response.iterations = outcome.iterations
-        return response
+        self._responses.answer(response)
+
+    def _report_health(self):
+        """Publish the node's health on /diagnostics (an executor timer, about 1 Hz)."""
+        pool, paths = self._solvers, self._paths
+        measured = self._tracker.measured
+        report = self._health.report(
+            time.monotonic(), (pool.alive + paths.alive, pool.size + 1),
+            pool.replaced + paths.replaced, pool.served, paths.solving,
+            math.nan if measured is None else
+            self.get_clock().now().nanoseconds * 1e-9 - measured.received)
+        self._diagnostics.publish(conversions.diagnostics(
+            report, f'{self.get_fully_qualified_name()}: control loop and solvers',
+            self.get_clock().now().to_msg()))

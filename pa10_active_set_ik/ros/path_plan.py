@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from enum import IntEnum
 import threading
 import time
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -78,19 +79,47 @@ class PlayedSummary:
     out_of_tolerance: int       # played samples that missed the stopping tolerance
 
 
+class PathSolver(Protocol):
+    """Where a plan's samples are solved when not in a thread of the plan's own."""
+
+    def solve(self, plan: 'PathPlan') -> None:
+        """Solve every sample of ``plan`` (``plan.job``), handing each to ``plan.feed``."""
+        ...
+
+    def stop(self, plan: 'PathPlan') -> None:
+        """Stop solving ``plan``: it has ended."""
+        ...
+
+
+@dataclass(frozen=True)
+class PathJob:
+    """What a plan's samples are solved from: one target per period from a joint state."""
+
+    targets: Array                  # (K, 3) m
+    rotations: Array | None         # (K, 3, 3) or None
+    period: float                   # s
+    q0: Array
+    velocity0: Array | None         # rad/s; None: at rest
+
+
 class PathPlan:
     """
-    The samples of one path, solved in order by a thread of its own from :meth:`start` on.
+    The samples of one path, solved in order from :meth:`start` on, while they are played.
 
     ``targets`` (K, 3) and ``rotations`` (K, 3, 3) or None, one per control period ``period``,
     from the joint state ``q0`` moving at ``velocity0`` (None: at rest): the periods of
     ``ActiveSetIK.periods``, as ``track`` computes them (with acceleration limits followed by
-    settling and braking periods, so that the plan ends at rest), one at a time.
+    settling and braking periods, so that the plan ends at rest), one at a time: by a thread
+    of the plan's own with ``ik``, or by ``solver`` (a worker process), which hands them to
+    :meth:`feed` and :meth:`finish`. Sample 0 is solved with ``ik`` either way
+    (:meth:`solve_first`).
     """
 
     def __init__(self, ik: ActiveSetIK, targets: Array, rotations: Array | None,
-                 period: float, q0: Array, velocity0: Array | None = None):
-        self._ik, self._targets = ik, targets
+                 period: float, q0: Array, velocity0: Array | None = None,
+                 solver: PathSolver | None = None):
+        self._ik, self._targets, self._solver = ik, targets, solver
+        self.job = PathJob(targets, rotations, period, q0, velocity0)
         self.last_pose = targets[-1], None if rotations is None else rotations[-1]
         self.period = period
         self._periods = ik.periods(targets, period, q0, rotations, velocity0,
@@ -139,6 +168,9 @@ class PathPlan:
             self.outcome, self.reason, self.played_to_end = outcome, reason, played
         self._stopped.set()
         with self._changed:
+            if self._solver is not None and not self._finished:
+                self._solver.stop(self)
+                self._finished = True         # no sample is taken any more
             self._changed.notify_all()        # playback waiting for a sample: it ends
 
     def solve_first(self) -> None:
@@ -148,13 +180,32 @@ class PathPlan:
             self._write(result)
 
     def start(self) -> None:
-        """Solve the samples not solved yet, in the plan's own thread."""
-        self._thread.start()
+        """Solve the samples not solved yet: in the plan's own thread, or by its solver."""
+        if self._solver is None:
+            self._thread.start()
+        else:
+            self._solver.solve(self)
 
     def join(self, timeout: float | None = None) -> None:
-        """Wait for the solver thread to end."""
-        if self._thread.is_alive():
-            self._thread.join(timeout)
+        """Wait until the samples are solved, or the solving ended."""
+        with self._changed:
+            self._changed.wait_for(lambda: self._finished, timeout)
+
+    def feed(self, index: int, result: PeriodResult) -> None:
+        """Take sample ``index`` from the solver (one solved already is the same: skipped)."""
+        with self._changed:
+            if index == self._solved and not self._finished:
+                self._write(result)
+
+    def finish(self, end_message: str = '', error: str = '') -> None:
+        """Take the solver's end: every sample solved (why it ends off its pose), or ``error``."""
+        if error:
+            self.error = RuntimeError(error)
+        else:
+            self.end_message, self.complete = end_message, True
+        with self._changed:
+            self._finished = True
+            self._changed.notify_all()
 
     def take(self, index: int, budget: float) -> PathSample | None:
         """

@@ -23,6 +23,10 @@ class PeriodSchedule:
         self.current = -1
         self._next = 0          # the next period to run
 
+    def due(self) -> float:
+        """Return the clock's reading at which the period begun last was due to begin."""
+        return self.start + self.current * self.period
+
     def delay(self) -> float:
         """Return the seconds until the next period starts (negative if it has begun)."""
         return self.start + self._next * self.period - self.clock()

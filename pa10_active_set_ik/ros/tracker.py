@@ -38,14 +38,14 @@ import threading
 import numpy as np
 from numpy.typing import NDArray
 
-from .config import NodeConfig, outside_limits
+from .answers import answer, SolveOutcome, SolveRequest
+from .config import NodeConfig
 from .feedback import ArmFeedback, CommandInterface, corrected_velocity, Feedback, \
     FeedbackStep
-from .path_plan import PathOutcome, PathPlan
+from .path_plan import PathOutcome, PathPlan, PathSolver
 from ..exceptions import ConfigError, RequestError
 from ..ik.bounds import containing
 from ..ik.loop import ShouldStop
-from ..ik.model import pose_errors
 from ..ik.motion_limits import braking_step, Leash, unbrakeable
 from ..ik.numerics import clip
 from ..ik.solver import ActiveSetIK
@@ -103,18 +103,6 @@ class CycleReport:
     resyncs: int = 0
     resync_joints: tuple[str, ...] = ()
     measured_rejected: int = 0
-
-
-@dataclass(frozen=True)
-class SolveOutcome:
-    """The answer to one solve_ik request, checked by forward kinematics and the limits."""
-
-    success: bool
-    message: str
-    q: Array
-    position_error: float
-    orientation_error: float
-    iterations: int
 
 
 def check_state(config: NodeConfig, q: Array, what: str) -> None:
@@ -180,6 +168,7 @@ class GoalTracker:
 
     def __init__(self, config: NodeConfig):
         check_state(config, config.initial_positions, 'initial_positions')
+        self.paths: PathSolver | None = None     # solves paths (None: each plan's own thread)
         self._lock = threading.Lock()
         # Notified when a cycle has written the state it computed (``_computing`` false).
         self._written = threading.Condition(self._lock)
@@ -222,6 +211,11 @@ class GoalTracker:
     def velocity(self) -> Array:
         """Return the joint velocity of the last period (not to be modified)."""
         return self._velocity
+
+    @property
+    def measured(self):
+        """Return the newest measured state (:class:`.feedback.Measured`), None if none."""
+        return None if self._feedback is None else self._feedback.newest
 
     @property
     def message(self) -> str:
@@ -267,7 +261,7 @@ class GoalTracker:
             config, q0, v0 = self._config, self._q, self._velocity
         ik = config.make_solver()       # outside the lock: copies the model
         plan = PathPlan(ik, targets, followed_rotation(config, rotations, use_orientation),
-                        config.period, q0, v0)
+                        config.period, q0, v0, self.paths)
         plan.solve_first()         # ready for the first period after acceptance
         with self._lock:
             # A cycle being computed would move the arm from the state the plan starts from.
@@ -280,7 +274,7 @@ class GoalTracker:
             if self._config is not config or moved:
                 plan = PathPlan(ik, targets,
                                 followed_rotation(self._config, rotations, use_orientation),
-                                self._config.period, self._q, self._velocity)
+                                self._config.period, self._q, self._velocity, self.paths)
             goal = Goal(Mode.PATH, plan=plan, path_length=len(targets))
             if self._closed:
                 return goal
@@ -435,61 +429,49 @@ class GoalTracker:
                 'resync_joints': feedback.resync_joints,
                 'measured_rejected': feedback.rejected}
 
-    def solve_ik(self, position: Array, rotation: Array | None, seed: Array | None,
-                 time_budget: float | None, use_orientation: bool,
-                 should_stop: ShouldStop | None = None) -> SolveOutcome:
+    def solve_request(self, position: Array, rotation: Array | None, seed: Array | None,
+                      time_budget: float | None, use_orientation: bool) -> SolveRequest:
         """
-        Answer one solve_ik request, from ``seed``; never moves the arm.
+        Return the request a solver answers for solve_ik (:func:`.answers.answer`).
 
-        ``seed`` None: the newest measured joint state (feedback on), else the joint state.
-
-        ``should_stop()`` true ends the search early (the node is stopping).
-
-        ``time_budget`` None: the configured service_time_budget. Trusts nothing: the answer
-        is checked by forward kinematics and against the limits before it is a success.
+        ``seed`` None: the newest measured joint state (feedback on), else the joint state;
+        ``time_budget`` None: service_time_budget; the orientation as ``use_orientation`` says.
         """
         with self._lock:
             config, current = self._config, self._q
         measured = None if self._feedback is None else self._feedback.newest
         if measured is not None:
             current = measured.q
+        return SolveRequest(position, followed_rotation(config, rotation, use_orientation),
+                            current if seed is None else seed,
+                            config.service_time_budget if time_budget is None else time_budget)
+
+    def solve_ik(self, position: Array, rotation: Array | None, seed: Array | None,
+                 time_budget: float | None, use_orientation: bool,
+                 should_stop: ShouldStop | None = None) -> SolveOutcome:
+        """
+        Answer one solve_ik request here (a worker's job in the node); never moves the arm.
+
+        The request of :meth:`solve_request`; ``should_stop()`` ends the search early.
+        """
+        request = self.solve_request(position, rotation, seed, time_budget, use_orientation)
+        config = self._config
         if self._service_config is not config:
             self._service_ik, self._service_config = config.make_solver(), config
-        ik = self._service_ik
-        settings = config.settings
-        rotation = followed_rotation(config, rotation, use_orientation)
-        result = ik.solve(position, current if seed is None else seed, rotation,
-                          time_budget=config.service_time_budget if time_budget is None
-                          else time_budget, should_stop=should_stop)
-        position_error, orientation_error = pose_errors(ik.model, result.q, position, rotation)
-        reached = position_error <= settings.position_tolerance and (
-            rotation is None or orientation_error <= settings.orientation_tolerance)
-        outside = outside_limits(config.model, result.q)
-        success = bool(reached and not outside)
-        if success:
-            message = f'reached in {result.iterations} iterations'
-        elif outside:
-            message = f'solution outside the limits: {outside}'
-        else:
-            message = (f'not reached ({result.status} after {result.iterations} iterations): '
-                       f'closest point found is {position_error:.4g} m'
-                       + (f', {orientation_error:.4g} rad' if rotation is not None else '')
-                       + ' away')
-        if result.seed_clamped:
-            message += '; the seed was outside the limits and was clamped'
-        return SolveOutcome(success, message, result.q, position_error, orientation_error,
-                            int(result.iterations))
+        return answer(config, self._service_ik, request, should_stop)
 
     def _end_if_played(self, plan: PathPlan) -> None:
-        """After the plan's last sample (the lock held), the arm rests: the path is over."""
-        if plan.finished and self._path_index >= plan.solved:
-            if plan.error is None:      # succeeded if it ended on its last pose
-                self._message = plan.end_message
-                plan.end(PathOutcome.ABORTED if self._message else PathOutcome.SUCCEEDED,
-                         self._message, played=True)
-            else:
-                self._message = f'path stopped: the solver failed ({plan.error})'
-                plan.end(PathOutcome.ABORTED, self._message)
+        """
+        End the path (the lock held) after its last sample, or at once if its solver failed.
+
+        The arm then brakes to rest; the path succeeded if it ended on its last pose.
+        """
+        if plan.error is not None:
+            self._end_path(plan, f'path stopped: the solver failed ({plan.error})')
+        elif plan.finished and self._path_index >= plan.solved:
+            self._message = plan.end_message
+            plan.end(PathOutcome.ABORTED if self._message else PathOutcome.SUCCEEDED,
+                     self._message, played=True)
             self._goal = IDLE
 
     def _end_path(self, plan: PathPlan, message: str) -> None:

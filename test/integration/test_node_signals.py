@@ -151,9 +151,10 @@ def test_while_solve_ik_computes_the_solve_is_interrupted(tmp_path, stopped, sig
     process, client = start(tmp_path, max_iterations=1_000_000)
     stopped.append((process, client))
     future = long_solve(client)
-    assert_clean_stop(process, *signals)
+    assert_clean_stop(process, *signals)       # its worker stopped with it, at once
     if future.done():        # answered before the node left the graph
-        assert not future.result().success and 'interrupted' in future.result().message
+        assert not future.result().success
+        assert future.result().message == 'the node is stopping'
 
 
 @pytest.mark.parametrize('gap', [0.0, 0.2])

@@ -1,0 +1,318 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""
+Solving off the control loop's interpreter: worker processes with a model and solver each.
+
+ik_node's process keeps the control loop, the message intake and the publishing; solve_ik
+searches (:class:`ServicePool`) and path solving (:class:`PathWorker`) run in worker
+processes, whose Python cannot hold the control loop's GIL. A worker builds its configuration
+from the node's parameter values, so that it solves as the node would, takes every accepted
+change before any later request, and dies with the node. One that dies is replaced; what it
+was solving fails with a message saying so. Without ROS: messages are plain Python objects
+over a pipe.
+"""
+
+from collections import deque
+from concurrent.futures import Future
+import ctypes
+import itertools
+import multiprocessing
+import os
+import signal
+import threading
+
+from .answers import answer, failed, SolveRequest
+from .config import build_config, load_model, NodeConfig
+from .path_plan import path_end_message, PathPlan
+from ..ik.results import TrackResult
+
+# 'spawn': the node's process has threads and a DDS participant, which a fork copies half-way.
+CONTEXT = multiprocessing.get_context('spawn')
+EXIT_WAIT = 0.3            # s a worker gets to exit when told to, before it is killed
+PR_SET_PDEATHSIG = 1       # prctl(2): the signal a process gets when its parent dies
+
+
+def config_of(values: dict) -> NodeConfig:
+    """Return the configuration of the node's parameter values (as the node validated them)."""
+    return build_config(values, load_model(values))
+
+
+def serve(connection, values: dict, parent: int) -> None:
+    """
+    Run a worker (its process's main): answer requests from ``connection`` until told to exit.
+
+    Messages: ('config', values), ('solve', call, SolveRequest) -> ('solved', call,
+    SolveOutcome), ('path', plan, PathJob) -> ('sample', plan, index, PeriodResult)... then
+    ('end', plan, end_message, error), ('stop', plan), ('exit',).
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)       # the node stops its workers itself
+    _die_with(parent)
+    config = config_of(values)
+    solver = config.make_solver()
+    later: deque = deque()      # messages that arrived while a path was solved
+    while True:
+        try:
+            message = later.popleft() if later else connection.recv()
+        except EOFError:        # the node has gone
+            return
+        kind = message[0]
+        if kind == 'exit':
+            return
+        if kind == 'config':
+            config = config_of(message[1])
+            solver = config.make_solver()
+        elif kind == 'solve':
+            connection.send(('solved', message[1], answer(config, solver, message[2])))
+        elif kind == 'path':
+            _solve_path(connection, config, message[1], message[2], later)
+
+
+def _solve_path(connection, config: NodeConfig, plan: int, job, later: deque) -> None:
+    """Solve one path's samples and send each; a 'stop' of it ends it, other messages wait."""
+    ik = config.make_solver()
+    periods = []
+    try:
+        for index, result in enumerate(ik.periods(job.targets, job.period, job.q0,
+                                                  job.rotations, job.velocity0)):
+            while connection.poll():
+                message = connection.recv()
+                if message == ('stop', plan):
+                    return
+                later.append(message)
+            connection.send(('sample', plan, index, result))
+            periods.append(result)
+        last = None if job.rotations is None else job.rotations[-1]
+        connection.send(('end', plan, path_end_message(
+            ik, TrackResult.of(periods), job.targets[-1], last), ''))
+    except Exception as error:       # a solver bug: the path is aborted with it
+        connection.send(('end', plan, '', f'{type(error).__name__}: {error}'))
+
+
+def _die_with(parent: int) -> None:
+    """Have the kernel kill this process when the node's dies (Linux), even mid-solve."""
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    except (OSError, AttributeError):     # not Linux: a worker ends at its next message
+        pass
+    if os.getppid() != parent:            # the node died before prctl
+        os._exit(0)
+
+
+class Worker:
+    """One worker process, and the thread of the node's that reads what it sends."""
+
+    def __init__(self, values: dict, name: str, on_message, on_exit):
+        """Start it; ``on_message(worker, message)``, ``on_exit(worker, exit code)``."""
+        self._connection, child = CONTEXT.Pipe()
+        self.process = CONTEXT.Process(target=serve, args=(child, values, os.getpid()),
+                                       name=name, daemon=True)
+        self.process.start()
+        child.close()
+        self._sending = threading.Lock()
+        self._reader = threading.Thread(target=self._read, args=(on_message, on_exit),
+                                        name=f'{name} reader', daemon=True)
+        self._reader.start()
+
+    def send(self, message) -> None:
+        """Send a message (one that finds the worker gone is lost: its exit is reported)."""
+        with self._sending:
+            try:
+                self._connection.send(message)
+            except OSError:
+                pass
+
+    def join(self) -> None:
+        """Wait EXIT_WAIT for the worker to exit (it was told to); kill it if it has not."""
+        self.process.join(EXIT_WAIT)
+        if self.process.is_alive():
+            self.process.kill()
+            self.process.join(EXIT_WAIT)
+
+    def _read(self, on_message, on_exit) -> None:
+        while True:
+            try:
+                message = self._connection.recv()
+            except (EOFError, OSError):
+                break
+            on_message(self, message)
+        self.process.join(EXIT_WAIT)
+        on_exit(self, self.process.exitcode)
+
+
+def close_all(pools) -> None:
+    """Stop the workers of several pools (ServicePool, PathWorker) together."""
+    workers = [worker for pool in pools for worker in pool.closing()]
+    for worker in workers:
+        worker.send(('exit',))
+    for worker in workers:
+        worker.join()
+
+
+class ServicePool:
+    """
+    ``count`` workers answering solve_ik requests, as many at once; the others queue.
+
+    :meth:`submit` never waits: it returns a future of the SolveOutcome.
+    """
+
+    def __init__(self, values: dict, count: int):
+        self._values = values
+        self._lock = threading.Lock()
+        self._closed = False
+        self._pending: deque = deque()          # (call, request, future) not sent yet
+        self._busy: dict = {}                   # worker -> (call, request, future)
+        self._calls = itertools.count()
+        self.served = 0          # answers sent back
+        self.replaced = 0        # workers that died and were replaced
+        self._workers = [self._start() for _ in range(count)]
+        self._idle = deque(self._workers)
+
+    @property
+    def alive(self) -> int:
+        """Return how many workers are running."""
+        with self._lock:
+            return sum(worker.process.is_alive() for worker in self._workers)
+
+    @property
+    def size(self) -> int:
+        """Return how many workers the pool keeps."""
+        return len(self._workers)
+
+    def submit(self, request: SolveRequest) -> Future:
+        """Queue ``request``; the future's result is its SolveOutcome."""
+        future: Future = Future()
+        with self._lock:
+            self._pending.append((next(self._calls), request, future))
+            self._dispatch()
+        return future
+
+    def reconfigure(self, values: dict) -> None:
+        """Use ``values`` for every request from now on (each worker takes them in order)."""
+        with self._lock:
+            self._values = values
+            for worker in self._workers:
+                worker.send(('config', values))
+
+    def closing(self) -> list[Worker]:
+        """Stop taking requests (queued and running ones fail); return the workers to stop."""
+        with self._lock:
+            self._closed = True
+            stranded = list(self._pending) + list(self._busy.values())
+            self._pending.clear()
+            self._busy.clear()
+        for _, request, future in stranded:
+            future.set_result(failed(request, 'the node is stopping'))
+        return list(self._workers)
+
+    def _start(self) -> Worker:
+        return Worker(self._values, 'solve_ik worker', self._on_message, self._on_exit)
+
+    def _dispatch(self) -> None:
+        """Send queued requests to idle workers (the lock held)."""
+        while self._pending and self._idle:
+            worker = self._idle.popleft()
+            call, request, future = entry = self._pending.popleft()
+            self._busy[worker] = entry
+            worker.send(('solve', call, request))
+
+    def _on_message(self, worker: Worker, message) -> None:
+        with self._lock:
+            entry = self._busy.pop(worker, None)
+            self.served += entry is not None
+            self._idle.append(worker)
+            self._dispatch()
+        if entry is not None:
+            entry[2].set_result(message[2])
+
+    def _on_exit(self, worker: Worker, code) -> None:
+        with self._lock:
+            if self._closed:
+                return
+            entry = self._busy.pop(worker, None)
+            if worker in self._idle:
+                self._idle.remove(worker)
+            replacement = self._start()
+            self._workers[self._workers.index(worker)] = replacement
+            self._idle.append(replacement)
+            self.replaced += 1
+            self._dispatch()
+        if entry is not None:
+            entry[2].set_result(failed(entry[1], f'the solver worker died (exit code {code}) '
+                                       'while it solved this call; a new one takes the next'))
+
+
+class PathWorker:
+    """The worker that solves paths, one at a time (:class:`.path_plan.PathSolver`)."""
+
+    def __init__(self, values: dict):
+        self._values = values
+        self._lock = threading.Lock()
+        self._closed = False
+        self._plans: dict[int, PathPlan] = {}
+        self._ids = itertools.count()
+        self.replaced = 0
+        self._worker = self._start()
+
+    @property
+    def alive(self) -> int:
+        """Return 1 if the worker runs, else 0."""
+        return int(self._worker.process.is_alive())
+
+    @property
+    def solving(self) -> int:
+        """Return the number of paths being solved (0 or 1)."""
+        with self._lock:
+            return len(self._plans)
+
+    def solve(self, plan: PathPlan) -> None:
+        """Solve ``plan``'s samples in the worker; they reach ``plan.feed`` as they come."""
+        with self._lock:
+            ident = next(self._ids)
+            self._plans[ident] = plan
+            self._worker.send(('path', ident, plan.job))
+
+    def stop(self, plan: PathPlan) -> None:
+        """Stop solving ``plan``."""
+        with self._lock:
+            for ident, solving in list(self._plans.items()):
+                if solving is plan:
+                    del self._plans[ident]
+                    self._worker.send(('stop', ident))
+
+    def reconfigure(self, values: dict) -> None:
+        """Use ``values`` for every path from now on."""
+        with self._lock:
+            self._values = values
+            self._worker.send(('config', values))
+
+    def closing(self) -> list[Worker]:
+        """Stop taking paths; return the worker to stop."""
+        with self._lock:
+            self._closed = True
+        return [self._worker]
+
+    def _start(self) -> Worker:
+        return Worker(self._values, 'path worker', self._on_message, self._on_exit)
+
+    def _on_message(self, worker: Worker, message) -> None:
+        with self._lock:
+            plan = self._plans.get(message[1])
+            if message[0] == 'end':
+                self._plans.pop(message[1], None)
+        if plan is None:        # stopped meanwhile
+            return
+        if message[0] == 'sample':
+            plan.feed(message[2], message[3])
+        else:
+            plan.finish(message[2], message[3])
+
+    def _on_exit(self, worker: Worker, code) -> None:
+        with self._lock:
+            if self._closed:
+                return
+            stranded = list(self._plans.values())
+            self._plans.clear()
+            self._worker = self._start()
+            self.replaced += 1
+        for plan in stranded:
+            plan.finish(error=f'the path solver died (exit code {code})')

@@ -1,0 +1,131 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""The solver workers without ROS: real worker processes, answers against in-process ones."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+from pa10_active_set_ik.ros.answers import answer, SolveRequest
+from pa10_active_set_ik.ros.config import joint_specs, load_config, NODE_SPECS, \
+    packaged_parameters_file, read_parameters_file, ROBOT_SPECS
+from pa10_active_set_ik.ros.path_plan import PathOutcome, PathPlan
+from pa10_active_set_ik.ros.workers import close_all, PathWorker, ServicePool
+import pytest
+
+CONFIG = load_config()
+MODEL = CONFIG.model
+HOME = CONFIG.initial_positions
+REACHABLE = MODEL.position(HOME + np.array([0.3, -0.2, 0.2, 0.3, 0.1, -0.2, 0.0]))
+FAR = np.array([3.0, 3.0, 3.0])
+
+
+def node_values(**changes) -> dict:
+    """Return the parameter values ik_node would run with: the packaged file's, ``changes``."""
+    given = read_parameters_file(packaged_parameters_file())
+    specs = ROBOT_SPECS + joint_specs(MODEL) + NODE_SPECS
+    return {**{spec.name: given.get(spec.name, spec.default) for spec in specs}, **changes}
+
+
+def request(target, budget: float = 0.05) -> SolveRequest:
+    return SolveRequest(np.asarray(target, float), None, HOME, budget)
+
+
+@pytest.fixture
+def pool():
+    pool = ServicePool(node_values(), 2)
+    yield pool
+    close_all([pool])
+
+
+def test_workers_answer_as_the_node_would_and_two_at_once(pool):
+    expected = answer(CONFIG, CONFIG.make_solver(), request(REACHABLE))
+    futures = [pool.submit(request(REACHABLE)) for _ in range(4)]
+    outcomes = [future.result(60.0) for future in futures]
+    for outcome in outcomes:
+        assert outcome.success and outcome.message == expected.message
+        np.testing.assert_array_equal(outcome.q, expected.q)
+    assert pool.served == 4 and pool.alive == 2
+
+
+def test_a_parameter_change_reaches_every_worker_before_the_next_request(pool):
+    pool.submit(request(REACHABLE)).result(60.0)            # both started
+    narrow = node_values(**{'joint_limits.joint1.has_position_limits': True,
+                            'joint_limits.joint1.min_position': -0.05,
+                            'joint_limits.joint1.max_position': 0.05})
+    pool.reconfigure(narrow)
+    target = MODEL.position(HOME + np.array([1.0, 0, 0, 0, 0, 0, 0]))
+    for future in [pool.submit(request(target, 0.02)) for _ in range(4)]:
+        assert abs(future.result(60.0).q[0]) <= 0.05 + 1e-12      # every worker: the new limit
+
+
+def test_a_worker_killed_mid_call_fails_that_call_at_once_and_is_replaced(pool):
+    pool.reconfigure(node_values(max_iterations=1_000_000))     # a search of 30 s
+    pool.submit(request(REACHABLE)).result(60.0)
+    long = pool.submit(request(FAR, budget=30.0))
+    time.sleep(0.5)
+    busy = list(pool._busy)          # the one solving it
+    os.kill(busy[0].process.pid, signal.SIGKILL)
+    killed = time.monotonic()
+    outcome = long.result(5.0)
+    assert time.monotonic() - killed < 1.0
+    assert not outcome.success and outcome.message.startswith('the solver worker died')
+    assert pool.submit(request(REACHABLE)).result(60.0).success      # the next one
+    assert pool.replaced == 1
+
+
+def test_a_path_worker_solves_the_samples_track_solves_and_a_killed_one_fails_the_path():
+    paths = PathWorker(node_values())
+    try:
+        targets = np.linspace(MODEL.position(HOME), REACHABLE, 80)
+        ik = CONFIG.make_solver()
+        plan = PathPlan(ik, targets, None, CONFIG.period, HOME, solver=paths)
+        plan.solve_first()
+        plan.start()
+        plan.join(60.0)
+        expected = CONFIG.make_solver().track(targets, CONFIG.period, HOME)
+        np.testing.assert_array_equal(plan.result().q, expected.q)
+        assert plan.complete and plan.end_message == ''
+        long = PathPlan(CONFIG.make_solver(), np.repeat(targets, 2000, axis=0), None,
+                        CONFIG.period, HOME, solver=paths)
+        long.start()
+        long.take(5, budget=30.0)
+        os.kill(paths._worker.process.pid, signal.SIGKILL)
+        long.join(5.0)
+        assert long.finished and str(long.error).startswith('the path solver died')
+        assert paths.replaced == 1
+        long.end(PathOutcome.ABORTED)
+    finally:
+        close_all([paths])
+
+
+def test_workers_die_with_a_node_that_is_killed():
+    """A node's process SIGKILLed (no clean-up at all): its workers end within 2 s."""
+    script = ('import sys, time; sys.path[:0] = sys.argv[1:]\n'
+              'from pa10_active_set_ik.ros.workers import ServicePool\n'
+              'from test_workers import node_values\n'
+              'pool = ServicePool(node_values(), 2)\n'
+              'print(*[w.process.pid for w in pool._workers], flush=True)\n'
+              'time.sleep(60)\n')
+    here = os.path.dirname(__file__)
+    node = subprocess.Popen([sys.executable, '-c', script, here, os.getcwd()],
+                            stdout=subprocess.PIPE, text=True)
+    pids = [int(pid) for pid in node.stdout.readline().split()]
+    time.sleep(1.0)
+    node.kill()
+    node.wait()
+    deadline = time.monotonic() + 2.0
+    while time.monotonic() < deadline and any(_alive(pid) for pid in pids):
+        time.sleep(0.05)
+    assert not any(_alive(pid) for pid in pids)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f'/proc/{pid}/stat') as stat:
+            return stat.read().split()[2] != 'Z'
+    except FileNotFoundError:
+        return False
