@@ -26,8 +26,10 @@ from .config import build_config, load_model, NodeConfig
 from .path_plan import path_end_message, PathPlan
 from ..ik.results import TrackResult
 
-# 'spawn': the node's process has threads and a DDS participant, which a fork copies half-way.
-CONTEXT = multiprocessing.get_context('spawn')
+# A fork of the node's process would copy its threads and DDS participant half-way; the fork
+# server is a fresh interpreter that imports this module once, and each worker is a fork of it.
+CONTEXT = multiprocessing.get_context('forkserver')
+CONTEXT.set_forkserver_preload([__name__])
 EXIT_WAIT = 0.3            # s a worker gets to exit when told to, before it is killed
 PR_SET_PDEATHSIG = 1       # prctl(2): the signal a process gets when its parent dies
 
@@ -37,7 +39,7 @@ def config_of(values: dict) -> NodeConfig:
     return build_config(values, load_model(values))
 
 
-def serve(connection, values: dict, parent: int) -> None:
+def serve(connection, values: dict, node: int) -> None:
     """
     Run a worker (its process's main): answer requests from ``connection`` until told to exit.
 
@@ -46,7 +48,7 @@ def serve(connection, values: dict, parent: int) -> None:
     ('end', plan, end_message, error), ('stop', plan), ('exit',).
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)       # the node stops its workers itself
-    _die_with(parent)
+    _die_with(node)
     config = config_of(values)
     solver = config.make_solver()
     later: deque = deque()      # messages that arrived while a path was solved
@@ -88,13 +90,20 @@ def _solve_path(connection, config: NodeConfig, plan: int, job, later: deque) ->
         connection.send(('end', plan, '', f'{type(error).__name__}: {error}'))
 
 
-def _die_with(parent: int) -> None:
-    """Have the kernel kill this process when the node's dies (Linux), even mid-solve."""
+def _die_with(node: int) -> None:
+    """
+    Have the kernel kill this process when the node's dies (Linux), even mid-solve.
+
+    The parent is the fork server, which exits when the node's process does (its pipe from the
+    node closes), so this worker's death follows.
+    """
     try:
         ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
     except (OSError, AttributeError):     # not Linux: a worker ends at its next message
         pass
-    if os.getppid() != parent:            # the node died before prctl
+    try:
+        os.kill(node, 0)
+    except ProcessLookupError:            # the node died before prctl
         os._exit(0)
 
 

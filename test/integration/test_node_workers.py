@@ -39,17 +39,18 @@ def alive(pid: int) -> bool:
 
 
 def children(pid: int) -> list[int]:
-    """Return the solver workers of process ``pid``: its live multiprocessing children."""
-    found = []
+    """Return the solver workers of process ``pid``: the live children of its fork server."""
+    parents = {}
     for entry in Path('/proc').iterdir():
         if entry.name.isdigit() and alive(int(entry.name)):
             try:
                 command = (entry / 'cmdline').read_bytes()
-            except (FileNotFoundError, ProcessLookupError):
+                parents[int(entry.name)] = (int(stat(int(entry.name))[1]), command)
+            except (FileNotFoundError, ProcessLookupError, TypeError):
                 continue
-            if int(stat(int(entry.name))[1]) == pid and b'spawn_main' in command:
-                found.append(int(entry.name))
-    return found
+    servers = {child for child, (parent, command) in parents.items()
+               if parent == pid and b'forkserver' in command}
+    return [child for child, (parent, _) in parents.items() if parent in servers]
 
 
 @pytest.fixture(scope='module')
@@ -125,9 +126,9 @@ def test_a_killed_worker_fails_its_call_at_once_and_the_next_call_succeeds(node)
     assert not answer.success and answer.message.startswith('the solver worker died')
     assert wait(solve(client, TARGET), 30.0).success
     wait_until(lambda: len(children(process.process.pid)) == 2, 30.0, 'replacements')
-    warned = [d.status[0] for d in client.diagnostics.messages()
-              if d.status[0].level == DiagnosticStatus.WARN]
-    assert any('died and were replaced' in status.message for status in warned)
+    wait_until(lambda: any(d.status[0].level == DiagnosticStatus.WARN
+                           and 'died and were replaced' in d.status[0].message
+                           for d in client.diagnostics.messages()), 5.0, 'the warning')
     assert client.status.last().overruns - before <= 2        # the loop ran on
     assert_stream_within_limits(MODEL, client.joint_states.messages(), PERIOD)
 
