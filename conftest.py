@@ -7,11 +7,11 @@ Every ROS process of this test run stays on loopback, in a domain of its own; ea
 marked with its tier, from its folder, so that ``-m`` selects a tier.
 """
 
-import os
 from pathlib import Path
 
-os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
+from pa10_active_set_ik_demo.ros_domain import isolate
+
+isolate()
 
 TIERS = ('unit', 'integration', 'lint')
 

@@ -26,6 +26,7 @@ import time
 import numpy as np
 from pa10_active_set_ik.ros.config import executable_path, load_config, packaged_parameters_file
 from pa10_active_set_ik.ros.tracker import Goal, GoalTracker, Mode
+from pa10_active_set_ik_demo.ros_domain import isolate
 
 RATES = (1000.0, 100.0)
 CENTRE = np.array([0.45, 0.15, 0.75])
@@ -90,8 +91,7 @@ def measured_age(rate: float, seconds: float) -> None:
     import rclpy
     from rclpy.node import Node
     from pa10_active_set_ik_interfaces.msg import IKStatus
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
+    isolate()
     mock = subprocess.Popen([str(executable_path().parent / 'mock_arm'), '--ros-args',
                              '-p', f'rate:={rate}'], stdout=subprocess.DEVNULL,
                             stderr=subprocess.STDOUT)

@@ -70,6 +70,7 @@ import numpy as np
 from pa10_active_set_ik import ArmModel
 from pa10_active_set_ik import Method
 from pa10_active_set_ik_demo.online import stop_process
+from pa10_active_set_ik_demo.ros_domain import isolate
 from pa10_active_set_ik_interfaces.msg import IKStatus
 from pa10_active_set_ik_interfaces.srv import SolveIK
 import rclpy
@@ -94,6 +95,13 @@ MATCH_WINDOW = 0.2         # s; older targets are not candidates for a JointStat
 TARGET_RATE = 0.99         # issue 6: share of the expected JointState messages
 TARGET_ROUND_TRIP_MS = 1.0  # issue 6: solve_ik round trip p50
 BASELINE_MARGIN = 1.0      # s the baseline runs past warm-up + window (a late window start)
+
+
+def use_domain(domain: int | None) -> str:
+    """Keep ROS on loopback in ``domain``, or in one of this process's own; return it."""
+    if domain is not None:
+        os.environ['ROS_DOMAIN_ID'] = str(domain)
+    return isolate()
 
 
 def stats_ms(seconds) -> dict:
@@ -484,7 +492,8 @@ def main(argv=None) -> dict:
                         help='ik_node to run (default: the installed one)')
     parser.add_argument('--logs', type=Path, help='keep the node logs here (default: deleted)')
     parser.add_argument('--json', type=Path, default=Path('bench_output/ros_bench.json'))
-    parser.add_argument('--domain-id', type=int, default=60 + os.getpid() % 31)
+    parser.add_argument('--domain-id', type=int,
+                        help='ROS_DOMAIN_ID (default: one no other process here has claimed)')
     parser.add_argument('--role', choices=ROLES, help=argparse.SUPPRESS)
     parser.add_argument('--output', type=Path, help=argparse.SUPPRESS)
     parser.add_argument('--priority', type=int, default=0, help=argparse.SUPPRESS)
@@ -492,15 +501,14 @@ def main(argv=None) -> dict:
     if args.role:      # a child process: the orchestrator has set its ROS environment
         args.output.write_text(json.dumps(ROLES[args.role](args)))
         return {}
-    os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-                      ROS_DOMAIN_ID=str(args.domain_id))
+    domain = use_domain(args.domain_id)
     machine = problem.machine()
     print(f"machine: {machine['cpu']}, {machine['cores']} cores, {load()}; ik_node "
           f'{args.executable}, packaged YAML, control_rate {args.rate:g} Hz, thread_priority '
           f"{'from the YAML' if args.thread_priority is None else args.thread_priority}, "
           'target_point at '
           f'{args.rate:g} Hz, {args.warmup:g} s warm-up, {args.duration:g} s window; '
-          f'ROS_DOMAIN_ID {args.domain_id}, loopback only')
+          f'ROS_DOMAIN_ID {domain}, loopback only')
     with tempfile.TemporaryDirectory(prefix='ros_bench_') as folder:
         logs = args.logs or Path(folder)
         logs.mkdir(parents=True, exist_ok=True)

@@ -174,7 +174,8 @@ def main(argv=None) -> dict:
     parser.add_argument('--client-depth', type=int, default=SERVICE_QOS.depth,
                         help="the clients' queue depth (rclpy's default: 10)")
     parser.add_argument('--json', type=Path, default=Path('bench_output/service_bench.json'))
-    parser.add_argument('--domain-id', type=int, default=40 + os.getpid() % 20)
+    parser.add_argument('--domain-id', type=int,
+                        help='ROS_DOMAIN_ID (default: one no other process here has claimed)')
     parser.add_argument('--role', choices=ROLES, help=argparse.SUPPRESS)
     parser.add_argument('--output', type=Path, help=argparse.SUPPRESS)
     parser.add_argument('--priority', type=int, default=0, help=argparse.SUPPRESS)
@@ -183,8 +184,7 @@ def main(argv=None) -> dict:
         args.rate, args.warmup = RATE, WARMUP          # for ros_bench.baseline
         args.output.write_text(json.dumps(ROLES[args.role](args)))
         return {}
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    os.environ.setdefault('ROS_DOMAIN_ID', str(args.domain_id))
+    ros_bench.use_domain(args.domain_id)
     with tempfile.TemporaryDirectory() as folder:
         rows = [run_phase(server, args, Path(folder)) for server in ('trivial', 'ik_node')]
     rows[1]['vs_trivial'] = rows[1]['calls_per_s'] / rows[0]['calls_per_s']

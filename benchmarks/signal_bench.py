@@ -16,7 +16,6 @@ signal 50 ms after the first, while solve_ik computes.
 
 import argparse
 import json
-import os
 from pathlib import Path
 import signal
 import subprocess
@@ -155,10 +154,10 @@ def main(argv=None) -> dict:
     parser.add_argument('--runs', type=int, default=3)
     parser.add_argument('--executable', type=Path, default=ros_bench.EXECUTABLE)
     parser.add_argument('--json', type=Path, default=Path('bench_output/signal_bench.json'))
-    parser.add_argument('--domain-id', type=int, default=40 + os.getpid() % 20)
+    parser.add_argument('--domain-id', type=int,
+                        help='ROS_DOMAIN_ID (default: one no other process here has claimed)')
     args = parser.parse_args(argv)
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    os.environ.setdefault('ROS_DOMAIN_ID', str(args.domain_id))
+    ros_bench.use_domain(args.domain_id)
     rows = []
     print('| moment | signal | exit s, median / max | exit codes | tracebacks |')
     print('| --- | --- | --- | --- | --- |')

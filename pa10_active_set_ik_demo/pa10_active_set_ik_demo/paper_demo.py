@@ -18,7 +18,6 @@ ament index.
 """
 
 import argparse
-import os
 from pathlib import Path
 import sys
 import time
@@ -31,6 +30,7 @@ from .offline import node_config, offline_series, run_overrides
 from .paper_tasks import all_runs, FAST, start_configuration
 from .repeated import repeated_laps, REPEATED_WEIGHT, write_laps_csv
 from .report import markdown, summary_json
+from .ros_domain import isolate
 from .series import write_csv
 
 
@@ -45,13 +45,6 @@ def _arguments(argv):
                         help='directory for results.md, summary.json, series/, figures/, '
                         'logs/ (default: %(default)s)')
     return parser.parse_args(argv)
-
-
-def _ros_environment():
-    """Loopback-only discovery, and a domain of this run's own unless the user chose one."""
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 101))
-    return os.environ['ROS_DOMAIN_ID']
 
 
 def _progress(done, total):
@@ -111,7 +104,7 @@ def main(argv=None) -> int:
         return 2
     if online:
         import rclpy
-        domain = _ros_environment()
+        domain = isolate()
         print(f'paper_demo: one ik_node process per run, ROS_DOMAIN_ID={domain}, '
               'ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST', flush=True)
         rclpy.init()

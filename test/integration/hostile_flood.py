@@ -16,7 +16,6 @@ import argparse
 from dataclasses import dataclass
 import json
 import math
-import os
 import pathlib
 import random
 import subprocess
@@ -28,6 +27,7 @@ from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import Path
 import numpy as np
+from pa10_active_set_ik_demo.ros_domain import isolate
 from pa10_active_set_ik_interfaces.action import FollowPath
 from pa10_active_set_ik_interfaces.srv import SolveIK
 from rclpy.action import ActionClient
@@ -190,8 +190,7 @@ def main() -> int:
     parser.add_argument('--flood', action='store_true',
                         help='only flood a running ik_node (one run, --seconds, --seed)')
     args = parser.parse_args()
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
+    isolate()
     if args.flood:
         print(json.dumps(flood(args.seconds, random.Random(args.seed)).sent))
         return 0
