@@ -20,7 +20,7 @@ def isolate() -> str:
     the kernel when the process ends, however it ends.
     """
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    if 'ROS_DOMAIN_ID' not in os.environ:
+    if not os.environ.get('ROS_DOMAIN_ID'):         # unset, or set empty
         os.environ['ROS_DOMAIN_ID'] = str(_claim())
     return os.environ['ROS_DOMAIN_ID']
 

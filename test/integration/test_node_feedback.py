@@ -198,6 +198,7 @@ def test_each_command_interface_reaches_a_target_within_the_limits(tmp_path, int
     node, arm = start(tmp_path, HOME, interface)
     try:
         arm.wait_for_commands(5)
+        assert f'commands on joint_command as {interface}' in node.output()
         streamed_until(arm, TARGET)
         messages = [msg for msg, _, _ in arm.commands]
         if interface == 'velocity':
