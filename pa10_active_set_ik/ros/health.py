@@ -53,13 +53,13 @@ class LoopHealth:
                 self._periods.popleft()
 
     def report(self, now: float, workers: tuple[int, int], replaced: int, served: int,
-               paths: int, measured_age: float = math.nan) -> Report:
+               paths: int, measured_age: float | None = None) -> Report:
         """
         Return the report at ``now`` (s, monotonic): OK, WARN or ERROR with the reason.
 
         ``workers`` (alive, expected); ``replaced`` workers replaced since start-up; ``served``
         solve_ik calls; ``paths`` being solved; ``measured_age`` (s) of the newest measured
-        state with feedback (NaN: none).
+        state with feedback (NaN: none yet; None: no feedback, no such value).
         """
         with self._lock:
             periods = [p for p in self._periods if p[0] >= now - WINDOW]
@@ -77,8 +77,9 @@ class LoopHealth:
             'workers alive': workers[0], 'workers': workers[1],
             'workers replaced': replaced, 'solve_ik calls served': served,
             'paths being solved': paths,
-            'measured state age (s)': measured_age,
         }
+        if measured_age is not None:
+            values['measured state age (s)'] = measured_age
         newly = replaced - self._last_replaced
         self._last_replaced = replaced
         if now - last > max(STALLED_PERIODS * self.period, 0.1):

@@ -385,7 +385,7 @@ class IKNode(Node):
         report = self._health.report(
             time.monotonic(), (pool.alive + paths.alive, pool.size + 1),
             pool.replaced + paths.replaced, pool.served, paths.solving,
-            math.nan if measured is None else
+            None if self._feedback is None else math.nan if measured is None else
             self.get_clock().now().nanoseconds * 1e-9 - measured.received)
         self._diagnostics.publish(conversions.diagnostics(
             report, f'{self.get_fully_qualified_name()}: control loop and solvers',

@@ -18,6 +18,7 @@ import ctypes
 import itertools
 import multiprocessing
 import os
+import queue
 import signal
 import threading
 
@@ -108,7 +109,12 @@ def _die_with(node: int) -> None:
 
 
 class Worker:
-    """One worker process, and the thread of the node's that reads what it sends."""
+    """
+    One worker process, and the node's two threads that write to it and read what it sends.
+
+    Only the writer waits on the pipe, holding no lock: a caller's send never blocks on a
+    worker busy with a search (doc/design.md, "Solving in worker processes").
+    """
 
     def __init__(self, values: dict, name: str, on_message, on_exit):
         """Start it; ``on_message(worker, message)``, ``on_exit(worker, exit code)``."""
@@ -117,17 +123,21 @@ class Worker:
                                        name=name, daemon=True)
         self.process.start()
         child.close()
-        self._sending = threading.Lock()
-        self._reader = threading.Thread(target=self._read, args=(on_message, on_exit),
-                                        name=f'{name} reader', daemon=True)
-        self._reader.start()
+        self._outbox: queue.SimpleQueue = queue.SimpleQueue()    # None ends the writer
+        for role, target, args in (('writer', self._write, ()),
+                                   ('reader', self._read, (on_message, on_exit))):
+            threading.Thread(target=target, args=args, name=f'{name} {role}',
+                             daemon=True).start()
 
     def send(self, message) -> None:
-        """Send a message (one that finds the worker gone is lost: its exit is reported)."""
-        with self._sending:
+        """Queue a message, in order; never waits (one that finds the worker gone is lost)."""
+        self._outbox.put(message)
+
+    def _write(self) -> None:
+        while (message := self._outbox.get()) is not None:
             try:
                 self._connection.send(message)
-            except OSError:
+            except OSError:       # the worker has gone: its exit is reported by the reader
                 pass
 
     def join(self) -> None:
@@ -144,6 +154,7 @@ class Worker:
             except (EOFError, OSError):
                 break
             on_message(self, message)
+        self._outbox.put(None)
         self.process.join(EXIT_WAIT)
         on_exit(self, self.process.exitcode)
 

@@ -5,6 +5,8 @@ A hostile client: seeded random targets, paths, solve_ik calls and follow_path g
 
 Each number is uniform in [-2, 2] or one of NaN, +-inf, +-1e308, 0, 1e-300, +-5, 100; frame ids
 are empty, the base frame, other frames or 300 characters long; paths have 0 to 2000 poses.
+A flood begins with one target of each absurd kind (NaN, 1e308, a foreign frame, a NaN
+quaternion), so that every reason is met however few messages a loaded machine lets through.
 :func:`run` floods a freshly started ik_node for a while, then checks that it is alive, that
 every JointState it published stayed inside the limits and that it still follows a sane target.
 test_hostile_flood.py runs it briefly; run it longer from the command line:
@@ -43,6 +45,7 @@ JOINTS = [f'joint{i}' for i in range(1, 8)]
 KINDS = ('target_point', 'target_pose', 'target_path', 'solve_ik', 'follow_path')
 SANE_TARGET = np.array([0.45, 0.15, 0.75])
 DRAIN_TIME = 120.0      # s the node may take to answer the solve_ik calls a flood queued
+PREAMBLE_GAP = 0.1      # s between the preamble's messages: ik_status shows each one
 
 
 def number(rng: random.Random) -> float:
@@ -80,6 +83,17 @@ def path(rng: random.Random) -> Path:
     return msg
 
 
+def preamble() -> list:
+    """Return one message of each kind of absurdity: (topic, message)."""
+    far, bad_frame, bad_quaternion = (node_harness.pose(SANE_TARGET) for _ in range(3))
+    far.pose.position.x = 1e308
+    bad_frame.header.frame_id = FRAMES[-1]
+    bad_quaternion.pose.orientation.x = math.nan
+    return [('target_point', Point(x=math.nan, y=0.0, z=0.5)),
+            ('target_point', Point(x=0.0, y=-1e308, z=0.5)),
+            ('target_pose', far), ('target_pose', bad_frame), ('target_pose', bad_quaternion)]
+
+
 def seed(rng: random.Random) -> JointState:
     names = rng.choice(([], JOINTS, JOINTS[::-1], JOINTS[:3], JOINTS + ['joint1'], ['x'] * 7))
     count = rng.choice((len(names), 7, 3))
@@ -115,6 +129,10 @@ def flood(seconds: float, rng: random.Random) -> Counts:
     action = ActionClient(client.node, FollowPath, 'follow_path')
     make = {'target_point': point, 'target_pose': pose, 'target_path': path}
     sent = dict.fromkeys(KINDS, 0)
+    for kind, msg in preamble():      # each reason once, a few periods apart, then at random
+        publishers[kind].publish(msg)
+        sent[kind] += 1
+        time.sleep(PREAMBLE_GAP)
     end = time.monotonic() + seconds
     while time.monotonic() < end:
         kind = rng.choice(KINDS)
@@ -140,6 +158,20 @@ def flooder(seconds: float, seed_value: int) -> Counts:
     return Counts(json.loads(output.strip().splitlines()[-1]))
 
 
+def accept_after_the_flood(action: ActionClient):
+    """Send a sane follow_path goal and wait until it is accepted, after the flood's goals."""
+    assert action.wait_for_server(10.0), 'no follow_path server after the flood'
+    goal = FollowPath.Goal(path=Path(poses=[node_harness.pose(SANE_TARGET) for _ in 'ab']))
+    for second, each in enumerate(goal.path.poses):
+        each.header.stamp.sec, each.pose.orientation.w = second, 1.0
+    accepted = action.send_goal_async(goal)
+    deadline = time.monotonic() + DRAIN_TIME
+    while not accepted.done():
+        assert time.monotonic() < deadline, 'follow_path does not answer after the flood'
+        time.sleep(0.01)
+    assert accepted.result().accepted, 'a sane follow_path goal is rejected after the flood'
+
+
 @dataclass
 class Outcome:
     """What one run found."""
@@ -155,22 +187,30 @@ def run(log: pathlib.Path, seconds: float, seed_value: int) -> Outcome:
     process = node_harness.IKNodeProcess(log)
     try:
         client = node_harness.ik_client(process)
+        action = ActionClient(client.node, FollowPath, 'follow_path')
         try:
             counts = flooder(seconds, seed_value)
             assert process.process.poll() is None, f'ik_node died:\n{process.output()}'
             # The calls queued by the flood are answered before this one.
             drained = client.call(SolveIK, 'solve_ik', SolveIK.Request(), timeout=DRAIN_TIME)
             assert not drained.success and 'invalid request' not in drained.message
+            accept_after_the_flood(action)
             rejections = {msg.message for msg in client.status.messages()
                           if 'rejected' in msg.message}
             parameters = node_harness.packaged_parameters()
-            node_harness.stream_until_reached(client, model, SANE_TARGET,
-                                              parameters['position_tolerance'], timeout=30.0)
+            try:
+                node_harness.stream_until_reached(client, model, SANE_TARGET,
+                                                  parameters['position_tolerance'], timeout=30.0)
+            except AssertionError as error:
+                statuses = [msg.message for msg in client.status.messages()[-5:]]
+                raise AssertionError(f'{error}; the last ik_status messages: {statuses}; the '
+                                     f'log ends:\n{process.output()[-3000:]}') from None
             states = client.joint_states.messages()
             period = 1.0 / parameters['control_rate']
             node_harness.assert_stream_within_limits(model, states, period)
         finally:
             client.close()
+            action.destroy()        # after the client's executor, which waits on it, stopped
         assert process.process.poll() is None, f'ik_node died:\n{process.output()}'
         assert process.interrupt() == 0
     finally:

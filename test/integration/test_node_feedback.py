@@ -10,6 +10,7 @@ arrived.
 import math
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray
 from fake_arm import assert_commands_within_limits, FakeArm
 from geometry_msgs.msg import Point
 from nav_msgs.msg import Path
@@ -23,6 +24,7 @@ MODEL = packaged_model()
 PARAMETERS = packaged_parameters()
 PERIOD = 1.0 / PARAMETERS['control_rate']
 TOLERANCE = 0.2          # resync_tolerance's default
+STATE_TIMEOUT = 0.25     # s, state_timeout's default
 NAMES = list(MODEL.joint_names)
 HOME = np.array(PARAMETERS['initial_positions'])
 FAR = np.array([1.0, 0.2, -0.5, 1.8, 0.3, -0.4, 0.6])      # far from initial_positions
@@ -39,6 +41,7 @@ def start(tmp_path, q, interface='joint_state', silent=False, namespace='/arm'):
                          '-p', f'command_interface:={interface}', '-r', f'__ns:={namespace}')
     arm = FakeArm(NAMES, q, interface, silent, namespace)
     arm.status = arm.subscribe(IKStatus, 'ik_status')
+    arm.diagnostics = arm.subscribe(DiagnosticArray, '/diagnostics')
     arm.points = arm.publisher(Point, 'target_point')
     arm.paths = arm.publisher(Path, 'target_path')
     try:
@@ -142,6 +145,11 @@ def test_a_silent_arm_is_braked_to_rest_and_held_then_resynchronised(loop):
     loop.silent = True
     stale = loop.status.wait_for(lambda s: s.feedback == IKStatus.FEEDBACK_STALE, timeout=5.0)
     assert stale.message.startswith('no measured joint state for')
+    silent_since = time.monotonic()
+    report = loop.diagnostics.wait_for(lambda d: d.status[0].name == '/loop/pa10_ik: control '
+                                       'loop and solvers', timeout=3.0).status[0]
+    age = float({pair.key: pair.value for pair in report.values}['measured state age (s)'])
+    assert STATE_TIMEOUT <= age <= time.monotonic() - silent_since + STATE_TIMEOUT + 1.0
     count = len(loop.commands)
     time.sleep(0.5)
     held = [msg for msg, _, _ in loop.commands[count:]]

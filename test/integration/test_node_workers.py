@@ -163,8 +163,9 @@ def test_diagnostics_say_how_the_loop_and_the_workers_are(node):
     assert values['workers alive'] == values['workers'] == '2'
     for key in ('lateness p50 (ms)', 'lateness p99 (ms)', 'lateness max (ms)',
                 'compute p99 (ms)', 'skipped periods', 'solve_ik calls served',
-                'paths being solved', 'measured state age (s)'):
+                'paths being solved'):
         assert key in values
+    assert 'measured state age (s)' not in values          # no feedback, no measured state
 
 
 def test_no_worker_outlives_a_node_killed_with_sigkill(tmp_path):

@@ -9,6 +9,7 @@ import sys
 import time
 
 import numpy as np
+from pa10_active_set_ik.ik.model import packaged_urdf
 from pa10_active_set_ik.ros.answers import answer, SolveRequest
 from pa10_active_set_ik.ros.config import joint_specs, load_config, NODE_SPECS, \
     packaged_parameters_file, read_parameters_file, ROBOT_SPECS
@@ -75,6 +76,25 @@ def test_a_worker_killed_mid_call_fails_that_call_at_once_and_is_replaced(pool):
     assert not outcome.success and outcome.message.startswith('the solver worker died')
     assert pool.submit(request(REACHABLE)).result(60.0).success      # the next one
     assert pool.replaced == 1
+
+
+def test_a_large_message_to_a_busy_worker_does_not_wait_for_its_search():
+    pool = ServicePool(node_values(max_iterations=1_000_000), 1)
+    try:
+        pool.submit(request(REACHABLE)).result(60.0)
+        search = pool.submit(request(FAR, budget=3.0))
+        answered = []
+        search.add_done_callback(lambda _: answered.append(time.monotonic()))
+        time.sleep(0.3)                 # the worker is searching: it reads nothing until done
+        urdf = packaged_urdf().read_text()
+        padded = urdf.replace('</robot>', f'<!-- {"x" * 4_000_000} --></robot>')
+        pool.reconfigure(node_values(max_iterations=1_000_000, robot_description=padded))
+        returned = time.monotonic()
+        assert not search.result(60.0).success
+        assert answered[0] - returned > 1.0     # the change waited in the writer, not here
+        assert pool.submit(request(REACHABLE)).result(60.0).success     # and it took the change
+    finally:
+        close_all([pool])
 
 
 def test_a_path_worker_solves_the_samples_track_solves_and_a_killed_one_fails_the_path():
