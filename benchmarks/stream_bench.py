@@ -19,7 +19,8 @@ the call. Tracking error is the position error after each period; a limit violat
 outside its position limits, or faster than its velocity limit by more than 1e-9 rad/s (the
 rounding of dividing the motion by dt).
 
-    scripts/with_env.sh python benchmarks/stream_bench.py [--duration S] [--json PATH]
+    scripts/with_env.sh python benchmarks/stream_bench.py [--duration S] [--methods M ...]
+        [--rates HZ ...] [--acceleration-limits on|off ...] [--json PATH]
 """
 
 import argparse
@@ -126,6 +127,10 @@ def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--duration', type=float, default=SLOW.duration, help='s per run')
     parser.add_argument('--json', type=Path, default=Path('bench_output/stream_bench.json'))
+    parser.add_argument('--methods', nargs='+', choices=list(Method), default=list(Method))
+    parser.add_argument('--rates', nargs='+', type=float, default=list(RATES), help='Hz')
+    parser.add_argument('--acceleration-limits', nargs='+', choices=('on', 'off'),
+                        default=['on', 'off'], help="the YAML's, or none")
     args = parser.parse_args(argv)
     machine = problem.machine()
     base = load_config()
@@ -140,7 +145,8 @@ def main(argv=None) -> dict:
           f"{'us p99':>7} {'us max':>8} {'it p50':>6} {'it p99':>6} {'it max':>6} "
           f"{'err max m':>9} {'err rms m':>9} {'conv':>6} {'viol':>4}")
     rows = []
-    cases = itertools.product(tuple(Method), (True, False), RATES, SCENARIOS)
+    cases = itertools.product(args.methods, [limits == 'on' for limits in
+                                             args.acceleration_limits], args.rates, SCENARIOS)
     for method, limited, rate, (mode, task) in cases:
         # The packaged acceleration limits with the node's continuous rule, or neither (the
         # paper's tolerance stop: the code path before acceleration limits existed).
