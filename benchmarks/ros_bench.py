@@ -96,6 +96,7 @@ import numpy as np
 from pa10_active_set_ik import ArmModel
 from pa10_active_set_ik import Method
 from pa10_active_set_ik_demo.online import stop_process
+from pa10_active_set_ik_demo.ros_domain import isolate
 from pa10_active_set_ik_interfaces.msg import IKStatus
 from pa10_active_set_ik_interfaces.srv import SolveIK
 import rclpy
@@ -161,6 +162,13 @@ class Setup:
         """Return a short name of the run."""
         workers = '' if self.solver_workers is None else f' w{self.solver_workers}'
         return f'{self.scenario} {self.calls} {self.rate:g} Hz{workers}'
+
+
+def use_domain(domain: int | None) -> str:
+    """Keep ROS on loopback in ``domain``, or in one of this process's own; return it."""
+    if domain is not None:
+        os.environ['ROS_DOMAIN_ID'] = str(domain)
+    return isolate()
 
 
 def stats_ms(seconds) -> dict:
@@ -278,7 +286,7 @@ def stream(args) -> dict:
     return {'published': published}
 
 
-def solve_ik_requests(calls: Calls) -> list:
+def solve_ik_requests(calls: Calls = Calls.REACHABLE) -> list:
     """Return the SolveIK requests a caller cycles through, from the home seed."""
     arm = ArmModel.from_urdf()
     positions = ([SEARCH_TARGET] if calls == Calls.SEARCHING
@@ -829,7 +837,8 @@ def parser() -> argparse.ArgumentParser:
                         '(default: the one installed in this environment)')
     parser.add_argument('--logs', type=Path, help='keep the node logs here (default: deleted)')
     parser.add_argument('--json', type=Path, default=Path('bench_output/ros_bench.json'))
-    parser.add_argument('--domain-id', type=int, default=60 + os.getpid() % 31)
+    parser.add_argument('--domain-id', type=int,
+                        help='ROS_DOMAIN_ID (default: one no other process here has claimed)')
     parser.add_argument('--role', choices=ROLES, help=argparse.SUPPRESS)
     parser.add_argument('--output', type=Path, help=argparse.SUPPRESS)
     parser.add_argument('--priority', type=int, default=0, help=argparse.SUPPRESS)
@@ -850,8 +859,7 @@ def main(argv=None) -> dict:
     args = parser().parse_args(argv)
     if child(args):
         return {}
-    os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-                      ROS_DOMAIN_ID=str(args.domain_id))
+    domain = use_domain(args.domain_id)
     machine = problem.machine()
     print(f"machine: {machine['cpu']}, {machine['cores']} cores, {load()}; ik_node of "
           f"{args.tree or 'this environment'}, packaged YAML, control_rate {args.rate:g} Hz, "
@@ -859,7 +867,7 @@ def main(argv=None) -> dict:
           f"{'from the YAML' if args.thread_priority is None else args.thread_priority}, "
           f'target_point at {args.stream_rate:g} Hz, {args.callers} {args.calls} solve_ik '
           f'callers, {args.warmup:g} s warm-up, {args.duration:g} s window; ROS_DOMAIN_ID '
-          f'{args.domain_id}, loopback only')
+          f'{domain}, loopback only')
     with tempfile.TemporaryDirectory(prefix='ros_bench_') as folder:
         logs = args.logs or Path(folder)
         logs.mkdir(parents=True, exist_ok=True)

@@ -179,16 +179,16 @@ def main(argv=None) -> dict:
     parser.add_argument('--cost-duration', type=float, default=4.0,
                         help='s of each stream_bench.py run')
     parser.add_argument('--json', type=Path, default=Path('bench_output/ros_rounds.json'))
-    parser.add_argument('--domain-id', type=int, default=60 + os.getpid() % 31)
+    parser.add_argument('--domain-id', type=int,
+                        help='ROS_DOMAIN_ID (default: one no other process here has claimed)')
     args = parser.parse_args(argv)
     trees = {'before': args.before.resolve(), 'after': args.after.resolve()}
-    os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-                      ROS_DOMAIN_ID=str(args.domain_id))
+    domain = ros_bench.use_domain(args.domain_id)
     bench = ros_bench.parser().parse_args(['--duration', str(args.duration)])
     machine = problem.machine()
     print(f"ros_rounds: {machine['cpu']}, {machine['cores']} cores, {load()}; before "
           f"{trees['before']}, after {trees['after']}; {args.rounds} rounds, "
-          f'{args.duration:g} s windows; ROS_DOMAIN_ID {args.domain_id}', flush=True)
+          f'{args.duration:g} s windows; ROS_DOMAIN_ID {domain}', flush=True)
     runs = {name(*cell): {} for cell in cells()}    # round -> figures
     rows, costs = [], {version: [] for version in trees}
     with tempfile.TemporaryDirectory(prefix='ros_rounds_') as folder:
