@@ -19,7 +19,6 @@ rounds' ratios. Writes every run and the medians to JSON (after every run).
 
 import argparse
 import json
-import os
 from pathlib import Path
 import subprocess
 import sys
