@@ -126,7 +126,7 @@ BASELINE_MARGIN = 1.0      # s the baseline runs past warm-up + window (a late w
 SEARCH_TARGET = (0.0, 0.0, 3.0)    # m: out of the PA-10's reach, so a search runs its budget
 SEARCH_BUDGET = 0.01       # s, the timeout of a searching call
 MEMORY_LEAD = 1.0          # s before the window's end that the node's memory is read
-PATH_ALLOWANCE = 40.0      # s a path may take to reach the node and be taken
+PATH_ALLOWANCE = 60.0      # s a path may take to reach a busy node and be taken
 # The environment a tree's with_env.sh starts from: nothing of this process's ROS setup.
 BASE_ENVIRONMENT = ('HOME', 'LANG', 'USER', 'TMPDIR', 'ROS_DOMAIN_ID',
                     'ROS_AUTOMATIC_DISCOVERY_RANGE')
