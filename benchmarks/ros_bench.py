@@ -303,20 +303,37 @@ def solve_ik_requests(calls: Calls = Calls.REACHABLE) -> list:
     return requests
 
 
+class Spinner(threading.Thread):
+    """The thread spinning a client's executor, between callbacks until close_client stops it."""
+
+    def __init__(self, executor):
+        super().__init__(daemon=True)
+        self.executor, self.running = executor, True
+
+    def run(self):
+        while self.running:
+            self.executor.spin_once(timeout_sec=POLL_PERIOD)
+
+
 def client_node(name: str):
     """Return (context, node, executor, spinning thread, solve_ik client)."""
     context, node = ros_node(name)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner = Spinner(executor)
     spinner.start()
     return context, node, executor, spinner, node.create_client(SolveIK, 'solve_ik')
 
 
 def close_client(context, node, executor, spinner):
-    """Stop a client_node."""
-    executor.shutdown()
+    """
+    Stop a client_node: its thread first, then the executor.
+
+    An executor shut down while another thread spins it can hang that thread (rclpy 7.1).
+    """
+    spinner.running = False
     spinner.join()
+    executor.shutdown()
     node.destroy_node()
     rclpy.try_shutdown(context=context)
 

@@ -200,7 +200,7 @@ def main(argv=None) -> dict:
                 setup = Setup(trees[version], rate, METHOD, scenario, calls, workers)
                 try:
                     row = ros_bench.run(setup, bench, Path(folder))
-                except RuntimeError as error:
+                except (RuntimeError, subprocess.TimeoutExpired) as error:
                     print(f'round {round_ + 1}: {name(plan, version, workers)} failed: {error}',
                           flush=True)
                     continue
