@@ -20,11 +20,11 @@ Example::
 """
 
 from .exceptions import ConfigError, IKError, ModelError, RequestError
-from .ik.bounds import Case, Side, StepBounds
+from .ik.bounds import Case
 from .ik.model import ArmModel, FrameState
+from .ik.motion_limits import Leash
 from .ik.results import IKResult, PeriodResult, Status, TrackResult
 from .ik.rotations import quaternion_to_rotation, rotation_to_quaternion
-from .ik.rule import StepRule
 from .ik.settings import Method, PeriodStop, SolverSettings
 from .ik.solver import ActiveSetIK
 
@@ -36,16 +36,14 @@ __all__ = [
     'FrameState',
     'IKError',
     'IKResult',
+    'Leash',
     'Method',
     'ModelError',
     'PeriodResult',
     'PeriodStop',
     'RequestError',
-    'Side',
     'SolverSettings',
     'Status',
-    'StepBounds',
-    'StepRule',
     'TrackResult',
     'quaternion_to_rotation',
     'rotation_to_quaternion',

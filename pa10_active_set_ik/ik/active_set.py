@@ -41,9 +41,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .bounds import Case
-from .numerics import clip
-
-Array = NDArray[np.float64]
+from .numerics import Array, clip
 
 
 @dataclass(frozen=True)

@@ -1,18 +1,9 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
 """
-The per-joint bounds on a step, and the one encoding of which of them hold it.
+The per-joint bounds on a step, which of them holds each joint, and the paper's cases.
 
-Every iteration of one loop (a solve, or one control period) bounds its step d joint by joint,
-lo_i <= d_i <= hi_i, from the joint limits and, within a control period, from what is left of
-the period's motion box (velocity, and with acceleration limits, :mod:`.motion_limits`). Both
-bounds always contain 0, so d = 0 is feasible and a shortened step stays inside: a period whose
-motion box excludes standing still starts its iterations inside the box, not at its start.
-
-Which bound holds a joint is a :class:`Side` (an int8 array of them, one per joint, called
-``held``); the paper's :class:`Case` (which *constraint* is active, as IKStatus reports it)
-follows from a held side and the two bounds on that side (:meth:`StepBounds.cases`), with the
-motion bound reported as ACCELERATION where it is tighter than the velocity limit.
+Both bounds of every step contain 0 (doc/design.md, "Step bounds that contain zero").
 """
 
 from enum import IntEnum
@@ -20,14 +11,13 @@ from enum import IntEnum
 import numpy as np
 from numpy.typing import NDArray
 
-from .numerics import clip
+from .numerics import Array, clip
 
-Array = NDArray[np.float64]
 Interval = tuple[Array, Array]
 
 
 class Side(IntEnum):
-    """Which bound of a joint holds its step."""
+    """Which bound of a joint holds its step (an int8 array of them is called ``held``)."""
 
     LOWER = -1
     FREE = 0
@@ -38,9 +28,9 @@ class Case(IntEnum):
     """
     Which constraints of a joint are active at the step (values match IKStatus.CASE_*).
 
-    The paper's four, with the velocity bound standing for a control period's motion bound;
-    ACCELERATION (beyond the paper) is that bound where the acceleration window or a braking
-    bound (before a position limit or the target) makes it tighter than the velocity limit.
+    The paper's four, VELOCITY standing for a control period's motion bound; ACCELERATION is
+    that bound where the acceleration window or a braking bound makes it tighter than the
+    velocity limit.
     """
 
     FREE = 0
@@ -50,29 +40,34 @@ class Case(IntEnum):
     ACCELERATION = 4
 
 
-_POSITION, _VELOCITY, _ACCELERATION = (int(Case.POSITION), int(Case.VELOCITY),
-                                       int(Case.ACCELERATION))
-VELOCITY_CASES = (int(Case.VELOCITY), int(Case.BOTH), int(Case.ACCELERATION))
+VELOCITY_CASES = frozenset((Case.VELOCITY, Case.BOTH, Case.ACCELERATION))
 
 
 class StepBounds:
     """
     The bounds lo <= d <= hi on the step d of every iteration of one loop; both contain 0.
 
-    Joint limits: lower - q <= d <= upper - q (arrays of +-inf without limits), so every
-    iterate stays inside them. ``reach`` (n,) or None: the joint motion allowed, either per
-    iteration (``start`` None: -reach <= d <= reach) or over the whole loop from ``start``
-    (|q + d - start| <= reach: a control period's velocity budget, shared by its iterations).
-    ``motion`` (lo, hi) instead of ``reach``: the loop's motion from ``start`` is in
-    [lo, hi], which need not contain 0 (:func:`.motion_limits.motion_box`); with
-    ``velocity_reach``, the velocity limit's part of it (v_max dt), a side of the motion box
-    inside it is reported as Case.ACCELERATION.
+    Parameters
+    ----------
+    lower, upper
+        The joint limits (n,); every iterate stays inside them (+-inf: none).
+    reach
+        The joint motion allowed (n,), per iteration (``start`` None) or over the
+        whole loop from ``start`` (a control period's velocity budget), or None.
+    start
+        Where the loop's motion is counted from, or None.
+    motion
+        Instead of ``reach``, the interval (lo, hi) of the loop's motion from
+        ``start`` (:func:`.motion_limits.motion_box`), which need not contain 0.
+    velocity_reach
+        With ``motion``, the velocity limit's part of it (v_max dt): a side
+        of the box inside it is reported as ACCELERATION.
+
     """
 
     def __init__(self, lower: Array, upper: Array, reach: Array | None = None,
                  start: Array | None = None, motion: Interval | None = None,
                  velocity_reach: Array | None = None):
-        """Bound the trials to [lower, upper] and the motion by ``reach`` or ``motion``."""
         self.lower, self.upper = lower, upper
         self.motion: Interval | None = (-reach, reach) if reach is not None else motion
         # Per side (lower, upper): the joints whose motion bound is tighter than v_max dt.
@@ -144,7 +139,6 @@ class StepBounds:
 
         The held bound is the tighter of the two on that side (both when they are equal); a
         motion bound inside the velocity limit is ACCELERATION (:meth:`labelled`).
-        Joint by joint on Python floats: cheaper than array operations for 7 joints.
         """
         if held is None:
             return np.zeros(len(q), np.int8)
@@ -158,7 +152,8 @@ class StepBounds:
                 continue
             position, velocity = ((position_hi, velocity_hi) if side > 0
                                   else (-position_lo, -velocity_lo))
-            cases.append((position <= velocity) * _POSITION + (velocity <= position) * _VELOCITY)
+            cases.append((position <= velocity) * Case.POSITION
+                         + (velocity <= position) * Case.VELOCITY)
         return self._labelled(cases, sides)
 
     def labelled(self, cases: NDArray[np.int8], sides: NDArray[np.int8]) -> NDArray[np.int8]:
@@ -171,8 +166,9 @@ class StepBounds:
         """Return the cases as an array, VELOCITY as ACCELERATION where :meth:`labelled` says."""
         if self._tighter is not None:
             low, high = self._tighter
-            cases = [_ACCELERATION if case == _VELOCITY and (high[i] if side > 0 else low[i])
-                     else case for i, (case, side) in enumerate(zip(cases, sides))]
+            cases = [Case.ACCELERATION
+                     if case == Case.VELOCITY and (high[i] if side > 0 else low[i]) else case
+                     for i, (case, side) in enumerate(zip(cases, sides))]
         return np.array(cases, np.int8)
 
 
@@ -190,4 +186,4 @@ def containing(lower: Array, upper: Array, q: Array) -> Interval:
 
 def velocity_held(cases: NDArray[np.int8]) -> bool:
     """Return whether some joint's step is held by its velocity or motion bound (``Case``)."""
-    return any(case in VELOCITY_CASES for case in cases.tolist())
+    return not VELOCITY_CASES.isdisjoint(cases.tolist())

@@ -7,69 +7,43 @@ from numpy.typing import NDArray
 
 from .bounds import StepBounds
 from .box_qp import CoupledStepSolver, LOWER, step_solver, UPPER
-from .numerics import clip
+from .numerics import Array, clip
 from .posture import Posture, PostureStage, PostureSteps
-from .rule import MIN_STEP_SQUARED
-
-Array = NDArray[np.float64]
-_NOTHING: Array = np.empty(0)     # the state of a rule before its first proposal
+from .rule import MIN_STEP_SQUARED, NOTHING
 
 
 class CoupledRule(PostureSteps):
     """
-    The step rule of ``method='coupled'``; :class:`.rule.StepRule`.
+    The step rule of ``method='coupled'`` (:class:`.rule.StepRule`): damped exact steps.
 
-    Each iteration solves the coupled step of :mod:`.box_qp` with the task Jacobian (3 rows, or
-    6 with orientation weighted by w) and damping mu = mu_k + CHAN_FACTOR * cost
-    (POSITION_CHAN_FACTOR for position-only targets), where the cost term (after Chan and
-    Lawrence) makes the step cautious far from the target and Gauss-Newton-like near it. A step
-    that would raise the cost is re-solved with mu_k multiplied by DAMPING_UP, not shortened
-    along its direction, so the retried step turns towards the gradient and the active set is
-    recomputed for it; past MAX_DAMPING the rule gives up (the loop then reports a stall). An
-    accepted step divides mu_k by DAMPING_DOWN (down to MIN_DAMPING) and its held bounds
-    warm-start the next iteration's exact solve.
+    Each iteration solves the coupled step of :mod:`.box_qp` with damping
+    mu = mu_k + CHAN_FACTOR * cost (POSITION_CHAN_FACTOR for a position target); a cost rise
+    multiplies mu_k by DAMPING_UP and re-solves, an accepted step divides it by DAMPING_DOWN
+    and warm-starts the next solve from its held bounds (doc/design.md, "The coupled step").
 
-    Fast paths, in configuration space: the bounds on d are a box [lower, upper] on the trial
-    q + d (the joint limits, narrowed by the reach), which a single-point solve without
-    ``max_step`` and a control period build once; each returns the exact step whenever its KKT
-    conditions hold:
+    Parameters
+    ----------
+    orientation_weight
+        The target's orientation weight w (0: a position target).
+    n
+        The number of joints.
+    bounds
+        The loop's step bounds.
+    held
+        The held bounds of the previous control period's last step, or None.
+    posture
+        The posture objective of :meth:`refine`, or None.
 
-    1. the unconstrained step d = -J^T (J J^T + mu W^-1)^-1 e (one m x m solve): if q + d is
-       inside the box, it is the minimiser with no bound held (most steps);
-    2. if it leaves the box (at HELD_CROSSINGS joints at most): the joint whose bound it meets
-       first held there, then the joints the re-solved step still takes outside, each time by
-       one m x m solve (:meth:`.box_qp.CoupledStepSolver.hold`): the minimiser if the free
-       joints stay inside and every held bound's multiplier is >= 0 (most of the other steps).
-
-    Otherwise the exact solver runs, from the bounds the unconstrained step crosses (fewer
-    passes than from the last step's working set, or the union of both). Within a control
-    period (a reach bound) a step after one that held bounds goes to the exact solver at once,
-    warm-started from that working set: a joint at its velocity budget tends to stay there, and
-    the fast paths would fail first. ``held`` carries the held bounds of the previous control
-    period's last step into the first step of this one, for the same reason.
-
-    ``bounds`` is the loop's :class:`.bounds.StepBounds`. Measurements behind the constants
-    and the fast paths are in benchmarks/README.md.
-
-    ``posture`` (:mod:`.posture`): at a converged point, :meth:`refine` adds to the coupled
-    step the second, lexicographic stage, which moves it towards the rest configuration in the
-    null space of the task, within the same box; :meth:`propose` (the primary iterations)
-    never uses it.
     """
 
-    # Dividing by 3 rather than 10 rejects a third as many steps (fewer cost evaluations).
     INITIAL_DAMPING = 1e-3
     MIN_DAMPING = 1e-12
-    MAX_DAMPING = 1e3
+    MAX_DAMPING = 1e3          # past this the rule gives up: the loop reports a stall
     CHAN_FACTOR = 0.1
-    # Position-only targets leave 4 of the 7 joints redundant, and their longer undamped steps
-    # fail the cost test more often than those towards poses, which are best at 0.1.
     POSITION_CHAN_FACTOR = 0.2
     DAMPING_UP = 10.0
     DAMPING_DOWN = 3.0
-    # Fast path 2 only when the free step crosses at most this many bounds: beyond, it seldom
-    # succeeds (a control period with most joints at their velocity budgets).
-    HELD_CROSSINGS = 2
+    HELD_CROSSINGS = 2         # fast path 2 only when the free step crosses at most this many
 
     def __init__(self, orientation_weight: float, n: int, bounds: StepBounds,
                  held: NDArray[np.int8] | None = None, posture: Posture | None = None):
@@ -82,7 +56,7 @@ class CoupledRule(PostureSteps):
         self._trial_held: NDArray[np.int8] | None = None    # those of the last trial's step
         # The problem of the current iteration, set by propose().
         self._solver: CoupledStepSolver = self._position
-        self._jacobian = self._error = self._q = _NOTHING
+        self._jacobian = self._error = self._q = NOTHING
         self._cost_damping = 0.0
         self._posture = None if posture is None else PostureStage(posture)
         # The primary trial under a posture trial (None: a stationary point), if it has one.
@@ -151,7 +125,13 @@ class CoupledRule(PostureSteps):
         return self._posture.closer(trial)
 
     def _trial(self) -> Array | None:
-        """Return q + d for the current damping (fast paths first), or None if d < MIN_STEP."""
+        """
+        Return q + d for the current damping, or None if d < MIN_STEP.
+
+        Two fast paths come before the exact solver, each the exact step where its KKT
+        conditions hold (doc/design.md, "The coupled step"): the unconstrained step if it
+        stays in the box, else the bounds it crosses held (:meth:`_held_at_bounds`).
+        """
         damping = self.damping + self._cost_damping
         q, solver, start = self._q, self._solver, self.held
         lower, upper = self._bounds.fixed_box or self._bounds.box(q)

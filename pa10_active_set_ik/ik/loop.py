@@ -1,11 +1,11 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
 """
-The iteration of the paper's Section 3, shared by both step rules: "repeat ... until Error < eps".
+The iteration loops of the paper's Section 3, "repeat ... until Error < eps", one per job.
 
-Each iteration asks the rule for a trial, accepts it only if the cost J does not rise (the
-rule retries with a safer step otherwise) and stops when the tolerances are met, at a
-(constrained) stationary point, at the iteration limit or at the deadline.
+:func:`search` solves one IK query, :func:`period` runs one control period and
+:func:`settle` slides a solution towards the rest posture; doc/design.md, "One loop per
+job", says how each ends.
 """
 
 from collections.abc import Callable
@@ -13,31 +13,28 @@ from dataclasses import dataclass
 from enum import Enum
 import math
 import time
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .bounds import velocity_held
+from .numerics import Array
 from .results import Status
 from .rule import StepRule
 from .target import Target
 
-Array = NDArray[np.float64]
 TipState = Callable[[Array], tuple[Array, Array, Array]]
 ShouldStop = Callable[[], bool]
-# A coupled control period whose step is held by a velocity bound ends when a step lowers the
-# cost by less than this fraction: little is left to gain within the period's velocity budget.
-PERIOD_PROGRESS = 1e-4
-# A paper-method period under acceleration limits ends, held so, when a step gains less than
-# this fraction of what the period has gained: the paper's steps close on a bound geometrically.
-PERIOD_GAIN = 1e-3
-# A solve attempt whose cost has not halved over its last ``plateau`` iterations has stalled
-# (typically at a local minimum with joints at their limits): a restart gets there sooner.
-PLATEAU_FRACTION = 0.5
-# Enum members bound once: a class attribute lookup on an Enum costs more than the test it is for.
-_CONVERGED, _MAX_ITERATIONS, _TIME_BUDGET, _STALLED, _VELOCITY_LIMITED, _INTERRUPTED = (
-    Status.CONVERGED, Status.MAX_ITERATIONS, Status.TIME_BUDGET, Status.STALLED,
-    Status.VELOCITY_LIMITED, Status.INTERRUPTED)
+
+# How the loops stop (doc/design.md, "One loop per job").
+PERIOD_PROGRESS = 1e-4      # a held period ends on a step gaining under this of the cost ...
+PERIOD_GAIN = 1e-3          # ... or, for ProgressStop.GAIN, of the period's gain so far
+PLATEAU_FRACTION = 0.5      # a search stalls when its cost has not fallen by this ...
+PLATEAU_ITERATIONS = 3      # ... over this many iterations
+ATTEMPT_ITERATIONS = 30     # the iterations of one attempt of a restarted search
+POSTURE_CORRECTIONS = 2     # primary iterations that may correct a period's posture step
+COST_FLOOR = 5e-7           # a period's posture step may raise J to this times tolerance^2
 
 
 class ProgressStop(Enum):
@@ -47,12 +44,94 @@ class ProgressStop(Enum):
     GAIN = 'gain'      # a step gaining under PERIOD_GAIN of the period's gain so far
 
 
-_COST = ProgressStop.COST
+class Budget(NamedTuple):
+    """
+    What a loop may spend: iterations, time and the caller's patience.
+
+    Attributes
+    ----------
+    iterations
+        The most iterations the loop may take.
+    deadline
+        ``time.perf_counter()`` at which it must stop, or None.
+    should_stop
+        Asked before each iteration; True stops the loop, or None.
+
+    """
+
+    iterations: int
+    deadline: float | None = None
+    should_stop: ShouldStop | None = None
+
+    def spent(self, iterations: int) -> Status | None:
+        """Return the status that ends a loop after ``iterations``, or None to go on."""
+        if iterations >= self.iterations:
+            return Status.MAX_ITERATIONS
+        if self.deadline is not None and time.perf_counter() >= self.deadline:
+            return Status.TIME_BUDGET
+        if self.should_stop is not None and self.should_stop():
+            return Status.INTERRUPTED
+        return None
+
+    def out_of_time(self) -> bool:
+        """Return whether the deadline has passed or the caller asks to stop."""
+        return ((self.deadline is not None and time.perf_counter() >= self.deadline)
+                or (self.should_stop is not None and self.should_stop()))
+
+
+class PeriodRules(NamedTuple):
+    """
+    How a control period ends, from the solver's settings.
+
+    Attributes
+    ----------
+    velocity_held
+        A stall with a velocity or motion bound holding the step is
+        VELOCITY_LIMITED (the limits are enforced).
+    progress
+        What ends a period that such a bound holds short of its target, or None.
+    continuous
+        Met tolerances do not end the period; a cost below
+        ``Target.settled_cost`` or a step gaining under PERIOD_PROGRESS of it does.
+    posture
+        The period ends with one posture step (:meth:`.rule.StepRule.refine`).
+    ceiling
+        How high that step may raise the cost J without corrections.
+
+    """
+
+    velocity_held: bool
+    progress: ProgressStop | None
+    continuous: bool
+    posture: bool
+    ceiling: float
 
 
 @dataclass
 class Run:
-    """Outcome of one loop (one solve attempt or one control period)."""
+    """
+    Outcome of one loop.
+
+    Attributes
+    ----------
+    q
+        The last iterate.
+    cases
+        The ``Case`` of each joint at the last step.
+    status
+        How the loop ended.
+    iterations
+        Steps proposed, retries not counted.
+    backtracks
+        Trials refused (each followed by a retry).
+    position_error
+        |p - p_d| at ``q``, m.
+    orientation_error
+        |log(R R_d^T)| at ``q``, rad (0 without an orientation).
+    held
+        The rule's held bounds at the last accepted step, or None.
+
+    """
 
     q: Array
     cases: NDArray[np.int8]
@@ -61,125 +140,233 @@ class Run:
     backtracks: int
     position_error: float
     orientation_error: float
-    held: NDArray[np.int8] | None = None     # the rule's held bounds at the last step
+    held: NDArray[np.int8] | None = None
 
 
-def iterate(rule: StepRule, tip_state: TipState, target: Target, q: Array,
-            deadline: float | None, limit: int, period: bool = False,
-            progress_stop: ProgressStop | None = None, continuous: bool = False,
-            plateau: int = 0, refine: int = 0, ceiling: float = 0.0, correct: int = 0,
-            should_stop: ShouldStop | None = None) -> Run:
+def search(rule: StepRule, tip_state: TipState, target: Target, q: Array, budget: Budget,
+           plateau: int = 0) -> Run:
     """
-    Up to ``limit`` iterations of ``rule`` from ``q``; ``tip_state(q)`` -> (J, p, R).
+    Iterate from ``q`` until the target's tolerances are met: one IK query.
 
-    A trial is accepted only if its cost is no higher than the current one; otherwise the rule
-    retries with a safer step. The loop ends when the target's tolerances are met
-    (CONVERGED), at the deadline (TIME_BUDGET), when ``should_stop()`` is true before an
-    iteration (INTERRUPTED: a caller shutting down), at a stationary point or when no retry
-    lowers the cost (STALLED), or after ``limit`` iterations (MAX_ITERATIONS). ``period``: the
-    bounds hold a control period's velocity budget, and a stop at a velocity bound is
-    VELOCITY_LIMITED; ``progress_stop`` then also ends the period by PERIOD_PROGRESS (COST) or
-    PERIOD_GAIN (GAIN) as VELOCITY_LIMITED.
-    ``continuous``: met tolerances do not end the loop, a cost below ``target.settled_cost``
-    (well inside them) or a step gaining under PERIOD_PROGRESS of the cost does; the status is
-    CONVERGED whenever the tolerances are met at the end.
-    ``plateau`` > 0: also STALLED once the cost has not fallen by PLATEAU_FRACTION over that
-    many iterations.
+    Parameters
+    ----------
+    rule
+        The step rule, fresh for this loop.
+    tip_state
+        ``tip_state(q)`` -> (Jacobian, position, rotation) of the tip.
+    target
+        The target and its tolerances.
+    q
+        The start, inside the rule's bounds.
+    budget
+        Iterations, deadline and ``should_stop``.
+    plateau
+        > 0: also STALLED once the cost has not fallen by PLATEAU_FRACTION over
+        that many iterations.
 
-    ``refine``: once the loop meets the tolerances (settled, if ``continuous``), at whatever
-    iteration, it goes on with up to ``refine`` of the rule's posture steps
-    (:meth:`.rule.StepRule.refine`): the primary iterations before it are those of a loop
-    without them. A posture trial is taken only if it still meets the tolerances and its cost
-    is no higher than the current one or than ``ceiling``; the loop is CONVERGED when the rule
-    has none left (or at the deadline). ``correct`` > 0: a posture trial that meets the
-    tolerances but raises the cost past both (the task moves by the posture step only to first
-    order) is taken, followed by up to ``correct`` primary iterations; if they do not bring the
-    cost back to no more than before it (or ``ceiling``), the loop ends where it was before it.
+    Returns
+    -------
+    Run
+        The run: CONVERGED, STALLED (no descent left, or a plateau), MAX_ITERATIONS,
+        TIME_BUDGET or INTERRUPTED.
+
     """
-    evaluate, clock = target.evaluate, time.perf_counter
-    jacobian, position, rotation = tip_state(q)
-    cost, reached, position_error, rotation_error = evaluate(position, rotation)
-    status, iterations, backtracks, refined = _MAX_ITERATIONS, 0, 0, 0
-    proposed_at: Array | None = None
-    cases: NDArray[np.int8] | None = None
-    history = [cost]                 # the cost after each iteration, for the plateau stop
-    # The converged state before a posture step that raised the cost, until it is corrected.
-    before: tuple[Array, float, Array, Array | None] | None = None
-    corrections = 0
-    while True:
-        if before is not None:
-            if cost <= max(before[1], ceiling):
-                before = None
-            elif corrections >= correct:
-                break
-            else:
-                corrections += 1
-        posturing = reached and before is None and (not continuous
-                                                    or cost <= target.settled_cost)
-        if posturing:                                                     # checked first:
-            if (refined >= refine or (deadline is not None and clock() >= deadline)
-                    or (should_stop is not None and should_stop())):
-                status = _CONVERGED                         # the last allowed step may reach it
-                break
-            trial = rule.refine(q, jacobian, cost, position_error, rotation_error)
-            refined += 1
-        else:
-            if iterations >= limit:
-                break
-            if deadline is not None and clock() >= deadline:
-                status = _TIME_BUDGET
-                break
-            if should_stop is not None and should_stop():
-                status = _INTERRUPTED
-                break
-            trial = rule.propose(q, jacobian, cost, position_error, rotation_error)
-        iterations += 1
-        proposed_at = q
-        while trial is not None:
-            trial_jacobian, position, rotation = tip_state(trial)
-            trial_cost, trial_reached, trial_position_error, trial_rotation_error = (
-                evaluate(position, rotation))
-            if trial_cost <= cost and (trial_reached or not reached):
-                break
-            if reached and trial_reached and (trial_cost <= ceiling or (posturing and correct)):
-                break
-            backtracks += 1
-            trial = rule.retry()
-        if trial is None:        # a (constrained) stationary point, or no descent left
-            status = _CONVERGED if reached else _STALLED
-            break
-        rule.accepted()
-        if posturing and trial_cost > max(cost, ceiling):
-            before, corrections = (q, cost, position_error, rotation_error), 0
-        gain = cost - trial_cost
+    loop = _Loop(rule, tip_state, target, q)
+    costs = [loop.cost]
+    while not loop.reached:
+        status = budget.spent(loop.iterations)
+        if status is not None:
+            return loop.run(status)
+        if not loop.take(loop.propose()):
+            return loop.run(Status.STALLED)
+        if plateau and not loop.reached:
+            costs.append(loop.cost)
+            if loop.iterations >= plateau and loop.cost > PLATEAU_FRACTION * costs[-1 - plateau]:
+                return loop.run(Status.STALLED)
+    return loop.run(Status.CONVERGED)
+
+
+def period(rule: StepRule, tip_state: TipState, target: Target, q: Array, budget: Budget,
+           rules: PeriodRules) -> Run:
+    """
+    Iterate from ``q`` within one control period's bounds, then take its posture step.
+
+    Parameters
+    ----------
+    rule
+        The step rule, fresh for this period, its bounds the period's.
+    tip_state
+        ``tip_state(q)`` -> (Jacobian, position, rotation) of the tip.
+    target
+        The period's target and its tolerances.
+    q
+        The start, inside the rule's bounds.
+    budget
+        Iterations, deadline and ``should_stop``.
+    rules
+        How the period ends.
+
+    Returns
+    -------
+    Run
+        The run: CONVERGED, VELOCITY_LIMITED (held short of the target by a velocity or
+        motion bound), STALLED, MAX_ITERATIONS, TIME_BUDGET or INTERRUPTED.
+
+    """
+    loop = _Loop(rule, tip_state, target, q, rules.ceiling)
+    start_cost = loop.cost
+    while not (loop.reached and (not rules.continuous or loop.cost <= target.settled_cost)):
+        status = budget.spent(loop.iterations)
+        if status is not None:
+            return _period_end(loop, status, rules)
+        cost = loop.cost
+        if not loop.take(loop.propose()):
+            return _period_end(loop, Status.CONVERGED if loop.reached else Status.STALLED, rules)
+        gain = cost - loop.cost
         small = gain < PERIOD_PROGRESS * cost
-        q, jacobian, cost, reached = trial, trial_jacobian, trial_cost, trial_reached
-        position_error, rotation_error = trial_position_error, trial_rotation_error
-        if plateau and not reached:
-            history.append(cost)
-            if iterations >= plateau and cost > PLATEAU_FRACTION * history[-1 - plateau]:
-                status = _STALLED
-                break
-        if small and continuous and reached and before is None:
-            break
-        if progress_stop is not None and not reached and (
-                small if progress_stop is _COST
-                else gain < PERIOD_GAIN * (history[0] - trial_cost)):
-            cases = rule.cases(proposed_at)
+        if small and rules.continuous and loop.reached:
+            return loop.run(Status.CONVERGED)
+        if rules.progress is not None and not loop.reached and (
+                small if rules.progress is ProgressStop.COST
+                else gain < PERIOD_GAIN * (start_cost - loop.cost)):
+            cases = loop.cases()
             if velocity_held(cases):
-                status = _VELOCITY_LIMITED      # see PERIOD_PROGRESS
-                break
-    if before is not None:          # not corrected: back to where the posture step started
-        q, cost, position_error, rotation_error = before
-        status = _CONVERGED
-    if continuous and reached:
-        status = _CONVERGED
-    if status is not _VELOCITY_LIMITED:
-        cases = np.zeros(len(q), np.int8) if proposed_at is None else rule.cases(proposed_at)
-    assert cases is not None
-    if period and status is _STALLED and velocity_held(cases):
-        status = _VELOCITY_LIMITED          # no descent left within this period's budget
-    return Run(q, cases, status, iterations, backtracks,
-               math.sqrt(position_error.dot(position_error)),
-               0.0 if rotation_error is None else math.sqrt(rotation_error.dot(rotation_error)),
-               rule.held)
+                return loop.run(Status.VELOCITY_LIMITED, cases)
+    if rules.posture and not budget.out_of_time():
+        _posture_step(loop, budget)
+    return loop.run(Status.CONVERGED)
+
+
+def settle(rule: StepRule, tip_state: TipState, target: Target, q: Array,
+           budget: Budget) -> Run:
+    """
+    Slide a converged ``q`` by posture steps that keep it within the tolerances.
+
+    Parameters
+    ----------
+    rule
+        A step rule with a posture, fresh for this loop.
+    tip_state
+        ``tip_state(q)`` -> (Jacobian, position, rotation) of the tip.
+    target
+        The target, whose tolerances ``q`` meets.
+    q
+        The converged configuration.
+    budget
+        Iterations (posture steps), deadline and ``should_stop``.
+
+    Returns
+    -------
+    Run
+        The run, CONVERGED: at the last posture step taken, until none is left or the budget
+        is spent.
+
+    """
+    loop = _Loop(rule, tip_state, target, q)
+    while budget.spent(loop.iterations) is None and loop.take(loop.refine(), posture=True):
+        pass
+    return loop.run(Status.CONVERGED)
+
+
+class _Loop:
+    """The iterate of one loop, its evaluation and its counts: what the loops share."""
+
+    __slots__ = ('rule', 'tip_state', 'evaluate', 'ceiling', 'q', 'jacobian', 'cost',
+                 'reached', 'position_error', 'rotation_error', 'iterations', 'backtracks',
+                 'proposed_at')
+
+    def __init__(self, rule: StepRule, tip_state: TipState, target: Target, q: Array,
+                 ceiling: float = 0.0):
+        self.rule, self.tip_state, self.evaluate = rule, tip_state, target.evaluate
+        self.ceiling = ceiling
+        self.jacobian, position, rotation = tip_state(q)
+        self.q = q
+        self.cost, self.reached, self.position_error, self.rotation_error = self.evaluate(
+            position, rotation)
+        self.iterations = self.backtracks = 0
+        self.proposed_at: Array | None = None
+
+    def propose(self) -> Array | None:
+        """Return the rule's trial from the iterate, counting one iteration."""
+        trial = self.rule.propose(self.q, self.jacobian, self.cost, self.position_error,
+                                  self.rotation_error)
+        self.iterations += 1
+        self.proposed_at = self.q
+        return trial
+
+    def refine(self) -> Array | None:
+        """Return the rule's posture trial from the iterate, counting one iteration."""
+        trial = self.rule.refine(self.q, self.jacobian, self.cost, self.position_error,
+                                 self.rotation_error)
+        self.iterations += 1
+        self.proposed_at = self.q
+        return trial
+
+    def take(self, trial: Array | None, posture: bool = False) -> bool:
+        """
+        Move to ``trial``, or to the first of the rule's retries that may be taken.
+
+        A primary trial may be taken if its cost is no higher (and, from an iterate that
+        meets the tolerances, it meets them too, or its cost is below the ceiling); a
+        posture trial if it meets the tolerances. Returns False when the rule gives up.
+        """
+        while trial is not None:
+            jacobian, position, rotation = self.tip_state(trial)
+            cost, reached, position_error, rotation_error = self.evaluate(position, rotation)
+            if reached if posture else (
+                    (cost <= self.cost and (reached or not self.reached))
+                    or (self.reached and reached and cost <= self.ceiling)):
+                self.rule.accepted()
+                self.q, self.jacobian, self.cost, self.reached = trial, jacobian, cost, reached
+                self.position_error, self.rotation_error = position_error, rotation_error
+                return True
+            self.backtracks += 1
+            trial = self.rule.retry()
+        return False
+
+    def cases(self) -> NDArray[np.int8]:
+        """Return the Case of each joint at the last step proposed (none: all free)."""
+        if self.proposed_at is None:
+            return np.zeros(len(self.q), np.int8)
+        return self.rule.cases(self.proposed_at)
+
+    def run(self, status: Status, cases: NDArray[np.int8] | None = None) -> Run:
+        """Return the loop's outcome at the iterate."""
+        rotation_error = self.rotation_error
+        return Run(self.q, self.cases() if cases is None else cases, status, self.iterations,
+                   self.backtracks,
+                   math.sqrt(self.position_error.dot(self.position_error)),
+                   0.0 if rotation_error is None else math.sqrt(rotation_error.dot(
+                       rotation_error)), self.rule.held)
+
+
+def _period_end(loop: _Loop, status: Status, rules: PeriodRules) -> Run:
+    """Return a period's outcome when it ends before its tolerances are settled."""
+    if rules.continuous and loop.reached:
+        status = Status.CONVERGED
+    cases = loop.cases()
+    if rules.velocity_held and status is Status.STALLED and velocity_held(cases):
+        status = Status.VELOCITY_LIMITED        # no descent left within the period's budget
+    return loop.run(status, cases)
+
+
+def _posture_step(loop: _Loop, budget: Budget) -> None:
+    """
+    Take one posture step, corrected or undone where it raised the cost past the ceiling.
+
+    The task moves by a posture step only to first order: up to POSTURE_CORRECTIONS primary
+    iterations follow one that raised the cost, and if they do not bring it back to where
+    the step started (or below the ceiling), the loop goes back there.
+    """
+    q, cost, position_error, rotation_error = (loop.q, loop.cost, loop.position_error,
+                                               loop.rotation_error)
+    bound = max(cost, loop.ceiling)
+    if not loop.take(loop.refine(), posture=True) or loop.cost <= bound:
+        return
+    for _ in range(POSTURE_CORRECTIONS):
+        if budget.spent(loop.iterations) is not None or not loop.take(loop.propose()):
+            break
+        if loop.cost <= bound:
+            return
+    loop.q, loop.cost, loop.position_error, loop.rotation_error = (q, cost, position_error,
+                                                                   rotation_error)

@@ -21,9 +21,9 @@ from numpy.typing import ArrayLike, NDArray
 import pinocchio as pin
 
 from .chain import mimic_joints, PINOCCHIO_ERRORS, serial_chain
+from .numerics import Array
 from ..exceptions import ConfigError, IKError, ModelError, RequestError
 
-Array = NDArray[np.float64]
 PACKAGE = 'pa10_active_set_ik'
 
 PACKAGED_URDF_NAME = 'pa10.urdf'

@@ -53,9 +53,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .bounds import Interval
-from .numerics import solve, solve_rows
-
-Array = NDArray[np.float64]
+from .numerics import Array, solve, solve_rows
 BRAKING_MARGIN = 1e-10  # rad (m); see braking_reach
 _HUGE = 1e300          # stands for an infinite h = b dt^2 in stopping_distance
 ROUNDING = 1e-9        # relative allowance of unbrakeable() for the rounding of dq / dt
@@ -161,49 +159,103 @@ def damped_identity(m: int, damping: float) -> Array:
 
 class Leash(NamedTuple):
     """
-    The band (``lower``, ``upper``; rad) a period's motion keeps to as far as its limits allow.
+    The band a period's motion keeps to as far as its limits allow.
 
-    Around the arm's measured state, which commands must not run away from: the motion brakes
-    before its edges as before a position limit (doc/design.md, "The arm in the loop").
+    Around the arm's measured state, which commands must not run away from (doc/design.md,
+    "The arm in the loop").
+
+    Attributes
+    ----------
+    lower
+        The band's lower edge per joint, rad.
+    upper
+        Its upper edge, rad.
+
     """
 
     lower: Array
     upper: Array
 
 
-def motion_box(q: Array, v0: Array, dt: float, lower: Array, upper: Array,
-               velocity_limits: Array, acceleration: Array, deceleration: Array,
-               goal: Array | None = None, goal_velocity: Array | None = None,
-               leash: Leash | None = None) -> Interval:
+class JointLimits(NamedTuple):
     """
-    Return the bounds (lo, hi) on this period's d from the velocity, acceleration and braking.
+    The limits a period's motion box is built from, per joint.
 
-    ``goal`` (:func:`goal_step`), moving at ``goal_velocity`` w (rad/s; None: at rest): brake
-    towards the target as towards a position limit that moves with it, last (G, after B), so
-    that the arm stops at a target rather than passing it by its stopping distance and
-    oscillating about it (a per-period optimum cannot foresee that). Relative to the target
-    the joint moves d - w dt and must stop within the distance g to it, S(d - w dt) <= g:
+    Attributes
+    ----------
+    lower
+        Lower position limits, rad (-inf: none).
+    upper
+        Upper position limits, rad (+inf: none).
+    velocity
+        Velocity limits, rad/s.
+    acceleration
+        Acceleration limits, rad/s^2 (+inf: none).
+    deceleration
+        Deceleration limits, rad/s^2 (+inf: none).
 
-        d <= w dt + d_max(g)   for g > 0,     d >= w dt - d_max(-g)   for g < 0       (G)
+    """
 
-    so an arm that follows a moving target is not held back by it. ``leash`` (L, after B and
-    before G): the same braking before each edge of the band, which stands still.
+    lower: Array
+    upper: Array
+    velocity: Array
+    acceleration: Array
+    deceleration: Array
 
-    The box is built inside the position limits (P n V first, then A, then B, see the module
-    docstring), so that the caller's StepBounds, which adds them, keeps it non-empty; an end
-    the position limits hold is returned as -inf or +inf, to be reported as theirs.
 
-    Joint by joint on Python floats: for 7 joints that is several times faster than the same
-    arithmetic as numpy calls on 7-element arrays (benchmarks/README.md).
+class TargetMotion(NamedTuple):
+    """
+    Where the target is from the arm, and how fast it moves, in joint space.
+
+    Attributes
+    ----------
+    goal
+        The joint motion to the target, rad (:func:`goal_step`).
+    velocity
+        The joint velocity that follows the target, rad/s.
+
+    """
+
+    goal: Array
+    velocity: Array
+
+
+def motion_box(q: Array, v0: Array, dt: float, limits: JointLimits,
+               target: TargetMotion | None = None, leash: Leash | None = None) -> Interval:
+    """
+    Return the bounds (lo, hi) on a period's motion d: the motion box of doc/design.md.
+
+    Parameters
+    ----------
+    q
+        The configuration at the start of the period (n,), inside the position limits.
+    v0
+        The previous period's velocity (n,), rad/s.
+    dt
+        The control period, s.
+    limits
+        The joint limits.
+    target
+        The target's motion (stage G), or None.
+    leash
+        The band to keep to (stage L), or None.
+
+    Returns
+    -------
+    Interval
+        The box, inside the position limits and never empty; an end the position limits hold
+        is -inf or +inf.
+
     """
     n = len(q)
-    goals = [0.0] * n if goal is None else goal.tolist()
-    follows = [0.0] * n if goal_velocity is None else (goal_velocity * dt).tolist()
+    goals = [0.0] * n if target is None else target.goal.tolist()
+    follows = [0.0] * n if target is None else (target.velocity * dt).tolist()
     edges = [None] * n if leash is None else zip(leash.lower.tolist(), leash.upper.tolist())
     los, his = [], []
     for q_i, v_i, low, high, v_max, a, b, g, follow, edge in zip(
-            q.tolist(), v0.tolist(), lower.tolist(), upper.tolist(), velocity_limits.tolist(),
-            acceleration.tolist(), deceleration.tolist(), goals, follows, edges):
+            q.tolist(), v0.tolist(), limits.lower.tolist(), limits.upper.tolist(),
+            limits.velocity.tolist(), limits.acceleration.tolist(),
+            limits.deceleration.tolist(), goals, follows, edges):
         below, above = low - q_i, high - q_i                # P
         reach = v_max * dt
         lo, hi = clipped(-reach, below, above), clipped(reach, below, above)   # P n V

@@ -161,4 +161,5 @@ def _substitute3(factor: tuple[float, ...], r1: float, r2: float,
     return (y1 - l21 * x2 - l31 * x3) / l11, x2, x3
 
 
-__all__ = ['clip', 'gram3', 'Kernels', 'PRIVATE', 'PUBLIC', 'solve', 'solve3', 'solve_rows']
+__all__ = ['Array', 'clip', 'gram3', 'Kernels', 'PRIVATE', 'PUBLIC', 'solve', 'solve3',
+           'solve_rows']

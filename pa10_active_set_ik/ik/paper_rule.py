@@ -3,18 +3,8 @@
 """
 The paper's step rule: per-joint KKT steps (Eqs. 8-15) along -c, backtracked on eta (Eq. 4).
 
-Each iteration takes the gradient c = J_p^T (p - p_d) (+ w J_w^T log(R R_d^T) with
-orientation; Eq. 20), solves every joint's 1-D problem under its bounds (:mod:`.active_set`)
-and proposes theta + eta dtheta. The paper's Lyapunov argument (Section 4) holds only to first
-order, so a step that would raise J is halved until it does not; a shortened step stays inside
-the bounds because every bound contains zero.
-
-With a posture (:mod:`.posture`), a step from a converged point (:meth:`PaperRule.refine`)
-also carries the null-space posture step of theta + eta dtheta, with the joints whose dtheta
-is clipped held: the paper's per-joint
-Kuhn-Tucker step stays the primary step, unchanged to first order in the task. What this gives
-up: the whole step is no longer a per-joint solution (the posture part couples the joints),
-and the cases reported describe the primary step only.
+With a posture, a step from a converged point also carries the null-space posture step
+(doc/design.md, "The posture").
 """
 
 import numpy as np
@@ -22,18 +12,38 @@ from numpy.typing import NDArray
 
 from .active_set import clipped_step, joint_steps
 from .bounds import StepBounds
+from .numerics import Array
 from .posture import Posture, PostureStage, PostureSteps
-from .rule import MIN_STEP_SQUARED
+from .rule import MIN_STEP_SQUARED, NOTHING
 from .settings import SolverSettings
 from ..exceptions import ConfigError
 
-Array = NDArray[np.float64]
-_NOTHING: Array = np.empty(0)     # the state of a rule before its first proposal
 MIN_ETA = 1e-10     # backtracking stops here: no descent along this step
 
 
 class PaperRule(PostureSteps):
-    """The paper's per-joint step rule; :class:`.rule.StepRule`."""
+    """
+    The paper's per-joint step rule (:class:`.rule.StepRule`).
+
+    Parameters
+    ----------
+    settings
+        ``q_gain`` and ``learning_rate``.
+    weight
+        The target's orientation weight w.
+    n
+        The number of joints.
+    bounds
+        The loop's step bounds.
+    posture
+        The posture objective of :meth:`refine`, or None.
+
+    Raises
+    ------
+    ConfigError
+        A ``q_gain`` of neither one value nor n.
+
+    """
 
     # Per-joint steps: no working set to carry into the next period.
     held: NDArray[np.int8] | None = None
@@ -47,7 +57,7 @@ class PaperRule(PostureSteps):
         self.weight = weight
         self.bounds = bounds
         # The last proposal: c, its per-joint steps dtheta, and where it was proposed from.
-        self.gradient = self.direction = self.q = _NOTHING
+        self.gradient = self.direction = self.q = NOTHING
         self.eta = self.learning_rate
         self._posture = None if posture is None else PostureStage(posture)
         self._primary: Array | None = None    # the trial under a posture trial

@@ -1,39 +1,11 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
-r"""
+"""
 The secondary objective of the free joints: a rest posture, approached in the task's null space.
 
-A position target leaves 4 of the PA-10's 7 joints free, a pose 1; nothing in the primary cost
-decides what they do, so on a repeated path they drift. The posture stage is a second,
-lexicographic least-squares problem after each primary step d1 (with the joints H whose bound
-holds d1)::
-
-    minimise    1/2 ||d - d_p||^2,          d_p = gain (rest - q)
-    subject to  J d = J d1,   d_H = d1_H,   lower <= q + d <= upper
-
-so the linearised task motion J d is exactly the primary step's, the held joints stay where the
-primary step put them, and every bound of the loop (joint limits, the period's velocity
-budget) still holds. For delta = d - d1 and g = d_p - d1 it is the projection of g onto the
-polytope {J delta = 0, delta_H = 0, lo <= delta <= hi} with lo = lower - (q + d1) <= 0 <= hi.
-
-Solved by the primal active-set method for bounds (as :mod:`.box_qp`): hold a working set A of
-joints at bounds c_A (and H at 0); on the others S the minimiser is
-
-    delta_S = g_S - J_S^T y,    (J_S J_S^T) y = J_S g_S + J_A c_A,
-
-an m x m system (3 or 6 rows) built with masks (a control period's three rows on Python
-floats, as the box QP's passes); it satisfies J delta = 0 exactly (up to
-rounding and a 1e-13 relative regularisation, checked). A candidate that leaves the box is
-walked to the first bound, which joins A; at an inside candidate a held joint whose multiplier
-side_k (g_k - c_k - (J^T y)_k) is negative leaves A. Every iterate satisfies the constraints
-and lowers the objective, so an early stop (at most m free joints, a singular J_S, the pass
-limit) still returns a valid step.
-
-In a control period (``shorten``) a candidate that leaves the box is instead shortened to it
-along its direction (the first pass's walk to the first bound) and taken: the box is then the
-period's acceleration window, which blocks several joints at 1 kHz, each one more pass, and
-the posture needs a step that lowers its objective within the period, not that period's
-optimum (the next period goes on from it).
+After each primary step d1 the posture step solves
+minimise 1/2 ||d - gain (rest - q)||^2 subject to J d = J d1, d_H = d1_H and the loop's box
+(doc/design.md, "The posture").
 """
 
 from functools import lru_cache
@@ -44,9 +16,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from .box_qp import first_blocking, outside
 from .motion_limits import braking_reach, clipped
-from .numerics import clip, gram3, solve, solve3
+from .numerics import Array, clip, gram3, solve, solve3
 
-Array = NDArray[np.float64]
 # A step whose J delta exceeds this (relative to |g|) is a numerically singular J_S: not taken.
 NULL_SPACE_RESIDUAL = 1e-9
 # The Gram matrix's diagonal is scaled by 1 + this, so that a singular J_S gives a finite
@@ -55,9 +26,6 @@ NULL_SPACE_RESIDUAL = 1e-9
 SINGULAR = 1e-13
 # A posture step shorter than this (2-norm, rad) is no step: the posture is where it can be.
 MIN_POSTURE_STEP = 1e-9
-# A control period's posture step at a converged point may raise the cost J only up to this
-# times the squared position tolerance (1e-6 of the tolerance's cost: 1e-3 of its distance).
-COST_FLOOR = 5e-7
 # The scale of a posture step below which a rule gives it up (after 10 halvings).
 MIN_SCALE = 1e-3
 # Relative to the squared lengths involved: far above the rounding of PostureStage.closer.
@@ -66,22 +34,28 @@ FARTHER_MARGIN = 1e-12
 
 class Posture:
     """
-    A rest configuration and the fraction ``gain`` of the way to it asked per step.
+    A rest configuration and the fraction of the way to it asked per step.
 
-    ``relative``: a posture trial must be closer to the rest than its primary trial alone (a
-    control period, whose primary step may follow the task away from the rest), not than q
-    (the slide of ``solve``, which descends on the distance to the rest). ``braking`` (per
-    joint b dt^2, with acceleration limits): each joint's part of d_p is at most the distance
-    from which it can still brake to a stop at its rest (:func:`.motion_limits.braking_reach`),
-    so the posture never asks for a speed that carries the joint past the rest; without it,
-    gain (rest - q) per period at 1 kHz asks for speeds the acceleration limits then take
-    many periods to undo, and the task's steps are left to a moving null space.
-    ``shorten``: a step that leaves the box is shortened to it (the module docstring).
+    Parameters
+    ----------
+    rest
+        The rest configuration (n,), rad.
+    gain
+        The fraction in (0, 1] of the way to the rest asked per step.
+    relative
+        A posture trial must be closer to the rest than its primary trial alone
+        (a control period), not than q (the slide of ``solve``).
+    braking
+        With acceleration limits, per joint b dt^2: each joint asks for no more
+        than it can brake from at its rest (:func:`.motion_limits.braking_reach`).
+    shorten
+        A step that leaves the box is shortened to it, not re-solved (a control
+        period).
+
     """
 
     def __init__(self, rest: ArrayLike, gain: float, relative: bool = False,
                  braking: Array | None = None, shorten: bool = False):
-        """Take the rest configuration (n,), the gain in (0, 1] and what a trial must beat."""
         self.rest = np.asarray(rest, dtype=float)
         self.gain = float(gain)
         self.relative = relative
@@ -93,75 +67,106 @@ class Posture:
     def step(self, jacobian: Array, q: Array, trial: Array, held: NDArray[np.bool_] | None,
              lower: Array, upper: Array) -> Array:
         """
-        Return delta: the posture's change to the primary trial q + d1 (see the module docstring).
+        Return delta: the posture's change to the primary trial q + d1.
 
-        ``jacobian`` (m, n) is the task's, ``held`` marks H (None: none), [``lower``,
-        ``upper``] is the box on configurations, which must contain ``trial``.
+        Parameters
+        ----------
+        jacobian
+            The task's Jacobian (m, n).
+        q
+            The iterate the primary step is from (n,).
+        trial
+            The primary trial q + d1 (n,), inside the box.
+        held
+            The joints H that a bound holds in the primary step, or None: none.
+        lower, upper
+            The box on configurations (n,).
+
+        Returns
+        -------
+        Array
+            delta (n,), 0 where no posture step is possible (no null space, or a singular
+            J_S); trial + delta is inside the box and J delta = 0 to rounding.
+
         """
-        if self.braking is None:
-            goal = self._keep * q + self._pull - trial     # gain (rest - q) - (trial - q)
-        else:
-            pulls = []
-            for away, h in zip((self.rest - q).tolist(), self.braking.tolist()):
-                reach = braking_reach(abs(away), h)
-                pulls.append(clipped(self.gain * away, -reach, reach))
-            goal = np.array(pulls) + (q - trial)
-        jt = jacobian.T
+        goal = self._goal(q, trial)
         tolerance = NULL_SPACE_RESIDUAL * (1.0 + math.sqrt(goal.dot(goal)))
-        n = len(q)
-        m = jacobian.shape[0]
-        if self.shorten:          # the first pass of the loop below, shortened to the box
-            if held is not None and np.count_nonzero(held) >= n - m:    # no null space on S
-                return np.zeros(n)
-            candidate = (_on_free3(jacobian, goal, held) if m == 3 else _on_free(   # 3: floats
-                jacobian, jt, goal, np.ones(n, bool) if held is None else ~held, np.zeros(n))[0])
-            if not _exact(jacobian, candidate, tolerance):       # a singular J_S
-                return np.zeros(n)
-            if held is None and not outside(trial + candidate, lower, upper):
-                return candidate    # whole: a rounding-sized part at a bound is absorbed
-            return _shortened(candidate, trial, lower, upper)
-        if held is None:          # most steps: the projection of g alone is inside the box
-            candidate = goal - jt.dot(solve(_regularised(jacobian.dot(jt)), jacobian.dot(goal)))
-            if _exact(jacobian, candidate, tolerance) and not outside(trial + candidate, lower,
-                                                                      upper):
-                return candidate
-        free = np.ones(n, bool) if held is None else np.logical_not(held)
-        lo, hi = lower - trial, upper - trial
-        side = np.zeros(n, np.int8)
-        values = np.zeros(n)               # delta on the working set, 0 elsewhere
-        current = np.zeros(n)              # feasible: delta = 0
-        for _ in range(4 * n + 4):
-            if np.count_nonzero(free) <= m:     # no null space left on S
-                break
-            candidate, y = _on_free(jacobian, jt, goal, free, values)
-            if not _exact(jacobian, candidate, tolerance):       # a singular J_S
-                break
-            if outside(candidate, lo, hi):
-                k, bound, alpha, bound_side = first_blocking(
-                    current.tolist(), candidate.tolist(), lo.tolist(), hi.tolist())
-                current += alpha * (candidate - current)
-                current[k] = values[k] = bound
-                side[k] = bound_side
-                free[k] = False
-                continue
-            current = candidate
-            pull = side * (goal - values - jt.dot(y))     # multipliers of the held bounds
-            leaving = int(pull.argmin())
-            if pull[leaving] >= 0.0:
-                break
-            side[leaving] = 0
-            free[leaving] = True
-            values[leaving] = 0.0
-        return current
+        if self.shorten:
+            return self._shortened(jacobian, goal, trial, held, lower, upper, tolerance)
+        return _exact(jacobian, goal, held, lower - trial, upper - trial, tolerance)
+
+    def _goal(self, q: Array, trial: Array) -> Array:
+        """Return g = d_p - d1, d_p = gain (rest - q), each joint's part braked if asked."""
+        if self.braking is None:
+            return self._keep * q + self._pull - trial     # gain (rest - q) - (trial - q)
+        pulls = []
+        for away, h in zip((self.rest - q).tolist(), self.braking.tolist()):
+            reach = braking_reach(abs(away), h)
+            pulls.append(clipped(self.gain * away, -reach, reach))
+        return np.array(pulls) + (q - trial)
+
+    def _shortened(self, jacobian: Array, goal: Array, trial: Array,
+                   held: NDArray[np.bool_] | None, lower: Array, upper: Array,
+                   tolerance: float) -> Array:
+        """Return the projection of g onto the null space on S, shortened to the box."""
+        n, m = len(goal), jacobian.shape[0]
+        if held is not None and np.count_nonzero(held) >= n - m:    # no null space on S
+            return np.zeros(n)
+        candidate = (_on_free3(jacobian, goal, held) if m == 3 else _on_free(
+            jacobian, goal, np.ones(n, bool) if held is None else ~held, np.zeros(n))[0])
+        if not _in_null_space(jacobian, candidate, tolerance):       # a singular J_S
+            return np.zeros(n)
+        if held is None and not outside(trial + candidate, lower, upper):
+            return candidate    # whole: a rounding-sized part at a bound is absorbed
+        return _shortened(candidate, trial, lower, upper)
 
 
-def _on_free(jacobian: Array, jt: Array, goal: Array, free: NDArray[np.bool_],
+def _exact(jacobian: Array, goal: Array, held: NDArray[np.bool_] | None, lo: Array,
+           hi: Array, tolerance: float) -> Array:
+    """
+    Return the posture step by the primal active-set method for bounds, lo <= delta <= hi.
+
+    An early stop (at most m free joints, a singular J_S, the pass limit) still returns a
+    valid step: every iterate keeps the constraints and lowers the objective.
+    """
+    n, m = len(goal), jacobian.shape[0]
+    free = np.ones(n, bool) if held is None else np.logical_not(held)
+    side = np.zeros(n, np.int8)
+    values = np.zeros(n)               # delta on the working set, 0 elsewhere
+    current = np.zeros(n)              # feasible: delta = 0
+    for _ in range(4 * n + 4):
+        if np.count_nonzero(free) <= m:     # no null space left on S
+            break
+        candidate, y = _on_free(jacobian, goal, free, values)
+        if not _in_null_space(jacobian, candidate, tolerance):       # a singular J_S
+            break
+        if outside(candidate, lo, hi):
+            k, bound, alpha, bound_side = first_blocking(
+                current.tolist(), candidate.tolist(), lo.tolist(), hi.tolist())
+            current += alpha * (candidate - current)
+            current[k] = values[k] = bound
+            side[k] = bound_side
+            free[k] = False
+            continue
+        current = candidate
+        pull = side * (goal - values - jacobian.T.dot(y))     # multipliers of the held bounds
+        leaving = int(pull.argmin())
+        if pull[leaving] >= 0.0:
+            break
+        side[leaving] = 0
+        free[leaving] = True
+        values[leaving] = 0.0
+    return current
+
+
+def _on_free(jacobian: Array, goal: Array, free: NDArray[np.bool_],
              values: Array) -> tuple[Array, Array]:
     """
     Return (delta, y) of the working set: held joints at ``values``, the others (``free``, S).
 
-    delta_S = g_S - J_S^T y with (J_S J_S^T) y = J_S g_S + J_A c_A (the module docstring).
+    delta_S = g_S - J_S^T y with (J_S J_S^T) y = J_S g_S + J_A c_A.
     """
+    jt = jacobian.T
     y = solve(_regularised((jacobian * free).dot(jt)), jacobian.dot(free * goal + values))
     return free * (goal - jt.dot(y)) + values, y
 
@@ -170,8 +175,8 @@ def _on_free3(jacobian: Array, goal: Array, held: NDArray[np.bool_] | None) -> A
     """
     Return :func:`_on_free`'s delta with no joint held at a value, for three task rows.
 
-    On Python floats, as the box QP's passes (:mod:`.box_qp`): numpy's per-call overhead is
-    most of the work at this size. ``held`` marks the joints outside S (None: none).
+    The same solve to rounding, on Python floats (benchmarks/README.md, "What the fast paths
+    save"). ``held`` marks the joints outside S (None: none).
     """
     goals = goal.tolist()
     flags = [False] * len(goals) if held is None else held.tolist()
@@ -209,7 +214,7 @@ def _regularisers(m: int) -> tuple[Array, Array]:
     return 1.0 + SINGULAR * np.eye(m), 1e-300 * np.eye(m)
 
 
-def _exact(jacobian: Array, delta: Array, tolerance: float) -> bool:
+def _in_null_space(jacobian: Array, delta: Array, tolerance: float) -> bool:
     """Return whether |J delta| <= tolerance (False for NaN): the step is in the null space."""
     residual = jacobian.dot(delta)
     return bool(residual.dot(residual) <= tolerance * tolerance)
@@ -217,20 +222,19 @@ def _exact(jacobian: Array, delta: Array, tolerance: float) -> bool:
 
 class PostureStage:
     """
-    The posture part of a rule's trial at a converged point: added to the primary step there.
+    The posture part of a rule's trial at a converged point, for one loop.
 
-    A posture step scaled by s in (0, 1] is still a valid one (the box contains 0 and the
-    constraints are linear). The scale halves after each cost rise (or a trial past the
-    tolerances), doubles back towards 1 after each taken trial, and below MIN_SCALE the stage
-    gives up; it lasts one loop, like its rule. A trial must also be closer to the rest (than q,
-    or than the primary trial if ``relative``): the linearised step may overshoot along a
-    curved self-motion, so it is halved until it is. The squared distance is a quadratic in the
-    scale, so the halvings it puts farther by more than FARTHER_MARGIN (relative) are skipped
-    without building their trials: the same trial, found without testing each.
+    The step's scale halves after each refused trial and doubles back after each taken one;
+    a trial must also be closer to the rest (doc/design.md, "The posture").
+
+    Parameters
+    ----------
+    posture
+        The objective.
+
     """
 
     def __init__(self, posture: Posture):
-        """Act towards ``posture``."""
         self.posture = posture
         self.scale = 1.0
         self._primary = self._delta = self._lower = self._upper = np.empty(0)
@@ -280,7 +284,7 @@ class PostureStage:
         a, b, c, margin = self._quadratic
         while self.scale >= MIN_SCALE and self._delta.size:
             s = self.scale
-            if (a * s + b) * s + c > margin:     # farther for certain: no trial to test
+            if (a * s + b) * s + c > margin:     # farther for certain: the test would refuse
                 self.scale *= 0.5
                 continue
             step = self._delta if s == 1.0 else s * self._delta

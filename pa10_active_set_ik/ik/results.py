@@ -1,12 +1,15 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
-"""What the solver returns: the status of a loop and the result of each kind of call."""
+"""What the solver returns: how a loop ended, a solve's answer and each control period's."""
 
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, fields
 from enum import StrEnum
 
 import numpy as np
 from numpy.typing import NDArray
+
+from .numerics import Array
 
 
 class Status(StrEnum):
@@ -17,18 +20,42 @@ class Status(StrEnum):
     TIME_BUDGET = 'time_budget'        # the time budget ended it first
     INTERRUPTED = 'interrupted'        # the caller's should_stop() ended it first
     STALLED = 'stalled'                # a (constrained) stationary point: no descent left
-    # A control period ended short of the target with a velocity (or acceleration) bound
-    # holding the step: no descent left within the period's budget, or steps gaining under
-    # loop.PERIOD_PROGRESS of the cost ('coupled') or, for 'paper' under acceleration limits,
-    # under loop.PERIOD_GAIN of the period's gain. The next period goes on.
+    # A control period held short of its target by a velocity (or acceleration) bound; the
+    # next period goes on (doc/design.md, "One loop per job").
     VELOCITY_LIMITED = 'velocity_limited'
 
 
 @dataclass(frozen=True)
 class IKResult:
-    """Outcome of :meth:`~pa10_active_set_ik.ActiveSetIK.solve`."""
+    """
+    Outcome of :meth:`~pa10_active_set_ik.ActiveSetIK.solve`.
 
-    q: NDArray[np.float64]
+    Attributes
+    ----------
+    q
+        The answer, rad (m for a prismatic joint).
+    converged
+        Whether it meets the tolerances.
+    position_error
+        Its tip position error, m.
+    orientation_error
+        Its orientation error, rad (0 without a target orientation).
+    iterations
+        Steps taken over every attempt.
+    status
+        How the last attempt ended.
+    backtracks
+        Trials refused by the cost test.
+    seed_clamped
+        Whether the seed was outside the limits and clamped into them.
+    cases
+        The ``Case`` of each joint at the last step.
+    restarts
+        Attempts from a new seed (``method='coupled'``).
+
+    """
+
+    q: Array
     converged: bool
     position_error: float
     orientation_error: float
@@ -36,16 +63,42 @@ class IKResult:
     status: Status
     backtracks: int
     seed_clamped: bool
-    cases: NDArray[np.int8]        # Case of each joint at the last step
+    cases: NDArray[np.int8]
     restarts: int = 0
 
 
-@dataclass(frozen=True)
-class PeriodResult:
-    """Outcome of one control period, :meth:`~pa10_active_set_ik.ActiveSetIK.step_period`."""
+@dataclass(frozen=True, kw_only=True)
+class Period:
+    """
+    The outcome of one control period: the record every per-period report derives from.
 
-    q: NDArray[np.float64]
-    velocity: NDArray[np.float64]
+    Attributes
+    ----------
+    q
+        Joint positions at the end of the period, rad.
+    velocity
+        Their change over the period divided by dt, rad/s.
+    position_error
+        Tip position error to the period's target, m.
+    orientation_error
+        Orientation error, rad (0 without a target orientation).
+    converged
+        Whether the tolerances are met.
+    iterations
+        Inner iterations of the period.
+    cases
+        The ``Case`` of each joint at the last step.
+    backtracked
+        Whether a trial was refused by the cost test.
+    compute_time
+        Seconds spent in the period's call.
+    acceleration
+        (velocity - the previous period's) / dt, rad/s^2.
+
+    """
+
+    q: Array
+    velocity: Array
     position_error: float
     orientation_error: float
     converged: bool
@@ -53,21 +106,50 @@ class PeriodResult:
     cases: NDArray[np.int8]
     backtracked: bool
     compute_time: float
+    acceleration: Array
+
+
+PERIOD_FIELDS = tuple(field.name for field in fields(Period))
+"""The names of :class:`Period`'s fields, in order: the columns of a tracked path."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class PeriodResult(Period):
+    """
+    Outcome of :meth:`~pa10_active_set_ik.ActiveSetIK.step_period` or ``brake``.
+
+    Attributes
+    ----------
+    status
+        How the period's loop ended.
+
+    """
+
     status: Status
-    acceleration: NDArray[np.float64]      # rad/s^2: (velocity - the previous period's) / dt
 
 
 @dataclass(frozen=True)
 class TrackResult:
-    """Per-period arrays of :meth:`~pa10_active_set_ik.ActiveSetIK.track` (first axis: period)."""
+    """
+    One array per field of :class:`Period`, over the periods of a track (first axis).
 
-    q: NDArray[np.float64]
-    velocity: NDArray[np.float64]
-    position_error: NDArray[np.float64]
-    orientation_error: NDArray[np.float64]
+    :meth:`~pa10_active_set_ik.ActiveSetIK.track` returns it; the fields are
+    :data:`PERIOD_FIELDS` in their order.
+    """
+
+    q: Array
+    velocity: Array
+    position_error: Array
+    orientation_error: Array
     converged: NDArray[np.bool_]
     iterations: NDArray[np.int64]
     cases: NDArray[np.int8]
     backtracked: NDArray[np.bool_]
-    compute_time: NDArray[np.float64]      # s spent in each period's step_period
-    acceleration: NDArray[np.float64]      # rad/s^2, from the velocity before each period
+    compute_time: Array
+    acceleration: Array
+
+    @classmethod
+    def of(cls, periods: Sequence[Period]) -> 'TrackResult':
+        """Return the periods' fields stacked, one array each."""
+        return cls(**{name: np.array([getattr(p, name) for p in periods])
+                      for name in PERIOD_FIELDS})

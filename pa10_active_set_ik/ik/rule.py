@@ -10,6 +10,7 @@ from numpy.typing import NDArray
 # A step shorter than this (2-norm, rad) is a (constrained) stationary point: both rules stop.
 MIN_STEP = 1e-14
 MIN_STEP_SQUARED = MIN_STEP ** 2
+NOTHING: NDArray[np.float64] = np.empty(0)    # a rule's state before its first proposal
 
 
 class StepRule(Protocol):

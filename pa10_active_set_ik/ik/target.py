@@ -9,13 +9,13 @@ A checked target and its cost J (Eq. 1, with an optional orientation term beyond
 import sys
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 import pinocchio as pin
 
+from .numerics import Array
 from .settings import DEFAULT_ORIENTATION_WEIGHT, SolverSettings
 from ..exceptions import RequestError
 
-Array = NDArray[np.float64]
 Evaluation = tuple[float, bool, Array, Array | None]
 _EYE3 = np.eye(3)
 _ROTATION_TOLERANCE = 1e-6 + 1e-5 * _EYE3   # np.allclose(R R^T, I, atol=1e-6), elementwise

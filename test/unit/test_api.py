@@ -57,3 +57,14 @@ def test_status_and_method_are_enums_that_read_as_their_names():
     assert result.status is Status.CONVERGED and f'{result.status}' == 'converged'
     assert {str(status) for status in Status} == {
         'converged', 'max_iterations', 'time_budget', 'interrupted', 'stalled', 'velocity_limited'}
+
+
+def test_every_per_period_record_has_the_period_s_fields_in_their_order():
+    from dataclasses import fields
+
+    from pa10_active_set_ik.ik.results import Period, PERIOD_FIELDS
+    assert [f.name for f in fields(api.TrackResult)] == list(PERIOD_FIELDS)
+    assert [f.name for f in fields(api.PeriodResult)] == [*PERIOD_FIELDS, 'status']
+    assert issubclass(api.PeriodResult, Period)
+    track = ActiveSetIK(MODEL).track([[0.3, 0.2, 0.6]] * 3, 0.01, [0, 0.5, 0, 1.2, 0, 0.5, 0])
+    assert track.q.shape == (3, MODEL.n) and track.converged.shape == (3,)

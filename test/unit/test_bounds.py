@@ -5,7 +5,7 @@
 from hypothesis import given, settings, strategies as st
 import hypothesis.extra.numpy as hnp
 import numpy as np
-from pa10_active_set_ik import Case, Side, StepBounds
+from pa10_active_set_ik.ik.bounds import Case, Side, StepBounds
 
 N = 7
 WIDTH = st.floats(0.01, 3.0)

@@ -217,3 +217,20 @@ def test_bad_damping_and_weights_raise():
     for weights in ([1.0, 0.0], [np.nan], [[1.0]]):
         with pytest.raises(ValueError, match='weights'):
             CoupledStepSolver(weights)
+
+
+@settings(max_examples=200, deadline=None)
+@given(problems(), st.data())
+def test_three_rows_on_floats_solve_as_numpy_does(problem, data):
+    """The float working-set solve of three rows agrees with numpy's to rounding."""
+    jacobian, error, weights, damping, lower, upper = problem
+    jacobian, error, weights = (np.resize(jacobian, (3, jacobian.shape[1])), np.resize(error, 3),
+                                np.resize(weights, 3))
+    sides = data.draw(st.lists(st.sampled_from([LOWER, 0, UPPER]), min_size=len(lower),
+                               max_size=len(lower)))
+    inverse = np.diag(1.0 / weights)
+    floats = box_qp._FloatProblem(jacobian, error, damping, inverse, lower, upper)
+    arrays = box_qp._Problem(jacobian, error, damping, inverse, lower, upper)
+    scale = 1.0 + np.abs(error).max() / damping
+    for ours, theirs in zip(floats.on_working_set(list(sides)), arrays.on_working_set(list(sides))):
+        np.testing.assert_allclose(ours, theirs, rtol=1e-9, atol=1e-9 * scale)

@@ -1,17 +1,23 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
-"""The shared iteration loop's contract, driven by small step rules on a linear arm p = A q."""
+"""The iteration loops' contracts, driven by small step rules on a linear arm p = A q."""
 
 from hypothesis import given, settings, strategies as st
 import hypothesis.extra.numpy as hnp
 import numpy as np
 from pa10_active_set_ik import Case, SolverSettings, Status
-from pa10_active_set_ik.ik.loop import iterate, PERIOD_GAIN, PERIOD_PROGRESS, ProgressStop
+from pa10_active_set_ik.ik.loop import Budget, period, PERIOD_GAIN, PERIOD_PROGRESS, \
+    PeriodRules, ProgressStop, search
 from pa10_active_set_ik.ik.target import checked_request
 
 A = np.array([[1.0, 0.5, 0.0], [0.0, 1.0, 0.5], [0.2, 0.0, 1.0]])
 JACOBIAN = np.vstack((A, np.zeros((3, 3))))
 SETTINGS = SolverSettings(position_tolerance=1e-6)
+
+
+def held_period(progress=None):
+    """Return the rules of a period with the limits enforced, no posture, tolerance stop."""
+    return PeriodRules(True, progress, False, False, 0.0)
 
 
 def tip_state(q):
@@ -70,7 +76,7 @@ def test_an_accepted_step_never_raises_the_cost_whatever_the_rule_proposes(
         costs.append(cost_at(q, target))
         return tip_state(q)
 
-    run = iterate(Gradient(step), recording, request, q, None, limit)
+    run = search(Gradient(step), recording, request, q, Budget(limit))
     assert run.iterations <= limit
     assert cost_at(run.q, target) <= cost_at(q0, target)
     accepted = [costs[0]]
@@ -87,21 +93,25 @@ def test_an_accepted_step_never_raises_the_cost_whatever_the_rule_proposes(
 def test_each_way_to_stop_has_its_status():
     target = np.array([0.3, -0.2, 0.4])
     request, q = checked_request(SETTINGS, target, None, 'q', np.zeros(3), 3)
-    assert iterate(Gradient(0.3), tip_state, request, q, None, 1000).status == Status.CONVERGED
-    assert iterate(Gradient(0.3), tip_state, request, q, None, 3).status == \
+    assert search(Gradient(0.3), tip_state, request, q, Budget(1000)).status == \
+        Status.CONVERGED
+    assert search(Gradient(0.3), tip_state, request, q, Budget(3)).status == \
         Status.MAX_ITERATIONS
-    assert iterate(Gradient(0.3), tip_state, request, q, 0.0, 1000).status == Status.TIME_BUDGET
+    assert search(Gradient(0.3), tip_state, request, q, Budget(1000, 0.0)).status == \
+        Status.TIME_BUDGET
+    assert search(Gradient(0.3), tip_state, request, q, Budget(1000, None, lambda: True)
+                  ).status == Status.INTERRUPTED
     at_target = np.linalg.solve(A, target)
-    run = iterate(Gradient(0.3), tip_state, request, at_target, None, 1000)
+    run = search(Gradient(0.3), tip_state, request, at_target, Budget(1000))
     assert run.status == Status.CONVERGED and run.iterations == 0
     stationary = Stationary(0.3)
-    assert iterate(stationary, tip_state, request, q, None, 1000).status == Status.STALLED
+    assert search(stationary, tip_state, request, q, Budget(1000)).status == Status.STALLED
     assert stationary.proposed == 1
-    held = iterate(Stationary(0.3, velocity_case=True), tip_state, request, q, None, 1000,
-                   period=True)
+    held = period(Stationary(0.3, velocity_case=True), tip_state, request, q, Budget(1000),
+                  held_period())
     assert held.status == Status.VELOCITY_LIMITED
-    assert iterate(Stationary(0.3, velocity_case=True), tip_state, request, q, None, 1000).status \
-        == Status.STALLED                   # outside a control period a stall is a stall
+    assert search(Stationary(0.3, velocity_case=True), tip_state, request, q, Budget(1000)
+                  ).status == Status.STALLED       # outside a control period a stall is a stall
 
 
 class Crawl(Gradient):
@@ -116,12 +126,12 @@ def test_the_plateau_stop_ends_an_attempt_whose_cost_stops_halving():
     target = np.array([0.3, -0.2, 0.4])
     request, q = checked_request(SETTINGS, target, None, 'q', np.zeros(3), 3)
     # The crawl lowers the cost by 1 - 0.95^2 ~ 10 % per iteration: below half over 3.
-    run = iterate(Crawl(0.0), tip_state, request, q, None, 1000, plateau=3)
+    run = search(Crawl(0.0), tip_state, request, q, Budget(1000), plateau=3)
     assert run.status == Status.STALLED and run.iterations == 3
-    assert iterate(Crawl(0.0), tip_state, request, q, None, 50).status == Status.MAX_ITERATIONS
+    assert search(Crawl(0.0), tip_state, request, q, Budget(50)).status == Status.MAX_ITERATIONS
     # Steepest descent with a good step more than halves the cost every 3 iterations here:
     # the plateau stop leaves it to converge.
-    descent = iterate(Gradient(0.3), tip_state, request, q, None, 1000, plateau=3)
+    descent = search(Gradient(0.3), tip_state, request, q, Budget(1000), plateau=3)
     assert descent.status == Status.CONVERGED
 
 
@@ -141,11 +151,11 @@ def test_a_held_period_ends_by_its_progress_stop_where_an_independent_count_says
             break
     expected = len(costs) - 1
     assert 5 < expected < 100
-    held = iterate(Crawl(0.0, velocity_case=True), tip_state, request, q, None, 1000,
-                   period=True, progress_stop=ProgressStop.GAIN)
+    held = period(Crawl(0.0, velocity_case=True), tip_state, request, q, Budget(1000),
+                  held_period(ProgressStop.GAIN))
     assert held.status == Status.VELOCITY_LIMITED and held.iterations == expected
     for stop, velocity_case in ((ProgressStop.COST, True), (ProgressStop.GAIN, False),
                                 (None, True)):
-        run = iterate(Crawl(0.0, velocity_case=velocity_case), tip_state, request, q, None,
-                      expected + 20, period=True, progress_stop=stop)
+        run = period(Crawl(0.0, velocity_case=velocity_case), tip_state, request, q,
+                     Budget(expected + 20), held_period(stop))
         assert run.status == Status.MAX_ITERATIONS and run.iterations == expected + 20

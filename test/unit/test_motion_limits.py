@@ -8,10 +8,20 @@ from hypothesis import given, settings, strategies as st
 import numpy as np
 from pa10_active_set_ik.ik import motion_limits
 from pa10_active_set_ik.ik.motion_limits import (BRAKING_MARGIN, braking_reach, braking_step,
-                                                 Leash, motion_box, stopping_distance,
-                                                 stops_within, unbrakeable, velocity_window)
+                                                 JointLimits, Leash, stopping_distance,
+                                                 stops_within, TargetMotion, unbrakeable,
+                                                 velocity_window)
 
 RELATIVE = 1e-9       # rounding allowance of the independent checks, relative to the limit
+
+
+def motion_box(q, v0, dt, lower, upper, velocity, acceleration, deceleration, goal=None,
+               goal_velocity=None, leash=None):
+    """motion_limits.motion_box with its limits and target motion given one by one."""
+    target = None if goal is None else TargetMotion(
+        goal, np.zeros(len(q)) if goal_velocity is None else goal_velocity)
+    return motion_limits.motion_box(q, v0, dt, JointLimits(lower, upper, velocity, acceleration,
+                                                           deceleration), target, leash)
 
 
 def braked_distance(d: float, h: float) -> float:

@@ -7,7 +7,8 @@ import dataclasses
 from hypothesis import example, given, HealthCheck, settings, strategies as st
 import numpy as np
 from pa10_active_set_ik import ActiveSetIK, ArmModel, ConfigError, SolverSettings
-from pa10_active_set_ik.ik.posture import (COST_FLOOR, MIN_POSTURE_STEP, MIN_SCALE, Posture,
+from pa10_active_set_ik.ik.loop import COST_FLOOR
+from pa10_active_set_ik.ik.posture import (MIN_POSTURE_STEP, MIN_SCALE, Posture,
                                            PostureStage, SINGULAR)
 import pytest
 
