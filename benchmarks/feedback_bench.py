@@ -24,7 +24,7 @@ import sys
 import time
 
 import numpy as np
-from pa10_active_set_ik.ros.config import executable_path, load_config, packaged_parameters_file
+from pa10_active_set_ik.ros.files import executable_path, load_config, packaged_parameters_file
 from pa10_active_set_ik.ros.tracker import Goal, GoalTracker, Mode
 
 RATES = (1000.0, 100.0)

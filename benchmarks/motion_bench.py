@@ -32,7 +32,7 @@ import time
 
 import numpy as np
 from pa10_active_set_ik import ActiveSetIK, SolverSettings
-from pa10_active_set_ik.ros.config import load_config
+from pa10_active_set_ik.ros.files import load_config
 from pa10_active_set_ik_demo.paper_tasks import LINE_END, LINE_START
 
 CONFIG = load_config()

@@ -40,7 +40,7 @@ import threading
 import time
 
 import numpy as np
-from pa10_active_set_ik.ros.config import load_config
+from pa10_active_set_ik.ros.files import load_config
 from pa10_active_set_ik.ros.main import SWITCH_INTERVAL
 from pa10_active_set_ik.ros.schedule import PeriodSchedule
 from pa10_active_set_ik.ros.tracker import Goal, GoalTracker, IDLE, Mode

@@ -40,7 +40,7 @@ import sys
 
 import numpy as np
 from pa10_active_set_ik import ActiveSetIK, ArmModel, Method, SolverSettings
-from pa10_active_set_ik.ros.config import load_config
+from pa10_active_set_ik.ros.files import load_config
 from pa10_active_set_ik_demo.offline import NO_ACCELERATION_LIMITS
 from pa10_active_set_ik_demo.paper_tasks import path_positions, Run, SLOW, start_configuration
 

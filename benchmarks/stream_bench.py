@@ -32,7 +32,7 @@ import time
 
 import numpy as np
 from pa10_active_set_ik import Method
-from pa10_active_set_ik.ros.config import load_config
+from pa10_active_set_ik.ros.files import load_config
 from pa10_active_set_ik_demo.paper_tasks import CIRCLE_CENTRE, CIRCLE_HEIGHT, CIRCLE_RADIUS, \
     LINE_END, LINE_START, Run, SLOW, start_configuration
 

@@ -1,32 +1,28 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
 """
-The parameters of ik_node, and their validation, without ROS.
+The parameters of ik_node and their checks, without ROS: one :class:`Spec` per parameter.
 
-The node declares one ROS parameter per :class:`Spec` and turns the values into a
-:class:`NodeConfig` with :func:`build_config`, at start-up and again for every run-time change,
-so that the same rules, and the same messages, apply to a YAML file and to ``ros2 param set``.
+The node turns the values into a :class:`NodeConfig` with :func:`build_config` at start-up
+and for every run-time change, so a YAML file and ``ros2 param set`` meet the same rules;
+:mod:`.files` reads parameters files.
 """
 
 from dataclasses import dataclass, replace
 import difflib
 import math
-from pathlib import Path
 import sys
 
 import numpy as np
-import yaml
 
 from .feedback import CommandInterface, FeedbackConfig
 from ..exceptions import ConfigError, ModelError
-from ..ik.model import ArmModel, DEFAULT_BASE_FRAME, DEFAULT_TIP_FRAME, MIN_ACCELERATION, \
-    PACKAGE, packaged_file
+from ..ik.model import ArmModel, DEFAULT_BASE_FRAME, DEFAULT_TIP_FRAME, MIN_ACCELERATION
 from ..ik.settings import Method, PeriodStop, SolverSettings
 from ..ik.solver import ActiveSetIK
 from ..ik.target import bounded, MAX_COORDINATE
 
 NODE_NAME = 'pa10_ik'
-EXECUTABLE = 'ik_node'
 MAX_CONTROL_RATE = 1000.0  # Hz
 MAX_THREAD_PRIORITY = 99   # Linux SCHED_FIFO
 MAX_WEIGHT = 1e6           # largest q_gain and orientation_weight
@@ -37,9 +33,6 @@ MAX_STOPPING = 60.0        # s; the longest a joint may take to stop from its ve
 RANGE_TOLERANCE = 1e-6
 # Parameters every rclpy node declares itself.
 ROS_PARAMETERS = ('use_sim_time', 'start_type_description_service')
-# What a --params-file or -p giving [] is told (parameters_file_error).
-EMPTY_LIST = ('an empty list is no ROS parameter value (rcl reads it as unset); leave the '
-              'parameter out for its default')
 # Keys of ros2_control's and MoveIt's joint_limits.yaml that this node does not use; accepted
 # under a joint's entry so that such a file can be pasted.
 UNUSED_JOINT_LIMIT_KEYS = (
@@ -417,33 +410,6 @@ def unknown_parameters(given, urdf: ArmModel) -> str:
     return ', '.join(f'{name} (did you mean {unknown[name]}?)' for name in sorted(unknown))
 
 
-def parameters_file_error(args) -> str:
-    """
-    Say why a ``--params-file`` or ``-p`` among command-line ``args`` cannot be taken; '' if none.
-
-    A file that is no YAML, or an empty list ([]) for this node: rcl reads an empty list as a
-    parameter without a value, which rclpy then refuses to declare (with a traceback).
-    """
-    for flag, value in zip(args, args[1:]):
-        if flag == '--params-file':
-            try:
-                given = read_parameters_file(Path(value))
-            except (OSError, yaml.YAMLError) as error:
-                return f'--params-file {value}: ' + ' '.join(str(error).split())
-            except AttributeError:       # not a parameters file's layout: rcl's own error
-                continue
-            empty = [name for name, given_value in given.items() if given_value == []]
-            if empty:
-                return f'--params-file {value}: {", ".join(empty)}: {EMPTY_LIST}'
-        elif flag in ('-p', '--param') and ':=' in value:
-            try:
-                if yaml.safe_load(value.split(':=', 1)[1]) == []:
-                    return f'-p {value}: {EMPTY_LIST}'
-            except yaml.YAMLError:
-                pass                # rcl's own error (rclpy.init) says more
-    return ''
-
-
 def _floats(values, name) -> np.ndarray:
     """Return a list parameter as floats: finite, and within +-MAX_COORDINATE (rad, m)."""
     array = np.asarray(values[name], dtype=float)
@@ -456,59 +422,3 @@ def _floats(values, name) -> np.ndarray:
 def _check(condition, message, value):
     if not condition:
         raise ConfigError(f'{message}, got {value}')
-
-
-def executable_path() -> Path:
-    """Return the installed ik_node, where ``ros2 run`` looks: <prefix>/lib/<package>/."""
-    from ament_index_python.packages import get_package_prefix   # the only ROS look-up
-    return Path(get_package_prefix(PACKAGE)) / 'lib' / PACKAGE / EXECUTABLE
-
-
-def packaged_parameters_file() -> Path:
-    """Return config/pa10.yaml, the parameters file ik_node is started with."""
-    return packaged_file('config', 'pa10.yaml')
-
-
-def read_parameters_file(path: Path) -> dict:
-    """
-    Return the parameters a --params-file gives this node, by their ROS names.
-
-    Sections for every node ('/**') and for this node's name are merged in that order, and
-    nested mappings are flattened: joint_limits: {joint1: {max_velocity: 1}} gives
-    'joint_limits.joint1.max_velocity'.
-    """
-    document = yaml.safe_load(Path(path).read_text()) or {}
-    given: dict = {}
-    for key in ('/**', NODE_NAME, '/' + NODE_NAME):
-        given.update(_flatten((document.get(key) or {}).get('ros__parameters', {})))
-    return given
-
-
-def load_config(parameters_file: Path | None = None, overrides: dict | None = None) -> NodeConfig:
-    """
-    Return the NodeConfig ik_node would start with, without ROS.
-
-    From a parameters file (default: the packaged one) plus ``overrides``, validated as at
-    start-up.
-    """
-    given = {**read_parameters_file(parameters_file or packaged_parameters_file()),
-             **(overrides or {})}
-    robot = {spec.name: given.get(spec.name, spec.default) for spec in ROBOT_SPECS}
-    urdf = load_model(robot)
-    unknown = unknown_parameters(given, urdf)
-    if unknown:
-        raise ConfigError(f'unknown parameters: {unknown}')
-    values = {**robot, **{spec.name: given.get(spec.name, spec.default)
-                          for spec in joint_specs(urdf) + NODE_SPECS}}
-    return build_config(values, urdf)
-
-
-def _flatten(parameters: dict, prefix: str = '') -> dict:
-    """Nested YAML mappings as ROS parameter names."""
-    flat = {}
-    for name, value in parameters.items():
-        if isinstance(value, dict):
-            flat.update(_flatten(value, f'{prefix}{name}.'))
-        else:
-            flat[f'{prefix}{name}'] = value
-    return flat

@@ -21,7 +21,8 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 import rclpy.logging
 from rclpy.signals import SignalHandlerOptions
 
-from .config import NODE_NAME, parameters_file_error
+from .config import NODE_NAME
+from .files import parameters_file_error
 from .node import IKNode, SHUTDOWN_WAIT, WAKE_PERIOD
 from ..exceptions import ConfigError
 

@@ -16,7 +16,7 @@ import time
 
 from matplotlib.figure import Figure
 import numpy as np
-from pa10_active_set_ik.ros.config import executable_path
+from pa10_active_set_ik.ros.files import executable_path
 from pa10_active_set_ik_interfaces.msg import IKStatus
 import rclpy
 from rclpy.node import Node

@@ -12,7 +12,8 @@ does when a ``nav_msgs/Path`` arrives: one sample per control period from the in
 """
 
 import numpy as np
-from pa10_active_set_ik.ros.config import load_config, NodeConfig
+from pa10_active_set_ik.ros.config import NodeConfig
+from pa10_active_set_ik.ros.files import load_config
 
 from .paper_tasks import CONTROL_PERIOD, JOINTS, path_positions, played_targets, Run
 from .series import Series

@@ -27,7 +27,7 @@ import time
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 import numpy as np
-from pa10_active_set_ik.ros.config import executable_path, packaged_parameters_file
+from pa10_active_set_ik.ros.files import executable_path, packaged_parameters_file
 from pa10_active_set_ik_interfaces.msg import IKStatus
 import rclpy
 from rclpy.node import Node

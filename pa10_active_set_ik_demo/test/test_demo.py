@@ -19,7 +19,7 @@ import subprocess
 from ament_index_python.packages import get_package_prefix
 import numpy as np
 from pa10_active_set_ik import ArmModel
-from pa10_active_set_ik.ros.config import packaged_parameters_file, read_parameters_file
+from pa10_active_set_ik.ros.files import packaged_parameters_file, read_parameters_file
 import pytest
 
 pytestmark = pytest.mark.demo

@@ -18,7 +18,7 @@ from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import Path
 import numpy as np
 from pa10_active_set_ik import ArmModel
-from pa10_active_set_ik.ros.config import executable_path, load_config, packaged_parameters_file
+from pa10_active_set_ik.ros.files import executable_path, load_config, packaged_parameters_file
 from pa10_active_set_ik_interfaces.msg import IKStatus
 import pytest
 from rcl_interfaces.srv import SetParametersAtomically

@@ -11,7 +11,7 @@ import node_harness
 from node_harness import assert_stream_within_limits, packaged_model, packaged_parameters, \
     PARAMS_FILE, point, pose, stream_until_reached
 import numpy as np
-from pa10_active_set_ik.ros.config import load_config
+from pa10_active_set_ik.ros.files import load_config
 from pa10_active_set_ik_interfaces.action import FollowPath
 from pa10_active_set_ik_interfaces.msg import IKStatus
 import pytest

@@ -25,7 +25,7 @@ def test_share_holds_config_urdf_launch_and_manifest():
 
 def test_installed_package_loads_the_installed_urdf_and_parameters():
     # A fresh interpreter on the install space alone: this test process imports the source tree.
-    code = ('from pa10_active_set_ik.ros.config import packaged_parameters_file; '
+    code = ('from pa10_active_set_ik.ros.files import packaged_parameters_file; '
             'from pa10_active_set_ik.ik.model import packaged_urdf; '
             'print(packaged_urdf()); print(packaged_parameters_file())')
     lines = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,

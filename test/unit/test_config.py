@@ -8,9 +8,10 @@ import re
 from hypothesis import assume, given, strategies as st
 import numpy as np
 from pa10_active_set_ik import ArmModel, ConfigError
-from pa10_active_set_ik.ros.config import build_config, joint_specs, load_config, load_model, \
-    NODE_SPECS, packaged_parameters_file, parameters_file_error, read_parameters_file, \
+from pa10_active_set_ik.ros.config import build_config, joint_specs, load_model, NODE_SPECS, \
     ROBOT_SPECS, unknown_parameters
+from pa10_active_set_ik.ros.files import load_config, packaged_parameters_file, \
+    parameters_file_error, read_parameters_file
 import pytest
 import yaml
 

@@ -14,7 +14,7 @@ from hypothesis import assume, given, HealthCheck, settings, strategies as st
 import numpy as np
 from pa10_active_set_ik import ActiveSetIK, RequestError
 from pa10_active_set_ik.ik.motion_limits import unbrakeable
-from pa10_active_set_ik.ros.config import load_config
+from pa10_active_set_ik.ros.files import load_config
 from pa10_active_set_ik.ros.paths import path_times, resample
 import pytest
 

@@ -6,7 +6,7 @@ import threading
 
 import numpy as np
 from pa10_active_set_ik import ActiveSetIK, Case, ConfigError
-from pa10_active_set_ik.ros.config import load_config
+from pa10_active_set_ik.ros.files import load_config
 from pa10_active_set_ik.ros.path_plan import PathOutcome, PathPlan
 from pa10_active_set_ik.ros.tracker import Goal, GoalTracker, IDLE, Mode
 import pytest
