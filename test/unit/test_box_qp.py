@@ -232,5 +232,6 @@ def test_three_rows_on_floats_solve_as_numpy_does(problem, data):
     floats = box_qp._FloatProblem(jacobian, error, damping, inverse, lower, upper)
     arrays = box_qp._Problem(jacobian, error, damping, inverse, lower, upper)
     scale = 1.0 + np.abs(error).max() / damping
-    for ours, theirs in zip(floats.on_working_set(list(sides)), arrays.on_working_set(list(sides))):
+    for ours, theirs in zip(floats.on_working_set(list(sides)),
+                            arrays.on_working_set(list(sides))):
         np.testing.assert_allclose(ours, theirs, rtol=1e-9, atol=1e-9 * scale)

@@ -11,8 +11,8 @@ import math
 from hypothesis import given, HealthCheck, settings, strategies as st
 import numpy as np
 from pa10_active_set_ik import RequestError
-from pa10_active_set_ik.ros.files import load_config
 from pa10_active_set_ik.ros.feedback import chain_positions, Feedback, LEASH_FRACTION
+from pa10_active_set_ik.ros.files import load_config
 from pa10_active_set_ik.ros.tracker import Goal, GoalTracker, Mode
 import pytest
 
