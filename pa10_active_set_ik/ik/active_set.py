@@ -1,38 +1,10 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
-r"""
+"""
 One joint-level active-set step: the paper's Kuhn-Tucker cases, Eqs. (3)-(15).
 
-For every joint i the paper solves the 1-D quadratic program (3)
-
-    min_d  1/2 q_i d^2 + c_i d,        c_i = dJ/dtheta_i (Eq. 20), q_i > 0,
-
-under one position and one velocity constraint. This module writes both as two-sided bounds
-on the step d = dtheta_i:
-
-    position:  theta_min_i - theta_i  <=  d  <=  theta_max_i - theta_i
-    velocity:  lo_v_i                 <=  d  <=  hi_v_i      (lo_v_i <= 0 <= hi_v_i)
-
-where the velocity bound is what is left of theta_dot_max_i * dt in the current control period
-(the paper compares rad/s with a step in rad, Eq. 17-18; its Delta t is the control period).
-
-Why two-sided instead of the paper's |theta_i| <= theta_max_i with E_1i = sign(theta_i) (Eqs.
-16, 19): that linearisation assumes symmetric limits and bounds only the side of zero that
-theta_i is on, so a step that crosses zero is not bounded at all. The 1-D problem's minimiser
-moves towards -c_i, so only the bound on that side can be active. Taking E_1i = E_2i = s_i =
-sign(-c_i) and r_i = the distances to the two bounds on that side turns the paper's cases into
-an exact KKT analysis, valid for asymmetric limits:
-
-    FREE      Eq. (8)-(9):   d = -c_i/q_i, both slacks s = r - E d >= 0
-    VELOCITY  Eq. (10)-(11): d = r_2i/E_2i, lambda_2 = (-c_i - q_i d)/E_2i >= 0, s_1 >= 0
-    POSITION  Eq. (12)-(13): d = r_1i/E_1i, lambda_1 = (-c_i - q_i d)/E_1i >= 0, s_2 >= 0
-    BOTH      Eq. (14)-(15): r_1i = r_2i, lambda_1 + lambda_2 = (-c_i - q_i d)/E_i
-
-Corrections of the paper's slips: a multiplier is zero for an *inactive* constraint (Section 2
-says active); its pseudo-code swaps Eqs. (10) and (12) between the branches; when both
-unconstrained slacks are negative the solution is the bound closest to zero on the step's side
-(the signed minimum of Eqs. (10)/(12) picks the looser bound for a negative step), and the
-active constraint is then the tighter one alone unless both bounds coincide.
+Two-sided bounds instead of the paper's linearisation, and its slips corrected:
+doc/design.md, "The paper's per-joint step".
 """
 
 from dataclasses import dataclass

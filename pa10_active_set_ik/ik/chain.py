@@ -3,21 +3,8 @@
 """
 From the Pinocchio model of a whole URDF to the serial chain that ``ArmModel`` computes on.
 
-* Frames are named as a user means them: a link's frame (Pinocchio's BODY frame) first, where a
-  joint or an operational frame has the same name (a fixed joint and its child link share a
-  placement anyway); else the one frame of that name; anything else is a ModelError that
-  names the candidates.
-* The joints from the base frame to the tip frame are the chain; the chain's model has those
-  alone, with the base frame as its world, so every other joint is locked wherever it is
-  (the base frame is fixed to the joint it is on, and nothing past the tip moves it).
-* A chain joint must be a 1-DoF joint: revolute, prismatic or continuous. Pinocchio builds a
-  continuous joint with two coordinates (cos, sin); the chain gets a one-coordinate revolute
-  joint of the same axis and placement instead, with the position limits -inf and +inf, so
-  its angle is a plain number of radians that is never wrapped. A mimic joint (URDF
-  ``<mimic>``) in the chain is refused: Pinocchio builds it as a joint of its own, so the
-  leader and the follower would be solved as independent joints; off the chain it is locked
-  like any other. Floating, planar and other
-  multi-coordinate joints are refused by name and type.
+Which frames and joints a chain may have: doc/design.md, "Any serial chain of a URDF: the
+chain's own model" and the three sections after it.
 """
 
 from collections.abc import Mapping

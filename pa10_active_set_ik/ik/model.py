@@ -3,12 +3,8 @@
 """
 Forward kinematics and Jacobians of a serial arm, from a URDF through Pinocchio.
 
-``ArmModel`` is ROS-free: it imports numpy and Pinocchio only. Every quantity is
-expressed in the base frame, in SI units and radians (REP 103). Joints of the URDF
-that are not on the base-to-tip chain are locked, so any serial arm described in a larger
-URDF can be used; :mod:`.chain` says which joints a chain may have. A continuous joint's
-angle is a number of radians like any other, without position limits, and is never wrapped:
-past pi it goes on to 3.5, 7, ... rad.
+Every quantity is in the base frame, in SI units and radians (REP 103); joints off the
+base-to-tip chain are locked (:mod:`.chain`).
 """
 
 from collections.abc import Mapping
@@ -65,7 +61,15 @@ class FrameState:
     """
     The tip pose and 6-D Jacobian at one configuration, from a single Pinocchio pass.
 
-    ``jacobian`` rows are [linear; angular] velocity of the tip, both in base-frame axes.
+    Attributes
+    ----------
+    position
+        The tip position (3,), m.
+    rotation
+        The tip rotation (3, 3).
+    jacobian
+        (6, n): rows [linear; angular] velocity of the tip, both in base-frame axes.
+
     """
 
     position: Array
@@ -77,24 +81,41 @@ class ArmModel:
     """
     Kinematics of the base-to-tip chain of a URDF, in the base frame.
 
-    Attributes ``joint_names``, ``lower``, ``upper`` (rad; -inf and +inf for a continuous
-    joint) and ``velocity_limits`` (rad/s) come from the URDF and can be overridden with
-    :meth:`with_limits`, which also sets ``acceleration_limits`` and ``deceleration_limits``
-    (rad/s^2; +inf, none, unless given: a URDF has no acceleration limits).
-    ``finite_lower`` and ``finite_upper`` are the limits with every infinite end replaced
-    (:func:`finite_range`): where random seeds are drawn and the default rest lies.
+    Usually made by :meth:`from_urdf` or :meth:`from_urdf_string`.
+
+    Parameters
+    ----------
+    model
+        The Pinocchio model of the whole URDF.
+    base_frame, tip_frame
+        The chain's ends, frames of the URDF.
+    mimic
+        Each mimic joint of the URDF and its leader (:func:`.chain.mimic_joints`), or None.
+
+    Attributes
+    ----------
+    joint_names
+        The chain's joints, base to tip; ``n`` is their number.
+    lower, upper
+        Position limits, rad (-inf and +inf for a continuous joint), from the URDF unless
+        :meth:`with_limits` replaced them.
+    velocity_limits
+        rad/s, from the URDF unless replaced.
+    acceleration_limits, deceleration_limits
+        rad/s^2; +inf (none) unless :meth:`with_limits` gave them.
+    finite_lower, finite_upper
+        The limits with every infinite end replaced (:func:`finite_range`): where restart
+        seeds are drawn and the default rest lies.
+
+    Raises
+    ------
+    ModelError
+        Frames that do not make a serial chain of 1-DoF joints (a Pinocchio error too).
+
     """
 
     def __init__(self, model: pin.Model, base_frame: str, tip_frame: str,
                  mimic: Mapping[str, str] | None = None):
-        """
-        Take the chain from ``base_frame`` to ``tip_frame`` of a whole URDF's Pinocchio model.
-
-        ``mimic`` maps each mimic joint of the URDF to its leader (:func:`.chain.mimic_joints`;
-        Pinocchio builds them as independent joints). The chain rules are :mod:`.chain`'s; a
-        Pinocchio error comes out as a ModelError naming the frames. The chain's model has the
-        base frame as its world (:func:`.chain.serial_chain`).
-        """
         try:
             model, self._tip = serial_chain(model, base_frame, tip_frame, mimic or {})
         except IKError:
@@ -124,7 +145,27 @@ class ArmModel:
     @classmethod
     def from_urdf(cls, urdf_path: str | Path | None = None, base_frame: str = DEFAULT_BASE_FRAME,
                   tip_frame: str = DEFAULT_TIP_FRAME) -> 'ArmModel':
-        """Load a URDF file; ``urdf_path=None`` loads the packaged PA-10."""
+        """
+        Load the chain of a URDF file.
+
+        Parameters
+        ----------
+        urdf_path
+            The URDF file; None: the packaged PA-10.
+        base_frame, tip_frame
+            The chain's ends.
+
+        Returns
+        -------
+        ArmModel
+            The chain's kinematics.
+
+        Raises
+        ------
+        ModelError
+            A file that cannot be read or parsed, or frames that make no supported chain.
+
+        """
         path = Path(urdf_path) if urdf_path else packaged_urdf()
         if not path.is_file():
             raise ModelError(f'URDF file not found: {path}')
@@ -137,7 +178,7 @@ class ArmModel:
     @classmethod
     def from_urdf_string(cls, urdf: str, base_frame: str = DEFAULT_BASE_FRAME,
                          tip_frame: str = DEFAULT_TIP_FRAME) -> 'ArmModel':
-        """Load URDF XML text, e.g. the ``robot_description`` robot_state_publisher serves."""
+        """Load the chain of URDF XML text, e.g. ``robot_description``; as :meth:`from_urdf`."""
         return cls._load(urdf, 'the URDF text', base_frame, tip_frame)
 
     @classmethod
@@ -158,14 +199,31 @@ class ArmModel:
                     acceleration_limits: ArrayLike | None = None,
                     deceleration_limits: ArrayLike | None = None) -> 'ArmModel':
         """
-        Return a copy whose limits are replaced where given (each array of length n).
+        Return a copy whose limits are replaced where given (each an array of n; inf: none).
 
-        ``deceleration_limits`` bound how fast a joint may slow down; not given, they follow
-        ``acceleration_limits`` when those are given (as in ros2_control), else stay. An
-        infinite limit is none: -inf or +inf for a position limit (a continuous joint's), +inf
-        for a velocity, acceleration or deceleration limit. Raises ConfigError for wrong
-        lengths, NaN, lower >= upper, a velocity limit <= 0, an acceleration or deceleration
-        limit below MIN_ACCELERATION, or a finite limit beyond +-MAX_LIMIT.
+        Parameters
+        ----------
+        lower, upper
+            Position limits, rad (-inf, +inf: none).
+        velocity_limits
+            rad/s.
+        acceleration_limits
+            rad/s^2.
+        deceleration_limits
+            rad/s^2, how fast a joint may slow down; not given, they follow
+            ``acceleration_limits`` when those are given (as in ros2_control), else stay.
+
+        Returns
+        -------
+        ArmModel
+            The copy, with Pinocchio data of its own.
+
+        Raises
+        ------
+        ConfigError
+            Wrong lengths, NaN, lower >= upper, a velocity limit <= 0, an acceleration or
+            deceleration limit below MIN_ACCELERATION, or a finite limit beyond +-MAX_LIMIT.
+
         """
         new = object.__new__(ArmModel)
         new.__dict__.update(self.__dict__)

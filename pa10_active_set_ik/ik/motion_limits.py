@@ -1,48 +1,10 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
-r"""
+"""
 Acceleration limits and the discrete braking bound: the per-joint motion box of a period.
 
-A control period of length dt moves joint i by d (its velocity is v1 = d / dt) from the
-velocity v0 of the previous period. Four per-joint intervals bound d:
-
-    position      P: lower - q <= d <= upper - q
-    velocity      V: |d| <= v_max dt
-    acceleration  A: v1 - v0 within a dt of v0, where a is the deceleration limit b while the
-                     joint slows down (v1 between 0 and v0), else the acceleration limit a
-    braking       B: after this period the joint can still stop before its position limits,
-                     slowing by at most b dt per period
-
-The braking bound, for the discrete period (moving up; the lower limit is the mirror image).
-Braking as hard as allowed after this period, the joint moves max(0, d - k h) in period
-k = 1, 2, ... with h = b dt^2, so its stopping distance counting this period is
-
-    S(d) = d + sum_{k>=1} max(0, d - k h) = (m + 1) (d - m h / 2),   m = floor(d / h)   (B1)
-
-(the m positive terms are an arithmetic series). S is continuous, piecewise linear and
-increasing, with S(m h) = h m (m + 1) / 2, a triangular number of h. B asks S(d) <= r,
-r = upper - q >= 0; its largest d is on the piece whose m is the largest with
-h m (m + 1) / 2 <= r:
-
-    m = floor((sqrt(1 + 8 r / h) - 1) / 2),    d_max(r) = r / (m + 1) + m h / 2          (B2)
-
-(0 <= d_max <= r; as h -> 0 it tends to r, and for r >> h to sqrt(2 b r) dt, the continuous
-v^2 = 2 b s.)
-
-Reachable states and why the box P n V n A n B is never empty. Call a state (q, v0)
-*brakeable* when lower <= q <= upper, |v0| <= v_max and braking from it stops inside the
-limits: sum_{k>=1} max(0, |v0| dt - k h) <= the distance to the limit v0 moves towards (B3).
-A joint at rest inside its limits is brakeable. From a brakeable state the braking step
-v1* = sign(v0) max(0, |v0| - b dt) is in every interval: in A (it slows by at most b dt), in
-V (|v1*| <= |v0|), in B (its stopping distance S(|v1*| dt) is exactly the sum in B3) and so in
-P (d <= S(d)). And every d of the box leads to a brakeable state: P keeps q + d inside, V
-bounds v1, B is B3 for the next period. So a run that starts at rest, takes its steps in the
-box and changes limits only to ones under which its state is brakeable (:func:`brakeable`)
-never meets an empty box. Computed in floating point, or from a state that is not brakeable,
-each interval is intersected with the box of the ones before it in the order P n V, A, B and
-clipped into it when they do not overlap (:func:`clipped`): the box is never empty, the
-position and velocity limits always hold, and the acceleration limit holds unless they
-forbid it.
+The intervals P, V, A, B and the stages L and G, the braking bound's Eqs. B1-B3 and why the
+box is never empty: doc/design.md, "The motion box".
 """
 
 from functools import lru_cache
@@ -55,9 +17,9 @@ from numpy.typing import NDArray
 from .bounds import Interval
 from .numerics import Array, solve, solve_rows
 BRAKING_MARGIN = 1e-10  # rad (m); see braking_reach
-_HUGE = 1e300          # stands for an infinite h = b dt^2 in stopping_distance
-ROUNDING = 1e-9        # relative allowance of unbrakeable() for the rounding of dq / dt
-STOP_SLACK = 1e-9      # relative margin of stops_within against the rounding of B1 and B2
+HUGE = 1e300            # stands for an infinite h = b dt^2 in stopping_distance
+ROUNDING = 1e-9         # relative allowance of unbrakeable() for the rounding of dq / dt
+STOP_SLACK = 1e-9       # relative margin of stops_within against the rounding of B1 and B2
 GOAL_DAMPING = 1e-4     # m^2 (task units squared); keeps goal_step finite near singularities
 EXACT_ROOT = 1e15       # beyond this many braking periods, B2 takes its continuous limit
 _SQRT2 = math.sqrt(2.0)
@@ -67,10 +29,8 @@ def velocity_window(v0: float, up: float, down: float) -> tuple[float, float]:
     """
     Return the interval of v1 the acceleration limits allow after v0 (A), up = a dt, down = b dt.
 
-    Slowing down (v1 between 0 and v0) is bounded by the deceleration b, anything else
-    (speeding up, reversing) by the acceleration a, as ros2_control's limiters do. A reversal
-    is allowed only where slowing to zero is (b dt >= |v0|), and then by min(a, b): the window
-    is one interval inside the allowed set, exact unless b < a while reversing.
+    Slowing down (v1 between 0 and v0) is bounded by the deceleration b, anything else by the
+    acceleration a; a reversal only where slowing to zero is, by min(a, b).
     """
     magnitude = abs(v0)
     # Towards zero: slow down by up to b dt; past zero only if b dt reaches it.
@@ -85,7 +45,7 @@ def velocity_window(v0: float, up: float, down: float) -> tuple[float, float]:
 
 def stopping_distance(d: Array, h: Array) -> Array:
     """Return S(d) of Eq. (B1) for d >= 0 and h = b dt^2 > 0 (+inf: no deceleration limit)."""
-    h = np.minimum(h, _HUGE)
+    h = np.minimum(h, HUGE)
     m = np.floor(d / h)
     return (m + 1.0) * d - m * (m + 1.0) / 2.0 * h
 
@@ -133,7 +93,7 @@ def stops_within(d: float, r: float, h: float) -> bool:
 
 
 def clipped(x: float, low: float, high: float) -> float:
-    """Return x clipped into [low, high] as np.clip does (builtin max and min are slower)."""
+    """Return x clipped into [low, high]: low unless x is above it, then high unless below."""
     x = x if x > low else low
     return x if x < high else high
 
@@ -142,7 +102,20 @@ def goal_step(jacobian: Array, errors: Array, damping: float = GOAL_DAMPING) -> 
     """
     Return the joint motion to the target to first order: -J^T (J J^T + damping I)^-1 e.
 
-    ``errors`` (m,) or (k, m): k task errors at once, for k motions (k, n).
+    Parameters
+    ----------
+    jacobian
+        The task Jacobian J (m, n).
+    errors
+        The task error e (m,), or k of them (k, m).
+    damping
+        The damping, task units squared.
+
+    Returns
+    -------
+    Array
+        The motion (n,), or k of them (k, n).
+
     """
     gram = jacobian.dot(jacobian.T)
     gram += damped_identity(len(gram), damping)
@@ -151,7 +124,7 @@ def goal_step(jacobian: Array, errors: Array, damping: float = GOAL_DAMPING) -> 
 
 @lru_cache(maxsize=16)
 def damped_identity(m: int, damping: float) -> Array:
-    """Return damping I (m, m), made once: goal_step runs every control period (read only)."""
+    """Return damping I (m, m), read only, made once per size and damping."""
     identity = damping * np.eye(m)
     identity.flags.writeable = False
     return identity

@@ -3,28 +3,10 @@
 """
 Small kernels of the solver's steps: numpy's own, without the Python layers around them.
 
-The steps are a handful of operations on 3- to 7-element arrays, where the Python overhead of
-numpy's wrappers costs more than the arithmetic (benchmarks/README.md has the figures).
-
-* :func:`clip`: the ufunc behind ``np.clip`` and ``ndarray.clip``, without their argument
-  handling.
-* :func:`solve` (one right-hand side) and :func:`solve_rows` (several, by row): the gufuncs
-  behind ``np.linalg.solve`` (LAPACK's LU solve), without its ``errstate`` context and type
-  checks, for every system the solver solves (damped or regularised Gram matrices, symmetric
-  positive definite). Contract: NaN (numpy may warn) instead of an exception where the
-  matrix is singular, and a non-finite result for a non-finite matrix, which every caller
-  treats as a failed step.
-
-Both kernels come from numpy's private modules (``numpy._core.umath``,
-``numpy.linalg._umath_linalg``). At import they are checked on a small system; if a numpy
-release has moved or changed them, :data:`PUBLIC` (``ndarray.clip`` and ``np.linalg.solve``
-with the same contract) takes their place; either way the hot path calls numpy's kernel
-without a Python function of its own around it. test/unit/test_numerics.py checks that both agree.
-
-* :func:`gram3` and :func:`solve3`: three task rows held as Python floats, for the
-  working-set passes of the box QP and of the posture, which stay in floats between passes:
-  the Gram matrix of the free columns with its right-hand side, and its solve by Cholesky (NaN
-  where the matrix is not positive definite).
+:func:`clip`, :func:`solve` and :func:`solve_rows` are numpy's private kernels, checked at
+import against the public functions (:data:`PUBLIC`, which take their place if they differ);
+:func:`gram3` and :func:`solve3` hold three task rows as Python floats (doc/design.md,
+"numpy's own kernels behind `ik/numerics.py`").
 """
 
 from collections.abc import Callable, Iterable, Sequence

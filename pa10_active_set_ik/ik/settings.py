@@ -25,10 +25,8 @@ class PeriodStop(StrEnum):
     What ends a control period's iterations once its tolerances are met.
 
     TOLERANCE: the paper's rule, "until Error < eps": the arm stands still while the target is
-    within the tolerance. CONTINUOUS: the iterations go on to the period's constrained optimum
-    (a step gaining under loop.PERIOD_PROGRESS of the cost, a stationary point, or the
-    budget), so the arm follows a moving target every period; the tolerances only decide what
-    is reported as converged.
+    within the tolerance. CONTINUOUS: the iterations go on to the period's constrained optimum,
+    so the arm follows a moving target every period (doc/design.md, "One loop per job").
     """
 
     TOLERANCE = 'tolerance'
@@ -38,23 +36,47 @@ class PeriodStop(StrEnum):
 @dataclass(frozen=True)
 class SolverSettings:
     """
-    Tuning of :class:`~pa10_active_set_ik.ActiveSetIK`; invalid values raise ``ConfigError``.
+    Tuning of :class:`~pa10_active_set_ik.ActiveSetIK`, checked when it is made.
 
-    ``method='coupled'`` (the default, as the node's) takes the exact coupled step of
-    :mod:`.coupled_rule` with adapted damping; ``method='paper'`` takes the per-joint steps of
-    Section 2 (``q_gain``, ``learning_rate``, which the coupled step ignores). A method given
-    as a string is turned into a :class:`Method`, a ``period_stop`` into a :class:`PeriodStop`
-    (it applies to ``step_period`` and ``track``).
+    Parameters
+    ----------
+    method
+        ``'coupled'`` (the default, as the node's): the exact coupled step with adapted
+        damping; ``'paper'``: the paper's per-joint steps. A string becomes a :class:`Method`.
+    q_gain
+        ``'paper'``: the weights q_i > 0 of the joint steps, one for all joints or one each.
+    learning_rate
+        ``'paper'``: the step size eta in (0, 1].
+    position_tolerance
+        m; converged below this tip position error.
+    orientation_tolerance
+        rad; converged below this orientation error, when a target has an orientation.
+    max_iterations
+        The most iterations of a solve, or of one control period.
+    time_budget
+        s; the default budget of ``solve`` (None: none).
+    max_step
+        rad; the largest step of one iteration of ``solve`` per joint (None: none).
+    enforce_limits
+        Keep every joint within its limits (False: the paper's unconstrained runs).
+    orientation_weight
+        m^2/rad^2; the weight w of a target's orientation error; 0 weighs a given orientation
+        by DEFAULT_ORIENTATION_WEIGHT (doc/design.md, "An orientation given while its weight
+        is 0").
+    period_stop
+        What ends a control period once its tolerances are met (:class:`PeriodStop`).
+    posture_weight
+        In [0, 1]: the fraction of the way to ``rest_positions`` the free joints move per
+        control period, in the task's null space; ``solve`` then slides its answer towards
+        them (0: off, the paper; doc/design.md, "The posture").
+    rest_positions
+        rad, one per joint (None: the middle of the joint limits, 0 for a continuous joint).
 
-    ``orientation_weight`` (m^2/rad^2) weighs the orientation error of a target that has an
-    orientation; 0 weighs it by DEFAULT_ORIENTATION_WEIGHT, as the node's solve_ik does: an
-    orientation that is given always counts (pass none for a position-only target).
+    Raises
+    ------
+    ConfigError
+        An invalid value, named.
 
-    ``posture_weight`` in [0, 1] (0: off, the paper) turns on the secondary objective of
-    :mod:`.posture`: the joints the target leaves free move towards ``rest_positions`` (rad, one
-    per joint; None: the middle of the joint limits, 0 for a continuous joint) in the task's
-    null space, by this fraction of the way per control period; ``solve`` then returns the
-    converged solution slid to where the posture prefers it.
     """
 
     method: Method = Method.COUPLED

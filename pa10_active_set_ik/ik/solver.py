@@ -491,7 +491,8 @@ class ActiveSetIK:
         Search from ``q``, restarted from :func:`restart_seeds` while attempts stall.
 
         Returns the converged attempt, else the lowest-cost one, with the iterations and
-        backtracks of all, and the number of restarts (doc/design.md, "Restarts").
+        backtracks of all, and the number of restarts (doc/design.md, "Restarts, plateau
+        stop and damping on several arms").
         """
         remaining = self.settings.max_iterations
         best: Run | None = None

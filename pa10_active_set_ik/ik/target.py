@@ -1,9 +1,9 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
-r"""
-A checked target and its cost J (Eq. 1, with an optional orientation term beyond the paper).
+"""
+A checked target and its cost J(theta) = 1/2 ||p - p_d||^2 + 1/2 w ||log(R R_d^T)||^2 (Eq. 1).
 
-    J(theta) = 1/2 ||p(theta) - p_d||^2 + 1/2 w ||log(R(theta) R_d^T)||^2
+What a request may be: doc/design.md, "What a request may be".
 """
 
 import sys
@@ -27,10 +27,21 @@ SETTLED_FRACTION = 0.01     # of the tolerances: where a continuous period has n
 
 
 class Target:
-    """A target pose with its tolerances: the cost, errors and convergence at a tip pose."""
+    """
+    A target pose with its tolerances: the cost, errors and convergence at a tip pose.
+
+    Parameters
+    ----------
+    position
+        The checked target position (3,), m.
+    rotation
+        The checked target rotation (3, 3), or None.
+    settings
+        The tolerances and ``orientation_weight``.
+
+    """
 
     def __init__(self, position: Array, rotation: Array | None, settings: SolverSettings):
-        """Take a position (3,) and a rotation or None, both checked; see orientation_weight."""
         self.position = position
         self.rotation = rotation
         self.weight = settings.orientation_weight or (
@@ -77,12 +88,35 @@ def checked_request(settings: SolverSettings, position: ArrayLike, rotation: Arr
                     name: str, q: ArrayLike, n: int,
                     reach: float = MAX_COORDINATE) -> tuple[Target, Array]:
     """
-    Return the checked target and configuration ``q`` (called ``name``) of one request.
+    Return the checked target and configuration of one request.
 
-    Raises RequestError for wrong shapes, non-finite or absurd numbers (a target farther than
-    ``reach`` m from the base, coordinates beyond MAX_COORDINATE) or a target orientation that
-    is not a rotation matrix. Whatever passes keeps every product of the solver finite
-    (doc/design.md, "What a request may be").
+    Parameters
+    ----------
+    settings
+        The solver's settings (tolerances, orientation weight).
+    position
+        The target position (3,), m.
+    rotation
+        The target rotation (3, 3), or None.
+    name
+        What the configuration is called in messages ('seed', 'q').
+    q
+        The configuration (n,).
+    n
+        The number of joints.
+    reach
+        m; the farthest a target may be from the base.
+
+    Returns
+    -------
+    tuple[Target, Array]
+        The target and the configuration as a float array.
+
+    Raises
+    ------
+    RequestError
+        Wrong shapes, non-finite or absurd numbers, or an orientation that is not a rotation.
+
     """
     position = np.asarray(position, dtype=float)
     if position.shape != (3,):
