@@ -90,10 +90,9 @@ class Posture:
 
         """
         goal = self._goal(q, trial)
-        tolerance = NULL_SPACE_RESIDUAL * (1.0 + math.sqrt(goal.dot(goal)))
         if self.shorten:
-            return self._shortened(jacobian, goal, trial, held, lower, upper, tolerance)
-        return _exact(jacobian, goal, held, lower - trial, upper - trial, tolerance)
+            return _shortened_step(jacobian, goal, trial, held, lower, upper)
+        return _exact(jacobian, goal, held, lower - trial, upper - trial)
 
     def _goal(self, q: Array, trial: Array) -> Array:
         """Return g = d_p - d1, d_p = gain (rest - q), each joint's part braked if asked."""
@@ -105,24 +104,29 @@ class Posture:
             pulls.append(clipped(self.gain * away, -reach, reach))
         return np.array(pulls) + (q - trial)
 
-    def _shortened(self, jacobian: Array, goal: Array, trial: Array,
-                   held: NDArray[np.bool_] | None, lower: Array, upper: Array,
-                   tolerance: float) -> Array:
-        """Return the projection of g onto the null space on S, shortened to the box."""
-        n, m = len(goal), jacobian.shape[0]
-        if held is not None and np.count_nonzero(held) >= n - m:    # no null space on S
-            return np.zeros(n)
-        candidate = (_on_free3(jacobian, goal, held) if m == 3 else _on_free(
-            jacobian, goal, np.ones(n, bool) if held is None else ~held, np.zeros(n))[0])
-        if not _in_null_space(jacobian, candidate, tolerance):       # a singular J_S
-            return np.zeros(n)
-        if held is None and not outside(trial + candidate, lower, upper):
-            return candidate    # whole: a rounding-sized part at a bound is absorbed
-        return _shortened(candidate, trial, lower, upper)
+
+def _shortened_step(jacobian: Array, goal: Array, trial: Array, held: NDArray[np.bool_] | None,
+                    lower: Array, upper: Array) -> Array:
+    """Return the projection of g onto the null space on S, shortened to the box."""
+    n, m = len(goal), jacobian.shape[0]
+    if held is not None and np.count_nonzero(held) >= n - m:    # no null space on S
+        return np.zeros(n)
+    candidate = (_on_free3(jacobian, goal, held) if m == 3 else _on_free(
+        jacobian, goal, np.ones(n, bool) if held is None else ~held, np.zeros(n))[0])
+    if not _in_null_space(jacobian, candidate, _tolerance(goal)):       # a singular J_S
+        return np.zeros(n)
+    if held is None and not outside(trial + candidate, lower, upper):
+        return candidate    # whole: a rounding-sized part at a bound is absorbed
+    return _shortened(candidate, trial, lower, upper)
+
+
+def _tolerance(goal: Array) -> float:
+    """Return the largest |J delta| of a step in the null space, relative to |g|."""
+    return NULL_SPACE_RESIDUAL * (1.0 + math.sqrt(goal.dot(goal)))
 
 
 def _exact(jacobian: Array, goal: Array, held: NDArray[np.bool_] | None, lo: Array,
-           hi: Array, tolerance: float) -> Array:
+           hi: Array) -> Array:
     """
     Return the posture step by the primal active-set method for bounds, lo <= delta <= hi.
 
@@ -130,6 +134,7 @@ def _exact(jacobian: Array, goal: Array, held: NDArray[np.bool_] | None, lo: Arr
     valid step: every iterate keeps the constraints and lowers the objective.
     """
     n, m = len(goal), jacobian.shape[0]
+    tolerance = _tolerance(goal)
     free = np.ones(n, bool) if held is None else np.logical_not(held)
     side = np.zeros(n, np.int8)
     values = np.zeros(n)               # delta on the working set, 0 elsewhere
