@@ -91,8 +91,8 @@ STARTUP_TIMEOUT = 60.0     # s for a process to start and discover the node on a
 POLL_PERIOD = 0.01         # s between two batches taken by the observer
 MATCH_TOLERANCE = 1e-9     # m, FK distance against the reported position error
 MATCH_WINDOW = 0.2         # s; older targets are not candidates for a JointState
-TARGET_RATE = 0.99         # issue 6: share of the expected JointState messages
-TARGET_ROUND_TRIP_MS = 1.0  # issue 6: solve_ik round trip p50
+TARGET_RATE = 0.99         # target: share of the expected JointState messages
+TARGET_ROUND_TRIP_MS = 1.0  # target: solve_ik round trip p50
 BASELINE_MARGIN = 1.0      # s the baseline runs past warm-up + window (a late window start)
 
 
@@ -422,7 +422,7 @@ def solve_ik_stats(called, begin, duration) -> dict:
 
 
 def print_table(rows):
-    """Print one line per method, then the node against the baseline and the issue-6 targets."""
+    """Print one line per method, then the node against the baseline and the targets."""
     print(f"{'method':8} {'JointStates':>11} {'rate':>7} {'base':>7} {'n/base':>6} "
           f"{'ovr':>5} {'lost':>4} {'gap ms':>6} "
           f"{'follow':>6} {'pub p50':>7} {'pub p99':>7} {'rx p50':>6} {'rx p99':>6} "

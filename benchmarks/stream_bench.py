@@ -44,7 +44,7 @@ SCENARIOS = (('point', 'circle'), ('point', 'nearby'), ('path', 'line'), ('path'
 NEARBY_HOLD = 0.1           # s each nearby target is streamed
 NEARBY_STEP = 0.05          # rad, standard deviation of each joint's random-walk step
 VELOCITY_ROUNDING = 1e-9    # rad/s
-TARGET_US = 100.0           # issue 6: p99 per period at 1 kHz
+TARGET_US = 100.0           # target: p99 per period at 1 kHz
 
 
 def load() -> dict:

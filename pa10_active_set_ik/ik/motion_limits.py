@@ -19,7 +19,7 @@ from .numerics import Array, solve, solve_rows
 BRAKING_MARGIN = 1e-10  # rad (m); see braking_reach
 HUGE = 1e300            # stands for an infinite h = b dt^2 in stopping_distance
 ROUNDING = 1e-9         # relative allowance of unbrakeable() for the rounding of dq / dt
-STOP_SLACK = 1e-9       # relative margin of stops_within against the rounding of B1 and B2
+STOP_SLACK = 1e-9       # relative shortening of B2's continuous limit
 GOAL_DAMPING = 1e-4     # m^2 (task units squared); keeps goal_step finite near singularities
 EXACT_ROOT = 1e15       # beyond this many braking periods, B2 takes its continuous limit
 _SQRT2 = math.sqrt(2.0)
@@ -74,22 +74,6 @@ def braking_reach(r: float, h: float) -> float:
     if (m + 1.0) * (m + 2.0) / 2.0 <= ratio:
         m += 1.0
     return (r + m * (m + 1.0) / 2.0 * h) / (m + 1.0)
-
-
-def stops_within(d: float, r: float, h: float) -> bool:
-    """
-    Return whether braking_reach(r, h) >= d for certain: S(d) of Eq. B1, without B2's root.
-
-    True only when a step longer by the relative STOP_SLACK still stops within r -
-    BRAKING_MARGIN shortened by it, so that the rounding of neither formula can turn the
-    answer; a braking bound that nearly binds is left to braking_reach. For d >= 0 and
-    h = b dt^2 > 0; always False for h = +inf, where braking_reach is as cheap.
-    """
-    longer = d * (1.0 + STOP_SLACK)
-    m = longer // h
-    if not m < EXACT_ROOT:          # or not finite: left to braking_reach
-        return False
-    return (m + 1.0) * (longer - 0.5 * m * h) <= (r - BRAKING_MARGIN) * (1.0 - STOP_SLACK)
 
 
 def clipped(x: float, low: float, high: float) -> float:
@@ -235,12 +219,9 @@ def motion_box(q: Array, v0: Array, dt: float, limits: JointLimits,
         slowest, fastest = velocity_window(v_i, a * dt, b * dt)
         lo, hi = clipped(slowest * dt, lo, hi), clipped(fastest * dt, lo, hi)  # A
         h = b * dt * dt
-        # B; d_max >= 0 cannot narrow a side the box does not reach (lo >= 0, hi <= 0), and
-        # a d_max past a side (stops_within) clips to it.
-        lo, hi = (lo if lo >= 0.0 or stops_within(-lo, -below, h)
-                  else clipped(-braking_reach(-below, h), lo, hi),
-                  hi if hi <= 0.0 or stops_within(hi, above, h)
-                  else clipped(braking_reach(above, h), lo, hi))
+        # B; d_max >= 0 cannot narrow a side the box does not reach (lo >= 0, hi <= 0).
+        lo, hi = (lo if lo >= 0.0 else clipped(-braking_reach(-below, h), lo, hi),
+                  hi if hi <= 0.0 else clipped(braking_reach(above, h), lo, hi))
         if edge is not None:                                 # L
             edge_low, edge_high = edge
             hi = _brake_before(hi, lo, 0.0, edge_high - q_i, h)
@@ -259,11 +240,10 @@ def _brake_before(hi: float, lo: float, follow: float, room: float, h: float) ->
     Return ``hi`` lowered so that the joint stops within ``room`` of an edge moving ``follow``.
 
     Relative to an edge ahead that moves by ``follow`` per period, the joint moves d - follow
-    and must stop within ``room`` of it (Eq. G). Skipped where the rounded sum is past ``hi``
-    for certain: the slack on |follow| covers the rounding of the difference and of the sum.
-    The lower side is the mirror image: -_brake_before(-lo, -hi, -follow, room, h).
+    and must stop within ``room`` of it (Eq. G). The lower side is the mirror image:
+    -_brake_before(-lo, -hi, -follow, room, h).
     """
-    if follow >= hi or stops_within(hi - follow + STOP_SLACK * abs(follow), room, h):
+    if follow >= hi:
         return hi
     return clipped(follow + braking_reach(room, h), lo, hi)
 

@@ -2,15 +2,12 @@
 # SPDX-License-Identifier: Apache-2.0
 """motion_limits: the braking bound is the largest stoppable step; the box is never empty."""
 
-from unittest import mock
-
 from hypothesis import given, settings, strategies as st
 import numpy as np
 from pa10_active_set_ik.ik import motion_limits
 from pa10_active_set_ik.ik.motion_limits import (BRAKING_MARGIN, braking_reach, braking_step,
                                                  JointLimits, Leash, stopping_distance,
-                                                 stops_within, TargetMotion, unbrakeable,
-                                                 velocity_window)
+                                                 TargetMotion, unbrakeable, velocity_window)
 
 RELATIVE = 1e-9       # rounding allowance of the independent checks, relative to the limit
 
@@ -69,18 +66,6 @@ def test_braking_reach_is_the_largest_step_that_stops_in_time(r, h):
     assert braked_distance(d, h) <= r * (1 + RELATIVE) + 1e-12
     longer = d + 1e-6 * max(d, h)
     assert braked_distance(longer, h) > r
-
-
-@given(st.floats(0.0, 10.0), st.floats(1e-9, 1.0), st.floats(0.0, 2.0),
-       st.sampled_from([0.0, 1e-15, 1e-12, 1e-9, 1e-6]), st.booleans())
-def test_stops_within_only_where_the_reach_is_no_shorter(r, h, fraction, nudge, above):
-    """Near the reach (a relative nudge either side) and anywhere else: never a wrong True."""
-    reach = braking_reach(r, h)
-    for d in (fraction * reach, reach * (1.0 + nudge if above else 1.0 - nudge)):
-        if stops_within(d, r, h):
-            assert braking_reach(r, h) >= d
-    assert stops_within(0.5 * reach, r, h) or reach < 1e-6 * h
-    assert not stops_within(1.0, r, np.inf)
 
 
 def test_without_deceleration_limit_the_reach_is_the_distance():
@@ -220,16 +205,6 @@ def test_the_box_is_the_whole_array_computation(state):
     without = motion_box(*arguments)
     expected = reference_box(*arguments, np.zeros(joints), np.zeros(joints))
     assert np.array_equal(without[0], expected[0]) and np.array_equal(without[1], expected[1])
-
-
-@settings(max_examples=300, deadline=None)
-@given(box_states())
-def test_skipping_braking_reach_changes_no_bit(state):
-    """The box with stops_within is bit for bit the one that computes every braking_reach."""
-    skipping = motion_box(*state)
-    with mock.patch.object(motion_limits, 'stops_within', lambda d, r, h: False):
-        computing = motion_box(*state)
-    assert all(a.tobytes() == b.tobytes() for a, b in zip(skipping, computing))
 
 
 @settings(max_examples=150, deadline=None)
