@@ -164,8 +164,8 @@ class CoupledStepSolver:
         """
         Return (v, G) of the unconstrained minimiser d = -v of phi: v = J^T y, G y = e.
 
-        G = J J^T + mu W^-1; one m x m solve (the push-through form of the module docstring),
-        no checks: ``damping`` must be positive. G serves :meth:`hold`.
+        G = J J^T + mu W^-1; one m x m solve (the push-through form of doc/design.md, "The
+        coupled step"), no checks: ``damping`` must be positive. G serves :meth:`hold`.
         """
         jt = jacobian.T
         gram = jacobian.dot(jt) + damping * self._inverse_weights

@@ -259,7 +259,7 @@ def unbrakeable(q: Array, v0: Array, dt: float, lower: Array, upper: Array,
     h = deceleration * dt * dt
     ahead = np.where(v0 >= 0.0, upper - q, q - lower)
     braked = np.abs(braking_step(v0, deceleration, dt)) * dt
-    # B3's sum is the stopping distance of the braking step, S(|v1*| dt) (module docstring).
+    # B3's sum is the braking step's stopping distance S(|v1*| dt) ("The motion box").
     # A velocity dq / dt of a period at its limit can round past it (and past the braking
     # bound) by a few ulps.
     return ((q < lower) | (q > upper) | (np.abs(v0) > velocity_limits * (1.0 + ROUNDING))

@@ -3,8 +3,9 @@
 """What the solver returns: how a loop ended, a solve's answer and each control period's."""
 
 from collections.abc import Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from enum import StrEnum
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -67,6 +68,11 @@ class IKResult:
     restarts: int = 0
 
 
+def _column(dtype: type, per_joint: bool = False) -> Any:
+    """Declare a field of :class:`Period` and the layout of its column in a tracked path."""
+    return field(metadata={'dtype': dtype, 'per_joint': per_joint})
+
+
 @dataclass(frozen=True, kw_only=True)
 class Period:
     """
@@ -97,20 +103,26 @@ class Period:
 
     """
 
-    q: Array
-    velocity: Array
-    position_error: float
-    orientation_error: float
-    converged: bool
-    iterations: int
-    cases: NDArray[np.int8]
-    backtracked: bool
-    compute_time: float
-    acceleration: Array
+    q: Array = _column(np.float64, per_joint=True)
+    velocity: Array = _column(np.float64, per_joint=True)
+    position_error: float = _column(np.float64)
+    orientation_error: float = _column(np.float64)
+    converged: bool = _column(np.bool_)
+    iterations: int = _column(np.int64)
+    cases: NDArray[np.int8] = _column(np.int8, per_joint=True)
+    backtracked: bool = _column(np.bool_)
+    compute_time: float = _column(np.float64)
+    acceleration: Array = _column(np.float64, per_joint=True)
 
 
-PERIOD_FIELDS = tuple(field.name for field in fields(Period))
+PERIOD_FIELDS = tuple(column.name for column in fields(Period))
 """The names of :class:`Period`'s fields, in order: the columns of a tracked path."""
+
+
+def empty_columns(count: int, n: int) -> dict[str, NDArray[Any]]:
+    """Return uninitialised columns of ``count`` periods of an ``n``-joint arm, by field."""
+    return {column.name: np.empty((count, n) if column.metadata['per_joint'] else count,
+                                  column.metadata['dtype']) for column in fields(Period)}
 
 
 @dataclass(frozen=True, kw_only=True)

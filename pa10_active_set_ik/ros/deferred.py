@@ -3,13 +3,8 @@
 """
 A service answered when its request is solved, not when its callback returns.
 
-rclpy sends a service's response as soon as its callback returns; a callback that waited for a
-solver would hold the executor, and every target and parameter change behind it, for the whole
-search. (Awaiting a future in a coroutine callback does not resume reliably in rclpy's
-executor.) So the callback hands the request to a worker and returns its response object
-unfilled: :class:`DeferredResponses` takes over the service's ``send_response``, keeps the
-request's header when the executor sends that object, and sends it once the worker has filled
-it in (:meth:`DeferredResponses.answer`), whichever of the two comes first.
+:class:`DeferredResponses` takes over the service's ``send_response`` and sends a response
+once a worker has filled it in (doc/design.md, "Solving in worker processes").
 """
 
 import threading

@@ -3,14 +3,8 @@
 """
 The follow_path action of ik_node: accept or reject, feedback, cancel, result.
 
-A goal is checked as a target_path is and, if valid, followed by the goal callback itself,
-before rclpy stamps and sends the acceptance: so the first control period that starts after
-the acceptance stamp plays the path's first sample, whatever the phase of the period the
-acceptance falls in (the path plays while it is still being solved, :mod:`.path_plan`).
-rclpy's execute callback runs only when the path has ended, to send the result, so the
-single-threaded executor never blocks nor spins on a running goal: a timer publishes its
-feedback every FEEDBACK_PERIOD, and the control loop wakes the executor through a guard
-condition when a path ends.
+Why a goal is followed before its acceptance is sent: doc/design.md, "follow_path: played
+from the period after its acceptance".
 """
 
 from dataclasses import dataclass

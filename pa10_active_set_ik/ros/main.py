@@ -3,11 +3,7 @@
 """
 ik_node's process: signals, rclpy, the node and its executor thread.
 
-The main thread only waits for SIGINT or SIGTERM (its handlers set a flag: a handler that
-raised could land inside rclpy's conversion of a message, and one that took a lock could
-deadlock). It then stops the node whatever the other threads are doing: a solve_ik search or
-a path solve ends at its next iteration, and an executor still busy (receiving a large path)
-is left behind, a daemon thread, after SHUTDOWN_WAIT.
+How it stops on SIGINT or SIGTERM: doc/design.md, "Stopping on a signal".
 """
 
 import os

@@ -3,19 +3,7 @@
 """
 mock_arm: a stand-in robot for ik_node with ``feedback: true``, like ros2_control's mock hardware.
 
-It behaves as mock_components/GenericSystem does. It takes commands on ``joint_command`` in
-the form of its ``command_interface`` (as ik_node's: JointState, Float64MultiArray of
-positions or velocities in ``joint_names`` order, or a JointTrajectory whose last point it
-goes to) and publishes the arm's state on ``joint_states``
-at ``rate`` Hz. Each update the state becomes the last command (``lag: none``: one update
-behind, as GenericSystem), or moves towards it with a first-order lag (``first_order``,
-``time_constant``) or as gz_ros2_control's position interface follows (``proportional``:
-``position_proportional_gain`` of the distance per update); velocity commands are integrated.
-Non-finite commands leave a joint alone. These can be changed while it runs (``ros2 param
-set``): ``lag``, ``time_constant``, ``position_proportional_gain``, ``position_offset`` (added
-to the state, as GenericSystem's position_state_following_offset), ``blocked_joints`` (held
-still), ``publish_states`` (false: the robot goes silent), ``shuffled`` (joints in reverse
-order) and ``extra_joints`` (published at 0, as a gripper's), the last two comma-separated.
+What it does and the faults it can show: doc/design.md, "The mock arm".
 """
 
 from dataclasses import dataclass, field

@@ -1,22 +1,11 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
 """
-ik_node: the ROS 2 interface of the active-set IK solver.
+ik_node: the ROS 2 interface of the active-set IK solver, a thin adapter over the tracker.
 
-A thin adapter over :class:`.tracker.GoalTracker`: it declares the parameters
-(:mod:`.parameters`, rules in :mod:`.config`), converts messages (:mod:`.conversions`) and
-runs the threads.
-
-Threads: the control loop has one of its own; it starts a cycle at the start of every control
-period (:mod:`.schedule`; an rclpy timer does not hold 1 kHz: the executor's Python keeps the
-GIL) and publishes joint_states and ik_status itself. A SingleThreadedExecutor in a thread of
-its own takes the targets, paths, solve_ik calls and parameter changes (a MultiThreadedExecutor
-measured worse: its per-callback Python takes the GIL from the control loop); a solve_ik call
-delays the intake of newer targets, never the control loop. A path is solved in a thread of
-its own ahead of its playback (:mod:`.path_plan`), so that the arm starts at once and a newer
-goal can stop the solver at once.
-
-The process around it (signals, rclpy, the executor thread) is :mod:`.main`.
+It declares the parameters (:mod:`.parameters`, rules in :mod:`.config`), converts messages
+(:mod:`.conversions`) and runs the control loop's thread (doc/design.md, "The node's
+threads").
 """
 
 import math

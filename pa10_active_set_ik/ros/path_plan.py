@@ -3,12 +3,8 @@
 """
 A path solved ahead of its playback, without ROS: the incremental plan.
 
-The solver runs the path period by period, exactly as :meth:`ActiveSetIK.track` does (each
-period from the previous one's joint state and velocity), in a thread of its own, and makes
-each sample available as soon as it is solved. Playback takes one sample per control period
-from the first period after acceptance, so the arm starts moving within one period instead of
-after the whole path is solved. The plan measures the solver's lead over playback (samples
-solved and not yet played) and counts the periods in which playback caught up with it.
+Each sample is available as soon as it is solved, as :meth:`ActiveSetIK.periods` computes it;
+doc/design.md, "A path that waits for its solver".
 """
 
 from dataclasses import dataclass
@@ -21,12 +17,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..ik.bounds import Case, velocity_held
-from ..ik.results import PeriodResult, TrackResult
+from ..ik.results import empty_columns, Period, PERIOD_FIELDS, PeriodResult, TrackResult
 from ..ik.solver import ActiveSetIK, SETTLE_PERIODS
 
 Array = NDArray[np.float64]
-COLUMNS = ('q', 'velocity', 'position_error', 'orientation_error', 'converged', 'iterations',
-           'cases', 'backtracked', 'compute_time', 'acceleration')     # TrackResult's order
 END_SOLVE_BUDGET = 0.05     # s; the solve that tells whether a path's last pose is reachable
 MAX_TAIL = 4096             # rows allocated for braking after a path; more grow the columns
 
@@ -40,21 +34,19 @@ class PathOutcome(IntEnum):
     PREEMPTED = 3
 
 
-@dataclass(frozen=True)
-class PathSample:
-    """One solved period of a path, as playback takes it."""
+@dataclass(frozen=True, kw_only=True)
+class PathSample(Period):
+    """
+    One solved period of a path, as playback takes it.
+
+    Attributes
+    ----------
+    index
+        Its place in the path, from 0.
+
+    """
 
     index: int
-    q: Array
-    velocity: Array
-    position_error: float
-    orientation_error: float
-    converged: bool
-    iterations: int
-    cases: NDArray[np.int8]
-    backtracked: bool
-    compute_time: float
-    acceleration: Array
 
     @property
     def velocity_limited(self) -> bool:
@@ -124,7 +116,7 @@ class PathPlan:
         self.period = period
         self._periods = ik.periods(targets, period, q0, rotations, velocity0,
                                    should_stop=self._stopping)
-        self._columns = self._allocate(len(targets) + _tail(ik, period))
+        self._columns = empty_columns(len(targets) + _tail(ik, period), ik.model.n)
         self._solved = 0
         self._finished = False
         self._changed = threading.Condition()
@@ -228,13 +220,14 @@ class PathPlan:
             self.min_lead = min(self.min_lead, solved - index - 1)
         self._played = max(self._played, index + 1)
         columns = self._columns
-        self.last = PathSample(index, *(columns[name][index] for name in COLUMNS))
+        self.last = PathSample(index=index,
+                               **{name: columns[name][index] for name in PERIOD_FIELDS})
         return self.last
 
     def result(self) -> TrackResult:
         """Return the samples solved so far, as ``track`` returns a whole path."""
         count, columns = self._solved, self._columns
-        return TrackResult(*(columns[name][:count] for name in COLUMNS))
+        return TrackResult(**{name: columns[name][:count] for name in PERIOD_FIELDS})
 
     def summary(self, played: int | None = None) -> PlayedSummary:
         """Errors over the first ``played`` samples (None: those taken for playback)."""
@@ -247,14 +240,6 @@ class PathPlan:
         return PlayedSummary(count, float(position.max()), float(np.sqrt(np.mean(position**2))),
                              float(orientation.max()), float(np.sqrt(np.mean(orientation**2))),
                              int(np.count_nonzero(~columns['converged'][:count])))
-
-    def _allocate(self, count: int) -> dict:
-        n = self._ik.model.n
-        return {'q': np.empty((count, n)), 'velocity': np.empty((count, n)),
-                'position_error': np.empty(count), 'orientation_error': np.empty(count),
-                'converged': np.empty(count, bool), 'iterations': np.empty(count, np.int64),
-                'cases': np.empty((count, n), np.int8), 'backtracked': np.empty(count, bool),
-                'compute_time': np.empty(count), 'acceleration': np.empty((count, n))}
 
     def _solve(self) -> None:
         try:
@@ -281,7 +266,7 @@ class PathPlan:
         if k == len(self._columns['q']):      # beyond the rows allocated: twice as many
             self._columns = {name: np.concatenate([column, np.empty_like(column)])
                              for name, column in self._columns.items()}
-        for name in COLUMNS:
+        for name in PERIOD_FIELDS:
             self._columns[name][k] = getattr(result, name)
         if k < len(self.solved_at):
             self.solved_at[k] = time.monotonic()

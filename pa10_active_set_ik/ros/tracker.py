@@ -3,31 +3,8 @@
 """
 What ik_node follows and where the arm is, without ROS: the goal tracker.
 
-The node's callbacks (targets, paths, parameters, solve_ik) and its control loop run in
-different threads; they share this object, which keeps the joint state, the current goal and
-the configuration consistent under one lock that is never held while solving. The rules:
-
-* Only the control loop (:meth:`GoalTracker.cycle`) moves the joint state.
-* A newer goal of any kind replaces the current one at once; a path's solver stops, and the
-  path's outcome says it was preempted.
-* A path plays while it is still being solved (:mod:`.path_plan`): from the first period after
-  it is followed, one solved sample per period (sample 0 is solved before it is followed, if
-  the arm does not move meanwhile); a period whose sample is not solved yet waits for it (the
-  loop is late, which the node counts), rather than move the arm where no later sample starts
-  from.
-* A period whose result would follow a configuration that arrived while it was being
-  computed is dropped (the arm brakes for that period): that was checked against the state as
-  it was when it arrived. A path is followed only between two cycles, so that the state it is
-  solved from is the one its first sample moves from.
-* The joint velocity carries across periods and goals: a newer goal starts from the arm's
-  motion, and with no goal (idle, or while playback waits for the path's solver) the arm
-  brakes to rest as hard as the deceleration limits allow (at once without them). A path is
-  solved from the state it starts from, and plays while it is being solved.
-* A configuration whose limits exclude the current state is refused (the arm would jump), and
-  so is one under which the moving arm could not brake within its limits, or moves faster
-  than they allow; one that arrives while a path plays stops the path, which was solved with
-  the old.
-* Once closed (the node is stopping), it follows no goal any more.
+The node's threads share it; its rules are doc/design.md, "The goal tracker: one state under
+one lock".
 """
 
 from dataclasses import dataclass
@@ -164,7 +141,11 @@ def braked(config: NodeConfig, q: Array, velocity: Array) -> tuple[Array, Array]
 
 
 class GoalTracker:
-    """The state ik_node runs on, shared by its threads (see the module docstring)."""
+    """
+    The state ik_node runs on, shared by its threads.
+
+    doc/design.md, "The goal tracker: one state under one lock".
+    """
 
     def __init__(self, config: NodeConfig):
         check_state(config, config.initial_positions, 'initial_positions')

@@ -1,15 +1,10 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
 """
-Solving off the control loop's interpreter: worker processes with a model and solver each.
+Worker processes with a model and solver each: solve_ik searches and path solving.
 
-ik_node's process keeps the control loop, the message intake and the publishing; solve_ik
-searches (:class:`ServicePool`) and path solving (:class:`PathWorker`) run in worker
-processes, whose Python cannot hold the control loop's GIL. A worker builds its configuration
-from the node's parameter values, so that it solves as the node would, takes every accepted
-change before any later request, and dies with the node. One that dies is replaced; what it
-was solving fails with a message saying so. Without ROS: messages are plain Python objects
-over a pipe.
+Messages are plain Python objects over a pipe, without ROS; why processes, and how they stay
+consistent with the node: doc/design.md, "Solving in worker processes".
 """
 
 from collections import deque

@@ -1,25 +1,9 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
 """
-The demo's figures, in the spirit of the paper's Figures 1-5, as PNG files (Agg, no display).
+The demo's figures, after the paper's Figures 1-5, as PNG files (Agg, no display).
 
-Per task and setting: the final arm configuration in 3-D with the desired and achieved tip
-paths, unconstrained next to constrained (Figures 1 and 4); joint angles against time with the
-position limits drawn as bands (Figure 2); joint velocities with their limits (Figures 3 and
-5); and the tracking error of both runs on one logarithmic axis, with the periods where a
-velocity limit binds shaded, so the constrained arm's lag is visible. The unconstrained and
-constrained figures of one quantity share their axis ranges, so they can be compared by eye.
-Sizes are fixed (no tight bounding box) so that every file has a known pixel size.
-
-The figures are built with matplotlib's object API (``Figure``, no pyplot): PNG files are
-rendered by Agg whatever backend the user's matplotlib is configured with, no display is
-needed, and no global figure state is left behind.
-
-For each acceleration-limited run (:func:`write_motion_figures`): its joint velocities and
-joint accelerations over every played period, path and ramp to rest, with their limits.
-
-One more figure, :func:`write_laps_figure`: the configuration at the start of each lap of the
-circle repeated (:mod:`.repeated`), per joint, with the posture objective off and on.
+What each shows: doc/design.md, "The demo's figures".
 """
 
 from functools import lru_cache

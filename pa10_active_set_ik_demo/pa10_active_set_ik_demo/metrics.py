@@ -3,12 +3,7 @@
 """
 What the demo reports about a run, recomputed from its joint series alone.
 
-Nothing here trusts the solver's own bookkeeping: the tracking error is the forward kinematics
-of the recorded joint positions against the desired path, limit violations are read off the
-recorded positions and velocities (accelerations: the velocity change per period, from rest
-before the first), and "the cost rose" compares, for every period, the cost of
-the configuration the period started from with the one it ended at, both against that period's
-target (the paper's Lyapunov claim, Section 4, is that the second is never larger).
+doc/design.md, "The demo's metrics: from the joint series alone".
 """
 
 from dataclasses import dataclass

@@ -3,12 +3,7 @@
 """
 The demo's runs without a ROS graph: the node's own parameters, the library's ``track``.
 
-The online and the offline demo must compute the same thing, so both start from the same
-description of a run: the packaged config/pa10.yaml that ik_node is started with, plus the
-few parameters a run overrides (:func:`run_overrides`; the online demo passes them to the node
-as ``-p name:=value``). Offline, those values go through the node's own validation
-(``load_config``) and the resulting solver tracks the path exactly as the node
-does when a ``nav_msgs/Path`` arrives: one sample per control period from the initial positions.
+doc/design.md, "The demo online and offline: one description of a run".
 """
 
 import numpy as np

@@ -1,22 +1,9 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
 """
-The demo's runs through a real ik_node process, over the local ROS graph.
+The demo's runs through a real ik_node process per run, over the local ROS graph.
 
-Every run starts its own ik_node the way ``ros2 run`` does (the executable found through the
-ament index, the packaged YAML via ``--params-file``, the run's overrides as ``-p``), in its own
-namespace, so that no message of an earlier run can be mistaken for this one. A fresh process
-per run is the only way to give each run its exact start configuration: ``initial_positions``
-is read-only, and the unconstrained start lies outside the limits. The client publishes the task
-as a ``nav_msgs/Path`` and records ``ik_status`` and ``joint_states`` until the node has
-played every sample (``path_length`` of them: with acceleration limits, the path's and those
-that bring the arm to rest).
-
-The node solves an accepted path at once and then plays one sample per control period. Its
-``ik_status`` carries the sample index and the active set; while the path is still being solved
-it reports the path mode with no active set, which is how those hold periods are told apart.
-The ``joint_states`` of a sample is the one with the same header stamp (both are stamped once
-per period).
+doc/design.md, "The demo online and offline: one description of a run".
 """
 
 from pathlib import Path as FilePath

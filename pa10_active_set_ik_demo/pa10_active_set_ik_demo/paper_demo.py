@@ -1,20 +1,10 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
 """
-paper_demo: the paper's two Section 5 tasks through a running ik_node, with its figures.
+paper_demo: the paper's two Section 5 tasks through ik_node (``--offline``: the library).
 
-Each task (the straight line and the circle) runs unconstrained and constrained at two
-settings (see :mod:`paper_tasks` for why these), and once more fast with the packaged
-acceleration limits and the continuous stopping rule. Online (the default) every run goes through a
-real ik_node process over the loopback-only ROS graph; ``--offline`` calls the library
-instead and must print the same numbers. Either way the results are recomputed from the joint
-series alone (:mod:`.metrics`) and written to the output directory: results.md (the
-tables printed at the end), summary.json, one CSV per run under series/, the figures under
-figures/ and, online, each node's log under logs/.
-
-The tasks and their start poses are the paper's, for the 7-joint PA-10: with parameters for
-another arm the demo says so and exits with 2. ``--offline`` needs neither a ROS graph nor the
-ament index.
+Writes results.md, summary.json, series/, figures/ and, online, logs/ to the output
+directory; the tasks are doc/design.md's "The demo's tasks: duration, sampling and start".
 """
 
 import argparse

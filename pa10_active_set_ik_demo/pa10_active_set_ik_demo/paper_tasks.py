@@ -3,26 +3,7 @@
 """
 The paper's two Section 5 tasks, and the timing and start pose the demo runs them with.
 
-The paper gives the paths but neither their duration, nor the sampling period, nor the start
-configuration. Those choices decide whether its unconstrained violations appear at all, so
-they are fixed here, in one place, for the online demo, the offline demo and the tests:
-
-* Sampling: one path sample per control period of the node's default 100 Hz, dt = 0.01 s.
-* ``fast``, paper-like: the whole path in 1.04 s from the home pose [90, 30, 0, -30, 0, 0, 0]
-  deg. Unconstrained, this reproduces the paper's pattern (line: joint 2 out of range at every
-  sample and joint 4 at some, joints 2 and 4 too fast; circle: joints 1-4 too fast). The
-  constrained arm respects every limit and, on the circle, lags where its velocity limits bind.
-* ``slow``: 10 s from the node's default initial pose [0, 0.5, 0, 1.2, 0, 0.5, 0] rad. No
-  velocity limit binds; the constrained arm tracks within the tolerance at every sample while
-  the unconstrained one still leaves joint 2's range. (From the fast setting's home pose the
-  slow circle drives joints 1 and 2 onto their position limits together, and the per-joint
-  steps then need more than the 1000 iterations of a period: an error of a few mm that has
-  nothing to do with speed, so that pose is not used for the slow setting.)
-* Start: the home pose solved onto the path's first point by a single IK solve with the run's
-  own limit setting (the paper's first outer step, iterating from the initial pose until the
-  error is small, with or without the limits). The unconstrained solve from the fast home
-  ends with joint 2 at 216 deg, which is why the paper's line leaves joint 2's range "at
-  most points".
+Why these: doc/design.md, "The demo's tasks: duration, sampling and start".
 """
 
 from dataclasses import dataclass

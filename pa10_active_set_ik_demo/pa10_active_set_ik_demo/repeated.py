@@ -3,12 +3,7 @@
 """
 The paper's circle repeated lap after lap, with the posture objective off and on.
 
-The slow constrained circle (10 s a lap, from the node's default pose) is tracked LAPS times in
-a row by the node's solver (the packaged config/pa10.yaml with ``posture_weight`` 0 and then
-REPEATED_WEIGHT, ``rest_positions`` its default, the start, no acceleration limits as in the
-paper), as path mode plays a ``nav_msgs/Path`` of LAPS laps. What the figure shows is the
-configuration at the start of every lap (after its first sample): without the posture the free
-joints drift from lap to lap, with it they repeat.
+doc/design.md, "The demo's tasks: duration, sampling and start".
 """
 
 from dataclasses import dataclass
