@@ -178,7 +178,27 @@ class ArmModel:
     @classmethod
     def from_urdf_string(cls, urdf: str, base_frame: str = DEFAULT_BASE_FRAME,
                          tip_frame: str = DEFAULT_TIP_FRAME) -> 'ArmModel':
-        """Load the chain of URDF XML text, e.g. ``robot_description``; as :meth:`from_urdf`."""
+        """
+        Load the chain of URDF XML text, e.g. ``robot_description``; as :meth:`from_urdf`.
+
+        Parameters
+        ----------
+        urdf
+            The URDF's XML.
+        base_frame, tip_frame
+            The chain's ends, as for :meth:`from_urdf`.
+
+        Returns
+        -------
+        ArmModel
+            The chain's model.
+
+        Raises
+        ------
+        ModelError
+            XML that does not parse, or frames that do not bound a supported chain.
+
+        """
         return cls._load(urdf, 'the URDF text', base_frame, tip_frame)
 
     @classmethod
@@ -274,7 +294,15 @@ class ArmModel:
         return self._acceleration_limited
 
     def within_limits(self, q: ArrayLike, tol: float = 0.0) -> bool:
-        """Return whether every joint of ``q`` is inside [lower - tol, upper + tol]."""
+        """
+        Return whether every joint of ``q`` (n,) is inside [lower - tol, upper + tol].
+
+        Raises
+        ------
+        RequestError
+            ``q`` is not n finite values.
+
+        """
         q = self._checked('q', q)
         return bool(np.all(q >= self.lower - tol) and np.all(q <= self.upper + tol))
 
@@ -282,8 +310,23 @@ class ArmModel:
         """
         Return the tip position, rotation and 6-D Jacobian from one Pinocchio pass.
 
-        ``validate=False`` skips the input checks (a few microseconds) for solver loops whose
-        iterates are finite by construction.
+        Parameters
+        ----------
+        q
+            The configuration (n,).
+        validate
+            False skips the input checks, for loops whose iterates are finite by construction.
+
+        Returns
+        -------
+        FrameState
+            Copies, in the base frame.
+
+        Raises
+        ------
+        RequestError
+            ``q`` is not n finite values (with ``validate``).
+
         """
         configuration = self._checked('q', q) if validate else np.asarray(q)
         jacobian, position, rotation = self.tip_state(configuration)
@@ -304,19 +347,19 @@ class ArmModel:
         return jacobian, self._tip_position, self._tip_rotation
 
     def position(self, q: ArrayLike) -> Array:
-        """Return the tip position, shape (3,), in metres."""
+        """Return the tip's position (3,), m, at ``q`` (n,); RequestError for a bad ``q``."""
         return self._placement(q).translation.copy()
 
     def pose(self, q: ArrayLike) -> Array:
-        """Return the tip pose as a 4x4 homogeneous transform."""
+        """Return the tip pose at ``q`` (n,) as a 4x4 homogeneous transform (RequestError)."""
         return self._placement(q).homogeneous.copy()
 
     def position_jacobian(self, q: ArrayLike) -> Array:
-        """Return the Jacobian (3, n) of the tip position."""
+        """Return the Jacobian (3, n) of the tip position at ``q`` (n,) (RequestError)."""
         return self.frame_state(q).jacobian[:3]
 
     def jacobian(self, q: ArrayLike) -> Array:
-        """Return the Jacobian (6, n): rows [linear; angular], base-frame axes."""
+        """Return the Jacobian (6, n) at ``q``: rows [linear; angular], base-frame axes."""
         return self.frame_state(q).jacobian
 
     def _placement(self, q: ArrayLike) -> pin.SE3:

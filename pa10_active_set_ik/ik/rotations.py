@@ -13,7 +13,25 @@ NORM_FLOOR = 1e-6       # a quaternion shorter than this has no direction to nor
 
 
 def quaternion_to_rotation(xyzw: ArrayLike) -> NDArray[np.float64]:
-    """Return the rotation matrix of a quaternion (x, y, z, w), as in geometry_msgs, normalised."""
+    """
+    Return the rotation matrix of a quaternion, normalised.
+
+    Parameters
+    ----------
+    xyzw
+        The quaternion (x, y, z, w), in geometry_msgs' order.
+
+    Returns
+    -------
+    NDArray[np.float64]
+        The rotation matrix (3, 3).
+
+    Raises
+    ------
+    RequestError
+        Not 4 finite values, or a norm too small to normalise.
+
+    """
     values = np.asarray(xyzw, dtype=float)
     if values.shape != (4,):
         raise RequestError(f'quaternion must be 4 finite values, got {values}')
@@ -59,7 +77,11 @@ def _unit_quaternions(values: NDArray[np.float64]) -> tuple[NDArray[np.float64],
 
 
 def rotation_to_quaternion(rotation: ArrayLike) -> NDArray[np.float64]:
-    """Return the quaternion (x, y, z, w) of a rotation matrix."""
+    """
+    Return the unit quaternion (x, y, z, w) of a rotation matrix (3, 3), not checked.
+
+    The caller checks the matrix (a target orientation is, on intake).
+    """
     return pin.Quaternion(np.asarray(rotation, dtype=float)).coeffs().copy()
 
 

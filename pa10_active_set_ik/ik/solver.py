@@ -25,7 +25,8 @@ from .posture import Posture
 from .results import IKResult, PeriodResult, Status, TrackResult
 from .rule import StepRule
 from .settings import Method, PeriodStop, SolverSettings
-from .target import bounded, checked_request, MAX_COORDINATE, Target
+from .target import bounded, checked_configuration, checked_target, MAX_COORDINATE, \
+    Target
 from ..exceptions import ConfigError, RequestError
 
 RESTART_SPAN = 0.6       # restart seeds: uniform over the middle 60 % of each joint range
@@ -89,8 +90,8 @@ class ActiveSetIK:
 
         """
         settings, model = self.settings, self.model
-        target, start = checked_request(settings, target_position, target_orientation, 'seed',
-                                        seed, model.n, model.target_bound)
+        target = checked_target(settings, target_position, target_orientation, model.target_bound)
+        start = checked_configuration('seed', seed, model.n)
         seconds = _budget('time_budget', time_budget if time_budget is not None
                           else settings.time_budget)
         deadline = None if seconds is None else time.perf_counter() + seconds
@@ -161,8 +162,8 @@ class ActiveSetIK:
         start_time = time.perf_counter()
         settings, model = self.settings, self.model
         _check_period(dt)
-        target, start = checked_request(settings, target_position, target_orientation, 'q', q,
-                                        model.n, model.target_bound)
+        target = checked_target(settings, target_position, target_orientation, model.target_bound)
+        start = checked_configuration('q', q, model.n)
         previous = self._velocity(velocity)
         seconds = _budget('compute_budget', compute_budget)
         limits = containing(model.lower, model.upper, start)
@@ -223,8 +224,8 @@ class ActiveSetIK:
         start_time = time.perf_counter()
         model, settings = self.model, self.settings
         _check_period(dt)
-        target, start = checked_request(settings, target_position, target_orientation, 'q', q,
-                                        model.n, model.target_bound)
+        target = checked_target(settings, target_position, target_orientation, model.target_bound)
+        start = checked_configuration('q', q, model.n)
         previous = self._velocity(velocity)
         moved = start
         if settings.enforce_limits:

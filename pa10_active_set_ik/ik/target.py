@@ -84,11 +84,10 @@ class Target:
         return position_error ** 2 + self.weight * orientation_error ** 2
 
 
-def checked_request(settings: SolverSettings, position: ArrayLike, rotation: ArrayLike | None,
-                    name: str, q: ArrayLike, n: int,
-                    reach: float = MAX_COORDINATE) -> tuple[Target, Array]:
+def checked_target(settings: SolverSettings, position: ArrayLike, rotation: ArrayLike | None,
+                   reach: float = MAX_COORDINATE) -> Target:
     """
-    Return the checked target and configuration of one request.
+    Return the checked target of one request.
 
     Parameters
     ----------
@@ -98,19 +97,13 @@ def checked_request(settings: SolverSettings, position: ArrayLike, rotation: Arr
         The target position (3,), m.
     rotation
         The target rotation (3, 3), or None.
-    name
-        What the configuration is called in messages ('seed', 'q').
-    q
-        The configuration (n,).
-    n
-        The number of joints.
     reach
         m; the farthest a target may be from the base.
 
     Returns
     -------
-    tuple[Target, Array]
-        The target and the configuration as a float array.
+    Target
+        The target.
 
     Raises
     ------
@@ -122,26 +115,41 @@ def checked_request(settings: SolverSettings, position: ArrayLike, rotation: Arr
     if position.shape != (3,):
         raise RequestError(f'target position must have 3 values, got shape {position.shape}')
     check_position(position, reach)
-    if rotation is None:
-        matrix = None
-    else:
-        matrix = np.asarray(rotation, dtype=float)
-        # A rotation's entries are within [-1, 1]: checked first, so that R R^T cannot overflow;
-        # then all 9 entries of R R^T within the tolerance of I.
-        if matrix.shape != (3, 3) or not bounded(matrix.ravel(), 1.0 + _ROTATION_SLACK):
-            if matrix.shape != (3, 3) or not np.isfinite(matrix).all():
-                raise RequestError(f'target orientation must be a finite 3x3 rotation matrix, '
-                                   f'got shape {matrix.shape}')
-            raise RequestError('target orientation is not a rotation matrix')
-        # R R^T = I within the tolerance, and det R = +1: a reflection is no rotation.
-        if (np.count_nonzero(abs(matrix.dot(matrix.T) - _EYE3) <= _ROTATION_TOLERANCE) != 9
-                or not np.cross(matrix[0], matrix[1]).dot(matrix[2]) > 0.0):
-            raise RequestError('target orientation is not a rotation matrix')
+    return Target(position, None if rotation is None else checked_rotation(rotation), settings)
+
+
+def checked_rotation(rotation: ArrayLike) -> Array:
+    """Return ``rotation`` as a float array; RequestError unless it is a rotation matrix."""
+    matrix = np.asarray(rotation, dtype=float)
+    # A rotation's entries are within [-1, 1]: checked first, so that R R^T cannot overflow;
+    # then all 9 entries of R R^T within the tolerance of I.
+    if matrix.shape != (3, 3) or not bounded(matrix.ravel(), 1.0 + _ROTATION_SLACK):
+        if matrix.shape != (3, 3) or not np.isfinite(matrix).all():
+            raise RequestError(f'target orientation must be a finite 3x3 rotation matrix, '
+                               f'got shape {matrix.shape}')
+        raise RequestError('target orientation is not a rotation matrix')
+    # R R^T = I within the tolerance, and det R = +1: a reflection is no rotation.
+    if (np.count_nonzero(abs(matrix.dot(matrix.T) - _EYE3) <= _ROTATION_TOLERANCE) != 9
+            or not np.cross(matrix[0], matrix[1]).dot(matrix[2]) > 0.0):
+        raise RequestError('target orientation is not a rotation matrix')
+    return matrix
+
+
+def checked_configuration(name: str, q: ArrayLike, n: int) -> Array:
+    """
+    Return the configuration ``q`` of a request as a float array.
+
+    Raises
+    ------
+    RequestError
+        Not ``n`` finite values within +-MAX_COORDINATE; ``name`` ('seed', 'q') says which.
+
+    """
     configuration = np.asarray(q, dtype=float)
     if configuration.shape != (n,):
         raise RequestError(f'{name} must have {n} values, got shape {configuration.shape}')
     require_bounded(name, configuration)
-    return Target(position, matrix, settings), configuration
+    return configuration
 
 
 def check_position(position: Array, reach: float) -> None:

@@ -195,19 +195,7 @@ class ArmFeedback:
         if self._started and not self._stale and not beyond.any():
             return FeedbackStep(Feedback.TRACKING, q, velocity, leash, age=age, gap=gap,
                                 stamp=newest.stamp)
-        if not self._started:
-            message = 'started from the measured joint state'
-        else:
-            self.resyncs += 1
-            if self._stale:
-                self.resync_joints = self._names
-                message = 'measured joint state back: started again from it'
-            else:
-                self.resync_joints = tuple(n for n, b in zip(self._names, beyond.tolist()) if b)
-                message = (f'resynchronised: {", ".join(self.resync_joints)} left the command '
-                           f'by more than resync_tolerance ({self.config.resync_tolerance:g} '
-                           'rad; the arm was stopped, blocked or moved): started again from the '
-                           'measured state')
+        message = self._restart_message(beyond)
         # At start-up at rest; a resync from the arm's motion, so that its commands do not
         # stop it short where it still moves (pushed by hand, or after the node stalled).
         limits = model.velocity_limits
@@ -218,6 +206,19 @@ class ArmFeedback:
         return FeedbackStep(Feedback.TRACKING, newest.q, moving, leash, True,
                             message + (f'; {outside}' if outside else ''), age, newest.stamp,
                             gap)
+
+    def _restart_message(self, beyond: NDArray[np.bool_]) -> str:
+        """Count a start from the measured state (``beyond``: the joints off the command)."""
+        if not self._started:
+            return 'started from the measured joint state'
+        self.resyncs += 1
+        if self._stale:
+            self.resync_joints = self._names
+            return 'measured joint state back: started again from it'
+        self.resync_joints = tuple(n for n, b in zip(self._names, beyond.tolist()) if b)
+        return (f'resynchronised: {", ".join(self.resync_joints)} left the command by more '
+                f'than resync_tolerance ({self.config.resync_tolerance:g} rad; the arm was '
+                'stopped, blocked or moved): started again from the measured state')
 
 
 def outside_message(names, q: Array, lower: Array, upper: Array) -> str:

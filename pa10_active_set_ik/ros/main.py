@@ -65,6 +65,11 @@ def main(args=None):
     except ConfigError:
         rclpy.try_shutdown()
         return 1
+    return _run(node, stop)
+
+
+def _run(node: IKNode, stop: StopRequest) -> int:
+    """Run ``node`` and its executor thread until ``stop`` or a failure; return the exit code."""
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     spinner = threading.Thread(target=_spin, args=(executor, stop, node), name='executor',

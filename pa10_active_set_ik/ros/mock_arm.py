@@ -25,6 +25,7 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
 from .feedback import CommandInterface
+from ..exceptions import ConfigError
 
 Array = NDArray[np.float64]
 NODE_NAME = 'mock_arm'
@@ -90,8 +91,8 @@ class MockArm(Node):
         interface = self.declare_parameter('command_interface', 'joint_state', ro).value
         self._rate = float(self.declare_parameter('rate', 100.0, ro).value)
         if len(start) != len(self._names) or not self._rate > 0:
-            raise ValueError(f'initial_positions must have {len(self._names)} values and rate '
-                             f'must be positive, got {start} and {self._rate}')
+            raise ConfigError(f'initial_positions must have {len(self._names)} values and rate '
+                              f'must be positive, got {start} and {self._rate}')
         self._interface = CommandInterface(interface)
         self._state = MockState(np.array(start, dtype=float), names=self._names)
         for name, default in (('lag', 'none'), ('time_constant', 0.05),
@@ -122,7 +123,7 @@ class MockArm(Node):
         return SetParametersResult(successful=True)
 
     def _apply(self, parameters) -> None:
-        """Take run-time parameters (ValueError for a bad one; nothing changes then)."""
+        """Take run-time parameters (ConfigError for a bad one; nothing changes then)."""
         state, changes = self._state, {}
         for parameter in parameters:
             name, value = parameter.name, parameter.value
@@ -130,7 +131,7 @@ class MockArm(Node):
                 changes['lag'] = Lag(value)
             elif name in ('time_constant', 'position_proportional_gain'):
                 if not (isinstance(value, float) and value > 0):
-                    raise ValueError(f'{name} must be a positive double, got {value!r}')
+                    raise ConfigError(f'{name} must be a positive double, got {value!r}')
                 changes['time_constant' if name == 'time_constant' else 'gain'] = value
             elif name == 'position_offset':
                 changes['offset'] = float(value)

@@ -27,7 +27,7 @@ from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory
 
 from . import conversions
-from .config import build_config, NODE_NAME
+from .config import build_config, NODE_NAME, NodeConfig
 from .deferred import DeferredResponses
 from .follow_path import FollowPathServer
 from .health import LoopHealth
@@ -72,7 +72,14 @@ class IKNode(Node):
         self._faults: set[str] = set()   # where the cycle errors logged with a traceback arose
         self._overruns = 0           # control periods skipped because the loop was late
         self._reported_overruns = 0
+        self._open_interfaces(config)
+        self.get_logger().info(
+            f'{len(self._names)} joints {config.model.base_frame} -> {config.model.tip_frame}, '
+            f'{config.control_rate:g} Hz, method {config.settings.method}, '
+            f'limits {"enforced" if config.settings.enforce_limits else "NOT enforced"}')
 
+    def _open_interfaces(self, config: NodeConfig):
+        """Create the topics, the service, the action, the timers and the solver workers."""
         self._feedback = config.feedback
         if self._feedback is None:
             self._joint_states = self.create_publisher(JointState, 'joint_states', 10)
@@ -97,10 +104,6 @@ class IKNode(Node):
         self.add_pre_set_parameters_callback(lambda changes: integers_as_doubles(self, changes))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.create_timer(WAKE_PERIOD, self._report_overruns)
-        self.get_logger().info(
-            f'{len(self._names)} joints {config.model.base_frame} -> {config.model.tip_frame}, '
-            f'{config.control_rate:g} Hz, method {config.settings.method}, '
-            f'limits {"enforced" if config.settings.enforce_limits else "NOT enforced"}')
 
     # Parameters -------------------------------------------------------------------------
 

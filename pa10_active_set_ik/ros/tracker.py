@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from enum import IntEnum
 import math
 import threading
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -52,6 +53,17 @@ class Goal:
 
 
 IDLE = Goal(Mode.IDLE)
+
+
+class _Step(NamedTuple):
+    """A control period computed and not yet written: the state, errors and report fields."""
+
+    q: Array
+    velocity: Array
+    errors: tuple[float, float, bool]   # position, orientation error, converged
+    report: dict                        # the solver's fields of the period's CycleReport
+    stalled: bool = False               # a point not reached that no longer moves
+    path_index: int = 0                 # the path sample the next period plays
 
 
 @dataclass(frozen=True)
@@ -327,47 +339,60 @@ class GoalTracker:
             q, previous = measured.q, measured.velocity
         held = measured is not None and (measured.status is Feedback.STALE
                                          or (measured.resynced and goal.plan is not None))
-        leash = None if measured is None else measured.leash
-        moved, velocity, errors, report, stalled, sample = self._step(
-            config, IDLE if held else goal, q, previous, index, leash)
-        command_velocity = velocity
+        step = self._step(config, IDLE if held else goal, q, previous, index,
+                          None if measured is None else measured.leash)
+        command_velocity = step.velocity
         if measured is not None and self._corrects_velocity:
-            command_velocity = self._sent_velocity = corrected_velocity(
-                velocity, q - self._feedback.newest.q, self._sent_velocity, config.period,
-                config.model.velocity_limits, config.model.acceleration_limits,
-                config.model.deceleration_limits)
+            command_velocity = self._sent_velocity = self._corrected(config, step.velocity, q)
         with self._lock:
-            self._computing = False
-            self._written.notify_all()
-            current = self._goal
-            if measured is not None and measured.message:
-                self._message = measured.message
-            if held and current is goal and goal.plan is not None:
-                self._end_path(goal.plan, f'path stopped: {self._message}')
-            if self._config is not config:
-                (moved, velocity), errors = braked(self._config, q, previous), self._errors
-                self._q, self._velocity = moved, velocity
-            else:
-                self._q, self._velocity, self._errors = moved, velocity, errors
-                if current is goal and goal.plan is not None and not held:
-                    self._path_index = index + (sample is not None)
-                    self._end_if_played(goal.plan)
-                if current is goal and stalled:
-                    self._message = (f'target not reached: {errors[0]:.4g} m away at the closest '
-                                     'point found')
-            message = self._message
+            moved, velocity, errors, message = self._write(config, goal, (q, previous), step,
+                                                           held, measured)
         return CycleReport(moved, velocity, float(errors[0]), float(errors[1]), bool(errors[2]),
                            goal.mode, message=message, path_length=goal.path_length
                            if goal.plan is None else goal.plan.length,
-                           command_velocity=command_velocity, **report,
+                           command_velocity=command_velocity, **step.report,
                            **self._measured_report(measured))
 
-    def _step(self, config: NodeConfig, goal: Goal, q: Array, previous: Array, index: int,
-              leash: Leash | None) -> tuple:
-        """
-        Return this period's (q, velocity, errors, report, stalled, sample) towards ``goal``.
+    def _corrected(self, config: NodeConfig, velocity: Array, q: Array) -> Array:
+        """Return the velocity command that also corrects the drift from the measured state."""
+        model = config.model
+        return corrected_velocity(velocity, q - self.measured.q, self._sent_velocity,
+                                  config.period, model.velocity_limits,
+                                  model.acceleration_limits, model.deceleration_limits)
 
-        From the state (``q``, ``previous``); a streamed target keeps to ``leash``.
+    def _write(self, config: NodeConfig, goal: Goal, start: tuple[Array, Array],
+               step: '_Step', held: bool, measured: FeedbackStep | None) -> tuple:
+        """
+        Write a computed period back (the lock held); return (q, velocity, errors, message).
+
+        A configuration that arrived meanwhile drops the period: the arm brakes from
+        ``start`` (q, velocity) instead.
+        """
+        self._computing = False
+        self._written.notify_all()
+        current = self._goal
+        if measured is not None and measured.message:
+            self._message = measured.message
+        if held and current is goal and goal.plan is not None:
+            self._end_path(goal.plan, f'path stopped: {self._message}')
+        if self._config is not config:
+            self._q, self._velocity = braked(self._config, *start)
+            return self._q, self._velocity, self._errors, self._message
+        self._q, self._velocity, self._errors = step.q, step.velocity, step.errors
+        if current is goal and goal.plan is not None and not held:
+            self._path_index = step.path_index
+            self._end_if_played(goal.plan)
+        if current is goal and step.stalled:
+            self._message = (f'target not reached: {step.errors[0]:.4g} m away at the closest '
+                             'point found')
+        return step.q, step.velocity, step.errors, self._message
+
+    def _step(self, config: NodeConfig, goal: Goal, q: Array, previous: Array, index: int,
+              leash: Leash | None) -> '_Step':
+        """
+        Return this period's step towards ``goal``, from the state (``q``, ``previous``).
+
+        A streamed target keeps to ``leash``; a path plays sample ``index``.
         """
         if goal.mode in (Mode.POINT, Mode.POSE):
             assert goal.position is not None
@@ -377,15 +402,15 @@ class GoalTracker:
                                           velocity=previous, leash=leash)
             stalled = (not result.converged
                        and np.max(np.abs(result.q - q), initial=0.0) < STALLED_STEP)
-            return (result.q, result.velocity, _errors(result), _solved(result), stalled, None)
+            return _Step(result.q, result.velocity, _errors(result), _solved(result), stalled)
         if goal.plan is None:       # idle: brake to rest
-            return (*braked(config, q, previous), self._errors, {}, False, None)
+            return _Step(*braked(config, q, previous), self._errors, {})
         sample = goal.plan.take(index, config.cycle_budget)
         if sample is None:     # the plan is over
-            return (*braked(config, q, previous), self._errors, {'path_index': index}, False,
-                    None)
-        return (sample.q, sample.velocity, _errors(sample),
-                {**_solved(sample), 'path_index': index}, False, sample)
+            return _Step(*braked(config, q, previous), self._errors, {'path_index': index},
+                         path_index=index)
+        return _Step(sample.q, sample.velocity, _errors(sample),
+                     {**_solved(sample), 'path_index': index}, path_index=index + 1)
 
     def _wait(self, goal: Goal, measured: FeedbackStep) -> CycleReport:
         """End a period that commands nothing: no complete measured state yet."""

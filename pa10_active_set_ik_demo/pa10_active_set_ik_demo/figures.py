@@ -8,6 +8,7 @@ What each shows: doc/design.md, "The demo's figures".
 
 from functools import lru_cache
 from pathlib import Path
+from typing import NamedTuple
 
 from matplotlib.figure import Figure
 import numpy as np
@@ -39,12 +40,11 @@ def write_figures(pair, model: ArmModel, directory: Path) -> list:
     files = [_configuration(pair, model, title, directory / f'{stem}_configuration.png'),
              _error(pair, title, directory / f'{stem}_error.png')]
     degrees = 180.0 / np.pi
-    files += _per_joint(pair, 'angles', [s.series.q * degrees for s in pair],
-                        model.lower * degrees, model.upper * degrees, 'deg', 'angle',
-                        title, directory)
-    files += _per_joint(pair, 'velocities', [s.series.velocity for s in pair],
-                        -model.velocity_limits, model.velocity_limits, 'rad/s', 'velocity',
-                        title, directory)
+    files += _per_joint(pair, _Quantity('angles', 'angle', 'deg', model.lower * degrees,
+                                        model.upper * degrees),
+                        [s.series.q * degrees for s in pair], title, directory)
+    files += _per_joint(pair, _velocities(model), [s.series.velocity for s in pair], title,
+                        directory)
     return files
 
 
@@ -53,12 +53,26 @@ def write_motion_figures(summary: Summary, model: ArmModel, directory: Path) -> 
     run = summary.series.run
     title = (f'{run.task}, {run.setting.name} setting ({run.setting.duration:g} s path, then '
              f'{len(summary.error) - run.samples} periods to rest)')
-    return (_per_joint([summary], 'velocities', [summary.series.velocity],
-                       -model.velocity_limits, model.velocity_limits, 'rad/s', 'velocity',
-                       title, directory)
-            + _per_joint([summary], 'accelerations', [summary.acceleration],
-                         -model.acceleration_limits, model.acceleration_limits, 'rad/s^2',
-                         'acceleration', title, directory))
+    accelerations = _Quantity('accelerations', 'acceleration', 'rad/s^2',
+                              -model.acceleration_limits, model.acceleration_limits)
+    return (_per_joint([summary], _velocities(model), [summary.series.velocity], title,
+                       directory)
+            + _per_joint([summary], accelerations, [summary.acceleration], title, directory))
+
+
+class _Quantity(NamedTuple):
+    """A joint quantity of a per-joint figure: its names, unit and limits."""
+
+    kind: str           # plural, the figure's file name: 'angles'
+    quantity: str       # singular, the legend's: 'angle'
+    unit: str
+    lower: np.ndarray
+    upper: np.ndarray
+
+
+def _velocities(model: ArmModel) -> _Quantity:
+    return _Quantity('velocities', 'velocity', 'rad/s', -model.velocity_limits,
+                     model.velocity_limits)
 
 
 def _figure(kind: str) -> Figure:
@@ -146,8 +160,9 @@ def _shade_bound(axes, summary: Summary):
                      label='constrained: a velocity limit binds' if number == 0 else None)
 
 
-def _per_joint(pair, kind, values, lower, upper, unit, quantity, title, directory) -> list:
+def _per_joint(pair, shown: _Quantity, values, title: str, directory: Path) -> list:
     """One figure per mode: a panel per joint, its limits as dashed lines and shaded bands."""
+    kind, quantity, unit, lower, upper = shown
     low = np.minimum(lower, np.min([v.min(axis=0) for v in values], axis=0))
     high = np.maximum(upper, np.max([v.max(axis=0) for v in values], axis=0))
     margin = 0.08 * (high - low)

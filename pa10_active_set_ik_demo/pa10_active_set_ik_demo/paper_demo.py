@@ -78,6 +78,34 @@ def _write_closed_loop(loop, model, output: Path) -> tuple:
             closed_loop.write_figure(loop, output / 'figures' / 'closed_loop.png'))
 
 
+def _write_results(series: list, loop, config, output: Path) -> tuple[str, list]:
+    """Write results.md, summary.json, the CSV series and the figures; return the table."""
+    model, settings = config.model, config.settings
+    summaries = [summarise(s, model, settings.position_tolerance) for s in series]
+    for s in series:
+        write_csv(s, output / 'series' / f'{s.run.name}.csv')
+    table = markdown(summaries, model, settings)
+    figures = []
+    if loop is not None:
+        section, figure = _write_closed_loop(loop, model, output)
+        table += '\n' + section
+        figures.append(figure)
+    (output / 'results.md').write_text(table)
+    (output / 'summary.json').write_text(summary_json(summaries))
+    print('writing figures', flush=True)
+    paper = [s for s in summaries if not s.series.run.acceleration_limited]
+    for pair in zip(paper[::2], paper[1::2]):
+        figures += write_figures(pair, model, output / 'figures')
+    for summary in summaries:
+        if summary.series.run.acceleration_limited:
+            figures += write_motion_figures(summary, model, output / 'figures')
+    print('repeating the slow circle, posture off and on', flush=True)
+    laps = [repeated_laps(weight) for weight in (0.0, REPEATED_WEIGHT)]
+    write_laps_csv(laps, output / 'series' / 'circle_repeated_laps.csv')
+    figures.append(write_laps_figure(laps, model, output / 'figures' / 'circle_repeated_laps.png'))
+    return table, figures
+
+
 def main(argv=None) -> int:
     """Run every task and write the results; return the exit code."""
     arguments = _arguments(argv)
@@ -87,7 +115,7 @@ def main(argv=None) -> int:
     for sub in ('series', 'figures') + (('logs',) if online else ()):
         (output / sub).mkdir(parents=True, exist_ok=True)
     config = node_config()
-    model, settings = config.model, config.settings
+    model = config.model
     if model.n != len(FAST.home):
         print(f"paper_demo: the paper's tasks are for the 7-joint PA-10; the configured arm "
               f'has {model.n} joints ({", ".join(model.joint_names)})', file=sys.stderr)
@@ -112,28 +140,7 @@ def main(argv=None) -> int:
     finally:
         if online:
             rclpy.try_shutdown()
-    summaries = [summarise(s, model, settings.position_tolerance) for s in series]
-    for s in series:
-        write_csv(s, output / 'series' / f'{s.run.name}.csv')
-    table = markdown(summaries, model, settings)
-    figures = []
-    if loop is not None:
-        section, figure = _write_closed_loop(loop, model, output)
-        table += '\n' + section
-        figures.append(figure)
-    (output / 'results.md').write_text(table)
-    (output / 'summary.json').write_text(summary_json(summaries))
-    print('writing figures', flush=True)
-    paper = [s for s in summaries if not s.series.run.acceleration_limited]
-    for pair in zip(paper[::2], paper[1::2]):
-        figures += write_figures(pair, model, output / 'figures')
-    for summary in summaries:
-        if summary.series.run.acceleration_limited:
-            figures += write_motion_figures(summary, model, output / 'figures')
-    print('repeating the slow circle, posture off and on', flush=True)
-    laps = [repeated_laps(weight) for weight in (0.0, REPEATED_WEIGHT)]
-    write_laps_csv(laps, output / 'series' / 'circle_repeated_laps.csv')
-    figures.append(write_laps_figure(laps, model, output / 'figures' / 'circle_repeated_laps.png'))
+    table, figures = _write_results(series, loop, config, output)
     print('\n' + table)
     print(f'paper_demo: wrote {output}/results.md, summary.json, '
           f'{len(series) + (loop is not None)} series/*.csv, '

@@ -8,7 +8,7 @@ import numpy as np
 from pa10_active_set_ik import Case, SolverSettings, Status
 from pa10_active_set_ik.ik.loop import Budget, period, PERIOD_GAIN, PERIOD_PROGRESS, \
     PeriodRules, ProgressStop, search
-from pa10_active_set_ik.ik.target import checked_request
+from pa10_active_set_ik.ik.target import checked_target
 
 A = np.array([[1.0, 0.5, 0.0], [0.0, 1.0, 0.5], [0.2, 0.0, 1.0]])
 JACOBIAN = np.vstack((A, np.zeros((3, 3))))
@@ -69,7 +69,7 @@ def test_an_accepted_step_never_raises_the_cost_whatever_the_rule_proposes(
         target, q0, step, limit):
     # Steps up to 5 overshoot (the Hessian's largest eigenvalue is about 2.5): the loop must
     # take retries until the cost does not rise, and count them.
-    request, q = checked_request(SETTINGS, target, None, 'q', q0, 3)
+    request, q = checked_target(SETTINGS, target, None), np.asarray(q0, dtype=float)
     costs = []
 
     def recording(q):
@@ -92,7 +92,7 @@ def test_an_accepted_step_never_raises_the_cost_whatever_the_rule_proposes(
 
 def test_each_way_to_stop_has_its_status():
     target = np.array([0.3, -0.2, 0.4])
-    request, q = checked_request(SETTINGS, target, None, 'q', np.zeros(3), 3)
+    request, q = checked_target(SETTINGS, target, None), np.zeros(3)
     assert search(Gradient(0.3), tip_state, request, q, Budget(1000)).status == \
         Status.CONVERGED
     assert search(Gradient(0.3), tip_state, request, q, Budget(3)).status == \
@@ -124,7 +124,7 @@ class Crawl(Gradient):
 
 def test_the_plateau_stop_ends_an_attempt_whose_cost_stops_halving():
     target = np.array([0.3, -0.2, 0.4])
-    request, q = checked_request(SETTINGS, target, None, 'q', np.zeros(3), 3)
+    request, q = checked_target(SETTINGS, target, None), np.zeros(3)
     # The crawl lowers the cost by 1 - 0.95^2 ~ 10 % per iteration: below half over 3.
     run = search(Crawl(0.0), tip_state, request, q, Budget(1000), plateau=3)
     assert run.status == Status.STALLED and run.iterations == 3
@@ -140,7 +140,7 @@ def test_a_held_period_ends_by_its_progress_stop_where_an_independent_count_says
     # so the COST test (a gain under PERIOD_PROGRESS of the cost) never ends it, while the
     # gains shrink geometrically against the period's total, which the GAIN test ends.
     target = np.array([0.3, -0.2, 0.4])
-    request, q = checked_request(SETTINGS, target, None, 'q', np.zeros(3), 3)
+    request, q = checked_target(SETTINGS, target, None), np.zeros(3)
     costs = [cost_at(q, target)]
     while True:
         costs.append(cost_at(q + (1.0 - 0.95 ** len(costs)) * np.linalg.solve(A, target),

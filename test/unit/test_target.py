@@ -10,7 +10,7 @@ import hypothesis.extra.numpy as hnp
 import numpy as np
 from pa10_active_set_ik import RequestError, SolverSettings
 from pa10_active_set_ik.ik.settings import DEFAULT_ORIENTATION_WEIGHT
-from pa10_active_set_ik.ik.target import bounded, checked_request, finite
+from pa10_active_set_ik.ik.target import bounded, checked_configuration, checked_target, finite
 import pytest
 
 SETTINGS = SolverSettings(orientation_weight=0.3, position_tolerance=1e-3,
@@ -31,7 +31,7 @@ def rodrigues(axis, angle):
        st.floats(0.0, 3.0))
 def test_cost_is_half_the_weighted_squared_errors(position, offset, axis, angle):
     desired = rodrigues(axis / np.linalg.norm(axis), 0.7)
-    target, _ = checked_request(SETTINGS, position, desired, 'q', np.zeros(7), 7)
+    target = checked_target(SETTINGS, position, desired)
     turned = desired @ rodrigues(axis / np.linalg.norm(axis), angle)   # R R_d^T: angle apart
     cost, reached, position_error, rotation_error = target.evaluate(position + offset, turned)
     expected = 0.5 * offset.dot(offset) + 0.5 * 0.3 * angle ** 2
@@ -47,16 +47,16 @@ def test_an_orientation_given_without_an_orientation_weight_is_weighted_by_the_d
     """A given orientation always counts: with orientation_weight 0 it weighs 1 m^2/rad^2."""
     unweighted = SolverSettings(position_tolerance=1e-3, orientation_tolerance=1e-2)
     desired = rodrigues(np.array([0.0, 0.6, 0.8]), 0.7)
-    target, _ = checked_request(unweighted, [0, 0, 1], desired, 'q', np.zeros(7), 7)
+    target = checked_target(unweighted, [0, 0, 1], desired)
     turned = desired @ rodrigues(np.array([1.0, 0.0, 0.0]), 0.5)
     cost, reached, _, rotation_error = target.evaluate(np.array([0.0, 0.0, 1.0]), turned)
     assert DEFAULT_ORIENTATION_WEIGHT == 1.0
     assert cost == pytest.approx(0.5 * 1.0 * 0.5 ** 2, rel=1e-12) and not reached
     assert np.linalg.norm(rotation_error) == pytest.approx(0.5, abs=1e-12)
-    position_only, _ = checked_request(unweighted, [0, 0, 1], None, 'q', np.zeros(7), 7)
+    position_only = checked_target(unweighted, [0, 0, 1], None)
     assert position_only.evaluate(np.array([0.0, 0.0, 1.0]), turned)[:2] == (0.0, True)
     with pytest.raises(RequestError, match='is not a rotation matrix'):
-        checked_request(unweighted, [0, 0, 1], np.full((3, 3), 0.5), 'q', np.zeros(7), 7)
+        checked_target(unweighted, [0, 0, 1], np.full((3, 3), 0.5))
 
 
 @pytest.mark.parametrize('position, rotation, q, message', [
@@ -74,7 +74,8 @@ def test_an_orientation_given_without_an_orientation_weight_is_weighted_by_the_d
 ])
 def test_bad_requests_are_request_errors(position, rotation, q, message):
     with pytest.raises(RequestError, match=message):
-        checked_request(SETTINGS, position, rotation, 'q', q, 7)
+        checked_target(SETTINGS, position, rotation)
+        checked_configuration('q', q, 7)
 
 
 @given(hnp.arrays(float, 7, elements=st.floats(allow_nan=True, allow_infinity=True)),
