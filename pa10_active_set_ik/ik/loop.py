@@ -288,16 +288,16 @@ class _Loop:
 
     def propose(self) -> Array | None:
         """Return the rule's trial from the iterate, counting one iteration."""
-        trial = self.rule.propose(self.q, self.jacobian, self.cost, self.position_error,
-                                  self.rotation_error)
-        self.iterations += 1
-        self.proposed_at = self.q
-        return trial
+        return self._counted(self.rule.propose)
 
     def refine(self) -> Array | None:
         """Return the rule's posture trial from the iterate, counting one iteration."""
-        trial = self.rule.refine(self.q, self.jacobian, self.cost, self.position_error,
-                                 self.rotation_error)
+        return self._counted(self.rule.refine)
+
+    def _counted(self, trial_of: Callable[..., Array | None]) -> Array | None:
+        """Return ``trial_of``'s trial from the iterate (a rule's method), counting it."""
+        trial = trial_of(self.q, self.jacobian, self.cost, self.position_error,
+                         self.rotation_error)
         self.iterations += 1
         self.proposed_at = self.q
         return trial

@@ -161,10 +161,8 @@ class ActiveSetIK:
         """
         start_time = time.perf_counter()
         settings, model = self.settings, self.model
-        _check_period(dt)
-        target = checked_target(settings, target_position, target_orientation, model.target_bound)
-        start = checked_configuration('q', q, model.n)
-        previous = self._velocity(velocity)
+        target, start, previous = self._period_request(q, target_position, target_orientation,
+                                                       dt, velocity)
         seconds = _budget('compute_budget', compute_budget)
         limits = containing(model.lower, model.upper, start)
         bounds, seed = self._period_bounds(target, start, previous, dt, limits, leash)
@@ -223,10 +221,8 @@ class ActiveSetIK:
         """
         start_time = time.perf_counter()
         model, settings = self.model, self.settings
-        _check_period(dt)
-        target = checked_target(settings, target_position, target_orientation, model.target_bound)
-        start = checked_configuration('q', q, model.n)
-        previous = self._velocity(velocity)
+        target, start, previous = self._period_request(q, target_position, target_orientation,
+                                                       dt, velocity)
         moved = start
         if settings.enforce_limits:
             moved = clip(start + braking_step(previous, model.deceleration_limits, dt) * dt,
@@ -346,6 +342,13 @@ class ActiveSetIK:
             outcome = self.brake(q, velocity, dt, position, rotation)
             yield outcome
             q, velocity = outcome.q, outcome.velocity
+
+    def _period_request(self, q: ArrayLike, position: ArrayLike, rotation: ArrayLike | None,
+                        dt: float, velocity: ArrayLike | None) -> tuple[Target, Array, Array]:
+        """Return a period's checked target, configuration and previous velocity."""
+        _check_period(dt)
+        target = checked_target(self.settings, position, rotation, self.model.target_bound)
+        return target, checked_configuration('q', q, self.model.n), self._velocity(velocity)
 
     def _period_bounds(self, target: Target, start: Array, previous: Array, dt: float,
                        limits: tuple[Array, Array],
