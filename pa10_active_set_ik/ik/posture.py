@@ -92,6 +92,12 @@ class Posture:
         goal = self._goal(q, trial)
         if self.shorten:
             return _shortened_step(jacobian, goal, trial, held, lower, upper)
+        if held is None:       # most steps: the projection of g alone, if trial + it is inside
+            jt = jacobian.T
+            candidate = goal - jt.dot(solve(_regularised(jacobian.dot(jt)), jacobian.dot(goal)))
+            if (_in_null_space(jacobian, candidate, _tolerance(goal))
+                    and not outside(trial + candidate, lower, upper)):
+                return candidate
         return _exact(jacobian, goal, held, lower - trial, upper - trial)
 
     def _goal(self, q: Array, trial: Array) -> Array:
