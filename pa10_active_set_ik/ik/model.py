@@ -347,7 +347,7 @@ class ArmModel:
         return jacobian, self._tip_position, self._tip_rotation
 
     def position(self, q: ArrayLike) -> Array:
-        """Return the tip's position (3,), m, at ``q`` (n,); RequestError for a bad ``q``."""
+        """Return the tip position at ``q`` (n,): (3,), m; RequestError for a bad ``q``."""
         return self._placement(q).translation.copy()
 
     def pose(self, q: ArrayLike) -> Array:
