@@ -76,7 +76,11 @@ class IKNode(Node):
         self.get_logger().info(
             f'{len(self._names)} joints {config.model.base_frame} -> {config.model.tip_frame}, '
             f'{config.control_rate:g} Hz, method {config.settings.method}, '
-            f'limits {"enforced" if config.settings.enforce_limits else "NOT enforced"}')
+            f'limits {"enforced" if config.settings.enforce_limits else "NOT enforced"}, '
+            f'{config.solver_workers} solver workers; ' + (
+                'publishing joint_states (no feedback)' if self._feedback is None else
+                'feedback from joint_states, commands on joint_command as '
+                f'{self._feedback.command_interface}'))
 
     def _open_interfaces(self, config: NodeConfig):
         """Create the topics, the service, the action, the timers and the solver workers."""
@@ -373,7 +377,7 @@ class IKNode(Node):
         report = self._health.report(
             time.monotonic(), (pool.alive + paths.alive, pool.size + 1),
             pool.replaced + paths.replaced, pool.served, paths.solving,
-            math.nan if measured is None else
+            None if self._feedback is None else math.nan if measured is None else
             self.get_clock().now().nanoseconds * 1e-9 - measured.received)
         self._diagnostics.publish(conversions.diagnostics(
             report, f'{self.get_fully_qualified_name()}: control loop and solvers',
