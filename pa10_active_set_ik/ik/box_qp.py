@@ -248,7 +248,7 @@ class _FloatProblem(_Problem):
     A problem of three task rows, its working-set solve on Python floats.
 
     The same solve as :class:`_Problem`'s, to rounding, without numpy's per-call overhead
-    (benchmarks/README.md, "What the fast paths save").
+    (benchmarks/README.md, "Fast paths kept").
     """
 
     def __init__(self, jacobian: Array, error: Array, damping: float, inverse_weights: Array,

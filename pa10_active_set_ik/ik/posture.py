@@ -186,8 +186,8 @@ def _on_free3(jacobian: Array, goal: Array, held: NDArray[np.bool_] | None) -> A
     """
     Return :func:`_on_free`'s delta with no joint held at a value, for three task rows.
 
-    The same solve to rounding, on Python floats (benchmarks/README.md, "What the fast paths
-    save"). ``held`` marks the joints outside S (None: none).
+    The same solve to rounding, on Python floats (benchmarks/README.md, "Fast paths kept").
+    ``held`` marks the joints outside S (None: none).
     """
     goals = goal.tolist()
     flags = [False] * len(goals) if held is None else held.tolist()
