@@ -33,7 +33,7 @@ import time
 
 import numpy as np
 from pa10_active_set_ik import Method
-from pa10_active_set_ik.ros.config import load_config
+from pa10_active_set_ik.ros.files import load_config
 from pa10_active_set_ik_demo.paper_tasks import CIRCLE_CENTRE, CIRCLE_HEIGHT, CIRCLE_RADIUS, \
     LINE_END, LINE_START, Run, SLOW, start_configuration
 
@@ -45,7 +45,7 @@ SCENARIOS = (('point', 'circle'), ('point', 'nearby'), ('path', 'line'), ('path'
 NEARBY_HOLD = 0.1           # s each nearby target is streamed
 NEARBY_STEP = 0.05          # rad, standard deviation of each joint's random-walk step
 VELOCITY_ROUNDING = 1e-9    # rad/s
-TARGET_US = 100.0           # issue 6: p99 per period at 1 kHz
+TARGET_US = 100.0           # target: p99 per period at 1 kHz
 
 
 def load() -> dict:

@@ -1,48 +1,10 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
-r"""
+"""
 Acceleration limits and the discrete braking bound: the per-joint motion box of a period.
 
-A control period of length dt moves joint i by d (its velocity is v1 = d / dt) from the
-velocity v0 of the previous period. Four per-joint intervals bound d:
-
-    position      P: lower - q <= d <= upper - q
-    velocity      V: |d| <= v_max dt
-    acceleration  A: v1 - v0 within a dt of v0, where a is the deceleration limit b while the
-                     joint slows down (v1 between 0 and v0), else the acceleration limit a
-    braking       B: after this period the joint can still stop before its position limits,
-                     slowing by at most b dt per period
-
-The braking bound, for the discrete period (moving up; the lower limit is the mirror image).
-Braking as hard as allowed after this period, the joint moves max(0, d - k h) in period
-k = 1, 2, ... with h = b dt^2, so its stopping distance counting this period is
-
-    S(d) = d + sum_{k>=1} max(0, d - k h) = (m + 1) (d - m h / 2),   m = floor(d / h)   (B1)
-
-(the m positive terms are an arithmetic series). S is continuous, piecewise linear and
-increasing, with S(m h) = h m (m + 1) / 2, a triangular number of h. B asks S(d) <= r,
-r = upper - q >= 0; its largest d is on the piece whose m is the largest with
-h m (m + 1) / 2 <= r:
-
-    m = floor((sqrt(1 + 8 r / h) - 1) / 2),    d_max(r) = r / (m + 1) + m h / 2          (B2)
-
-(0 <= d_max <= r; as h -> 0 it tends to r, and for r >> h to sqrt(2 b r) dt, the continuous
-v^2 = 2 b s.)
-
-Reachable states and why the box P n V n A n B is never empty. Call a state (q, v0)
-*brakeable* when lower <= q <= upper, |v0| <= v_max and braking from it stops inside the
-limits: sum_{k>=1} max(0, |v0| dt - k h) <= the distance to the limit v0 moves towards (B3).
-A joint at rest inside its limits is brakeable. From a brakeable state the braking step
-v1* = sign(v0) max(0, |v0| - b dt) is in every interval: in A (it slows by at most b dt), in
-V (|v1*| <= |v0|), in B (its stopping distance S(|v1*| dt) is exactly the sum in B3) and so in
-P (d <= S(d)). And every d of the box leads to a brakeable state: P keeps q + d inside, V
-bounds v1, B is B3 for the next period. So a run that starts at rest, takes its steps in the
-box and changes limits only to ones under which its state is brakeable (:func:`brakeable`)
-never meets an empty box. Computed in floating point, or from a state that is not brakeable,
-each interval is intersected with the box of the ones before it in the order P n V, A, B and
-clipped into it when they do not overlap (:func:`clipped`): the box is never empty, the
-position and velocity limits always hold, and the acceleration limit holds unless they
-forbid it.
+The intervals P, V, A, B and the stages L and G, the braking bound's Eqs. B1-B3 and why the
+box is never empty: doc/design.md, "The motion box".
 """
 
 from functools import lru_cache
@@ -53,13 +15,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .bounds import Interval
-from .numerics import solve, solve_rows
-
-Array = NDArray[np.float64]
+from .numerics import Array, solve, solve_rows
 BRAKING_MARGIN = 1e-10  # rad (m); see braking_reach
-_HUGE = 1e300          # stands for an infinite h = b dt^2 in stopping_distance
-ROUNDING = 1e-9        # relative allowance of unbrakeable() for the rounding of dq / dt
-STOP_SLACK = 1e-9      # relative margin of stops_within against the rounding of B1 and B2
+HUGE = 1e300            # stands for an infinite h = b dt^2 in stopping_distance
+ROUNDING = 1e-9         # relative allowance of unbrakeable() for the rounding of dq / dt
+STOP_SLACK = 1e-9       # relative shortening of B2's continuous limit
 GOAL_DAMPING = 1e-4     # m^2 (task units squared); keeps goal_step finite near singularities
 EXACT_ROOT = 1e15       # beyond this many braking periods, B2 takes its continuous limit
 _SQRT2 = math.sqrt(2.0)
@@ -69,10 +29,8 @@ def velocity_window(v0: float, up: float, down: float) -> tuple[float, float]:
     """
     Return the interval of v1 the acceleration limits allow after v0 (A), up = a dt, down = b dt.
 
-    Slowing down (v1 between 0 and v0) is bounded by the deceleration b, anything else
-    (speeding up, reversing) by the acceleration a, as ros2_control's limiters do. A reversal
-    is allowed only where slowing to zero is (b dt >= |v0|), and then by min(a, b): the window
-    is one interval inside the allowed set, exact unless b < a while reversing.
+    Slowing down (v1 between 0 and v0) is bounded by the deceleration b, anything else by the
+    acceleration a; a reversal only where slowing to zero is, by min(a, b).
     """
     magnitude = abs(v0)
     # Towards zero: slow down by up to b dt; past zero only if b dt reaches it.
@@ -87,7 +45,7 @@ def velocity_window(v0: float, up: float, down: float) -> tuple[float, float]:
 
 def stopping_distance(d: Array, h: Array) -> Array:
     """Return S(d) of Eq. (B1) for d >= 0 and h = b dt^2 > 0 (+inf: no deceleration limit)."""
-    h = np.minimum(h, _HUGE)
+    h = np.minimum(h, HUGE)
     m = np.floor(d / h)
     return (m + 1.0) * d - m * (m + 1.0) / 2.0 * h
 
@@ -118,24 +76,8 @@ def braking_reach(r: float, h: float) -> float:
     return (r + m * (m + 1.0) / 2.0 * h) / (m + 1.0)
 
 
-def stops_within(d: float, r: float, h: float) -> bool:
-    """
-    Return whether braking_reach(r, h) >= d for certain: S(d) of Eq. B1, without B2's root.
-
-    True only when a step longer by the relative STOP_SLACK still stops within r -
-    BRAKING_MARGIN shortened by it, so that the rounding of neither formula can turn the
-    answer; a braking bound that nearly binds is left to braking_reach. For d >= 0 and
-    h = b dt^2 > 0; always False for h = +inf, where braking_reach is as cheap.
-    """
-    longer = d * (1.0 + STOP_SLACK)
-    m = longer // h
-    if not m < EXACT_ROOT:          # or not finite: left to braking_reach
-        return False
-    return (m + 1.0) * (longer - 0.5 * m * h) <= (r - BRAKING_MARGIN) * (1.0 - STOP_SLACK)
-
-
 def clipped(x: float, low: float, high: float) -> float:
-    """Return x clipped into [low, high] as np.clip does (builtin max and min are slower)."""
+    """Return x clipped into [low, high]: low unless x is above it, then high unless below."""
     x = x if x > low else low
     return x if x < high else high
 
@@ -144,7 +86,20 @@ def goal_step(jacobian: Array, errors: Array, damping: float = GOAL_DAMPING) -> 
     """
     Return the joint motion to the target to first order: -J^T (J J^T + damping I)^-1 e.
 
-    ``errors`` (m,) or (k, m): k task errors at once, for k motions (k, n).
+    Parameters
+    ----------
+    jacobian
+        The task Jacobian J (m, n).
+    errors
+        The task error e (m,), or k of them (k, m).
+    damping
+        The damping, task units squared.
+
+    Returns
+    -------
+    Array
+        The motion (n,), or k of them (k, n).
+
     """
     gram = jacobian.dot(jacobian.T)
     gram += damped_identity(len(gram), damping)
@@ -153,7 +108,7 @@ def goal_step(jacobian: Array, errors: Array, damping: float = GOAL_DAMPING) -> 
 
 @lru_cache(maxsize=16)
 def damped_identity(m: int, damping: float) -> Array:
-    """Return damping I (m, m), made once: goal_step runs every control period (read only)."""
+    """Return damping I (m, m), read only, made once per size and damping."""
     identity = damping * np.eye(m)
     identity.flags.writeable = False
     return identity
@@ -161,61 +116,112 @@ def damped_identity(m: int, damping: float) -> Array:
 
 class Leash(NamedTuple):
     """
-    The band (``lower``, ``upper``; rad) a period's motion keeps to as far as its limits allow.
+    The band a period's motion keeps to as far as its limits allow.
 
-    Around the arm's measured state, which commands must not run away from: the motion brakes
-    before its edges as before a position limit (doc/design.md, "The arm in the loop").
+    Around the arm's measured state, which commands must not run away from (doc/design.md,
+    "The arm in the loop").
+
+    Attributes
+    ----------
+    lower
+        The band's lower edge per joint, rad.
+    upper
+        Its upper edge, rad.
+
     """
 
     lower: Array
     upper: Array
 
 
-def motion_box(q: Array, v0: Array, dt: float, lower: Array, upper: Array,
-               velocity_limits: Array, acceleration: Array, deceleration: Array,
-               goal: Array | None = None, goal_velocity: Array | None = None,
-               leash: Leash | None = None) -> Interval:
+class JointLimits(NamedTuple):
     """
-    Return the bounds (lo, hi) on this period's d from the velocity, acceleration and braking.
+    The limits a period's motion box is built from, per joint.
 
-    ``goal`` (:func:`goal_step`), moving at ``goal_velocity`` w (rad/s; None: at rest): brake
-    towards the target as towards a position limit that moves with it, last (G, after B), so
-    that the arm stops at a target rather than passing it by its stopping distance and
-    oscillating about it (a per-period optimum cannot foresee that). Relative to the target
-    the joint moves d - w dt and must stop within the distance g to it, S(d - w dt) <= g:
+    Attributes
+    ----------
+    lower
+        Lower position limits, rad (-inf: none).
+    upper
+        Upper position limits, rad (+inf: none).
+    velocity
+        Velocity limits, rad/s.
+    acceleration
+        Acceleration limits, rad/s^2 (+inf: none).
+    deceleration
+        Deceleration limits, rad/s^2 (+inf: none).
 
-        d <= w dt + d_max(g)   for g > 0,     d >= w dt - d_max(-g)   for g < 0       (G)
+    """
 
-    so an arm that follows a moving target is not held back by it. ``leash`` (L, after B and
-    before G): the same braking before each edge of the band, which stands still.
+    lower: Array
+    upper: Array
+    velocity: Array
+    acceleration: Array
+    deceleration: Array
 
-    The box is built inside the position limits (P n V first, then A, then B, see the module
-    docstring), so that the caller's StepBounds, which adds them, keeps it non-empty; an end
-    the position limits hold is returned as -inf or +inf, to be reported as theirs.
 
-    Joint by joint on Python floats: for 7 joints that is several times faster than the same
-    arithmetic as numpy calls on 7-element arrays (benchmarks/README.md).
+class TargetMotion(NamedTuple):
+    """
+    Where the target is from the arm, and how fast it moves, in joint space.
+
+    Attributes
+    ----------
+    goal
+        The joint motion to the target, rad (:func:`goal_step`).
+    velocity
+        The joint velocity that follows the target, rad/s.
+
+    """
+
+    goal: Array
+    velocity: Array
+
+
+def motion_box(q: Array, v0: Array, dt: float, limits: JointLimits,
+               target: TargetMotion | None = None, leash: Leash | None = None) -> Interval:
+    """
+    Return the bounds (lo, hi) on a period's motion d: the motion box of doc/design.md.
+
+    Parameters
+    ----------
+    q
+        The configuration at the start of the period (n,), inside the position limits.
+    v0
+        The previous period's velocity (n,), rad/s.
+    dt
+        The control period, s.
+    limits
+        The joint limits.
+    target
+        The target's motion (stage G), or None.
+    leash
+        The band to keep to (stage L), or None.
+
+    Returns
+    -------
+    Interval
+        The box, inside the position limits and never empty; an end the position limits hold
+        is -inf or +inf.
+
     """
     n = len(q)
-    goals = [0.0] * n if goal is None else goal.tolist()
-    follows = [0.0] * n if goal_velocity is None else (goal_velocity * dt).tolist()
+    goals = [0.0] * n if target is None else target.goal.tolist()
+    follows = [0.0] * n if target is None else (target.velocity * dt).tolist()
     edges = [None] * n if leash is None else zip(leash.lower.tolist(), leash.upper.tolist())
     los, his = [], []
     for q_i, v_i, low, high, v_max, a, b, g, follow, edge in zip(
-            q.tolist(), v0.tolist(), lower.tolist(), upper.tolist(), velocity_limits.tolist(),
-            acceleration.tolist(), deceleration.tolist(), goals, follows, edges):
+            q.tolist(), v0.tolist(), limits.lower.tolist(), limits.upper.tolist(),
+            limits.velocity.tolist(), limits.acceleration.tolist(),
+            limits.deceleration.tolist(), goals, follows, edges):
         below, above = low - q_i, high - q_i                # P
         reach = v_max * dt
         lo, hi = clipped(-reach, below, above), clipped(reach, below, above)   # P n V
         slowest, fastest = velocity_window(v_i, a * dt, b * dt)
         lo, hi = clipped(slowest * dt, lo, hi), clipped(fastest * dt, lo, hi)  # A
         h = b * dt * dt
-        # B; d_max >= 0 cannot narrow a side the box does not reach (lo >= 0, hi <= 0), and
-        # a d_max past a side (stops_within) clips to it.
-        lo, hi = (lo if lo >= 0.0 or stops_within(-lo, -below, h)
-                  else clipped(-braking_reach(-below, h), lo, hi),
-                  hi if hi <= 0.0 or stops_within(hi, above, h)
-                  else clipped(braking_reach(above, h), lo, hi))
+        # B; d_max >= 0 cannot narrow a side the box does not reach (lo >= 0, hi <= 0).
+        lo, hi = (lo if lo >= 0.0 else clipped(-braking_reach(-below, h), lo, hi),
+                  hi if hi <= 0.0 else clipped(braking_reach(above, h), lo, hi))
         if edge is not None:                                 # L
             edge_low, edge_high = edge
             hi = _brake_before(hi, lo, 0.0, edge_high - q_i, h)
@@ -234,11 +240,10 @@ def _brake_before(hi: float, lo: float, follow: float, room: float, h: float) ->
     Return ``hi`` lowered so that the joint stops within ``room`` of an edge moving ``follow``.
 
     Relative to an edge ahead that moves by ``follow`` per period, the joint moves d - follow
-    and must stop within ``room`` of it (Eq. G). Skipped where the rounded sum is past ``hi``
-    for certain: the slack on |follow| covers the rounding of the difference and of the sum.
-    The lower side is the mirror image: -_brake_before(-lo, -hi, -follow, room, h).
+    and must stop within ``room`` of it (Eq. G). The lower side is the mirror image:
+    -_brake_before(-lo, -hi, -follow, room, h).
     """
-    if follow >= hi or stops_within(hi - follow + STOP_SLACK * abs(follow), room, h):
+    if follow >= hi:
         return hi
     return clipped(follow + braking_reach(room, h), lo, hi)
 
@@ -254,7 +259,7 @@ def unbrakeable(q: Array, v0: Array, dt: float, lower: Array, upper: Array,
     h = deceleration * dt * dt
     ahead = np.where(v0 >= 0.0, upper - q, q - lower)
     braked = np.abs(braking_step(v0, deceleration, dt)) * dt
-    # B3's sum is the stopping distance of the braking step, S(|v1*| dt) (module docstring).
+    # B3's sum is the braking step's stopping distance S(|v1*| dt) ("The motion box").
     # A velocity dq / dt of a period at its limit can round past it (and past the braking
     # bound) by a few ulps.
     return ((q < lower) | (q > upper) | (np.abs(v0) > velocity_limits * (1.0 + ROUNDING))

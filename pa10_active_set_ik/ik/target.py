@@ -1,21 +1,21 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
-r"""
-A checked target and its cost J (Eq. 1, with an optional orientation term beyond the paper).
+"""
+A checked target and its cost J(theta) = 1/2 ||p - p_d||^2 + 1/2 w ||log(R R_d^T)||^2 (Eq. 1).
 
-    J(theta) = 1/2 ||p(theta) - p_d||^2 + 1/2 w ||log(R(theta) R_d^T)||^2
+What a request may be: doc/design.md, "What a request may be".
 """
 
 import sys
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 import pinocchio as pin
 
+from .numerics import Array
 from .settings import DEFAULT_ORIENTATION_WEIGHT, SolverSettings
 from ..exceptions import RequestError
 
-Array = NDArray[np.float64]
 Evaluation = tuple[float, bool, Array, Array | None]
 _EYE3 = np.eye(3)
 _ROTATION_TOLERANCE = 1e-6 + 1e-5 * _EYE3   # np.allclose(R R^T, I, atol=1e-6), elementwise
@@ -27,10 +27,21 @@ SETTLED_FRACTION = 0.01     # of the tolerances: where a continuous period has n
 
 
 class Target:
-    """A target pose with its tolerances: the cost, errors and convergence at a tip pose."""
+    """
+    A target pose with its tolerances: the cost, errors and convergence at a tip pose.
+
+    Parameters
+    ----------
+    position
+        The checked target position (3,), m.
+    rotation
+        The checked target rotation (3, 3), or None.
+    settings
+        The tolerances and ``orientation_weight``.
+
+    """
 
     def __init__(self, position: Array, rotation: Array | None, settings: SolverSettings):
-        """Take a position (3,) and a rotation or None, both checked; see orientation_weight."""
         self.position = position
         self.rotation = rotation
         self.weight = settings.orientation_weight or (
@@ -73,41 +84,72 @@ class Target:
         return position_error ** 2 + self.weight * orientation_error ** 2
 
 
-def checked_request(settings: SolverSettings, position: ArrayLike, rotation: ArrayLike | None,
-                    name: str, q: ArrayLike, n: int,
-                    reach: float = MAX_COORDINATE) -> tuple[Target, Array]:
+def checked_target(settings: SolverSettings, position: ArrayLike, rotation: ArrayLike | None,
+                   reach: float = MAX_COORDINATE) -> Target:
     """
-    Return the checked target and configuration ``q`` (called ``name``) of one request.
+    Return the checked target of one request.
 
-    Raises RequestError for wrong shapes, non-finite or absurd numbers (a target farther than
-    ``reach`` m from the base, coordinates beyond MAX_COORDINATE) or a target orientation that
-    is not a rotation matrix. Whatever passes keeps every product of the solver finite
-    (doc/design.md, "What a request may be").
+    Parameters
+    ----------
+    settings
+        The solver's settings (tolerances, orientation weight).
+    position
+        The target position (3,), m.
+    rotation
+        The target rotation (3, 3), or None.
+    reach
+        m; the farthest a target may be from the base.
+
+    Returns
+    -------
+    Target
+        The target.
+
+    Raises
+    ------
+    RequestError
+        Wrong shapes, non-finite or absurd numbers, or an orientation that is not a rotation.
+
     """
     position = np.asarray(position, dtype=float)
     if position.shape != (3,):
         raise RequestError(f'target position must have 3 values, got shape {position.shape}')
     check_position(position, reach)
-    if rotation is None:
-        matrix = None
-    else:
-        matrix = np.asarray(rotation, dtype=float)
-        # A rotation's entries are within [-1, 1]: checked first, so that R R^T cannot overflow;
-        # then all 9 entries of R R^T within the tolerance of I.
-        if matrix.shape != (3, 3) or not bounded(matrix.ravel(), 1.0 + _ROTATION_SLACK):
-            if matrix.shape != (3, 3) or not np.isfinite(matrix).all():
-                raise RequestError(f'target orientation must be a finite 3x3 rotation matrix, '
-                                   f'got shape {matrix.shape}')
-            raise RequestError('target orientation is not a rotation matrix')
-        # R R^T = I within the tolerance, and det R = +1: a reflection is no rotation.
-        if (np.count_nonzero(abs(matrix.dot(matrix.T) - _EYE3) <= _ROTATION_TOLERANCE) != 9
-                or not np.cross(matrix[0], matrix[1]).dot(matrix[2]) > 0.0):
-            raise RequestError('target orientation is not a rotation matrix')
+    return Target(position, None if rotation is None else checked_rotation(rotation), settings)
+
+
+def checked_rotation(rotation: ArrayLike) -> Array:
+    """Return ``rotation`` as a float array; RequestError unless it is a rotation matrix."""
+    matrix = np.asarray(rotation, dtype=float)
+    # A rotation's entries are within [-1, 1]: checked first, so that R R^T cannot overflow;
+    # then all 9 entries of R R^T within the tolerance of I.
+    if matrix.shape != (3, 3) or not bounded(matrix.ravel(), 1.0 + _ROTATION_SLACK):
+        if matrix.shape != (3, 3) or not np.isfinite(matrix).all():
+            raise RequestError(f'target orientation must be a finite 3x3 rotation matrix, '
+                               f'got shape {matrix.shape}')
+        raise RequestError('target orientation is not a rotation matrix')
+    # R R^T = I within the tolerance, and det R = +1: a reflection is no rotation.
+    if (np.count_nonzero(abs(matrix.dot(matrix.T) - _EYE3) <= _ROTATION_TOLERANCE) != 9
+            or not np.cross(matrix[0], matrix[1]).dot(matrix[2]) > 0.0):
+        raise RequestError('target orientation is not a rotation matrix')
+    return matrix
+
+
+def checked_configuration(name: str, q: ArrayLike, n: int) -> Array:
+    """
+    Return the configuration ``q`` of a request as a float array.
+
+    Raises
+    ------
+    RequestError
+        Not ``n`` finite values within +-MAX_COORDINATE; ``name`` ('seed', 'q') says which.
+
+    """
     configuration = np.asarray(q, dtype=float)
     if configuration.shape != (n,):
         raise RequestError(f'{name} must have {n} values, got shape {configuration.shape}')
     require_bounded(name, configuration)
-    return Target(position, matrix, settings), configuration
+    return configuration
 
 
 def check_position(position: Array, reach: float) -> None:

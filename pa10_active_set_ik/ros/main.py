@@ -3,11 +3,7 @@
 """
 ik_node's process: signals, rclpy, the node and its executor thread.
 
-The main thread only waits for SIGINT or SIGTERM (its handlers set a flag: a handler that
-raised could land inside rclpy's conversion of a message, and one that took a lock could
-deadlock). It then stops the node whatever the other threads are doing: a solve_ik search or
-a path solve ends at its next iteration, and an executor still busy (receiving a large path)
-is left behind, a daemon thread, after SHUTDOWN_WAIT.
+How it stops on SIGINT or SIGTERM: doc/design.md, "Stopping on a signal".
 """
 
 import os
@@ -21,7 +17,8 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 import rclpy.logging
 from rclpy.signals import SignalHandlerOptions
 
-from .config import NODE_NAME, parameters_file_error
+from .config import NODE_NAME
+from .files import parameters_file_error
 from .node import IKNode, SHUTDOWN_WAIT, WAKE_PERIOD
 from ..exceptions import ConfigError
 
@@ -68,6 +65,11 @@ def main(args=None):
     except ConfigError:
         rclpy.try_shutdown()
         return 1
+    return _run(node, stop)
+
+
+def _run(node: IKNode, stop: StopRequest) -> int:
+    """Run ``node`` and its executor thread until ``stop`` or a failure; return the exit code."""
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     spinner = threading.Thread(target=_spin, args=(executor, stop, node), name='executor',

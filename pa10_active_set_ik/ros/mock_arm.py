@@ -3,19 +3,7 @@
 """
 mock_arm: a stand-in robot for ik_node with ``feedback: true``, like ros2_control's mock hardware.
 
-It behaves as mock_components/GenericSystem does. It takes commands on ``joint_command`` in
-the form of its ``command_interface`` (as ik_node's: JointState, Float64MultiArray of
-positions or velocities in ``joint_names`` order, or a JointTrajectory whose last point it
-goes to) and publishes the arm's state on ``joint_states``
-at ``rate`` Hz. Each update the state becomes the last command (``lag: none``: one update
-behind, as GenericSystem), or moves towards it with a first-order lag (``first_order``,
-``time_constant``) or as gz_ros2_control's position interface follows (``proportional``:
-``position_proportional_gain`` of the distance per update); velocity commands are integrated.
-Non-finite commands leave a joint alone. These can be changed while it runs (``ros2 param
-set``): ``lag``, ``time_constant``, ``position_proportional_gain``, ``position_offset`` (added
-to the state, as GenericSystem's position_state_following_offset), ``blocked_joints`` (held
-still), ``publish_states`` (false: the robot goes silent), ``shuffled`` (joints in reverse
-order) and ``extra_joints`` (published at 0, as a gripper's), the last two comma-separated.
+What it does and the faults it can show: doc/design.md, "The mock arm".
 """
 
 from dataclasses import dataclass, field
@@ -37,6 +25,7 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
 from .feedback import CommandInterface
+from ..exceptions import ConfigError
 
 Array = NDArray[np.float64]
 NODE_NAME = 'mock_arm'
@@ -102,8 +91,8 @@ class MockArm(Node):
         interface = self.declare_parameter('command_interface', 'joint_state', ro).value
         self._rate = float(self.declare_parameter('rate', 100.0, ro).value)
         if len(start) != len(self._names) or not self._rate > 0:
-            raise ValueError(f'initial_positions must have {len(self._names)} values and rate '
-                             f'must be positive, got {start} and {self._rate}')
+            raise ConfigError(f'initial_positions must have {len(self._names)} values and rate '
+                              f'must be positive, got {start} and {self._rate}')
         self._interface = CommandInterface(interface)
         self._state = MockState(np.array(start, dtype=float), names=self._names)
         for name, default in (('lag', 'none'), ('time_constant', 0.05),
@@ -134,7 +123,7 @@ class MockArm(Node):
         return SetParametersResult(successful=True)
 
     def _apply(self, parameters) -> None:
-        """Take run-time parameters (ValueError for a bad one; nothing changes then)."""
+        """Take run-time parameters (ConfigError for a bad one; nothing changes then)."""
         state, changes = self._state, {}
         for parameter in parameters:
             name, value = parameter.name, parameter.value
@@ -142,7 +131,7 @@ class MockArm(Node):
                 changes['lag'] = Lag(value)
             elif name in ('time_constant', 'position_proportional_gain'):
                 if not (isinstance(value, float) and value > 0):
-                    raise ValueError(f'{name} must be a positive double, got {value!r}')
+                    raise ConfigError(f'{name} must be a positive double, got {value!r}')
                 changes['time_constant' if name == 'time_constant' else 'gain'] = value
             elif name == 'position_offset':
                 changes['offset'] = float(value)

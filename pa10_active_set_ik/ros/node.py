@@ -1,22 +1,11 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
 """
-ik_node: the ROS 2 interface of the active-set IK solver.
+ik_node: the ROS 2 interface of the active-set IK solver, a thin adapter over the tracker.
 
-A thin adapter over :class:`.tracker.GoalTracker`: it declares the parameters
-(:mod:`.parameters`, rules in :mod:`.config`), converts messages (:mod:`.conversions`) and
-runs the threads.
-
-Threads: the control loop has one of its own; it starts a cycle at the start of every control
-period (:mod:`.schedule`; an rclpy timer does not hold 1 kHz: the executor's Python keeps the
-GIL) and publishes joint_states and ik_status itself. A SingleThreadedExecutor in a thread of
-its own takes the targets, paths, solve_ik calls and parameter changes (a MultiThreadedExecutor
-measured worse: its per-callback Python takes the GIL from the control loop); a solve_ik call
-delays the intake of newer targets, never the control loop. A path is solved in a thread of
-its own ahead of its playback (:mod:`.path_plan`), so that the arm starts at once and a newer
-goal can stop the solver at once.
-
-The process around it (signals, rclpy, the executor thread) is :mod:`.main`.
+It declares the parameters (:mod:`.parameters`, rules in :mod:`.config`), converts messages
+(:mod:`.conversions`) and runs the control loop's thread (doc/design.md, "The node's
+threads").
 """
 
 import math
@@ -38,7 +27,7 @@ from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory
 
 from . import conversions
-from .config import build_config, NODE_NAME
+from .config import build_config, NODE_NAME, NodeConfig
 from .deferred import DeferredResponses
 from .follow_path import FollowPathServer
 from .health import LoopHealth
@@ -83,7 +72,18 @@ class IKNode(Node):
         self._faults: set[str] = set()   # where the cycle errors logged with a traceback arose
         self._overruns = 0           # control periods skipped because the loop was late
         self._reported_overruns = 0
+        self._open_interfaces(config)
+        self.get_logger().info(
+            f'{len(self._names)} joints {config.model.base_frame} -> {config.model.tip_frame}, '
+            f'{config.control_rate:g} Hz, method {config.settings.method}, '
+            f'limits {"enforced" if config.settings.enforce_limits else "NOT enforced"}, '
+            f'{config.solver_workers} solver workers; ' + (
+                'publishing joint_states (no feedback)' if self._feedback is None else
+                'feedback from joint_states, commands on joint_command as '
+                f'{self._feedback.command_interface}'))
 
+    def _open_interfaces(self, config: NodeConfig):
+        """Create the topics, the service, the action, the timers and the solver workers."""
         self._feedback = config.feedback
         if self._feedback is None:
             self._joint_states = self.create_publisher(JointState, 'joint_states', 10)
@@ -108,14 +108,6 @@ class IKNode(Node):
         self.add_pre_set_parameters_callback(lambda changes: integers_as_doubles(self, changes))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.create_timer(WAKE_PERIOD, self._report_overruns)
-        self.get_logger().info(
-            f'{len(self._names)} joints {config.model.base_frame} -> {config.model.tip_frame}, '
-            f'{config.control_rate:g} Hz, method {config.settings.method}, '
-            f'limits {"enforced" if config.settings.enforce_limits else "NOT enforced"}, '
-            f'{config.solver_workers} solver workers; ' + (
-                'publishing joint_states (no feedback)' if self._feedback is None else
-                'feedback from joint_states, commands on joint_command as '
-                f'{self._feedback.command_interface}'))
 
     # Parameters -------------------------------------------------------------------------
 

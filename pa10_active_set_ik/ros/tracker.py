@@ -3,37 +3,15 @@
 """
 What ik_node follows and where the arm is, without ROS: the goal tracker.
 
-The node's callbacks (targets, paths, parameters, solve_ik) and its control loop run in
-different threads; they share this object, which keeps the joint state, the current goal and
-the configuration consistent under one lock that is never held while solving. The rules:
-
-* Only the control loop (:meth:`GoalTracker.cycle`) moves the joint state.
-* A newer goal of any kind replaces the current one at once; a path's solver stops, and the
-  path's outcome says it was preempted.
-* A path plays while it is still being solved (:mod:`.path_plan`): from the first period after
-  it is followed, one solved sample per period (sample 0 is solved before it is followed, if
-  the arm does not move meanwhile); a period whose sample is not solved yet waits for it (the
-  loop is late, which the node counts), rather than move the arm where no later sample starts
-  from.
-* A period whose result would follow a configuration that arrived while it was being
-  computed is dropped (the arm brakes for that period): that was checked against the state as
-  it was when it arrived. A path is followed only between two cycles, so that the state it is
-  solved from is the one its first sample moves from.
-* The joint velocity carries across periods and goals: a newer goal starts from the arm's
-  motion, and with no goal (idle, or while playback waits for the path's solver) the arm
-  brakes to rest as hard as the deceleration limits allow (at once without them). A path is
-  solved from the state it starts from, and plays while it is being solved.
-* A configuration whose limits exclude the current state is refused (the arm would jump), and
-  so is one under which the moving arm could not brake within its limits, or moves faster
-  than they allow; one that arrives while a path plays stops the path, which was solved with
-  the old.
-* Once closed (the node is stopping), it follows no goal any more.
+The node's threads share it; its rules are doc/design.md, "The goal tracker: one state under
+one lock".
 """
 
 from dataclasses import dataclass
 from enum import IntEnum
 import math
 import threading
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -75,6 +53,17 @@ class Goal:
 
 
 IDLE = Goal(Mode.IDLE)
+
+
+class _Step(NamedTuple):
+    """A control period computed and not yet written: the state, errors and report fields."""
+
+    q: Array
+    velocity: Array
+    errors: tuple[float, float, bool]   # position, orientation error, converged
+    report: dict                        # the solver's fields of the period's CycleReport
+    stalled: bool = False               # a point not reached that no longer moves
+    path_index: int = 0                 # the path sample the next period plays
 
 
 @dataclass(frozen=True)
@@ -164,7 +153,11 @@ def braked(config: NodeConfig, q: Array, velocity: Array) -> tuple[Array, Array]
 
 
 class GoalTracker:
-    """The state ik_node runs on, shared by its threads (see the module docstring)."""
+    """
+    The state ik_node runs on, shared by its threads.
+
+    doc/design.md, "The goal tracker: one state under one lock".
+    """
 
     def __init__(self, config: NodeConfig):
         check_state(config, config.initial_positions, 'initial_positions')
@@ -346,47 +339,60 @@ class GoalTracker:
             q, previous = measured.q, measured.velocity
         held = measured is not None and (measured.status is Feedback.STALE
                                          or (measured.resynced and goal.plan is not None))
-        leash = None if measured is None else measured.leash
-        moved, velocity, errors, report, stalled, sample = self._step(
-            config, IDLE if held else goal, q, previous, index, leash)
-        command_velocity = velocity
+        step = self._step(config, IDLE if held else goal, q, previous, index,
+                          None if measured is None else measured.leash)
+        command_velocity = step.velocity
         if measured is not None and self._corrects_velocity:
-            command_velocity = self._sent_velocity = corrected_velocity(
-                velocity, q - self._feedback.newest.q, self._sent_velocity, config.period,
-                config.model.velocity_limits, config.model.acceleration_limits,
-                config.model.deceleration_limits)
+            command_velocity = self._sent_velocity = self._corrected(config, step.velocity, q)
         with self._lock:
-            self._computing = False
-            self._written.notify_all()
-            current = self._goal
-            if measured is not None and measured.message:
-                self._message = measured.message
-            if held and current is goal and goal.plan is not None:
-                self._end_path(goal.plan, f'path stopped: {self._message}')
-            if self._config is not config:
-                (moved, velocity), errors = braked(self._config, q, previous), self._errors
-                self._q, self._velocity = moved, velocity
-            else:
-                self._q, self._velocity, self._errors = moved, velocity, errors
-                if current is goal and goal.plan is not None and not held:
-                    self._path_index = index + (sample is not None)
-                    self._end_if_played(goal.plan)
-                if current is goal and stalled:
-                    self._message = (f'target not reached: {errors[0]:.4g} m away at the closest '
-                                     'point found')
-            message = self._message
+            moved, velocity, errors, message = self._write(config, goal, (q, previous), step,
+                                                           held, measured)
         return CycleReport(moved, velocity, float(errors[0]), float(errors[1]), bool(errors[2]),
                            goal.mode, message=message, path_length=goal.path_length
                            if goal.plan is None else goal.plan.length,
-                           command_velocity=command_velocity, **report,
+                           command_velocity=command_velocity, **step.report,
                            **self._measured_report(measured))
 
-    def _step(self, config: NodeConfig, goal: Goal, q: Array, previous: Array, index: int,
-              leash: Leash | None) -> tuple:
-        """
-        Return this period's (q, velocity, errors, report, stalled, sample) towards ``goal``.
+    def _corrected(self, config: NodeConfig, velocity: Array, q: Array) -> Array:
+        """Return the velocity command that also corrects the drift from the measured state."""
+        model = config.model
+        return corrected_velocity(velocity, q - self.measured.q, self._sent_velocity,
+                                  config.period, model.velocity_limits,
+                                  model.acceleration_limits, model.deceleration_limits)
 
-        From the state (``q``, ``previous``); a streamed target keeps to ``leash``.
+    def _write(self, config: NodeConfig, goal: Goal, start: tuple[Array, Array],
+               step: '_Step', held: bool, measured: FeedbackStep | None) -> tuple:
+        """
+        Write a computed period back (the lock held); return (q, velocity, errors, message).
+
+        A configuration that arrived meanwhile drops the period: the arm brakes from
+        ``start`` (q, velocity) instead.
+        """
+        self._computing = False
+        self._written.notify_all()
+        current = self._goal
+        if measured is not None and measured.message:
+            self._message = measured.message
+        if held and current is goal and goal.plan is not None:
+            self._end_path(goal.plan, f'path stopped: {self._message}')
+        if self._config is not config:
+            self._q, self._velocity = braked(self._config, *start)
+            return self._q, self._velocity, self._errors, self._message
+        self._q, self._velocity, self._errors = step.q, step.velocity, step.errors
+        if current is goal and goal.plan is not None and not held:
+            self._path_index = step.path_index
+            self._end_if_played(goal.plan)
+        if current is goal and step.stalled:
+            self._message = (f'target not reached: {step.errors[0]:.4g} m away at the closest '
+                             'point found')
+        return step.q, step.velocity, step.errors, self._message
+
+    def _step(self, config: NodeConfig, goal: Goal, q: Array, previous: Array, index: int,
+              leash: Leash | None) -> '_Step':
+        """
+        Return this period's step towards ``goal``, from the state (``q``, ``previous``).
+
+        A streamed target keeps to ``leash``; a path plays sample ``index``.
         """
         if goal.mode in (Mode.POINT, Mode.POSE):
             assert goal.position is not None
@@ -396,15 +402,15 @@ class GoalTracker:
                                           velocity=previous, leash=leash)
             stalled = (not result.converged
                        and np.max(np.abs(result.q - q), initial=0.0) < STALLED_STEP)
-            return (result.q, result.velocity, _errors(result), _solved(result), stalled, None)
+            return _Step(result.q, result.velocity, _errors(result), _solved(result), stalled)
         if goal.plan is None:       # idle: brake to rest
-            return (*braked(config, q, previous), self._errors, {}, False, None)
+            return _Step(*braked(config, q, previous), self._errors, {})
         sample = goal.plan.take(index, config.cycle_budget)
         if sample is None:     # the plan is over
-            return (*braked(config, q, previous), self._errors, {'path_index': index}, False,
-                    None)
-        return (sample.q, sample.velocity, _errors(sample),
-                {**_solved(sample), 'path_index': index}, False, sample)
+            return _Step(*braked(config, q, previous), self._errors, {'path_index': index},
+                         path_index=index)
+        return _Step(sample.q, sample.velocity, _errors(sample),
+                     {**_solved(sample), 'path_index': index}, path_index=index + 1)
 
     def _wait(self, goal: Goal, measured: FeedbackStep) -> CycleReport:
         """End a period that commands nothing: no complete measured state yet."""

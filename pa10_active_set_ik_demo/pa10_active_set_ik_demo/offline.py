@@ -3,16 +3,12 @@
 """
 The demo's runs without a ROS graph: the node's own parameters, the library's ``track``.
 
-The online and the offline demo must compute the same thing, so both start from the same
-description of a run: the packaged config/pa10.yaml that ik_node is started with, plus the
-few parameters a run overrides (:func:`run_overrides`; the online demo passes them to the node
-as ``-p name:=value``). Offline, those values go through the node's own validation
-(``load_config``) and the resulting solver tracks the path exactly as the node
-does when a ``nav_msgs/Path`` arrives: one sample per control period from the initial positions.
+doc/design.md, "The demo online and offline: one description of a run".
 """
 
 import numpy as np
-from pa10_active_set_ik.ros.config import load_config, NodeConfig
+from pa10_active_set_ik.ros.config import NodeConfig
+from pa10_active_set_ik.ros.files import load_config
 
 from .paper_tasks import CONTROL_PERIOD, JOINTS, path_positions, played_targets, Run
 from .series import Series

@@ -11,8 +11,9 @@ import time
 import numpy as np
 from pa10_active_set_ik.ik.model import packaged_urdf
 from pa10_active_set_ik.ros.answers import answer, SolveRequest
-from pa10_active_set_ik.ros.config import joint_specs, load_config, NODE_SPECS, \
-    packaged_parameters_file, read_parameters_file, ROBOT_SPECS
+from pa10_active_set_ik.ros.config import joint_specs, NODE_SPECS, ROBOT_SPECS
+from pa10_active_set_ik.ros.files import load_config, packaged_parameters_file, \
+    read_parameters_file
 from pa10_active_set_ik.ros.path_plan import PathOutcome, PathPlan
 from pa10_active_set_ik.ros.workers import close_all, PathWorker, ServicePool
 import pytest
