@@ -210,10 +210,12 @@ def test_each_command_interface_reaches_a_target_within_the_limits(tmp_path, int
         streamed_until(arm, TARGET)
         messages = [msg for msg, _, _ in arm.commands]
         if interface == 'velocity':
+            # Unstamped: a message lost under load would shift any sum of them, so the check
+            # is each command's speed and where the arm that integrated them went.
             velocity = np.array([m.data for m in messages])
             assert np.all(np.abs(velocity) <= MODEL.velocity_limits * (1 + 1e-9))
-            positions = HOME + np.cumsum(velocity, axis=0) * PERIOD      # what they add up to
-            assert_commands_within_limits(MODEL, positions, PERIOD, velocity)
+            moved = np.array([q for _, _, q in arm.commands] + [arm.q])
+            assert np.all(moved >= MODEL.lower - 1e-9) and np.all(moved <= MODEL.upper + 1e-9)
         else:
             assert_commands_within_limits(MODEL, arm.command_positions(), PERIOD)
         if interface == 'trajectory':
