@@ -71,7 +71,7 @@ ROBOT_SPECS = (
 
 SETTINGS_SPECS = (
     Spec('method', 'coupled',
-         'solver method: coupled (measured best for solve_ik, streaming and paths) or paper '
+         'solver method: coupled (the exact coupled step) or paper '
          "(the paper's per-joint steps)", constraints='one of: ' + ', '.join(Method)),
     Spec('q_gain', [1.0], 'method paper: weights q_i > 0 of the joint steps, one for all joints '
          'or one each', bounds=(0.0, MAX_WEIGHT),
