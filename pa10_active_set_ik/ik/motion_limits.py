@@ -219,9 +219,12 @@ def motion_box(q: Array, v0: Array, dt: float, limits: JointLimits,
         slowest, fastest = velocity_window(v_i, a * dt, b * dt)
         lo, hi = clipped(slowest * dt, lo, hi), clipped(fastest * dt, lo, hi)  # A
         h = b * dt * dt
-        # B; d_max >= 0 cannot narrow a side the box does not reach (lo >= 0, hi <= 0).
-        lo, hi = (lo if lo >= 0.0 else clipped(-braking_reach(-below, h), lo, hi),
-                  hi if hi <= 0.0 else clipped(braking_reach(above, h), lo, hi))
+        # B; d_max >= 0 cannot narrow a side the box does not reach (lo >= 0, hi <= 0), nor
+        # one whose limit is beyond its stopping distance.
+        lo, hi = (lo if lo >= 0.0 else clipped(lo, lo, hi) if _stops_within(-below, h, -lo)
+                  else clipped(-braking_reach(-below, h), lo, hi),
+                  hi if hi <= 0.0 or _stops_within(above, h, hi)
+                  else clipped(braking_reach(above, h), lo, hi))
         if edge is not None:                                 # L
             edge_low, edge_high = edge
             hi = _brake_before(hi, lo, 0.0, edge_high - q_i, h)
@@ -243,9 +246,19 @@ def _brake_before(hi: float, lo: float, follow: float, room: float, h: float) ->
     and must stop within ``room`` of it (Eq. G). The lower side is the mirror image:
     -_brake_before(-lo, -hi, -follow, room, h).
     """
-    if follow >= hi:
+    if follow >= hi or (follow == 0.0 and _stops_within(room, h, hi)):
         return hi
     return clipped(follow + braking_reach(room, h), lo, hi)
+
+
+def _stops_within(room: float, h: float, d: float) -> bool:
+    """
+    Say whether braking_reach(room, h) >= d > 0 surely, so that its bound leaves d as it is.
+
+    S(d) <= d (d / h + 1) (Eq. B2, m <= d / h), and a room of twice that puts d_max near
+    1.4 d or beyond, far from rounding (doc/design.md, "The motion box").
+    """
+    return h > 0.0 and room - BRAKING_MARGIN >= 2.0 * d * (d / h + 1.0)
 
 
 def braking_step(v0: Array, deceleration: Array, dt: float) -> Array:

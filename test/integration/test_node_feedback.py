@@ -55,13 +55,20 @@ def start(tmp_path, q, interface='joint_state', silent=False, namespace='/arm'):
 
 
 @pytest.fixture(scope='module')
-def loop(tmp_path_factory):
+def shared_loop(tmp_path_factory):
     """One ik_node (joint_state commands) and its fake arm, silent at FAR until a test speaks."""
     node, arm = start(tmp_path_factory.mktemp('feedback'), FAR, silent=True, namespace='/loop')
     yield arm
     arm.close()
     assert node.interrupt() == 0
     assert 'Traceback' not in node.output()
+
+
+@pytest.fixture
+def loop(shared_loop):
+    """Yield the module's arm; clear its faults after each test, one that failed included."""
+    yield shared_loop
+    shared_loop.blocked, shared_loop.silent, shared_loop.shuffled = set(), False, False
 
 
 def streamed_until(arm, target, timeout=20.0):

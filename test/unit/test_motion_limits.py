@@ -2,6 +2,8 @@
 # SPDX-License-Identifier: Apache-2.0
 """motion_limits: the braking bound is the largest stoppable step; the box is never empty."""
 
+import math
+
 from hypothesis import given, settings, strategies as st
 import numpy as np
 from pa10_active_set_ik.ik import motion_limits
@@ -238,3 +240,14 @@ def test_a_walk_through_the_box_never_leaves_a_leash_it_starts_in(
         assert np.all(accelerations_allowed(v, v1, acceleration, deceleration, dt))
         q, v = q + d, v1
         assert np.all((q >= leash.lower - 1e-9) & (q <= leash.upper + 1e-9)), (q, leash)
+
+
+@settings(max_examples=2000, deadline=None)
+@given(st.floats(0.0, 1e6), st.floats(1e-12, 1e3) | st.just(math.inf), st.floats(1e-15, 10.0),
+       st.floats(0.0, 4.0))
+def test_a_room_said_to_stop_short_leaves_the_step_to_the_braking_bound(room, h, d, slack):
+    # The motion box skips braking_reach where _stops_within says its bound cannot bind: it
+    # must then reach d, also at the smallest room the test lets through.
+    room = room if slack == 0.0 else BRAKING_MARGIN + 2.0 * d * (d / h + 1.0) * (1.0 + slack)
+    if motion_limits._stops_within(room, h, d):
+        assert braking_reach(room, h) >= d
