@@ -190,8 +190,9 @@ class ArmFeedback:
             return FeedbackStep(Feedback.STALE, q, velocity, age=age, stamp=newest.stamp,
                                 message=message)
         leash = self.config.leash(newest)
-        gap = float(np.max(np.abs(q - newest.q)))
-        beyond = np.abs(q - newest.q) > self.config.resync_tolerance
+        distance = np.abs(q - newest.q)
+        gap = float(distance.max())
+        beyond = distance > self.config.resync_tolerance
         if self._started and not self._stale and not beyond.any():
             return FeedbackStep(Feedback.TRACKING, q, velocity, leash, age=age, gap=gap,
                                 stamp=newest.stamp)
