@@ -193,9 +193,14 @@ class ArmFeedback:
         distance = np.abs(q - newest.q)
         gap = float(distance.max())
         beyond = distance > self.config.resync_tolerance
-        if self._started and not self._stale and not beyond.any():
-            return FeedbackStep(Feedback.TRACKING, q, velocity, leash, age=age, gap=gap,
-                                stamp=newest.stamp)
+        if self._started and not beyond.any():
+            # Back from a silence within the tolerance: the arm kept to the commands, which
+            # go on from where they are; a start from the state would jump back to it.
+            message = ('measured joint state back within resync_tolerance: following on from '
+                       'the commands') if self._stale else ''
+            self._stale = False
+            return FeedbackStep(Feedback.TRACKING, q, velocity, leash, message=message, age=age,
+                                gap=gap, stamp=newest.stamp)
         message = self._restart_message(beyond)
         # At start-up at rest; a resync from the arm's motion, so that its commands do not
         # stop it short where it still moves (pushed by hand, or after the node stalled).
@@ -213,9 +218,6 @@ class ArmFeedback:
         if not self._started:
             return 'started from the measured joint state'
         self.resyncs += 1
-        if self._stale:
-            self.resync_joints = self._names
-            return 'measured joint state back: started again from it'
         self.resync_joints = tuple(n for n, b in zip(self._names, beyond.tolist()) if b)
         return (f'resynchronised: {", ".join(self.resync_joints)} left the command by more '
                 f'than resync_tolerance ({self.config.resync_tolerance:g} rad; the arm was '

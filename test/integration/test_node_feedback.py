@@ -144,7 +144,7 @@ def test_a_joint_blocked_mid_path_resynchronises_stops_the_path_and_does_not_jum
                                                                          blocked_at)
 
 
-def test_a_silent_arm_is_braked_to_rest_and_held_then_resynchronised(loop):
+def test_a_silent_arm_is_braked_to_rest_and_held_then_followed_on_without_a_jump(loop):
     streamed_until(loop, TARGET)
     loop.points.publish(point(TARGET + [0.0, 0.2, 0.0]))
     loop.wait_for_commands(5)
@@ -165,8 +165,26 @@ def test_a_silent_arm_is_braked_to_rest_and_held_then_resynchronised(loop):
                                 PERIOD)
     loop.silent = False
     back = loop.status.wait_for(lambda s: s.feedback == IKStatus.FEEDBACK_TRACKING)
-    assert back.resyncs == resyncs + 1
+    assert back.resyncs == resyncs
+    assert back.message.startswith('measured joint state back within resync_tolerance')
     streamed_until(loop, TARGET)
+    assert_stream_within_limits(MODEL, [msg for msg, _, _ in loop.commands[count - 20:]],
+                                PERIOD)
+
+
+def test_an_arm_that_stalls_and_comes_back_from_where_it_stopped_is_not_jumped_back(loop):
+    """Silent and not following (its host stalled), then on again from its old state."""
+    resyncs = streamed_until(loop, TARGET).resyncs
+    count = len(loop.commands)
+    loop.blocked, loop.silent = set(NAMES), True
+    loop.points.publish(point(TARGET + [0.0, 0.2, 0.0]))
+    loop.status.wait_for(lambda s: s.feedback == IKStatus.FEEDBACK_STALE, timeout=5.0)
+    loop.silent = False             # first from where it stopped, then following again
+    time.sleep(0.1)
+    loop.blocked = set()
+    back = streamed_until(loop, TARGET + [0.0, 0.2, 0.0])
+    assert_stream_within_limits(MODEL, [msg for msg, _, _ in loop.commands[count:]], PERIOD)
+    assert back.resyncs == resyncs
 
 
 def test_joints_in_another_order_with_a_gripper_joint_are_followed(loop):

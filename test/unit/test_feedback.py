@@ -132,26 +132,70 @@ def test_an_arm_moved_away_is_resynchronised_and_the_next_command_starts_from_it
     assert_command_within_limits(report, loop.measured, np.zeros(MODEL.n))
 
 
-def test_a_silent_arm_makes_the_node_brake_and_hold_then_resynchronise():
+def silent_for(loop, periods, q, velocity):
+    """Run ``periods`` periods of a silent arm; check each command; return the last state."""
+    loop.silent = True
+    for _ in range(periods):
+        report = loop.period()
+        assert_command_within_limits(report, q, velocity)
+        q, velocity = report.q, report.velocity
+    loop.silent = False
+    return report, q, velocity
+
+
+def test_a_silent_arm_makes_the_node_brake_and_hold_then_follow_on_from_its_commands():
     loop = Loop(SimulatedArm(CONFIG.initial_positions))
     loop.period()
     loop.tracker.follow(Goal(Mode.POINT, TARGET))
     for _ in range(30):
         loop.period()
     assert np.any(loop.tracker.velocity)
-    loop.silent = True
-    q, velocity = loop.tracker.q, loop.tracker.velocity
-    timeout = CONFIG.feedback.state_timeout
-    for _ in range(int(timeout / DT) + 60):
-        report = loop.period()
-        assert_command_within_limits(report, q, velocity)
-        q, velocity = report.q, report.velocity
+    periods = int(CONFIG.feedback.state_timeout / DT) + 60
+    report, q, velocity = silent_for(loop, periods, loop.tracker.q, loop.tracker.velocity)
     assert report.feedback == Feedback.STALE and not np.any(report.velocity)
     assert 'no measured joint state for' in report.message
-    loop.silent = False
     back = loop.period()
-    assert back.feedback == Feedback.TRACKING and back.resyncs == 1
-    assert back.message.startswith('measured joint state back')
+    assert back.feedback == Feedback.TRACKING and back.resyncs == 0
+    assert back.message == ('measured joint state back within resync_tolerance: following on '
+                            'from the commands')
+    assert_command_within_limits(back, q, velocity)
+
+
+def test_an_arm_back_from_a_stall_with_an_old_state_is_not_commanded_back_to_it():
+    """
+    The arm stalled (its host did): silent, and not following; it speaks again from there.
+
+    The commands went on within the band around its last state, so they go on from where
+    they are: a start from the old state would be a jump back to it.
+    """
+    loop = Loop(SimulatedArm(CONFIG.initial_positions))
+    loop.period()
+    loop.tracker.follow(Goal(Mode.POINT, TARGET))
+    for _ in range(20):
+        loop.period()
+    loop.arm.blocked = set(NAMES)
+    periods = int(CONFIG.feedback.state_timeout / DT) + 5
+    report, q, velocity = silent_for(loop, periods, loop.tracker.q, loop.tracker.velocity)
+    assert report.feedback == Feedback.STALE
+    assert np.any(np.abs(q - loop.arm.q) > 2 * MODEL.velocity_limits * DT)   # a jump to it
+    loop.arm.blocked = set()
+    for _ in range(50):
+        report = loop.period()
+        assert report.feedback == Feedback.TRACKING and report.resyncs == 0
+        assert_command_within_limits(report, q, velocity)
+        q, velocity = report.q, report.velocity
+
+
+def test_an_arm_moved_while_silent_is_resynchronised_when_it_speaks_again():
+    loop = Loop(SimulatedArm(CONFIG.initial_positions))
+    loop.period()
+    periods = int(CONFIG.feedback.state_timeout / DT) + 5
+    silent_for(loop, periods, loop.tracker.q, loop.tracker.velocity)
+    loop.arm.q = loop.arm.q + [0.0, 0.0, 0.0, 0.0, 0.5, 0.0, 0.0]       # moved by hand
+    back = loop.period()
+    assert back.resyncs == 1 and back.resync_joints == ('joint5',)
+    assert back.message.startswith('resynchronised: joint5 left the command by more than')
+    assert_command_within_limits(back, loop.measured, np.zeros(MODEL.n))
 
 
 def test_a_state_beyond_a_limit_moves_only_back_inside():
