@@ -140,8 +140,13 @@ class Client:
         self.node = Node(name, namespace=namespace, context=self.context)
         self._executor = SingleThreadedExecutor(context=self.context)
         self._executor.add_node(self.node)
-        self._thread = threading.Thread(target=self._executor.spin, daemon=True)
+        self._closing = threading.Event()
+        self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
+
+    def _spin(self):
+        while not self._closing.is_set():
+            self._executor.spin_once(timeout_sec=0.05)
 
     def subscribe(self, msg_type, topic: str, depth: int = 1000) -> Inbox:
         inbox = Inbox()
@@ -176,10 +181,12 @@ class Client:
                          request).result
 
     def close(self):
+        # The spin thread stops first: an executor shut down under it fails in its wait.
+        self._closing.set()
+        self._thread.join(5.0)
         self._executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
-        self._thread.join(5.0)
 
 
 def ik_client(process: IKNodeProcess, namespace: str = '') -> Client:
