@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from enum import IntEnum, StrEnum
 import math
 import threading
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -55,10 +56,10 @@ class FeedbackConfig:
     resync_tolerance: float       # rad: a command and the measured state further apart resync
     state_timeout: float          # s on the node's clock: a measured state older is stale
 
-    def leash(self, measured: 'Measured') -> Leash:
-        """Return the band the commands keep to: LEASH_FRACTION of the tolerance either side."""
+    def leash(self, q: Array) -> Leash:
+        """Return the band around ``q`` the commands keep to: LEASH_FRACTION of the tolerance."""
         half = LEASH_FRACTION * self.resync_tolerance
-        return Leash(measured.q - half, measured.q + half)
+        return Leash(q - half, q + half)
 
 
 @dataclass(frozen=True)
@@ -69,6 +70,7 @@ class Measured:
     velocity: Array        # rad/s; 0 where the message gave none
     stamp: float           # s: its header stamp
     received: float        # s: the node's clock when it arrived
+    leash: Leash           # the band around it (built at intake, off the control period)
 
 
 def chain_state(names, positions, velocities,
@@ -112,8 +114,7 @@ def chain_positions(names, positions, chain: tuple[str, ...]) -> Array:
     return q
 
 
-@dataclass(frozen=True)
-class FeedbackStep:
+class FeedbackStep(NamedTuple):
     """What the measured state makes of one control period (:meth:`ArmFeedback.step`)."""
 
     status: Feedback
@@ -152,12 +153,13 @@ class ArmFeedback:
         """Take a measured state (RequestError, counted, for one that is bad or out of order)."""
         try:
             q, velocity = chain_state(names, positions, velocities, self._names)
+            leash = self.config.leash(q)
             with self._lock:
                 newest = self._newest
                 if newest is not None and stamp < newest.stamp:
                     raise RequestError(f'stamp {stamp:.9f} s is older than the last measured '
                                        f"state's, {newest.stamp:.9f} s")
-                self._newest = Measured(q, velocity, stamp, received)
+                self._newest = Measured(q, velocity, stamp, received, leash)
         except RequestError:
             with self._lock:
                 self.rejected += 1
@@ -189,19 +191,17 @@ class ArmFeedback:
                        's): braking to rest and holding') if first else ''
             return FeedbackStep(Feedback.STALE, q, velocity, age=age, stamp=newest.stamp,
                                 message=message)
-        leash = self.config.leash(newest)
         distance = np.abs(q - newest.q)
         gap = float(distance.max())
-        beyond = distance > self.config.resync_tolerance
-        if self._started and not beyond.any():
+        if self._started and gap <= self.config.resync_tolerance:
             # Back from a silence within the tolerance: the arm kept to the commands, which
             # go on from where they are; a start from the state would jump back to it.
             message = ('measured joint state back within resync_tolerance: following on from '
                        'the commands') if self._stale else ''
             self._stale = False
-            return FeedbackStep(Feedback.TRACKING, q, velocity, leash, message=message, age=age,
-                                gap=gap, stamp=newest.stamp)
-        message = self._restart_message(beyond)
+            return FeedbackStep(Feedback.TRACKING, q, velocity, newest.leash, message=message,
+                                age=age, gap=gap, stamp=newest.stamp)
+        message = self._restart_message(distance > self.config.resync_tolerance)
         # At start-up at rest; a resync from the arm's motion, so that its commands do not
         # stop it short where it still moves (pushed by hand, or after the node stalled).
         limits = model.velocity_limits
@@ -209,7 +209,7 @@ class ArmFeedback:
                   else np.zeros_like(newest.q))
         self._started, self._stale = True, False
         outside = outside_message(self._names, newest.q, model.lower, model.upper)
-        return FeedbackStep(Feedback.TRACKING, newest.q, moving, leash, True,
+        return FeedbackStep(Feedback.TRACKING, newest.q, moving, newest.leash, True,
                             message + (f'; {outside}' if outside else ''), age, newest.stamp,
                             gap)
 
