@@ -24,7 +24,9 @@ MODEL = packaged_model()
 PARAMETERS = packaged_parameters()
 PERIOD = 1.0 / PARAMETERS['control_rate']
 TOLERANCE = 0.2          # resync_tolerance's default
-STATE_TIMEOUT = 0.25     # s, state_timeout's default
+# s: longer than state_timeout's default, so that only a test's silence is stale, not a pause
+# of this process (a garbage collection under load), which is the fake arm's host
+STATE_TIMEOUT = 1.0
 NAMES = list(MODEL.joint_names)
 HOME = np.array(PARAMETERS['initial_positions'])
 FAR = np.array([1.0, 0.2, -0.5, 1.8, 0.3, -0.4, 0.6])      # far from initial_positions
@@ -38,7 +40,8 @@ def start(tmp_path, q, interface='joint_state', silent=False, namespace='/arm'):
     A namespace of their own: the module's other node and arm run beside them.
     """
     node = IKNodeProcess(tmp_path / 'ik_node.log', '-p', 'feedback:=true',
-                         '-p', f'command_interface:={interface}', '-r', f'__ns:={namespace}')
+                         '-p', f'command_interface:={interface}',
+                         '-p', f'state_timeout:={STATE_TIMEOUT}', '-r', f'__ns:={namespace}')
     arm = FakeArm(NAMES, q, interface, silent, namespace)
     arm.status = arm.subscribe(IKStatus, 'ik_status')
     arm.diagnostics = arm.subscribe(DiagnosticArray, '/diagnostics')
@@ -121,10 +124,9 @@ def test_a_joint_blocked_mid_path_resynchronises_stops_the_path_and_does_not_jum
     streamed_until(loop, TARGET)
     resyncs = loop.status.last().resyncs
     path = Path(poses=[pose(TARGET + s * np.array([-0.3, 0.2, -0.1]))
-                       for s in np.linspace(0, 1, 150)])       # 1.5 s
+                       for s in np.linspace(0, 1, 300)])       # 3 s
     loop.paths.publish(path)
     loop.status.wait_for(lambda s: s.mode == IKStatus.MODE_PATH)
-    time.sleep(0.1)
     loop.blocked = {'joint1'}         # it turns 0.48 rad on this path
     blocked_at = loop.q[0]
     resynced = loop.status.wait_for(lambda s: s.resyncs > resyncs, timeout=10.0)
