@@ -75,7 +75,7 @@ class PathSolver(Protocol):
     """Where a plan's samples are solved when not in a thread of the plan's own."""
 
     def solve(self, plan: 'PathPlan') -> None:
-        """Solve every sample of ``plan`` (``plan.job``), handing each to ``plan.feed``."""
+        """Solve every sample of ``plan`` (``plan.job``), handing them to ``plan.feed``."""
         ...
 
     def stop(self, plan: 'PathPlan') -> None:
@@ -169,7 +169,7 @@ class PathPlan:
         """Solve sample 0 in the calling thread: it is ready before playback first asks."""
         result = next(self._periods)
         with self._changed:
-            self._write(result)
+            self._write_one(result)
 
     def start(self) -> None:
         """Solve the samples not solved yet: in the plan's own thread, or by its solver."""
@@ -183,11 +183,13 @@ class PathPlan:
         with self._changed:
             self._changed.wait_for(lambda: self._finished, timeout)
 
-    def feed(self, index: int, result: PeriodResult) -> None:
-        """Take sample ``index`` from the solver (one solved already is the same: skipped)."""
+    def feed(self, first: int, rows: TrackResult) -> None:
+        """Take samples ``first``, ``first + 1``... from the solver (skipping those solved)."""
         with self._changed:
-            if index == self._solved and not self._finished:
-                self._write(result)
+            skip = self._solved - first
+            if 0 <= skip < len(rows.q) and not self._finished:
+                self._write({name: getattr(rows, name)[skip:] for name in PERIOD_FIELDS},
+                            len(rows.q) - skip)
 
     def finish(self, end_message: str = '', error: str = '') -> None:
         """Take the solver's end: every sample solved (why it ends off its pose), or ``error``."""
@@ -247,7 +249,7 @@ class PathPlan:
                 if self._stopped.is_set():
                     return
                 with self._changed:
-                    self._write(result)
+                    self._write_one(result)
             self.end_message = path_end_message(self._ik, self.result(), *self.last_pose)
             self.complete = True
         except Exception as error:      # a solver bug: playback stops at the last sample
@@ -260,17 +262,20 @@ class PathPlan:
     def _stopping(self) -> bool:
         return self._stopped.is_set()
 
-    def _write(self, result: PeriodResult) -> None:
-        """Write the next sample and make it available (the lock held)."""
+    def _write_one(self, result: PeriodResult) -> None:
+        """Write the next sample (the lock held)."""
+        self._write({name: (getattr(result, name),) for name in PERIOD_FIELDS}, 1)
+
+    def _write(self, rows: dict, count: int) -> None:
+        """Write the next ``count`` samples, by field, and make them available (the lock held)."""
         k = self._solved
-        if k == len(self._columns['q']):      # beyond the rows allocated: twice as many
+        while k + count > len(self._columns['q']):      # beyond the rows allocated: twice
             self._columns = {name: np.concatenate([column, np.empty_like(column)])
                              for name, column in self._columns.items()}
         for name in PERIOD_FIELDS:
-            self._columns[name][k] = getattr(result, name)
-        if k < len(self.solved_at):
-            self.solved_at[k] = time.monotonic()
-        self._solved = k + 1
+            self._columns[name][k:k + count] = rows[name]
+        self.solved_at[k:k + count] = time.monotonic()
+        self._solved = k + count
         self._changed.notify_all()
 
 

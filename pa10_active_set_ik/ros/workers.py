@@ -16,6 +16,7 @@ import os
 import queue
 import signal
 import threading
+import time
 
 from .answers import answer, failed, SolveRequest
 from .config import build_config, load_model, NodeConfig
@@ -28,6 +29,7 @@ CONTEXT = multiprocessing.get_context('forkserver')
 CONTEXT.set_forkserver_preload([__name__])
 EXIT_WAIT = 0.3            # s a worker gets to exit when told to, before it is killed
 PR_SET_PDEATHSIG = 1       # prctl(2): the signal a process gets when its parent dies
+BATCH_LEAD = 50            # periods a path's solver must be ahead before it batches samples
 
 
 def config_of(values: dict) -> NodeConfig:
@@ -40,7 +42,7 @@ def serve(connection, values: dict, node: int) -> None:
     Run a worker (its process's main): answer requests from ``connection`` until told to exit.
 
     Messages: ('config', values), ('solve', call, SolveRequest) -> ('solved', call,
-    SolveOutcome), ('path', plan, PathJob) -> ('sample', plan, index, PeriodResult)... then
+    SolveOutcome), ('path', plan, PathJob) -> ('samples', plan, first, TrackResult)... then
     ('end', plan, end_message, error), ('stop', plan), ('exit',).
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)       # the node stops its workers itself
@@ -66,19 +68,28 @@ def serve(connection, values: dict, node: int) -> None:
 
 
 def _solve_path(connection, config: NodeConfig, plan: int, job, later: deque) -> None:
-    """Solve one path's samples and send each; a 'stop' of it ends it, other messages wait."""
+    """Solve one path's samples and send them; a 'stop' of it ends it, other messages wait."""
     ik = config.make_solver()
-    periods = []
+    periods: list = []
+    sent, sent_at, started = 0, 0.0, time.monotonic()
     try:
-        for index, result in enumerate(ik.periods(job.targets, job.period, job.q0,
-                                                  job.rotations, job.velocity0)):
+        for result in ik.periods(job.targets, job.period, job.q0, job.rotations,
+                                 job.velocity0):
             while connection.poll():
                 message = connection.recv()
                 if message == ('stop', plan):
                     return
                 later.append(message)
-            connection.send(('sample', plan, index, result))
             periods.append(result)
+            now = time.monotonic()
+            # Far enough ahead of playback (which started about when the job did), samples
+            # wait for one period's worth; each message costs the node's interpreter.
+            lead = len(periods) - (now - started) / job.period
+            if lead < BATCH_LEAD or now - sent_at >= job.period:
+                connection.send(('samples', plan, sent, TrackResult.of(periods[sent:])))
+                sent, sent_at = len(periods), now
+        if sent < len(periods):
+            connection.send(('samples', plan, sent, TrackResult.of(periods[sent:])))
         last = None if job.rotations is None else job.rotations[-1]
         connection.send(('end', plan, path_end_message(
             ik, TrackResult.of(periods), job.targets[-1], last), ''))
@@ -316,7 +327,7 @@ class PathWorker:
                 self._plans.pop(message[1], None)
         if plan is None:        # stopped meanwhile
             return
-        if message[0] == 'sample':
+        if message[0] == 'samples':
             plan.feed(message[2], message[3])
         else:
             plan.finish(message[2], message[3])

@@ -7,6 +7,7 @@ import threading
 from hypothesis import given, settings, strategies as st
 import numpy as np
 from pa10_active_set_ik import ActiveSetIK, ArmModel
+from pa10_active_set_ik.ik.results import PERIOD_FIELDS, TrackResult
 from pa10_active_set_ik.ros.path_plan import PathOutcome, PathPlan
 
 MODEL = ArmModel.from_urdf()
@@ -30,6 +31,40 @@ def test_the_samples_are_those_of_track_bit_for_bit():
     for name, column in zip(expected.__dataclass_fields__, plan.result().__dict__.values()):
         if name != 'compute_time':
             np.testing.assert_array_equal(column, getattr(expected, name), err_msg=name)
+
+
+class RowsSolver:
+    """A PathSolver that hands the plan a track's rows in the slices it is given."""
+
+    def __init__(self, rows, slices):
+        self.rows, self.slices = rows, slices
+
+    def solve(self, plan):
+        for first, end in self.slices:
+            plan.feed(first, TrackResult(**{name: getattr(self.rows, name)[first:end]
+                                            for name in PERIOD_FIELDS}))
+
+    def stop(self, plan):
+        pass
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 40), st.integers(1, 12)), max_size=12))
+def test_rows_fed_in_any_slices_take_only_the_next_samples_in_order(slices):
+    targets = circle(40)
+    rows = ActiveSetIK(MODEL).track(targets, PERIOD, HOME, come_to_rest=False)
+    pieces = [(first, min(first + size, len(targets))) for first, size in slices]
+    plan = PathPlan(ActiveSetIK(MODEL), targets, None, PERIOD, HOME,
+                    solver=RowsSolver(rows, pieces))
+    plan.solve_first()
+    plan.start()
+    solved = 1                          # sample 0, solved by solve_first
+    for first, end in pieces:           # a slice starting beyond the solved ones is a gap
+        solved = max(solved, end) if first <= solved < end else solved
+    assert plan.solved == solved
+    for name in set(PERIOD_FIELDS) - {'compute_time'}:
+        np.testing.assert_array_equal(getattr(plan.result(), name),
+                                      getattr(rows, name)[:solved], err_msg=name)
 
 
 def test_the_first_sample_is_played_while_a_100000_period_path_is_still_being_solved():

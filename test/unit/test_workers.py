@@ -10,12 +10,14 @@ import time
 
 import numpy as np
 from pa10_active_set_ik.ik.model import packaged_urdf
+from pa10_active_set_ik.ik.results import PERIOD_FIELDS
 from pa10_active_set_ik.ros.answers import answer, SolveRequest
 from pa10_active_set_ik.ros.config import joint_specs, NODE_SPECS, ROBOT_SPECS
 from pa10_active_set_ik.ros.files import load_config, packaged_parameters_file, \
     read_parameters_file
 from pa10_active_set_ik.ros.path_plan import PathOutcome, PathPlan
 from pa10_active_set_ik.ros.workers import close_all, PathWorker, ServicePool
+from processes import alive
 import pytest
 
 CONFIG = load_config()
@@ -108,7 +110,8 @@ def test_a_path_worker_solves_the_samples_track_solves_and_a_killed_one_fails_th
         plan.start()
         plan.join(60.0)
         expected = CONFIG.make_solver().track(targets, CONFIG.period, HOME)
-        np.testing.assert_array_equal(plan.result().q, expected.q)
+        for name in set(PERIOD_FIELDS) - {'compute_time'}:     # sent in batches, in order
+            np.testing.assert_array_equal(getattr(plan.result(), name), getattr(expected, name))
         assert plan.complete and plan.end_message == ''
         long = PathPlan(CONFIG.make_solver(), np.repeat(targets, 2000, axis=0), None,
                         CONFIG.period, HOME, solver=paths)
@@ -139,14 +142,6 @@ def test_workers_die_with_a_node_that_is_killed():
     node.kill()
     node.wait()
     deadline = time.monotonic() + 2.0
-    while time.monotonic() < deadline and any(_alive(pid) for pid in pids):
+    while time.monotonic() < deadline and any(alive(pid) for pid in pids):
         time.sleep(0.05)
-    assert not any(_alive(pid) for pid in pids)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        with open(f'/proc/{pid}/stat') as stat:
-            return stat.read().split()[2] != 'Z'
-    except (FileNotFoundError, ProcessLookupError):     # gone, also between open and read
-        return False
+    assert not any(alive(pid) for pid in pids)
