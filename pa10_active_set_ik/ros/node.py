@@ -77,7 +77,7 @@ class IKNode(Node):
             f'{len(self._names)} joints {config.model.base_frame} -> {config.model.tip_frame}, '
             f'{config.control_rate:g} Hz, method {config.settings.method}, '
             f'limits {"enforced" if config.settings.enforce_limits else "NOT enforced"}, '
-            f'{config.solver_workers} solver workers; ' + (
+            f'solver_workers {config.solver_workers}; ' + (
                 'publishing joint_states (no feedback)' if self._feedback is None else
                 'feedback from joint_states, commands on joint_command as '
                 f'{self._feedback.command_interface}'))

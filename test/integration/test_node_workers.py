@@ -15,6 +15,7 @@ from node_harness import assert_stream_within_limits, IKNodeProcess, packaged_mo
 import numpy as np
 from pa10_active_set_ik_interfaces.msg import IKStatus
 from pa10_active_set_ik_interfaces.srv import SolveIK
+from processes import alive, stat
 import pytest
 from rclpy.qos import QoSProfile
 
@@ -23,19 +24,6 @@ PARAMETERS = packaged_parameters()
 PERIOD = 1.0 / PARAMETERS['control_rate']
 HOME = np.array(PARAMETERS['initial_positions'])
 TARGET = np.array([0.45, 0.15, 0.75])
-
-
-def stat(pid: int) -> list[str] | None:
-    """Return the fields of /proc/<pid>/stat after the command (state, parent, ...)."""
-    try:
-        return Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
-    except (FileNotFoundError, ProcessLookupError):
-        return None
-
-
-def alive(pid: int) -> bool:
-    fields = stat(pid)
-    return fields is not None and fields[0] != 'Z'
 
 
 def children(pid: int) -> list[int]:
