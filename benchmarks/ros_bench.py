@@ -556,8 +556,11 @@ def run(setup: Setup, args, folder: Path) -> dict:
         wait_ready(processes[0], 'probe')
         with open(log, 'w') as output:
             launched = time.time()
+            # In its own tree: a node whose fork server imports from its working directory
+            # would run another tree's workers.
             node = subprocess.Popen(command, stdout=output, stderr=subprocess.STDOUT,
-                                    env={**environment, 'RCUTILS_LOGGING_BUFFERED_STREAM': '0'})
+                                    env={**environment, 'RCUTILS_LOGGING_BUFFERED_STREAM': '0'},
+                                    cwd=setup.tree)
         processes.insert(0, node)
         wait_until(lambda: observer.taken['joint_states'] or node.poll() is not None,
                    'first JointState')

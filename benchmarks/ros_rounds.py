@@ -14,7 +14,7 @@ memory over all its runs; then the ratios the targets are stated in, each the me
 rounds' ratios. Writes every run and the medians to JSON (after every run).
 
     scripts/with_env.sh python benchmarks/ros_rounds.py --before TREE [--after TREE]
-        [--rounds N] [--duration S] [--json PATH]
+        [--scenarios stream path] [--rounds N] [--duration S] [--json PATH]
 """
 
 import argparse
@@ -88,9 +88,9 @@ def period_cost(tree: Path, duration: float, output: Path) -> dict:
             for r in json.loads(output.read_text())['rows']}
 
 
-def cells() -> list:
+def cells(plans) -> list:
     """Return (plan row, tree, solver_workers) of every run of a round, before first."""
-    return [(plan, version, workers) for plan in PLAN
+    return [(plan, version, workers) for plan in plans
             for version in ('before', 'after')
             for workers in (plan[3] if version == 'after' else (None,))]
 
@@ -145,7 +145,7 @@ def print_tables(runs: dict, costs: dict, rounds: int):
                 f"{np.median([r[task]['p99'] for r in rows]):.0f}" for task in rows[0]))
 
 
-def ratios(runs: dict) -> dict:
+def ratios(runs: dict, plans) -> dict:
     """Return the targets' ratios, each the median over the rounds that have both runs."""
     def per_round(key, figure, other=None):
         """Return the median over rounds of ``figure`` of ``key``, or of its ratio to other's."""
@@ -154,7 +154,7 @@ def ratios(runs: dict) -> dict:
                   for r in ours if r in theirs]
         return float(np.median(values)) if values else None
     result = {}
-    for plan in PLAN:
+    for plan in plans:
         before, after = name(plan, 'before', None), name(plan, 'after', plan[3][0])
         result[name(plan, 'after', plan[3][0]).split(' | ')[0]] = {
             'node_vs_bare_after': per_round(after, 'node_vs_bare'),
@@ -178,6 +178,8 @@ def main(argv=None) -> dict:
     parser.add_argument('--cost-duration', type=float, default=4.0,
                         help='s of each stream_bench.py run')
     parser.add_argument('--json', type=Path, default=Path('bench_output/ros_rounds.json'))
+    parser.add_argument('--scenarios', nargs='+', type=Scenario, choices=list(Scenario),
+                        default=list(Scenario), help="PLAN's rows of these scenarios only")
     parser.add_argument('--domain-id', type=int,
                         help='ROS_DOMAIN_ID (default: one no other process here has claimed)')
     args = parser.parse_args(argv)
@@ -188,13 +190,14 @@ def main(argv=None) -> dict:
     print(f"ros_rounds: {machine['cpu']}, {machine['cores']} cores, {load()}; before "
           f"{trees['before']}, after {trees['after']}; {args.rounds} rounds, "
           f'{args.duration:g} s windows; ROS_DOMAIN_ID {domain}', flush=True)
-    runs = {name(*cell): {} for cell in cells()}    # round -> figures
+    plans = [plan for plan in PLAN if plan[1] in args.scenarios]
+    runs = {name(*cell): {} for cell in cells(plans)}    # round -> figures
     rows, costs = [], {version: [] for version in trees}
     with tempfile.TemporaryDirectory(prefix='ros_rounds_') as folder:
         for round_ in range(args.rounds):
-            order = cells() if round_ % 2 == 0 else [
-                cell for plan in PLAN for cell in reversed(
-                    [c for c in cells() if c[0] == plan])]
+            order = cells(plans) if round_ % 2 == 0 else [
+                cell for plan in plans for cell in reversed(
+                    [c for c in cells(plans) if c[0] == plan])]
             for plan, version, workers in order:
                 rate, scenario, calls, _ = plan
                 setup = Setup(trees[version], rate, METHOD, scenario, calls, workers)
@@ -216,7 +219,7 @@ def main(argv=None) -> dict:
                 costs[version].append(period_cost(trees[version], args.cost_duration,
                                                   Path(folder) / f'cost_{version}.json'))
     print_tables(runs, costs, args.rounds)
-    summary = ratios(runs)
+    summary = ratios(runs, plans)
     print('\n' + json.dumps(summary, indent=1))
     payload = {'machine': machine, 'trees': {k: str(v) for k, v in trees.items()},
                'rounds': args.rounds, 'duration_s': args.duration, 'rows': rows,

@@ -92,6 +92,7 @@ class PathJob:
     period: float                   # s
     q0: Array
     velocity0: Array | None         # rad/s; None: at rest
+    created: float                  # time.monotonic() (every process's clock): playback starts
 
 
 class PathPlan:
@@ -111,7 +112,7 @@ class PathPlan:
                  period: float, q0: Array, velocity0: Array | None = None,
                  solver: PathSolver | None = None):
         self._ik, self._targets, self._solver = ik, targets, solver
-        self.job = PathJob(targets, rotations, period, q0, velocity0)
+        self.job = PathJob(targets, rotations, period, q0, velocity0, time.monotonic())
         self.last_pose = targets[-1], None if rotations is None else rotations[-1]
         self.period = period
         self._periods = ik.periods(targets, period, q0, rotations, velocity0,

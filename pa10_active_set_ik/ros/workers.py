@@ -12,6 +12,7 @@ from concurrent.futures import Future
 import ctypes
 import itertools
 import multiprocessing
+import multiprocessing.forkserver
 import os
 import queue
 import signal
@@ -27,9 +28,12 @@ from ..ik.results import TrackResult
 # server is a fresh interpreter that imports this module once, and each worker is a fork of it.
 CONTEXT = multiprocessing.get_context('forkserver')
 CONTEXT.set_forkserver_preload([__name__])
+_SERVER_LOCK = threading.Lock()
 EXIT_WAIT = 0.3            # s a worker gets to exit when told to, before it is killed
 PR_SET_PDEATHSIG = 1       # prctl(2): the signal a process gets when its parent dies
 BATCH_LEAD = 50            # periods a path's solver must be ahead before it batches samples
+MAX_BATCH = 0.05           # s a solved sample waits at most, for the next ones to go with it
+MAX_LEAD = 1.0             # s of samples a path's solver solves ahead of playback at most
 
 
 def config_of(values: dict) -> NodeConfig:
@@ -71,23 +75,21 @@ def _solve_path(connection, config: NodeConfig, plan: int, job, later: deque) ->
     """Solve one path's samples and send them; a 'stop' of it ends it, other messages wait."""
     ik = config.make_solver()
     periods: list = []
-    sent, sent_at, started = 0, 0.0, time.monotonic()
+    sent, sent_at = 0, 0.0
     try:
         for result in ik.periods(job.targets, job.period, job.q0, job.rotations,
                                  job.velocity0):
-            while connection.poll():
-                message = connection.recv()
-                if message == ('stop', plan):
-                    return
-                later.append(message)
             periods.append(result)
             now = time.monotonic()
-            # Far enough ahead of playback (which started about when the job did), samples
-            # wait for one period's worth; each message costs the node's interpreter.
-            lead = len(periods) - (now - started) / job.period
-            if lead < BATCH_LEAD or now - sent_at >= job.period:
+            # Playback has played at most a sample per period since the job was made.
+            lead = len(periods) * job.period - (now - job.created)       # s
+            wait = lead - MAX_LEAD / 2 if lead > MAX_LEAD else 0.0
+            close = lead < BATCH_LEAD * job.period
+            if wait or close or now - sent_at >= min(lead / 4, MAX_BATCH):
                 connection.send(('samples', plan, sent, TrackResult.of(periods[sent:])))
                 sent, sent_at = len(periods), now
+            if _stop_asked(connection, plan, later, wait):
+                return
         if sent < len(periods):
             connection.send(('samples', plan, sent, TrackResult.of(periods[sent:])))
         last = None if job.rotations is None else job.rotations[-1]
@@ -95,6 +97,42 @@ def _solve_path(connection, config: NodeConfig, plan: int, job, later: deque) ->
             ik, TrackResult.of(periods), job.targets[-1], last), ''))
     except Exception as error:       # a solver bug: the path is aborted with it
         connection.send(('end', plan, '', f'{type(error).__name__}: {error}'))
+
+
+def _stop_asked(connection, plan: int, later: deque, wait: float) -> bool:
+    """
+    Take the messages that came, for up to ``wait`` s; return True on a 'stop' of ``plan``.
+
+    A path's solver that is MAX_LEAD ahead of playback waits until half of that is played:
+    running on flat out, it would take the CPU that the node and the other workers need.
+    """
+    deadline = time.monotonic() + wait
+    while connection.poll(max(deadline - time.monotonic(), 0.0)):
+        message = connection.recv()
+        if message == ('stop', plan):
+            return True
+        later.append(message)
+    return False
+
+
+def _start_fork_server() -> None:
+    """
+    Start the fork server (once; again if it has gone) with the package this process runs.
+
+    The server is ``python -c``, whose sys.path starts with the working directory: started from
+    a source checkout, it would import that copy of the package rather than the installed
+    one. PYTHONSAFEPATH leaves the directory off (Python 3.11); the server gets it alone.
+    """
+    with _SERVER_LOCK:
+        saved = os.environ.get('PYTHONSAFEPATH')
+        os.environ['PYTHONSAFEPATH'] = '1'
+        try:
+            multiprocessing.forkserver.ensure_running()
+        finally:
+            if saved is None:
+                del os.environ['PYTHONSAFEPATH']
+            else:
+                os.environ['PYTHONSAFEPATH'] = saved
 
 
 def _die_with(node: int) -> None:
@@ -124,6 +162,7 @@ class Worker:
 
     def __init__(self, values: dict, name: str, on_message, on_exit):
         """Start it; ``on_message(worker, message)``, ``on_exit(worker, exit code)``."""
+        _start_fork_server()
         self._connection, child = CONTEXT.Pipe()
         self.process = CONTEXT.Process(target=serve, args=(child, values, os.getpid()),
                                        name=name, daemon=True)

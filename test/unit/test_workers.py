@@ -16,7 +16,7 @@ from pa10_active_set_ik.ros.config import joint_specs, NODE_SPECS, ROBOT_SPECS
 from pa10_active_set_ik.ros.files import load_config, packaged_parameters_file, \
     read_parameters_file
 from pa10_active_set_ik.ros.path_plan import PathOutcome, PathPlan
-from pa10_active_set_ik.ros.workers import close_all, PathWorker, ServicePool
+from pa10_active_set_ik.ros.workers import close_all, MAX_LEAD, PathWorker, ServicePool
 from processes import alive
 import pytest
 
@@ -117,6 +117,9 @@ def test_a_path_worker_solves_the_samples_track_solves_and_a_killed_one_fails_th
                         CONFIG.period, HOME, solver=paths)
         long.start()
         long.take(5, budget=30.0)
+        time.sleep(1.5)          # no sample is played: the solver stops MAX_LEAD ahead
+        ahead = long.solved * CONFIG.period - (time.monotonic() - long.job.created)
+        assert 0.0 < ahead <= MAX_LEAD + 0.05, ahead
         os.kill(paths._worker.process.pid, signal.SIGKILL)
         long.join(5.0)
         assert long.finished and str(long.error).startswith('the path solver died')
@@ -124,6 +127,28 @@ def test_a_path_worker_solves_the_samples_track_solves_and_a_killed_one_fails_th
         long.end(PathOutcome.ABORTED)
     finally:
         close_all([paths])
+
+
+def test_workers_run_the_package_of_their_node_not_one_in_its_working_directory(tmp_path):
+    """Started from a directory with another copy of the package, they still answer."""
+    decoy = tmp_path / 'cwd' / 'pa10_active_set_ik'
+    (decoy / 'ros').mkdir(parents=True)
+    for package in (decoy, decoy / 'ros'):
+        (package / '__init__.py').write_text('')
+    (decoy / 'ros' / 'workers.py').write_text(
+        'import os\n\n\ndef serve(*args):\n    os._exit(7)\n')
+    script = tmp_path / 'node.py'      # a script's own folder is its sys.path[0], not the cwd
+    script.write_text('import sys\n'
+                      'if __name__ == "__main__":\n'
+                      '    sys.path[:0] = sys.argv[1:]\n'
+                      '    from pa10_active_set_ik.ros.workers import close_all, ServicePool\n'
+                      '    from test_workers import node_values, REACHABLE, request\n'
+                      '    pool = ServicePool(node_values(), 1)\n'
+                      '    print(pool.submit(request(REACHABLE)).result(60.0).success)\n'
+                      '    close_all([pool])\n')
+    node = subprocess.run([sys.executable, str(script), os.path.dirname(__file__), os.getcwd()],
+                          cwd=decoy.parent, capture_output=True, text=True, timeout=120)
+    assert node.stdout.split() == ['True'], node.stderr[-2000:]     # not exit code 7
 
 
 def test_workers_die_with_a_node_that_is_killed():
