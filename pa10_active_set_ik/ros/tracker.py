@@ -343,7 +343,12 @@ class GoalTracker:
                           None if measured is None else measured.leash)
         command_velocity = step.velocity
         if measured is not None and self._corrects_velocity:
-            command_velocity = self._sent_velocity = self._corrected(config, step.velocity, q)
+            # None from a stale state: an error that no measurement updates would keep the
+            # arm moving while the commands brake and hold.
+            error = (np.zeros_like(q) if measured.status is Feedback.STALE
+                     else q - self.measured.q)
+            command_velocity = self._sent_velocity = self._corrected(config, step.velocity,
+                                                                     error)
         with self._lock:
             moved, velocity, errors, message = self._write(config, goal, (q, previous), step,
                                                            held, measured)
@@ -353,10 +358,10 @@ class GoalTracker:
                            command_velocity=command_velocity, **step.report,
                            **self._measured_report(measured))
 
-    def _corrected(self, config: NodeConfig, velocity: Array, q: Array) -> Array:
-        """Return the velocity command that also corrects the drift from the measured state."""
+    def _corrected(self, config: NodeConfig, velocity: Array, error: Array) -> Array:
+        """Return the velocity command that also corrects ``error``, the arm's drift (rad)."""
         model = config.model
-        return corrected_velocity(velocity, q - self.measured.q, self._sent_velocity,
+        return corrected_velocity(velocity, error, self._sent_velocity,
                                   config.period, model.velocity_limits,
                                   model.acceleration_limits, model.deceleration_limits)
 

@@ -16,6 +16,7 @@ import multiprocessing.forkserver
 import os
 import queue
 import signal
+import sys
 import threading
 import time
 
@@ -32,7 +33,7 @@ _SERVER_LOCK = threading.Lock()
 EXIT_WAIT = 0.3            # s a worker gets to exit when told to, before it is killed
 PR_SET_PDEATHSIG = 1       # prctl(2): the signal a process gets when its parent dies
 BATCH_LEAD = 50            # periods a path's solver must be ahead before it batches samples
-MAX_BATCH = 0.05           # s a solved sample waits at most, for the next ones to go with it
+MAX_BATCH = 0.05           # s between two messages of samples at most (and one more solve)
 MAX_LEAD = 1.0             # s of samples a path's solver solves ahead of playback at most
 
 
@@ -76,32 +77,38 @@ def _solve_path(connection, config: NodeConfig, plan: int, job, later: deque) ->
     ik = config.make_solver()
     periods: list = []
     sent, sent_at = 0, 0.0
+
+    def send() -> None:
+        nonlocal sent, sent_at
+        if sent < len(periods):
+            connection.send(('samples', plan, sent, TrackResult.of(periods[sent:])))
+            sent, sent_at = len(periods), time.monotonic()
     try:
         for result in ik.periods(job.targets, job.period, job.q0, job.rotations,
                                  job.velocity0):
             periods.append(result)
-            now = time.monotonic()
-            # Playback has played at most a sample per period since the job was made.
-            lead = len(periods) * job.period - (now - job.created)       # s
-            wait = lead - MAX_LEAD / 2 if lead > MAX_LEAD else 0.0
-            close = lead < BATCH_LEAD * job.period
-            if wait or close or now - sent_at >= min(lead / 4, MAX_BATCH):
-                connection.send(('samples', plan, sent, TrackResult.of(periods[sent:])))
-                sent, sent_at = len(periods), now
+            # s of samples ahead of playback, which has played at most one per period since
+            # the job was made: those solved, and those the node has
+            elapsed = time.monotonic() - job.created
+            solved, held = len(periods) * job.period - elapsed, sent * job.period - elapsed
+            wait = solved - MAX_LEAD / 2 if solved > MAX_LEAD else 0.0
+            if wait or held < BATCH_LEAD * job.period or (
+                    time.monotonic() - sent_at >= min(held / 4, MAX_BATCH)):
+                send()
             if _stop_asked(connection, plan, later, wait):
                 return
-        if sent < len(periods):
-            connection.send(('samples', plan, sent, TrackResult.of(periods[sent:])))
+        send()
         last = None if job.rotations is None else job.rotations[-1]
         connection.send(('end', plan, path_end_message(
             ik, TrackResult.of(periods), job.targets[-1], last), ''))
     except Exception as error:       # a solver bug: the path is aborted with it
+        send()
         connection.send(('end', plan, '', f'{type(error).__name__}: {error}'))
 
 
 def _stop_asked(connection, plan: int, later: deque, wait: float) -> bool:
     """
-    Take the messages that came, for up to ``wait`` s; return True on a 'stop' of ``plan``.
+    Take the messages that came, for up to ``wait`` s; True on a 'stop' of ``plan`` or 'exit'.
 
     A path's solver that is MAX_LEAD ahead of playback waits until half of that is played:
     running on flat out, it would take the CPU that the node and the other workers need.
@@ -112,27 +119,27 @@ def _stop_asked(connection, plan: int, later: deque, wait: float) -> bool:
         if message == ('stop', plan):
             return True
         later.append(message)
+        if message == ('exit',):       # it is served next
+            return True
     return False
 
 
 def _start_fork_server() -> None:
     """
-    Start the fork server (once; again if it has gone) with the package this process runs.
+    Start the fork server (again if it has gone) with this process's package and sys.path.
 
-    The server is ``python -c``, whose sys.path starts with the working directory: started from
-    a source checkout, it would import that copy of the package rather than the installed
-    one. PYTHONSAFEPATH leaves the directory off (Python 3.11); the server gets it alone.
+    The server is ``python -c``: its sys.path starts with the working directory (a source
+    checkout there would be imported instead of this process's copy), and Python 3.11's
+    server does not take the caller's sys.path. So it gets this process's sys.path as
+    PYTHONPATH and PYTHONSAFEPATH; the environment is set once, before the first worker, and
+    only this process's children read it.
     """
+    environment = {'PYTHONSAFEPATH': '1',
+                   'PYTHONPATH': os.pathsep.join(path for path in sys.path if path)}
     with _SERVER_LOCK:
-        saved = os.environ.get('PYTHONSAFEPATH')
-        os.environ['PYTHONSAFEPATH'] = '1'
-        try:
-            multiprocessing.forkserver.ensure_running()
-        finally:
-            if saved is None:
-                del os.environ['PYTHONSAFEPATH']
-            else:
-                os.environ['PYTHONSAFEPATH'] = saved
+        if any(os.environ.get(name) != value for name, value in environment.items()):
+            os.environ.update(environment)
+        multiprocessing.forkserver.ensure_running()
 
 
 def _die_with(node: int) -> None:

@@ -186,6 +186,26 @@ def test_an_arm_back_from_a_stall_with_an_old_state_is_not_commanded_back_to_it(
         q, velocity = report.q, report.velocity
 
 
+def test_velocity_commands_come_to_rest_while_the_state_is_stale():
+    """The arm integrates half of each velocity command: its drift is being corrected."""
+    config = load_config(overrides={'feedback': True, 'command_interface': 'velocity'})
+    tracker, now, arm = GoalTracker(config), 0.0, config.initial_positions.copy()
+    tracker.follow(Goal(Mode.POINT, TARGET))
+    sent = np.zeros(MODEL.n)
+    for k in range(200):
+        if k < 20:                  # then silent
+            tracker.measure(NAMES, arm.tolist(), [], now, now)
+        now += DT
+        report = tracker.cycle(now)
+        arm = arm + 0.5 * report.command_velocity * DT
+        change = np.abs(report.command_velocity - sent) / DT
+        assert np.all(change <= np.maximum(MODEL.acceleration_limits,
+                                           MODEL.deceleration_limits) * (1 + 1e-9) + 1e-9)
+        sent = report.command_velocity
+    assert report.feedback == Feedback.STALE
+    np.testing.assert_array_equal(report.command_velocity, np.zeros(MODEL.n))
+
+
 def test_an_arm_moved_while_silent_is_resynchronised_when_it_speaks_again():
     loop = Loop(SimulatedArm(CONFIG.initial_positions))
     loop.period()

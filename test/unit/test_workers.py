@@ -119,7 +119,10 @@ def test_a_path_worker_solves_the_samples_track_solves_and_a_killed_one_fails_th
         long.take(5, budget=30.0)
         time.sleep(1.5)          # no sample is played: the solver stops MAX_LEAD ahead
         ahead = long.solved * CONFIG.period - (time.monotonic() - long.job.created)
-        assert 0.0 < ahead <= MAX_LEAD + 0.05, ahead
+        assert MAX_LEAD / 2 - 0.1 < ahead <= MAX_LEAD + 0.05, ahead
+        solved = long.solved
+        time.sleep(MAX_LEAD)     # and goes on when half of it would have been played
+        assert long.solved > solved
         os.kill(paths._worker.process.pid, signal.SIGKILL)
         long.join(5.0)
         assert long.finished and str(long.error).startswith('the path solver died')
@@ -129,14 +132,15 @@ def test_a_path_worker_solves_the_samples_track_solves_and_a_killed_one_fails_th
         close_all([paths])
 
 
-def test_workers_run_the_package_of_their_node_not_one_in_its_working_directory(tmp_path):
-    """Started from a directory with another copy of the package, they still answer."""
-    decoy = tmp_path / 'cwd' / 'pa10_active_set_ik'
-    (decoy / 'ros').mkdir(parents=True)
-    for package in (decoy, decoy / 'ros'):
-        (package / '__init__.py').write_text('')
-    (decoy / 'ros' / 'workers.py').write_text(
-        'import os\n\n\ndef serve(*args):\n    os._exit(7)\n')
+def test_workers_run_the_package_of_their_node_not_another_copy(tmp_path):
+    """Other copies in the working directory and on PYTHONPATH: the workers take the node's."""
+    for place in ('cwd', 'pythonpath'):
+        decoy = tmp_path / place / 'pa10_active_set_ik'
+        (decoy / 'ros').mkdir(parents=True)
+        for package in (decoy, decoy / 'ros'):
+            (package / '__init__.py').write_text('')
+        (decoy / 'ros' / 'workers.py').write_text(
+            'import os\n\n\ndef serve(*args):\n    os._exit(7)\n')
     script = tmp_path / 'node.py'      # a script's own folder is its sys.path[0], not the cwd
     script.write_text('import sys\n'
                       'if __name__ == "__main__":\n'
@@ -146,8 +150,10 @@ def test_workers_run_the_package_of_their_node_not_one_in_its_working_directory(
                       '    pool = ServicePool(node_values(), 1)\n'
                       '    print(pool.submit(request(REACHABLE)).result(60.0).success)\n'
                       '    close_all([pool])\n')
+    path = os.pathsep.join([str(tmp_path / 'pythonpath'), os.environ.get('PYTHONPATH', '')])
     node = subprocess.run([sys.executable, str(script), os.path.dirname(__file__), os.getcwd()],
-                          cwd=decoy.parent, capture_output=True, text=True, timeout=120)
+                          cwd=tmp_path / 'cwd', env={**os.environ, 'PYTHONPATH': path},
+                          capture_output=True, text=True, timeout=120)
     assert node.stdout.split() == ['True'], node.stderr[-2000:]     # not exit code 7
 
 
