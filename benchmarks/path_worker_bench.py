@@ -27,16 +27,11 @@ RADIUS = 0.1                               # m: a horizontal circle from the sta
 
 def play(rate: float, samples: int) -> str:
     """Play one path at ``rate``; return its figures as one line."""
-    from pa10_active_set_ik.ros.config import joint_specs, NODE_SPECS, ROBOT_SPECS
-    from pa10_active_set_ik.ros.files import load_config, packaged_parameters_file, \
-        read_parameters_file
+    from pa10_active_set_ik.ros.files import load_config, load_values
     from pa10_active_set_ik.ros.path_plan import PathOutcome, PathPlan
     from pa10_active_set_ik.ros.workers import close_all, PathWorker
     config = load_config(overrides={'control_rate': rate})
-    given = read_parameters_file(packaged_parameters_file())
-    specs = ROBOT_SPECS + joint_specs(config.model) + NODE_SPECS
-    values = {**{s.name: given.get(s.name, s.default) for s in specs}, 'control_rate': rate}
-    paths = PathWorker(values)
+    paths = PathWorker(load_values(overrides={'control_rate': rate}))
     time.sleep(2.0)                        # the fork server's imports
     q0 = config.initial_positions
     angle = np.linspace(0.0, 2 * np.pi * samples / (3.0 * rate), samples)

@@ -50,6 +50,15 @@ def load_config(parameters_file: Path | None = None, overrides: dict | None = No
     From a parameters file (default: the packaged one) plus ``overrides``, validated as at
     start-up.
     """
+    return build_config(*_values_and_model(parameters_file, overrides))
+
+
+def load_values(parameters_file: Path | None = None, overrides: dict | None = None) -> dict:
+    """Return the parameter values (name -> value) of :func:`load_config`, not validated."""
+    return _values_and_model(parameters_file, overrides)[0]
+
+
+def _values_and_model(parameters_file: Path | None, overrides: dict | None) -> tuple:
     given = {**read_parameters_file(parameters_file or packaged_parameters_file()),
              **(overrides or {})}
     robot = {spec.name: given.get(spec.name, spec.default) for spec in ROBOT_SPECS}
@@ -57,9 +66,8 @@ def load_config(parameters_file: Path | None = None, overrides: dict | None = No
     unknown = unknown_parameters(given, urdf)
     if unknown:
         raise ConfigError(f'unknown parameters: {unknown}')
-    values = {**robot, **{spec.name: given.get(spec.name, spec.default)
-                          for spec in joint_specs(urdf) + NODE_SPECS}}
-    return build_config(values, urdf)
+    return {**robot, **{spec.name: given.get(spec.name, spec.default)
+                        for spec in joint_specs(urdf) + NODE_SPECS}}, urdf
 
 
 def _flatten(parameters: dict, prefix: str = '') -> dict:

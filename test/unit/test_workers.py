@@ -12,9 +12,7 @@ import numpy as np
 from pa10_active_set_ik.ik.model import packaged_urdf
 from pa10_active_set_ik.ik.results import PERIOD_FIELDS
 from pa10_active_set_ik.ros.answers import answer, SolveRequest
-from pa10_active_set_ik.ros.config import joint_specs, NODE_SPECS, ROBOT_SPECS
-from pa10_active_set_ik.ros.files import load_config, packaged_parameters_file, \
-    read_parameters_file
+from pa10_active_set_ik.ros.files import load_config, load_values
 from pa10_active_set_ik.ros.path_plan import PathOutcome, PathPlan
 from pa10_active_set_ik.ros.workers import close_all, MAX_LEAD, PathWorker, ServicePool
 from processes import alive
@@ -29,9 +27,7 @@ FAR = np.array([3.0, 3.0, 3.0])
 
 def node_values(**changes) -> dict:
     """Return the parameter values ik_node would run with: the packaged file's, ``changes``."""
-    given = read_parameters_file(packaged_parameters_file())
-    specs = ROBOT_SPECS + joint_specs(MODEL) + NODE_SPECS
-    return {**{spec.name: given.get(spec.name, spec.default) for spec in specs}, **changes}
+    return load_values(overrides=changes)
 
 
 def request(target, budget: float = 0.05) -> SolveRequest:
