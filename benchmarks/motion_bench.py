@@ -31,7 +31,7 @@ import os
 import time
 
 import numpy as np
-from pa10_active_set_ik import ActiveSetIK, SolverSettings
+from pa10_active_set_ik import ActiveSetIK, PeriodBudget, SolverSettings
 from pa10_active_set_ik.ros.files import load_config
 from pa10_active_set_ik_demo.paper_tasks import LINE_END, LINE_START
 
@@ -66,7 +66,7 @@ def stream(ik, q, targets, dt=PERIOD, budget=None):
     positions, times, velocity = [q], [], None
     for target in targets:
         began = time.perf_counter()
-        result = ik.step_period(q, target, dt, compute_budget=budget, velocity=velocity)
+        result = ik.step_period(q, target, dt, velocity=velocity, budget=PeriodBudget(budget))
         times.append(time.perf_counter() - began)
         q, velocity = result.q, result.velocity
         positions.append(q)

@@ -28,7 +28,7 @@ RADIUS = 0.1                               # m: a horizontal circle from the sta
 def play(rate: float, samples: int) -> str:
     """Play one path at ``rate``; return its figures as one line."""
     from pa10_active_set_ik.ros.files import load_config, load_values
-    from pa10_active_set_ik.ros.path_plan import PathOutcome, PathPlan
+    from pa10_active_set_ik.ros.path_plan import PathJob, PathOutcome, PathPlan
     from pa10_active_set_ik.ros.workers import close_all, PathWorker
     config = load_config(overrides={'control_rate': rate})
     paths = PathWorker(load_values(overrides={'control_rate': rate}))
@@ -37,7 +37,8 @@ def play(rate: float, samples: int) -> str:
     angle = np.linspace(0.0, 2 * np.pi * samples / (3.0 * rate), samples)
     targets = config.model.position(q0) + RADIUS * np.column_stack(
         [np.cos(angle) - 1, np.sin(angle), 0 * angle])
-    plan = PathPlan(config.make_solver(), targets, None, config.period, q0, solver=paths)
+    plan = PathPlan(config.make_solver(), PathJob(targets, None, config.period, q0),
+                    solver=paths)
     plan.solve_first()
     wall, cpu = time.monotonic(), time.process_time()
     plan.start()

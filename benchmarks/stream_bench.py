@@ -32,7 +32,7 @@ import sys
 import time
 
 import numpy as np
-from pa10_active_set_ik import Method
+from pa10_active_set_ik import Method, PeriodBudget
 from pa10_active_set_ik.ros.files import load_config
 from pa10_active_set_ik_demo.paper_tasks import CIRCLE_CENTRE, CIRCLE_HEIGHT, CIRCLE_RADIUS, \
     LINE_END, LINE_START, Run, SLOW, start_configuration
@@ -93,7 +93,7 @@ def stream(ik, targets, start, dt: float, budget) -> dict:
                      'violation': []}
     for target in targets:
         begin = time.perf_counter()
-        period = ik.step_period(q, target, dt, compute_budget=budget, velocity=velocity)
+        period = ik.step_period(q, target, dt, velocity=velocity, budget=PeriodBudget(budget))
         figures['time_s'].append(time.perf_counter() - begin)
         figures['iterations'].append(period.iterations)
         figures['error_m'].append(period.position_error)

@@ -21,6 +21,7 @@ Example::
 
 from .exceptions import ConfigError, IKError, ModelError, RequestError
 from .ik.bounds import Case
+from .ik.loop import PeriodBudget
 from .ik.model import ArmModel, FrameState
 from .ik.motion_limits import Leash
 from .ik.results import IKResult, PeriodResult, Status, TrackResult
@@ -39,6 +40,7 @@ __all__ = [
     'Leash',
     'Method',
     'ModelError',
+    'PeriodBudget',
     'PeriodResult',
     'PeriodStop',
     'RequestError',

@@ -59,6 +59,8 @@ class CoupledStepSolver:
     ----------
     weights
         The task rows' weights w (m,), positive and finite.
+    max_passes
+        The most working-set solves of a step (default 4 n + 4).
 
     Raises
     ------
@@ -67,16 +69,16 @@ class CoupledStepSolver:
 
     """
 
-    def __init__(self, weights: Sequence[float]):
+    def __init__(self, weights: Sequence[float], max_passes: int | None = None):
         values = np.array(weights, dtype=float)
         if values.ndim != 1 or not np.all(np.isfinite(values)) or np.any(values <= 0):
             raise ConfigError(f'weights must be a vector of positive finite values, got {values}')
         self.weights = values
         self._inverse_weights = np.diag(1.0 / values)
+        self.max_passes = max_passes
 
     def solve(self, jacobian: Array, error: Array, damping: float, lower: Array, upper: Array,
-              held: NDArray[np.int8] | None = None,
-              max_passes: int | None = None) -> CoupledStep:
+              held: NDArray[np.int8] | None = None) -> CoupledStep:
         """
         Minimise 1/2 ||J d + e||_W^2 + 1/2 damping ||d||^2 subject to lower <= d <= upper.
 
@@ -95,8 +97,6 @@ class CoupledStepSolver:
             The bounds (n,), lower <= 0 <= upper.
         held
             A previous result's ``held``, to warm-start the working set, or None.
-        max_passes
-            The most working-set solves (default 4 n + 4).
 
         Returns
         -------
@@ -112,7 +112,7 @@ class CoupledStepSolver:
         if not damping > 0.0:
             raise ConfigError(f'damping must be positive, got {damping}')
         n = jacobian.shape[1]
-        limit = 4 * n + 4 if max_passes is None else max_passes
+        limit = 4 * n + 4 if self.max_passes is None else self.max_passes
         passes = 0
         if held is None or not np.count_nonzero(held):
             # Unconstrained step first: with no bound in the way it is the answer.

@@ -44,6 +44,23 @@ class ProgressStop(Enum):
     GAIN = 'gain'      # a step gaining under PERIOD_GAIN of the period's gain so far
 
 
+class PeriodBudget(NamedTuple):
+    """
+    What each control period may spend.
+
+    Attributes
+    ----------
+    seconds
+        Compute time per period, s, or None.
+    should_stop
+        Asked before every iteration; True ends the period (INTERRUPTED), or None.
+
+    """
+
+    seconds: float | None = None
+    should_stop: ShouldStop | None = None
+
+
 class Budget(NamedTuple):
     """
     What a loop may spend: iterations, time and the caller's patience.

@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 import pinocchio as pin
 
 from .chain import mimic_joints, PINOCCHIO_ERRORS, serial_chain
+from .motion_limits import JointLimits
 from .numerics import Array
 from ..exceptions import ConfigError, IKError, ModelError, RequestError
 
@@ -266,6 +267,12 @@ class ArmModel:
         new._acceleration_limited = bool(np.isfinite(new.acceleration_limits).any()
                                          or np.isfinite(new.deceleration_limits).any())
         return new
+
+    @property
+    def limits(self) -> JointLimits:
+        """Return the position, velocity, acceleration and deceleration limits, per joint."""
+        return JointLimits(self.lower, self.upper, self.velocity_limits,
+                           self.acceleration_limits, self.deceleration_limits)
 
     @property
     def unbounded(self) -> NDArray[np.bool_]:

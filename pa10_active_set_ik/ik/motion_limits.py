@@ -266,14 +266,14 @@ def braking_step(v0: Array, deceleration: Array, dt: float) -> Array:
     return np.sign(v0) * np.maximum(0.0, np.abs(v0) - deceleration * dt)
 
 
-def unbrakeable(q: Array, v0: Array, dt: float, lower: Array, upper: Array,
-                velocity_limits: Array, deceleration: Array) -> NDArray[np.bool_]:
+def unbrakeable(q: Array, v0: Array, dt: float, limits: JointLimits) -> NDArray[np.bool_]:
     """Return, per joint, whether (q, v0) is not brakeable (B3) under these limits."""
+    lower, upper, deceleration = limits.lower, limits.upper, limits.deceleration
     h = deceleration * dt * dt
     ahead = np.where(v0 >= 0.0, upper - q, q - lower)
     braked = np.abs(braking_step(v0, deceleration, dt)) * dt
     # B3's sum is the braking step's stopping distance S(|v1*| dt) ("The motion box").
     # A velocity dq / dt of a period at its limit can round past it (and past the braking
     # bound) by a few ulps.
-    return ((q < lower) | (q > upper) | (np.abs(v0) > velocity_limits * (1.0 + ROUNDING))
+    return ((q < lower) | (q > upper) | (np.abs(v0) > limits.velocity * (1.0 + ROUNDING))
             | (stopping_distance(braked, h) > ahead + ROUNDING * np.abs(ahead)))

@@ -14,11 +14,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from .bounds import containing, StepBounds
 from .coupled_rule import CoupledRule
-from .loop import ATTEMPT_ITERATIONS, Budget, COST_FLOOR, period, PeriodRules, \
-    PLATEAU_ITERATIONS, ProgressStop, Run, search, settle, ShouldStop
+from .loop import ATTEMPT_ITERATIONS, Budget, COST_FLOOR, period, PeriodBudget, \
+    PeriodRules, PLATEAU_ITERATIONS, ProgressStop, Run, search, settle, ShouldStop
 from .model import ArmModel
-from .motion_limits import braking_step, goal_step, JointLimits, Leash, motion_box, \
-    TargetMotion
+from .motion_limits import braking_step, goal_step, Leash, motion_box, TargetMotion
 from .numerics import Array, clip
 from .paper_rule import PaperRule
 from .posture import Posture
@@ -115,36 +114,31 @@ class ActiveSetIK:
 
     def step_period(self, q: ArrayLike, target_position: ArrayLike, dt: float,
                     target_orientation: ArrayLike | None = None,
-                    compute_budget: float | None = None,
-                    velocity: ArrayLike | None = None,
-                    should_stop: ShouldStop | None = None,
+                    velocity: ArrayLike | None = None, budget: PeriodBudget | None = None,
                     leash: Leash | None = None) -> PeriodResult:
         """
         Run one control period of the paper's outer loop, warm-started from ``q``.
 
-        The inner iterations share the period's motion budget: the velocity limits times dt
-        and, with acceleration limits, the motion box from ``velocity``. A joint of ``q``
-        outside its position limits moves only back towards them.
+        The iterations share the period's motion: the velocity limits times dt and, with
+        acceleration limits, the motion box from ``velocity``. A joint outside its position
+        limits moves only back towards them.
 
         Parameters
         ----------
         q
-            The arm's configuration at the start of the period (n,).
+            The configuration at the start of the period (n,).
         target_position
             The period's tip position (3,), m.
         dt
             The control period, s.
         target_orientation
             The period's tip rotation (3, 3), or None.
-        compute_budget
-            Seconds the period may compute, or None.
         velocity
             The previous period's joint velocity (n,), rad/s (None: at rest).
-        should_stop
-            Asked before every iteration; True ends the period (INTERRUPTED).
+        budget
+            Its compute time and early stop (default: none).
         leash
-            With limits enforced, a band the motion keeps to as far as the limits
-            allow (:class:`.motion_limits.Leash`).
+            With limits enforced, a band the motion keeps to as far as the limits allow.
 
         Returns
         -------
@@ -163,14 +157,16 @@ class ActiveSetIK:
         settings, model = self.settings, self.model
         target, start, previous = self._period_request(q, target_position, target_orientation,
                                                        dt, velocity)
-        seconds = _budget('compute_budget', compute_budget)
+        budget = budget or PeriodBudget()
+        seconds = _budget('compute_budget', budget.seconds)
         limits = containing(model.lower, model.upper, start)
         bounds, seed = self._period_bounds(target, start, previous, dt, limits, leash)
         rule = self._rule(target, bounds, self._warm_start(start, bounds),
                           self._period_posture(start, dt))
         run = period(rule, model.tip_state, target, seed,
                      Budget(settings.max_iterations,
-                            None if seconds is None else start_time + seconds, should_stop),
+                            None if seconds is None else start_time + seconds,
+                            budget.should_stop),
                      self._period_rules())
         if run.iterations:
             self._period_held = run.held
@@ -242,8 +238,7 @@ class ActiveSetIK:
 
     def track(self, positions: ArrayLike, dt: float, q0: ArrayLike,
               orientations: ArrayLike | None = None, velocity0: ArrayLike | None = None,
-              come_to_rest: bool = True, compute_budget: float | None = None,
-              should_stop: ShouldStop | None = None) -> TrackResult:
+              come_to_rest: bool = True, budget: PeriodBudget | None = None) -> TrackResult:
         """
         Follow one target per control period ``dt`` (the paper's "for t = 1 to t_final").
 
@@ -261,12 +256,12 @@ class ActiveSetIK:
 
         """
         return TrackResult.of(list(self.periods(positions, dt, q0, orientations, velocity0,
-                                                come_to_rest, compute_budget, should_stop)))
+                                                come_to_rest, budget)))
 
     def periods(self, positions: ArrayLike, dt: float, q0: ArrayLike,
                 orientations: ArrayLike | None = None, velocity0: ArrayLike | None = None,
-                come_to_rest: bool = True, compute_budget: float | None = None,
-                should_stop: ShouldStop | None = None) -> Iterator[PeriodResult]:
+                come_to_rest: bool = True,
+                budget: PeriodBudget | None = None) -> Iterator[PeriodResult]:
         """
         Yield the control periods that follow one target each, computed as they are asked for.
 
@@ -288,10 +283,9 @@ class ActiveSetIK:
             The start velocity (n,), rad/s (None: at rest).
         come_to_rest
             End at rest (with acceleration limits).
-        compute_budget
-            Seconds per period, or None.
-        should_stop
-            Once True, every remaining period ends before its first iteration.
+        budget
+            Each period's compute time and early stop (default: none); once its
+            ``should_stop`` is True, every remaining period ends before its first iteration.
 
         Yields
         ------
@@ -316,26 +310,23 @@ class ActiveSetIK:
         for t, position in enumerate(points):
             outcome = self.step_period(q, position, dt,
                                        None if rotations is None else rotations[t],
-                                       compute_budget, velocity, should_stop)
+                                       velocity, budget)
             yield outcome
             q, velocity = outcome.q, outcome.velocity
         if come_to_rest and self.settings.enforce_limits and self.model.acceleration_limited:
             assert outcome is not None
             yield from self._to_rest(outcome, points[-1],
-                                     None if rotations is None else rotations[-1], dt,
-                                     compute_budget, should_stop)
+                                     None if rotations is None else rotations[-1], dt, budget)
 
     def _to_rest(self, last: PeriodResult, position: Array, rotation: Array | None, dt: float,
-                 compute_budget: float | None,
-                 should_stop: ShouldStop | None) -> Iterator[PeriodResult]:
+                 budget: PeriodBudget | None) -> Iterator[PeriodResult]:
         """Yield the periods onto the last target, braking onto it, then those to rest."""
         stop = self.model.deceleration_limits * dt      # a period can stop from this
         outcome, q, velocity = last, last.q, last.velocity
         for _ in range(SETTLE_PERIODS):
             if outcome.converged and np.all(np.abs(velocity) <= stop):
                 break
-            outcome = self.step_period(q, position, dt, rotation, compute_budget, velocity,
-                                       should_stop)
+            outcome = self.step_period(q, position, dt, rotation, velocity, budget)
             yield outcome
             q, velocity = outcome.q, outcome.velocity
         while np.any(velocity):
@@ -365,10 +356,9 @@ class ActiveSetIK:
             return self._bounds(), start
         if not (model.acceleration_limited or leash is not None):
             return StepBounds(*limits, model.velocity_limits * dt, start), start
-        box = motion_box(start, previous, dt, JointLimits(
-            *limits, model.velocity_limits, model.acceleration_limits,
-            model.deceleration_limits), self._goal_motion(target, start, dt)
-            if model.acceleration_limited else None, leash)
+        joint_limits = model.limits._replace(lower=limits[0], upper=limits[1])
+        box = motion_box(start, previous, dt, joint_limits, self._goal_motion(target, start, dt)
+                         if model.acceleration_limited else None, leash)
         bounds = StepBounds(*limits, start=start, motion=box,
                             velocity_reach=model.velocity_limits * dt)
         return bounds, clip(start, *bounds.box(start))

@@ -137,7 +137,7 @@ def ik_status(report: CycleReport, names: list[str], header: Header, overruns: i
         header=header, mode=int(report.mode), position_error=report.position_error,
         orientation_error=report.orientation_error, converged=report.converged,
         iterations=report.iterations, backtracked=report.backtracked,
-        compute_time=report.compute_time, joint_names=names, active_set=list(report.cases),
+        compute_time=report.compute_time, joint_names=names, active_set=report.cases.tolist(),
         path_index=report.path_index, path_length=report.path_length, message=report.message,
         overruns=overruns, feedback=int(report.feedback), measured_age=report.measured_age,
         measured_stamp=time(report.measured_stamp), measured_gap=report.measured_gap,

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from ..exceptions import RequestError
 from ..ik.model import ArmModel
-from ..ik.motion_limits import Leash, velocity_window
+from ..ik.motion_limits import JointLimits, Leash, velocity_window
 from ..ik.numerics import clip
 
 Array = NDArray[np.float64]
@@ -236,8 +236,7 @@ def outside_message(names, q: Array, lower: Array, upper: Array) -> str:
 
 
 def corrected_velocity(velocity: Array, error: Array, sent: Array, dt: float,
-                       velocity_limits: Array, acceleration: Array,
-                       deceleration: Array) -> Array:
+                       limits: JointLimits) -> Array:
     """
     Return a velocity command: the period's ``velocity`` and the correction of ``error``.
 
@@ -248,8 +247,9 @@ def corrected_velocity(velocity: Array, error: Array, sent: Array, dt: float,
     """
     wanted = velocity + error / CORRECTION_TIME
     command = []
-    for v, last, v_max, a, b in zip(wanted.tolist(), sent.tolist(), velocity_limits.tolist(),
-                                    acceleration.tolist(), deceleration.tolist()):
+    for v, last, v_max, a, b in zip(wanted.tolist(), sent.tolist(), limits.velocity.tolist(),
+                                    limits.acceleration.tolist(),
+                                    limits.deceleration.tolist()):
         low, high = velocity_window(last, a * dt, b * dt)
         command.append(min(max(v, low, -v_max), high, v_max))
     return np.array(command)

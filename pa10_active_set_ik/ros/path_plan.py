@@ -7,7 +7,7 @@ Each sample is available as soon as it is solved, as :meth:`ActiveSetIK.periods`
 doc/design.md, "A path that waits for its solver".
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import IntEnum
 import threading
 import time
@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..ik.bounds import Case, velocity_held
+from ..ik.loop import PeriodBudget
 from ..ik.results import empty_columns, Period, PERIOD_FIELDS, PeriodResult, TrackResult
 from ..ik.solver import ActiveSetIK, SETTLE_PERIODS
 
@@ -91,33 +92,30 @@ class PathJob:
     rotations: Array | None         # (K, 3, 3) or None
     period: float                   # s
     q0: Array
-    velocity0: Array | None         # rad/s; None: at rest
-    created: float                  # time.monotonic() (every process's clock): playback starts
+    velocity0: Array | None = None  # rad/s; None: at rest
+    # time.monotonic() (every process's clock): playback starts
+    created: float = field(default_factory=time.monotonic)
 
 
 class PathPlan:
     """
     The samples of one path, solved in order from :meth:`start` on, while they are played.
 
-    ``targets`` (K, 3) and ``rotations`` (K, 3, 3) or None, one per control period ``period``,
-    from the joint state ``q0`` moving at ``velocity0`` (None: at rest): the periods of
-    ``ActiveSetIK.periods``, as ``track`` computes them (with acceleration limits followed by
-    settling and braking periods, so that the plan ends at rest), one at a time: by a thread
+    The periods of ``ActiveSetIK.periods`` for ``job``, as ``track`` computes them (with
+    acceleration limits followed by settling and braking periods, so that the plan ends at
+    rest), one at a time: by a thread
     of the plan's own with ``ik``, or by ``solver`` (a worker process), which hands them to
     :meth:`feed` and :meth:`finish`. Sample 0 is solved with ``ik`` either way
     (:meth:`solve_first`).
     """
 
-    def __init__(self, ik: ActiveSetIK, targets: Array, rotations: Array | None,
-                 period: float, q0: Array, velocity0: Array | None = None,
-                 solver: PathSolver | None = None):
-        self._ik, self._targets, self._solver = ik, targets, solver
-        self.job = PathJob(targets, rotations, period, q0, velocity0, time.monotonic())
+    def __init__(self, ik: ActiveSetIK, job: PathJob, solver: PathSolver | None = None):
+        self._ik, self.job, self._solver = ik, job, solver
+        targets, rotations, self.period = job.targets, job.rotations, job.period
         self.last_pose = targets[-1], None if rotations is None else rotations[-1]
-        self.period = period
-        self._periods = ik.periods(targets, period, q0, rotations, velocity0,
-                                   should_stop=self._stopping)
-        self._columns = empty_columns(len(targets) + _tail(ik, period), ik.model.n)
+        self._periods = ik.periods(targets, job.period, job.q0, rotations, job.velocity0,
+                                   budget=PeriodBudget(should_stop=self._stopping))
+        self._columns = empty_columns(len(targets) + _tail(ik, job.period), ik.model.n)
         self._solved = 0
         self._finished = False
         self._changed = threading.Condition()
@@ -139,7 +137,7 @@ class PathPlan:
     @property
     def length(self) -> int:
         """Return the samples of the whole path, and of the braking periods solved after it."""
-        return max(len(self._targets), self._solved)
+        return max(len(self.job.targets), self._solved)
 
     @property
     def solved(self) -> int:

@@ -20,12 +20,13 @@ from .answers import answer, SolveOutcome, SolveRequest
 from .config import NodeConfig
 from .feedback import ArmFeedback, CommandInterface, corrected_velocity, Feedback, \
     FeedbackStep
-from .path_plan import PathOutcome, PathPlan, PathSolver
+from .path_plan import PathJob, PathOutcome, PathPlan, PathSolver
 from ..exceptions import ConfigError, RequestError
 from ..ik.bounds import containing
-from ..ik.loop import ShouldStop
+from ..ik.loop import PeriodBudget, ShouldStop
 from ..ik.motion_limits import braking_step, Leash, unbrakeable
 from ..ik.numerics import clip
+from ..ik.results import Period
 from ..ik.solver import ActiveSetIK
 
 Array = NDArray[np.float64]
@@ -66,22 +67,13 @@ class _Step(NamedTuple):
     path_index: int = 0                 # the path sample the next period plays
 
 
-@dataclass(frozen=True)
-class CycleReport:
-    """One control period, as joint_states and ik_status publish it."""
+@dataclass(frozen=True, kw_only=True)
+class CycleReport(Period):
+    """One control period as joint_states and ik_status publish it: the period and the node's."""
 
-    q: Array
-    velocity: Array
-    position_error: float
-    orientation_error: float
-    converged: bool
     mode: Mode
     path_index: int = 0
     path_length: int = 0
-    iterations: int = 0
-    backtracked: bool = False
-    compute_time: float = 0.0           # s; for a path, when the sample was solved
-    cases: tuple[int, ...] = ()
     message: str = ''
     command: bool = True          # false: nothing to command (waiting for a measured state)
     command_velocity: Array | None = None     # a velocity command (None: ``velocity``)
@@ -92,6 +84,11 @@ class CycleReport:
     resyncs: int = 0
     resync_joints: tuple[str, ...] = ()
     measured_rejected: int = 0
+
+
+# The solver's fields of a period without a solve (braking, holding, waiting).
+NOT_SOLVED = {'iterations': 0, 'backtracked': False, 'compute_time': 0.0,
+              'cases': np.zeros(0, np.int8)}
 
 
 def check_state(config: NodeConfig, q: Array, what: str) -> None:
@@ -106,8 +103,7 @@ def check_motion(config: NodeConfig, q: Array, velocity: Array) -> None:
     model = config.model
     if not config.settings.enforce_limits:
         return
-    joints = np.flatnonzero(unbrakeable(q, velocity, config.period, model.lower, model.upper,
-                                        model.velocity_limits, model.deceleration_limits))
+    joints = np.flatnonzero(unbrakeable(q, velocity, config.period, model.limits))
     if len(joints):
         i = joints[0]
         raise ConfigError(f'{model.joint_names[i]} moves at {velocity[i]:.6g} rad/s: beyond '
@@ -123,7 +119,13 @@ def _errors(result) -> tuple[float, float, bool]:
 def _solved(result) -> dict:
     """Return the solver's fields of a period's report, from a period or a sample."""
     return {'iterations': int(result.iterations), 'backtracked': bool(result.backtracked),
-            'compute_time': float(result.compute_time), 'cases': tuple(result.cases.tolist())}
+            'compute_time': float(result.compute_time), 'cases': result.cases.copy()}
+
+
+def _reported(errors: tuple[float, float, bool]) -> dict:
+    """Return the error fields of a period's report from (position, orientation, converged)."""
+    return {'position_error': float(errors[0]), 'orientation_error': float(errors[1]),
+            'converged': bool(errors[2])}
 
 
 def followed_rotation(config: NodeConfig, rotation: Array | None,
@@ -253,8 +255,8 @@ class GoalTracker:
         with self._lock:
             config, q0, v0 = self._config, self._q, self._velocity
         ik = config.make_solver()       # outside the lock: copies the model
-        plan = PathPlan(ik, targets, followed_rotation(config, rotations, use_orientation),
-                        config.period, q0, v0, self.paths)
+        plan = PathPlan(ik, PathJob(targets, followed_rotation(config, rotations, use_orientation),
+                                    config.period, q0, v0), self.paths)
         plan.solve_first()         # ready for the first period after acceptance
         with self._lock:
             # A cycle being computed would move the arm from the state the plan starts from.
@@ -265,9 +267,9 @@ class GoalTracker:
             # otherwise the plan's thread solves it from the state the path starts from.
             moved = not (np.array_equal(self._q, q0) and np.array_equal(self._velocity, v0))
             if self._config is not config or moved:
-                plan = PathPlan(ik, targets,
-                                followed_rotation(self._config, rotations, use_orientation),
-                                self._config.period, self._q, self._velocity, self.paths)
+                plan = PathPlan(ik, PathJob(
+                    targets, followed_rotation(self._config, rotations, use_orientation),
+                    self._config.period, self._q, self._velocity), self.paths)
             goal = Goal(Mode.PATH, plan=plan, path_length=len(targets))
             if self._closed:
                 return goal
@@ -303,11 +305,12 @@ class GoalTracker:
                     self._end_path(failed.plan, self._message)
                 self._goal = IDLE
             self._ik_config = None
-            self._q, self._velocity = braked(self._config, self._q, self._velocity)
-            position_error, orientation_error, converged = self._errors
-            return CycleReport(self._q, self._velocity, float(position_error),
-                               float(orientation_error), bool(converged), Mode.IDLE,
-                               message=self._message)
+            previous = self._velocity
+            self._q, self._velocity = braked(self._config, self._q, previous)
+            return CycleReport(q=self._q, velocity=self._velocity,
+                               acceleration=(self._velocity - previous) / self._config.period,
+                               mode=Mode.IDLE, message=self._message,
+                               **_reported(self._errors), **NOT_SOLVED)
 
     def measure(self, names, positions, velocities, stamp: float, received: float) -> None:
         """Take a measured joint state (RequestError if it is refused; feedback on only)."""
@@ -352,18 +355,17 @@ class GoalTracker:
         with self._lock:
             moved, velocity, errors, message = self._write(config, goal, (q, previous), step,
                                                            held, measured)
-        return CycleReport(moved, velocity, float(errors[0]), float(errors[1]), bool(errors[2]),
-                           goal.mode, message=message, path_length=goal.path_length
+        return CycleReport(q=moved, velocity=velocity,
+                           acceleration=(velocity - previous) / config.period, mode=goal.mode,
+                           message=message, path_length=goal.path_length
                            if goal.plan is None else goal.plan.length,
-                           command_velocity=command_velocity, **step.report,
-                           **self._measured_report(measured))
+                           command_velocity=command_velocity, **_reported(errors),
+                           **{**NOT_SOLVED, **step.report}, **self._measured_report(measured))
 
     def _corrected(self, config: NodeConfig, velocity: Array, error: Array) -> Array:
         """Return the velocity command that also corrects ``error``, the arm's drift (rad)."""
-        model = config.model
-        return corrected_velocity(velocity, error, self._sent_velocity,
-                                  config.period, model.velocity_limits,
-                                  model.acceleration_limits, model.deceleration_limits)
+        return corrected_velocity(velocity, error, self._sent_velocity, config.period,
+                                  config.model.limits)
 
     def _write(self, config: NodeConfig, goal: Goal, start: tuple[Array, Array],
                step: '_Step', held: bool, measured: FeedbackStep | None) -> tuple:
@@ -402,9 +404,8 @@ class GoalTracker:
         if goal.mode in (Mode.POINT, Mode.POSE):
             assert goal.position is not None
             result = self._ik.step_period(q, goal.position, config.period,
-                                          followed_rotation(config, goal.rotation),
-                                          compute_budget=config.cycle_budget,
-                                          velocity=previous, leash=leash)
+                                          followed_rotation(config, goal.rotation), previous,
+                                          PeriodBudget(config.cycle_budget), leash)
             stalled = (not result.converged
                        and np.max(np.abs(result.q - q), initial=0.0) < STALLED_STEP)
             return _Step(result.q, result.velocity, _errors(result), _solved(result), stalled)
@@ -423,11 +424,10 @@ class GoalTracker:
             self._computing = False
             self._written.notify_all()
             self._message = measured.message
-            position_error, orientation_error, converged = self._errors
-            return CycleReport(self._q, self._velocity, float(position_error),
-                               float(orientation_error), bool(converged), goal.mode,
-                               message=self._message, command=False,
-                               **self._measured_report(measured))
+            return CycleReport(q=self._q, velocity=self._velocity,
+                               acceleration=np.zeros_like(self._velocity), mode=goal.mode,
+                               message=self._message, command=False, **_reported(self._errors),
+                               **NOT_SOLVED, **self._measured_report(measured))
 
     def _measured_report(self, measured: FeedbackStep | None) -> dict:
         """Return the feedback fields of a period's report."""

@@ -101,9 +101,11 @@ def test_timeouts_keep_their_fractions_and_zero_means_the_default():
 
 
 def test_status_and_trajectory_messages_carry_the_report_and_the_plan():
-    report = CycleReport(np.arange(7.0), np.ones(7), 1e-3, 0.0, False, Mode.PATH, path_index=4,
-                         path_length=9, iterations=3, cases=(0, 1, 2, 3, 0, 0, 0),
-                         message='why')
+    report = CycleReport(q=np.arange(7.0), velocity=np.ones(7), acceleration=np.zeros(7),
+                         position_error=1e-3, orientation_error=0.0, converged=False,
+                         mode=Mode.PATH, path_index=4, path_length=9, iterations=3,
+                         cases=np.array([0, 1, 2, 3, 0, 0, 0], np.int8), backtracked=False,
+                         compute_time=0.0, message='why')
     header = Header(frame_id='base_link')
     status = conversions.ik_status(report, NAMES, header, overruns=2)
     assert (status.mode, status.path_index, status.path_length, status.iterations) == (3, 4, 9, 3)

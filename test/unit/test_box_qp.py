@@ -174,8 +174,7 @@ TINY = 1.17549435e-38     # a problem at this scale once passed a negative multi
           0.01, np.array([-TINY, -TINY]), np.array([0.0, 0.0])), 2)
 def test_pass_limit_keeps_a_feasible_step_no_worse_than_zero(problem, limit):
     jacobian, error, weights, damping, lower, upper = problem
-    result = CoupledStepSolver(weights).solve(jacobian, error, damping, lower, upper,
-                                              max_passes=limit)
+    result = CoupledStepSolver(weights, limit).solve(jacobian, error, damping, lower, upper)
     assert result.passes <= limit
     assert np.all(result.step >= lower) and np.all(result.step <= upper)
     zero = objective(np.zeros_like(lower), jacobian, error, weights, damping)

@@ -6,7 +6,8 @@ import math
 
 from hypothesis import given, settings, strategies as st
 import numpy as np
-from pa10_active_set_ik import ActiveSetIK, ArmModel, ConfigError, ModelError, SolverSettings
+from pa10_active_set_ik import ActiveSetIK, ArmModel, ConfigError, ModelError, PeriodBudget, \
+    SolverSettings
 from pa10_active_set_ik.ik.motion_limits import braking_reach
 import pinocchio as pin
 import pytest
@@ -92,7 +93,7 @@ def test_an_angle_past_pi_goes_on_counting_radians():
     for arm in (ARM, limited):
         ik = ActiveSetIK(arm, SolverSettings(period_stop='continuous'))
         start = np.array([2.8, 0.8, 0.4])
-        track = ik.track(targets, dt, start, compute_budget=0.005)
+        track = ik.track(targets, dt, start, budget=PeriodBudget(0.005))
         assert track.q[-1, 0] == pytest.approx(4.0, abs=1e-3)     # not 4.0 - 2 pi
         steps = np.diff(np.vstack((start, track.q)), axis=0)      # no jump of 2 pi either
         assert np.all(np.abs(steps) <= arm.velocity_limits * dt * (1 + 1e-9))

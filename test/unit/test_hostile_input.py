@@ -12,7 +12,7 @@ import warnings
 
 from hypothesis import assume, given, HealthCheck, settings, strategies as st
 import numpy as np
-from pa10_active_set_ik import ActiveSetIK, RequestError
+from pa10_active_set_ik import ActiveSetIK, PeriodBudget, RequestError
 from pa10_active_set_ik.ik.motion_limits import unbrakeable
 from pa10_active_set_ik.ros.files import load_config
 from pa10_active_set_ik.ros.paths import path_times, resample
@@ -41,8 +41,7 @@ def moving_state(position_fraction, velocity_fraction):
     """Return a state inside the limits from which the arm can brake (as the node's can)."""
     q = MODEL.lower + position_fraction * (MODEL.upper - MODEL.lower)
     velocity = (2 * velocity_fraction - 1) * MODEL.velocity_limits
-    assume(not unbrakeable(q, velocity, DT, MODEL.lower, MODEL.upper, MODEL.velocity_limits,
-                           MODEL.deceleration_limits).any())
+    assume(not unbrakeable(q, velocity, DT, MODEL.limits).any())
     return q, velocity
 
 
@@ -79,7 +78,7 @@ def test_a_control_period_returns_or_refuses_and_stays_inside(position, rotation
                                                               method, weight):
     q, velocity = moving_state(where, speed)
     result = refused_or(lambda: solver(method, weight).step_period(
-        q, position, DT, rotation, compute_budget=0.002, velocity=velocity))
+        q, position, DT, rotation, velocity, PeriodBudget(0.002)))
     if result is not None:
         assert_inside(result.q, result.velocity)
         assert np.all(np.isfinite(result.acceleration))
@@ -135,6 +134,7 @@ def test_an_absurd_period_is_refused(dt):
 def test_a_budget_that_is_not_positive_is_refused(budget):
     ik = solver('coupled', 0.0)
     with pytest.raises(RequestError, match='compute_budget must be a positive number'):
-        ik.step_period(CONFIG.initial_positions, [0.4, 0.2, 0.6], DT, compute_budget=budget)
+        ik.step_period(CONFIG.initial_positions, [0.4, 0.2, 0.6], DT,
+                       budget=PeriodBudget(budget))
     with pytest.raises(RequestError, match='time_budget must be a positive number'):
         ik.solve([0.4, 0.2, 0.6], CONFIG.initial_positions, time_budget=budget)

@@ -114,7 +114,7 @@ def test_the_box_is_never_empty_from_a_reachable_state(first, second, dt, choice
     for k in range(60):
         if k == change:
             candidate = second
-            if not unbrakeable(q, v, dt, *candidate[:3], candidate[4]).any():
+            if not unbrakeable(q, v, dt, JointLimits(*candidate)).any():
                 lower, upper, velocity, acceleration, deceleration = candidate
         for i in range(joints):
             assert can_stop_inside(q[i], v[i], dt, lower[i], upper[i], deceleration[i])
@@ -140,8 +140,9 @@ def test_an_unbrakeable_state_is_refused_and_the_box_keeps_position_first():
     lower, upper = np.array([-1.0]), np.array([1.0])
     q, v, dt = np.array([0.99]), np.array([1.0]), 0.01
     slow = np.array([1.0])                    # stops in 0.5 rad: beyond the limit
-    assert unbrakeable(q, v, dt, lower, upper, np.array([2.0]), slow)[0]
-    assert not unbrakeable(q, v, dt, lower, upper, np.array([2.0]), np.array([1000.0]))[0]
+    assert unbrakeable(q, v, dt, JointLimits(lower, upper, np.array([2.0]), slow, slow))[0]
+    fast = np.array([1000.0])
+    assert not unbrakeable(q, v, dt, JointLimits(lower, upper, np.array([2.0]), fast, fast))[0]
     lo, hi = motion_box(q, v, dt, lower, upper, np.array([2.0]), slow, slow)
     lo, hi = max(lo[0], -1.99), min(hi[0], 0.01)
     assert lo <= hi <= 0.01                   # never past the position limit

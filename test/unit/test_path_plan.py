@@ -8,7 +8,7 @@ from hypothesis import given, settings, strategies as st
 import numpy as np
 from pa10_active_set_ik import ActiveSetIK, ArmModel
 from pa10_active_set_ik.ik.results import PERIOD_FIELDS, TrackResult
-from pa10_active_set_ik.ros.path_plan import PathOutcome, PathPlan
+from pa10_active_set_ik.ros.path_plan import PathJob, PathOutcome, PathPlan
 
 MODEL = ArmModel.from_urdf()
 HOME = np.array([0.0, 0.5, 0.0, 1.2, 0.0, 0.5, 0.0])
@@ -24,7 +24,7 @@ def circle(count: int, seconds_per_turn: float = 10.0) -> np.ndarray:
 
 def test_the_samples_are_those_of_track_bit_for_bit():
     targets = circle(60)
-    plan = PathPlan(ActiveSetIK(MODEL), targets, None, PERIOD, HOME)
+    plan = PathPlan(ActiveSetIK(MODEL), PathJob(targets, None, PERIOD, HOME))
     plan.start()
     plan.join(30.0)
     expected = ActiveSetIK(MODEL).track(targets, PERIOD, HOME)
@@ -54,7 +54,7 @@ def test_rows_fed_in_any_slices_take_only_the_next_samples_in_order(slices):
     targets = circle(40)
     rows = ActiveSetIK(MODEL).track(targets, PERIOD, HOME, come_to_rest=False)
     pieces = [(first, min(first + size, len(targets))) for first, size in slices]
-    plan = PathPlan(ActiveSetIK(MODEL), targets, None, PERIOD, HOME,
+    plan = PathPlan(ActiveSetIK(MODEL), PathJob(targets, None, PERIOD, HOME),
                     solver=RowsSolver(rows, pieces))
     plan.solve_first()
     plan.start()
@@ -68,7 +68,7 @@ def test_rows_fed_in_any_slices_take_only_the_next_samples_in_order(slices):
 
 
 def test_the_first_sample_is_played_while_a_100000_period_path_is_still_being_solved():
-    plan = PathPlan(ActiveSetIK(MODEL), circle(100_000), None, PERIOD, HOME)
+    plan = PathPlan(ActiveSetIK(MODEL), PathJob(circle(100_000), None, PERIOD, HOME))
     plan.start()
     first = plan.take(0, budget=30.0)
     solved = plan.solved
@@ -83,7 +83,7 @@ def test_the_first_sample_is_played_while_a_100000_period_path_is_still_being_so
 def test_playback_waits_for_every_sample_in_order(budgets):
     """Every taken sample is the solver's, in order; one not ready within its budget counts."""
     targets = circle(len(budgets))
-    plan = PathPlan(ActiveSetIK(MODEL), targets, None, PERIOD, HOME)
+    plan = PathPlan(ActiveSetIK(MODEL), PathJob(targets, None, PERIOD, HOME))
     plan.start()
     taken = []
     for index, budget in enumerate(budgets):
@@ -98,7 +98,7 @@ def test_playback_waits_for_every_sample_in_order(budgets):
 
 
 def test_playback_waiting_for_a_sample_ends_with_the_plan():
-    plan = PathPlan(ActiveSetIK(MODEL), circle(100), None, PERIOD, HOME)
+    plan = PathPlan(ActiveSetIK(MODEL), PathJob(circle(100), None, PERIOD, HOME))
     plan.solve_first()          # the solver's thread never starts: sample 1 never comes
     waiting = threading.Thread(target=lambda: taken.append(plan.take(1, budget=0.01)))
     taken = []
@@ -111,7 +111,7 @@ def test_playback_waiting_for_a_sample_ends_with_the_plan():
 
 
 def test_ending_the_plan_stops_the_solver_at_once():
-    plan = PathPlan(ActiveSetIK(MODEL), circle(100_000), None, PERIOD, HOME)
+    plan = PathPlan(ActiveSetIK(MODEL), PathJob(circle(100_000), None, PERIOD, HOME))
     plan.start()
     plan.take(5, budget=30.0)
     plan.end(PathOutcome.PREEMPTED, 'newer goal')
@@ -125,7 +125,7 @@ def test_ending_the_plan_stops_the_solver_at_once():
 
 def test_the_summary_is_the_max_and_rms_over_the_samples_played():
     targets = circle(40)
-    plan = PathPlan(ActiveSetIK(MODEL), targets, None, PERIOD, HOME)
+    plan = PathPlan(ActiveSetIK(MODEL), PathJob(targets, None, PERIOD, HOME))
     plan.start()
     for k in range(25):
         assert plan.take(k, budget=30.0) is not None
@@ -142,7 +142,7 @@ def test_the_summary_is_the_max_and_rms_over_the_samples_played():
 def test_with_acceleration_limits_the_plan_ends_at_rest_as_track_does():
     model = MODEL.with_limits(acceleration_limits=np.full(MODEL.n, 2.0))
     targets = circle(40)
-    plan = PathPlan(ActiveSetIK(model), targets, None, PERIOD, HOME)
+    plan = PathPlan(ActiveSetIK(model), PathJob(targets, None, PERIOD, HOME))
     plan.start()
     plan.join(60.0)
     expected = ActiveSetIK(model).track(targets, PERIOD, HOME)
@@ -153,7 +153,7 @@ def test_with_acceleration_limits_the_plan_ends_at_rest_as_track_does():
 
 def test_the_lead_is_measured_only_while_the_solver_works():
     targets = circle(30)
-    plan = PathPlan(ActiveSetIK(MODEL), targets, None, PERIOD, HOME)
+    plan = PathPlan(ActiveSetIK(MODEL), PathJob(targets, None, PERIOD, HOME))
     plan.start()
     plan.join(30.0)
     for k in range(len(targets)):

@@ -6,7 +6,7 @@ import dataclasses
 
 from hypothesis import given, HealthCheck, settings, strategies as st
 import numpy as np
-from pa10_active_set_ik import ActiveSetIK, ArmModel, Case, SolverSettings
+from pa10_active_set_ik import ActiveSetIK, ArmModel, Case, PeriodBudget, SolverSettings
 from pa10_active_set_ik.ik import loop
 from pa10_active_set_ik.ik.settings import DEFAULT_ORIENTATION_WEIGHT
 import pytest
@@ -171,7 +171,7 @@ def test_should_stop_ends_a_solve_before_the_next_iteration(allowed, method):
 def test_should_stop_ends_every_remaining_period_of_a_track():
     ik = ActiveSetIK(ARM, SolverSettings(method='paper'))
     targets = np.linspace([0.3, 0.2, 0.6], [0.5, -0.2, 0.4], 50)
-    track = ik.track(targets, 0.01, HOME, should_stop=lambda: True)
+    track = ik.track(targets, 0.01, HOME, budget=PeriodBudget(should_stop=lambda: True))
     assert np.all(track.iterations == 0) and np.all(track.q == HOME)
 
 
@@ -180,11 +180,11 @@ def test_track_and_periods_take_the_compute_budget_of_step_period(method):
     """A budget spent before the first iteration: every period holds, as in step_period."""
     ik = ActiveSetIK(ARM, SolverSettings(method=method))
     targets = np.linspace([0.3, 0.2, 0.6], [0.5, -0.2, 0.4], 20)
-    spent = ik.track(targets, 0.01, HOME, compute_budget=1e-12)
+    spent = ik.track(targets, 0.01, HOME, budget=PeriodBudget(1e-12))
     assert np.all(spent.iterations == 0) and np.all(spent.q == HOME)
-    periods = ik.periods(targets, 0.01, HOME, compute_budget=1e-12)
+    periods = ik.periods(targets, 0.01, HOME, budget=PeriodBudget(1e-12))
     assert all(p.status == 'time_budget' for p in periods)
-    assert np.all(ik.track(targets, 0.01, HOME, compute_budget=1.0).iterations > 0)
+    assert np.all(ik.track(targets, 0.01, HOME, budget=PeriodBudget(1.0)).iterations > 0)
 
 
 def angle_between(a, b):

@@ -13,7 +13,7 @@ from pa10_active_set_ik.ik.model import packaged_urdf
 from pa10_active_set_ik.ik.results import PERIOD_FIELDS
 from pa10_active_set_ik.ros.answers import answer, SolveRequest
 from pa10_active_set_ik.ros.files import load_config, load_values
-from pa10_active_set_ik.ros.path_plan import PathOutcome, PathPlan
+from pa10_active_set_ik.ros.path_plan import PathJob, PathOutcome, PathPlan
 from pa10_active_set_ik.ros.workers import close_all, MAX_LEAD, PathWorker, ServicePool
 from processes import alive
 import pytest
@@ -101,7 +101,7 @@ def test_a_path_worker_solves_the_samples_track_solves_and_a_killed_one_fails_th
     try:
         targets = np.linspace(MODEL.position(HOME), REACHABLE, 80)
         ik = CONFIG.make_solver()
-        plan = PathPlan(ik, targets, None, CONFIG.period, HOME, solver=paths)
+        plan = PathPlan(ik, PathJob(targets, None, CONFIG.period, HOME), solver=paths)
         plan.solve_first()
         plan.start()
         plan.join(60.0)
@@ -109,8 +109,8 @@ def test_a_path_worker_solves_the_samples_track_solves_and_a_killed_one_fails_th
         for name in set(PERIOD_FIELDS) - {'compute_time'}:     # sent in batches, in order
             np.testing.assert_array_equal(getattr(plan.result(), name), getattr(expected, name))
         assert plan.complete and plan.end_message == ''
-        long = PathPlan(CONFIG.make_solver(), np.repeat(targets, 2000, axis=0), None,
-                        CONFIG.period, HOME, solver=paths)
+        long = PathPlan(CONFIG.make_solver(), PathJob(np.repeat(targets, 2000, axis=0), None,
+                                                      CONFIG.period, HOME), solver=paths)
         long.start()
         long.take(5, budget=30.0)
         time.sleep(1.5)          # no sample is played: the solver stops MAX_LEAD ahead
