@@ -17,7 +17,8 @@ from .coupled_rule import CoupledRule
 from .loop import ATTEMPT_ITERATIONS, Budget, COST_FLOOR, period, PeriodBudget, \
     PeriodRules, PLATEAU_ITERATIONS, ProgressStop, Run, search, settle, ShouldStop
 from .model import ArmModel
-from .motion_limits import braking_step, goal_step, Leash, motion_box, TargetMotion
+from .motion_limits import braking_step, goal_step, JointLimits, Leash, motion_box, \
+    TargetMotion
 from .numerics import Array, clip
 from .paper_rule import PaperRule
 from .posture import Posture
@@ -356,7 +357,8 @@ class ActiveSetIK:
             return self._bounds(), start
         if not (model.acceleration_limited or leash is not None):
             return StepBounds(*limits, model.velocity_limits * dt, start), start
-        joint_limits = model.limits._replace(lower=limits[0], upper=limits[1])
+        joint_limits = JointLimits(*limits, model.velocity_limits, model.acceleration_limits,
+                                   model.deceleration_limits)
         box = motion_box(start, previous, dt, joint_limits, self._goal_motion(target, start, dt)
                          if model.acceleration_limited else None, leash)
         bounds = StepBounds(*limits, start=start, motion=box,
