@@ -20,7 +20,6 @@ from rclpy.signals import SignalHandlerOptions
 from .config import NODE_NAME
 from .files import parameters_file_error
 from .node import IKNode, SHUTDOWN_WAIT, WAKE_PERIOD
-from .realtime import helper_priority, run_at
 from ..exceptions import ConfigError
 
 SWITCH_INTERVAL = 2e-4      # s a thread waits for the GIL before it asks for it (Python: 5 ms)
@@ -73,12 +72,8 @@ def _run(node: IKNode, stop: StopRequest) -> int:
     """Run ``node`` and its executor thread until ``stop`` or a failure; return the exit code."""
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    # The threads that take the control loop's interpreter lock run just below it (the worker
-    # processes, forked earlier, and the DDS threads keep normal scheduling).
-    priority = helper_priority(node.thread_priority)
-    run_at(priority)
-    spinner = threading.Thread(target=_spin, args=(executor, stop, node, priority),
-                               name='executor', daemon=True)
+    spinner = threading.Thread(target=_spin, args=(executor, stop, node), name='executor',
+                               daemon=True)
     node.start()
     spinner.start()
     while not stop.requested and spinner.is_alive() and not node.failed:
@@ -116,9 +111,8 @@ def _client_gone(logger, show):
     return showwarning
 
 
-def _spin(executor: SingleThreadedExecutor, stop: StopRequest, node: IKNode, priority: int):
+def _spin(executor: SingleThreadedExecutor, stop: StopRequest, node: IKNode):
     """Run the executor; what it raises once the node is stopping is not a failure."""
-    run_at(priority)
     try:
         executor.spin()
     except ExternalShutdownException:

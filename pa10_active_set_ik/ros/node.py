@@ -9,6 +9,7 @@ threads").
 """
 
 import math
+import os
 import threading
 import time
 import traceback
@@ -32,7 +33,6 @@ from .follow_path import FollowPathServer
 from .health import LoopHealth
 from .parameters import declare_parameters, integers_as_doubles
 from .paths import path_times, resample
-from .realtime import helper_priority, run_at
 from .schedule import PeriodSchedule
 from .tracker import Goal, GoalTracker, Mode
 from .workers import close_all, PathWorker, ServicePool
@@ -129,11 +129,6 @@ class IKNode(Node):
 
     # Control loop -----------------------------------------------------------------------
 
-    @property
-    def thread_priority(self) -> int:
-        """Return the control loop's SCHED_FIFO priority (read-only parameter; 0: normal)."""
-        return self._tracker.config.thread_priority
-
     def start(self):
         """Start the control loop in a thread of its own."""
         self._control_thread.start()
@@ -177,7 +172,7 @@ class IKNode(Node):
         The periods count from the end of the first cycle, whose one-off costs (the first
         publications, the executor starting beside it) are not the loop being late.
         """
-        self._raise_priority(self.thread_priority)
+        self._raise_priority(self._tracker.config.thread_priority)
         period = self._tracker.config.period             # control_rate: read-only
         report = self._cycle(period)
         schedule = PeriodSchedule(period)
@@ -229,17 +224,22 @@ class IKNode(Node):
         self._status.publish(conversions.ik_status(report, self._names, header, self._overruns))
 
     def _raise_priority(self, priority: int):
-        """Run the calling thread (the control loop) under SCHED_FIFO at ``priority``."""
+        """
+        Run the calling thread (the control loop) under SCHED_FIFO at ``priority``, if not 0.
+
+        Then other processes of a busy machine no longer preempt a cycle; the GIL still can
+        delay one (the executor thread, at normal priority, hands it over within
+        SWITCH_INTERVAL when it runs, later when it is itself preempted while holding it).
+        """
         if not priority:
             return
-        refused = run_at(priority)
-        if refused:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        except (OSError, AttributeError) as error:    # no permission, or not Linux
             self.get_logger().warning(f'thread_priority {priority}: SCHED_FIFO refused '
-                                      f'({refused}); the control loop keeps normal scheduling')
+                                      f'({error}); the control loop keeps normal scheduling')
         else:
-            self.get_logger().info(f'control loop thread: SCHED_FIFO priority {priority}; '
-                                   'the threads sharing its interpreter lock: '
-                                   f'{helper_priority(priority)}')
+            self.get_logger().info(f'control loop thread: SCHED_FIFO priority {priority}')
 
     def _report_overruns(self):
         """

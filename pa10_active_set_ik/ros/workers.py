@@ -23,7 +23,6 @@ import time
 from .answers import answer, failed, SolveRequest
 from .config import build_config, load_model, NodeConfig
 from .path_plan import path_end_message, PathPlan
-from .realtime import helper_priority, run_at
 from ..ik.results import TrackResult
 
 # A fork of the node's process would copy its threads and DDS participant half-way; the fork
@@ -177,8 +176,6 @@ class Worker:
         self.process.start()
         child.close()
         self._outbox: queue.SimpleQueue = queue.SimpleQueue()    # None ends the writer
-        # The pipes' threads take the interpreter lock that the control loop waits for.
-        self._priority = helper_priority(int(values['thread_priority']))
         for role, target, args in (('writer', self._write, ()),
                                    ('reader', self._read, (on_message, on_exit))):
             threading.Thread(target=target, args=args, name=f'{name} {role}',
@@ -189,7 +186,6 @@ class Worker:
         self._outbox.put(message)
 
     def _write(self) -> None:
-        run_at(self._priority)
         while (message := self._outbox.get()) is not None:
             try:
                 self._connection.send(message)
@@ -204,7 +200,6 @@ class Worker:
             self.process.join(EXIT_WAIT)
 
     def _read(self, on_message, on_exit) -> None:
-        run_at(self._priority)
         while True:
             try:
                 message = self._connection.recv()

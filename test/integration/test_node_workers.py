@@ -156,38 +156,6 @@ def test_diagnostics_say_how_the_loop_and_the_workers_are(node):
     assert 'measured state age (s)' not in values          # no feedback, no measured state
 
 
-def scheduling(pid: int) -> dict[int, tuple[int, int]]:
-    """Return (policy, priority) of each thread of process ``pid`` that is still there."""
-    found = {}
-    for task in Path(f'/proc/{pid}/task').iterdir():
-        try:
-            found[int(task.name)] = (os.sched_getscheduler(int(task.name)),
-                                     os.sched_getparam(int(task.name)).sched_priority)
-        except (ProcessLookupError, FileNotFoundError):     # ended meanwhile
-            continue
-    return found
-
-
-def test_the_threads_sharing_the_loops_lock_run_just_below_it_and_the_workers_normally(node):
-    process, _ = node
-    if 'SCHED_FIFO refused' in process.output():
-        pytest.skip('this machine refuses SCHED_FIFO (no CAP_SYS_NICE or rtprio limit)')
-    loop = PARAMETERS['thread_priority']
-    # The main and executor threads, and a writer and a reader per worker (solve_ik, path).
-    sharing = 2 + 2 * (PARAMETERS['solver_workers'] + 1)
-
-    def priorities():
-        return sorted(priority for policy, priority in scheduling(process.process.pid).values()
-                      if policy == os.SCHED_FIFO)
-    wait_until(lambda: priorities() == [loop - 1] * sharing + [loop], 10.0,
-               f'{sharing} threads at {loop - 1}, one at {loop}: {priorities()}')
-    workers = children(process.process.pid)
-    servers = {int(stat(pid)[1]) for pid in workers}
-    assert len(workers) == PARAMETERS['solver_workers'] + 1 and len(servers) == 1
-    for pid in [*workers, *servers]:        # a busy solver must not starve the machine
-        assert {policy for policy, _ in scheduling(pid).values()} == {os.SCHED_OTHER}, pid
-
-
 def test_no_worker_outlives_a_node_killed_with_sigkill(tmp_path):
     process = IKNodeProcess(tmp_path / 'ik_node.log')
     try:
