@@ -107,6 +107,12 @@ class ArmModel:
     finite_lower, finite_upper
         The limits with every infinite end replaced (:func:`finite_range`): where restart
         seeds are drawn and the default rest lies.
+    reach
+        An upper bound (m) on the tip's distance from the base over the joint limits: the
+        chain's link lengths (joint origin to joint origin, then to the tip) and its
+        prismatic joints' travel.
+    target_bound
+        How far (m) from the base a target may be: TARGET_REACH_FACTOR x ``reach``.
 
     Raises
     ------
@@ -137,11 +143,11 @@ class ArmModel:
         except ModelError as error:
             raise ModelError(f"the URDF's limits of the chain {base_frame!r} -> "
                              f'{tip_frame!r}: {error}') from None
-        self.finite_lower, self.finite_upper = finite_range(self.lower, self.upper)
         self.acceleration_limits = np.full(self.n, np.inf)
         self.deceleration_limits = np.full(self.n, np.inf)
         self._acceleration_limited = False
         self._links = _link_lengths(model, self._tip)
+        self._position_limits_changed()
 
     @classmethod
     def from_urdf(cls, urdf_path: str | Path | None = None, base_frame: str = DEFAULT_BASE_FRAME,
@@ -253,7 +259,7 @@ class ArmModel:
             self.joint_names, self.lower if lower is None else lower,
             self.upper if upper is None else upper,
             self.velocity_limits if velocity_limits is None else velocity_limits)
-        new.finite_lower, new.finite_upper = finite_range(new.lower, new.upper)
+        new._position_limits_changed()
         if deceleration_limits is None and acceleration_limits is not None:
             deceleration_limits = acceleration_limits
         for name, given in (('acceleration_limits', acceleration_limits),
@@ -279,21 +285,12 @@ class ArmModel:
         """Return, per joint, whether it has no position limit on a side (a continuous joint)."""
         return ~(np.isfinite(self.lower) & np.isfinite(self.upper))
 
-    @property
-    def reach(self) -> float:
-        """
-        Return an upper bound (m) on the tip's distance from the base over the joint limits.
-
-        The sum of the chain's link lengths (joint origin to joint origin, then to the tip)
-        and of its prismatic joints' travel.
-        """
+    def _position_limits_changed(self) -> None:
+        """Derive what the position limits decide, once: every request reads it."""
+        self.finite_lower, self.finite_upper = finite_range(self.lower, self.upper)
         travel = np.maximum(abs(self.lower), abs(self.upper))
-        return float(self._links[0] + np.sum(travel[self._links[1]]))
-
-    @property
-    def target_bound(self) -> float:
-        """Return how far (m) from the base a target may be: TARGET_REACH_FACTOR x reach."""
-        return min(TARGET_REACH_FACTOR * self.reach, MAX_TARGET_DISTANCE)
+        self.reach = float(self._links[0] + np.sum(travel[self._links[1]]))
+        self.target_bound = min(TARGET_REACH_FACTOR * self.reach, MAX_TARGET_DISTANCE)
 
     @property
     def acceleration_limited(self) -> bool:

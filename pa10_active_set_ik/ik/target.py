@@ -129,8 +129,9 @@ def checked_rotation(rotation: ArrayLike) -> Array:
                                f'got shape {matrix.shape}')
         raise RequestError('target orientation is not a rotation matrix')
     # R R^T = I within the tolerance, and det R = +1: a reflection is no rotation.
+    (a, b, c), (d, e, f), (g, h, i) = matrix.tolist()
     if (np.count_nonzero(abs(matrix.dot(matrix.T) - _EYE3) <= _ROTATION_TOLERANCE) != 9
-            or not np.cross(matrix[0], matrix[1]).dot(matrix[2]) > 0.0):
+            or not a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) > 0.0):
         raise RequestError('target orientation is not a rotation matrix')
     return matrix
 
