@@ -554,8 +554,12 @@ def restart_seeds(key: bytes, lower: Array, upper: Array, unbounded: NDArray[np.
     rng = np.random.default_rng(np.frombuffer(key, dtype=np.uint32))
     middle = np.where(unbounded, seed, 0.5 * (upper + lower))
     half = np.where(unbounded, np.pi, RESTART_SPAN * 0.5 * (upper - lower))
+    low = middle - half
+    width = (middle + half) - low
+    n = len(low)
     while True:
-        yield rng.uniform(middle - half, middle + half)
+        # rng.uniform(low, high)'s own arithmetic, without its argument handling.
+        yield low + width * rng.random(n)
 
 
 def _task_error(target: Target, position_error: Array, rotation_error: Array | None) -> Array:
