@@ -18,7 +18,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from .bounds import velocity_held
+from .bounds import Case, velocity_held
 from .numerics import Array
 from .results import Status
 from .rule import StepRule
@@ -31,7 +31,7 @@ ShouldStop = Callable[[], bool]
 PERIOD_PROGRESS = 1e-4      # a held period ends on a step gaining under this of the cost ...
 PERIOD_GAIN = 1e-3          # ... or, for ProgressStop.GAIN, of the period's gain so far
 PLATEAU_FRACTION = 0.5      # a search stalls when its cost has not fallen by this ...
-PLATEAU_ITERATIONS = 3      # ... over this many iterations
+PLATEAU_ITERATIONS = 3      # ... over this many iterations, or over one step a joint limit held
 ATTEMPT_ITERATIONS = 30     # the iterations of one attempt of a restarted search
 POSTURE_CORRECTIONS = 2     # primary iterations that may correct a period's posture step
 COST_FLOOR = 5e-7           # a period's posture step may raise J to this times tolerance^2
@@ -162,7 +162,8 @@ def search(rule: StepRule, tip_state: TipState, target: Target, q: Array, budget
         Iterations, deadline and ``should_stop``.
     plateau
         > 0: also STALLED once the cost has not fallen by PLATEAU_FRACTION over
-        that many iterations.
+        that many iterations, or over one step that a joint limit held (doc/design.md,
+        "Restarts, plateau stop and damping on several arms").
 
     Returns
     -------
@@ -182,6 +183,8 @@ def search(rule: StepRule, tip_state: TipState, target: Target, q: Array, budget
         if plateau and not loop.reached:
             costs.append(loop.cost)
             if loop.iterations >= plateau and loop.cost > PLATEAU_FRACTION * costs[-1 - plateau]:
+                return loop.run(Status.STALLED)
+            if loop.cost > PLATEAU_FRACTION * costs[-2] and _limit_held(loop):
                 return loop.run(Status.STALLED)
     return loop.run(Status.CONVERGED)
 
@@ -338,6 +341,14 @@ class _Loop:
                    math.sqrt(self.position_error.dot(self.position_error)),
                    0.0 if rotation_error is None else math.sqrt(rotation_error.dot(
                        rotation_error)), self.rule.held)
+
+
+def _limit_held(loop: _Loop) -> bool:
+    """Return whether a joint limit held the step to the iterate (not a motion bound)."""
+    if loop.rule.held is None:
+        return False
+    cases = loop.cases().tolist()
+    return Case.POSITION in cases or Case.BOTH in cases
 
 
 def _period_end(loop: _Loop, status: Status, rules: PeriodRules) -> Run:

@@ -7,9 +7,12 @@ import itertools
 
 from hypothesis import given, HealthCheck, settings, strategies as st
 import numpy as np
-from pa10_active_set_ik import ActiveSetIK, ArmModel, Case, SolverSettings
+from pa10_active_set_ik import ActiveSetIK, ArmModel, Case, SolverSettings, Status
 from pa10_active_set_ik.ik import loop, solver
+from pa10_active_set_ik.ik.bounds import StepBounds
+from pa10_active_set_ik.ik.coupled_rule import CoupledRule
 from pa10_active_set_ik.ik.settings import DEFAULT_ORIENTATION_WEIGHT
+from pa10_active_set_ik.ik.target import checked_target
 from pa10_active_set_ik_demo.paper_tasks import CIRCLE_CENTRE, CIRCLE_HEIGHT, CIRCLE_RADIUS, Run, \
     SLOW, start_configuration
 
@@ -94,6 +97,51 @@ def test_restart_seeds_repeat_for_a_request_and_stay_in_the_middle_of_the_ranges
                                                                unbounded, seed), 200)))
     assert np.all(np.abs(wide - middle)[:, ~unbounded] <= solver.RESTART_SPAN * half[~unbounded])
     assert np.all(np.abs(wide - seed)[:, unbounded] <= np.pi)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(points, configurations, configurations, st.sampled_from([0.0, 0.3]),
+       st.one_of(st.none(), st.floats(0.05, 1.0)))
+def test_an_attempt_stalls_only_on_a_plateau_a_step_a_limit_held_or_no_descent(
+        target, seed, q_r, weight, max_step):
+    config = SolverSettings(method='coupled', orientation_weight=weight, max_step=max_step)
+    request = checked_target(config, target, ARM.pose(q_r)[:3, :3] if weight else None,
+                             ARM.target_bound)
+    reach = None if max_step is None else np.full(ARM.n, max_step)
+
+    def attempt(iterations):
+        rule = CoupledRule(weight, ARM.n, StepBounds(ARM.lower, ARM.upper, reach))
+        return loop.search(rule, ARM.tip_state, request, seed, loop.Budget(iterations),
+                           loop.PLATEAU_ITERATIONS)
+
+    run = attempt(loop.ATTEMPT_ITERATIONS)
+    assert ARM.within_limits(run.q)
+    if run.status != Status.STALLED:
+        return
+    k = run.iterations
+
+    def cost(r):
+        return request.cost(r.position_error, r.orientation_error)
+
+    previous = attempt(k - 1)       # iterate k - 1 of the same deterministic descent
+    no_descent = np.array_equal(previous.q, run.q)
+    plateau = k >= loop.PLATEAU_ITERATIONS and cost(run) > loop.PLATEAU_FRACTION * cost(
+        attempt(k - loop.PLATEAU_ITERATIONS))
+    limit_held = cost(run) > loop.PLATEAU_FRACTION * cost(previous) and bool(
+        np.isin(run.cases, (Case.POSITION, Case.BOTH)).any())
+    assert no_descent or plateau or limit_held, (k, run.cases, cost(previous), cost(run))
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(points, configurations, configurations, st.sampled_from([0.0, 0.3]))
+def test_a_request_repeats_its_answer_bit_for_bit_through_restarts(target, seed, q_r, weight):
+    config = SolverSettings(method='coupled', orientation_weight=weight, max_iterations=300)
+    rotation = ARM.pose(q_r)[:3, :3] if weight else None
+    first = ActiveSetIK(ARM, config).solve(target, seed, rotation)
+    again = ActiveSetIK(ARM, config).solve(target, seed, rotation)
+    assert first.q.tobytes() == again.q.tobytes() and ARM.within_limits(first.q)
+    assert (first.iterations, first.restarts, first.status, first.backtracks) == (
+        again.iterations, again.restarts, again.status, again.backtracks)
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -9,6 +9,7 @@ from pa10_active_set_ik import Case, SolverSettings, Status
 from pa10_active_set_ik.ik.loop import Budget, period, PERIOD_GAIN, PERIOD_PROGRESS, \
     PeriodRules, ProgressStop, search
 from pa10_active_set_ik.ik.target import checked_target
+import pytest
 
 A = np.array([[1.0, 0.5, 0.0], [0.0, 1.0, 0.5], [0.2, 0.0, 1.0]])
 JACOBIAN = np.vstack((A, np.zeros((3, 3))))
@@ -133,6 +134,36 @@ def test_the_plateau_stop_ends_an_attempt_whose_cost_stops_halving():
     # the plateau stop leaves it to converge.
     descent = search(Gradient(0.3), tip_state, request, q, Budget(1000), plateau=3)
     assert descent.status == Status.CONVERGED
+
+
+class HeldStride(Gradient):
+    """A rule whose steps remove a quarter of the error, joint 0 held by a bound of ``case``."""
+
+    def __init__(self, case):
+        super().__init__(0.0)
+        self.case = case
+        self.held = None if case == Case.FREE else np.array([1, 0, 0], np.int8)
+
+    def propose(self, q, jacobian, cost, position_error, rotation_error):
+        self.proposed += 1
+        return q + 0.25 * np.linalg.solve(A, -position_error)
+
+    def cases(self, q):
+        return np.array([self.case, Case.FREE, Case.FREE], np.int8)
+
+
+@pytest.mark.parametrize('case', list(Case))
+def test_a_step_a_joint_limit_holds_ends_an_attempt_unless_it_halves_the_cost(case):
+    target = np.array([0.3, -0.2, 0.4])
+    request, q = checked_target(SETTINGS, target, None), np.zeros(3)
+    # Each step lowers the cost by 1 - 0.75^2 ~ 44 %: not half, but more than half over 3.
+    run = search(HeldStride(case), tip_state, request, q, Budget(1000), plateau=3)
+    if case in (Case.POSITION, Case.BOTH):
+        assert run.status == Status.STALLED and run.iterations == 1
+    else:       # free, or held by a motion bound only: the descent goes on
+        assert run.status == Status.CONVERGED and run.iterations > 3
+    assert search(HeldStride(case), tip_state, request, q, Budget(1000)).status == \
+        Status.CONVERGED        # without a plateau, no stall
 
 
 def test_a_held_period_ends_by_its_progress_stop_where_an_independent_count_says():
