@@ -31,7 +31,7 @@ ShouldStop = Callable[[], bool]
 PERIOD_PROGRESS = 1e-4      # a held period ends on a step gaining under this of the cost ...
 PERIOD_GAIN = 1e-3          # ... or, for ProgressStop.GAIN, of the period's gain so far
 PLATEAU_FRACTION = 0.5      # a search stalls when its cost has not fallen by this ...
-PLATEAU_ITERATIONS = 3      # ... over this many iterations, or over one step a joint limit held
+PLATEAU_ITERATIONS = 3      # ... over this many iterations
 ATTEMPT_ITERATIONS = 30     # the iterations of one attempt of a restarted search
 POSTURE_CORRECTIONS = 2     # primary iterations that may correct a period's posture step
 COST_FLOOR = 5e-7           # a period's posture step may raise J to this times tolerance^2
@@ -144,7 +144,7 @@ class Run:
 
 
 def search(rule: StepRule, tip_state: TipState, target: Target, q: Array, budget: Budget,
-           plateau: int = 0) -> Run:
+           plateau: int = 0, held_stop: bool = False) -> Run:
     """
     Iterate from ``q`` until the target's tolerances are met: one IK query.
 
@@ -162,8 +162,11 @@ def search(rule: StepRule, tip_state: TipState, target: Target, q: Array, budget
         Iterations, deadline and ``should_stop``.
     plateau
         > 0: also STALLED once the cost has not fallen by PLATEAU_FRACTION over
-        that many iterations, or over one step that a joint limit held (doc/design.md,
-        "Restarts, plateau stop and damping on several arms").
+        that many iterations.
+    held_stop
+        With a plateau, also STALLED after a step that a joint limit held and that did not
+        lower the cost by PLATEAU_FRACTION (doc/design.md, "Restarts, plateau stop and
+        damping on several arms").
 
     Returns
     -------
@@ -184,7 +187,7 @@ def search(rule: StepRule, tip_state: TipState, target: Target, q: Array, budget
             costs.append(loop.cost)
             if loop.iterations >= plateau and loop.cost > PLATEAU_FRACTION * costs[-1 - plateau]:
                 return loop.run(Status.STALLED)
-            if loop.cost > PLATEAU_FRACTION * costs[-2] and _limit_held(loop):
+            if held_stop and loop.cost > PLATEAU_FRACTION * costs[-2] and _limit_held(loop):
                 return loop.run(Status.STALLED)
     return loop.run(Status.CONVERGED)
 

@@ -504,9 +504,10 @@ class ActiveSetIK:
         seeds: Iterator[Array] | None = None
         cut_short = (Status.TIME_BUDGET, Status.INTERRUPTED)
         while True:
+            # Attempts from restart seeds also end on a held step that does not pay.
             run = search(self._rule(target, bounds), self.model.tip_state, target, q,
                          Budget(min(remaining, ATTEMPT_ITERATIONS), deadline, should_stop),
-                         PLATEAU_ITERATIONS)
+                         PLATEAU_ITERATIONS, held_stop=restarts > 0)
             total += run.iterations
             backtracks += run.backtracks
             remaining -= run.iterations

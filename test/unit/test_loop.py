@@ -153,17 +153,19 @@ class HeldStride(Gradient):
 
 
 @pytest.mark.parametrize('case', list(Case))
-def test_a_step_a_joint_limit_holds_ends_an_attempt_unless_it_halves_the_cost(case):
+def test_a_step_a_joint_limit_holds_ends_a_held_stop_attempt_unless_it_halves_the_cost(case):
     target = np.array([0.3, -0.2, 0.4])
     request, q = checked_target(SETTINGS, target, None), np.zeros(3)
     # Each step lowers the cost by 1 - 0.75^2 ~ 44 %: not half, but more than half over 3.
-    run = search(HeldStride(case), tip_state, request, q, Budget(1000), plateau=3)
+    run = search(HeldStride(case), tip_state, request, q, Budget(1000), plateau=3,
+                 held_stop=True)
     if case in (Case.POSITION, Case.BOTH):
         assert run.status == Status.STALLED and run.iterations == 1
     else:       # free, or held by a motion bound only: the descent goes on
         assert run.status == Status.CONVERGED and run.iterations > 3
-    assert search(HeldStride(case), tip_state, request, q, Budget(1000)).status == \
-        Status.CONVERGED        # without a plateau, no stall
+    for plateau, held_stop in ((3, False), (0, True), (0, False)):
+        assert search(HeldStride(case), tip_state, request, q, Budget(1000), plateau,
+                      held_stop).status == Status.CONVERGED
 
 
 def test_a_held_period_ends_by_its_progress_stop_where_an_independent_count_says():
