@@ -18,7 +18,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from .bounds import velocity_held
+from .bounds import Case, velocity_held
 from .numerics import Array
 from .results import Status
 from .rule import StepRule
@@ -161,7 +161,7 @@ class Run:
 
 
 def search(rule: StepRule, tip_state: TipState, target: Target, q: Array, budget: Budget,
-           plateau: int = 0) -> Run:
+           plateau: int = 0, held_stop: bool = False) -> Run:
     """
     Iterate from ``q`` until the target's tolerances are met: one IK query.
 
@@ -180,6 +180,10 @@ def search(rule: StepRule, tip_state: TipState, target: Target, q: Array, budget
     plateau
         > 0: also STALLED once the cost has not fallen by PLATEAU_FRACTION over
         that many iterations.
+    held_stop
+        With a plateau, also STALLED after a step that a joint limit held and that did not
+        lower the cost by PLATEAU_FRACTION (doc/design.md, "Restarts, plateau stop and
+        damping on several arms").
 
     Returns
     -------
@@ -199,6 +203,8 @@ def search(rule: StepRule, tip_state: TipState, target: Target, q: Array, budget
         if plateau and not loop.reached:
             costs.append(loop.cost)
             if loop.iterations >= plateau and loop.cost > PLATEAU_FRACTION * costs[-1 - plateau]:
+                return loop.run(Status.STALLED)
+            if held_stop and loop.cost > PLATEAU_FRACTION * costs[-2] and _limit_held(loop):
                 return loop.run(Status.STALLED)
     return loop.run(Status.CONVERGED)
 
@@ -355,6 +361,14 @@ class _Loop:
                    math.sqrt(self.position_error.dot(self.position_error)),
                    0.0 if rotation_error is None else math.sqrt(rotation_error.dot(
                        rotation_error)), self.rule.held)
+
+
+def _limit_held(loop: _Loop) -> bool:
+    """Return whether a joint limit held the step to the iterate (not a motion bound)."""
+    if loop.rule.held is None:
+        return False
+    cases = loop.cases().tolist()
+    return Case.POSITION in cases or Case.BOTH in cases
 
 
 def _period_end(loop: _Loop, status: Status, rules: PeriodRules) -> Run:
