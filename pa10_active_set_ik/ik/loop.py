@@ -61,6 +61,25 @@ class PeriodBudget(NamedTuple):
     should_stop: ShouldStop | None = None
 
 
+class Plateau(NamedTuple):
+    """
+    When a search gives up (STALLED) while it still descends, too slowly.
+
+    Attributes
+    ----------
+    iterations
+        STALLED once the cost has not fallen by PLATEAU_FRACTION over this many iterations.
+    held
+        Also STALLED after a step that a joint limit held and that did not lower the cost by
+        PLATEAU_FRACTION (doc/design.md, "Restarts, plateau stop and damping on several
+        arms").
+
+    """
+
+    iterations: int = PLATEAU_ITERATIONS
+    held: bool = False
+
+
 class Budget(NamedTuple):
     """
     What a loop may spend: iterations, time and the caller's patience.
@@ -161,7 +180,7 @@ class Run:
 
 
 def search(rule: StepRule, tip_state: TipState, target: Target, q: Array, budget: Budget,
-           plateau: int = 0, held_stop: bool = False) -> Run:
+           plateau: Plateau | None = None) -> Run:
     """
     Iterate from ``q`` until the target's tolerances are met: one IK query.
 
@@ -178,12 +197,7 @@ def search(rule: StepRule, tip_state: TipState, target: Target, q: Array, budget
     budget
         Iterations, deadline and ``should_stop``.
     plateau
-        > 0: also STALLED once the cost has not fallen by PLATEAU_FRACTION over
-        that many iterations.
-    held_stop
-        With a plateau, also STALLED after a step that a joint limit held and that did not
-        lower the cost by PLATEAU_FRACTION (doc/design.md, "Restarts, plateau stop and
-        damping on several arms").
+        When to give up a slow descent, or None: never.
 
     Returns
     -------
@@ -200,11 +214,12 @@ def search(rule: StepRule, tip_state: TipState, target: Target, q: Array, budget
             return loop.run(status)
         if not loop.take(loop.propose()):
             return loop.run(Status.STALLED)
-        if plateau and not loop.reached:
+        if plateau is not None and not loop.reached:
             costs.append(loop.cost)
-            if loop.iterations >= plateau and loop.cost > PLATEAU_FRACTION * costs[-1 - plateau]:
+            span = plateau.iterations
+            if loop.iterations >= span and loop.cost > PLATEAU_FRACTION * costs[-1 - span]:
                 return loop.run(Status.STALLED)
-            if held_stop and loop.cost > PLATEAU_FRACTION * costs[-2] and _limit_held(loop):
+            if plateau.held and loop.cost > PLATEAU_FRACTION * costs[-2] and _limit_held(loop):
                 return loop.run(Status.STALLED)
     return loop.run(Status.CONVERGED)
 

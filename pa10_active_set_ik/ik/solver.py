@@ -15,7 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 from .bounds import containing, StepBounds
 from .coupled_rule import CoupledRule
 from .loop import ATTEMPT_ITERATIONS, Budget, COST_FLOOR, period, PeriodBudget, \
-    PeriodRules, PLATEAU_ITERATIONS, ProgressStop, Run, search, settle, ShouldStop
+    PeriodRules, Plateau, ProgressStop, Run, search, settle, ShouldStop
 from .model import ArmModel
 from .motion_limits import braking_step, goal_step, JointLimits, Leash, motion_box, \
     TargetMotion
@@ -499,7 +499,7 @@ class ActiveSetIK:
             # Attempts from restart seeds also end on a held step that does not pay.
             run = search(self._rule(target, bounds), self.model.tip_state, target, q,
                          Budget(min(remaining, ATTEMPT_ITERATIONS), deadline, should_stop),
-                         PLATEAU_ITERATIONS, held_stop=restarts > 0)
+                         Plateau(held=restarts > 0))
             total += run.iterations
             backtracks += run.backtracks
             remaining -= run.iterations

@@ -112,7 +112,7 @@ def test_an_attempt_stalls_only_on_a_plateau_a_step_a_limit_held_or_no_descent(
     def attempt(iterations):
         rule = CoupledRule(weight, ARM.n, StepBounds(ARM.lower, ARM.upper, reach))
         return loop.search(rule, ARM.tip_state, request, seed, loop.Budget(iterations),
-                           loop.PLATEAU_ITERATIONS, held_stop=True)
+                           loop.Plateau(held=True))
 
     run = attempt(loop.ATTEMPT_ITERATIONS)
     assert ARM.within_limits(run.q)
@@ -142,7 +142,7 @@ def test_the_first_attempt_is_the_seeds_own_descent_without_the_held_stop(
     request = checked_target(config, target, rotation, ARM.target_bound)
     rule = CoupledRule(weight, ARM.n, StepBounds(ARM.lower, ARM.upper))
     first = loop.search(rule, ARM.tip_state, request, seed,
-                        loop.Budget(loop.ATTEMPT_ITERATIONS), loop.PLATEAU_ITERATIONS)
+                        loop.Budget(loop.ATTEMPT_ITERATIONS), loop.Plateau())
     result = ActiveSetIK(ARM, config).solve(target, seed, rotation)
     if first.status == Status.CONVERGED:
         assert result.restarts == 0 and result.q.tobytes() == first.q.tobytes()

@@ -7,7 +7,7 @@ import hypothesis.extra.numpy as hnp
 import numpy as np
 from pa10_active_set_ik import Case, SolverSettings, Status
 from pa10_active_set_ik.ik.loop import Budget, period, PERIOD_GAIN, PERIOD_PROGRESS, \
-    PeriodRules, ProgressStop, search
+    PeriodRules, Plateau, ProgressStop, search
 from pa10_active_set_ik.ik.target import checked_target
 import pytest
 
@@ -127,12 +127,12 @@ def test_the_plateau_stop_ends_an_attempt_whose_cost_stops_halving():
     target = np.array([0.3, -0.2, 0.4])
     request, q = checked_target(SETTINGS, target, None), np.zeros(3)
     # The crawl lowers the cost by 1 - 0.95^2 ~ 10 % per iteration: below half over 3.
-    run = search(Crawl(0.0), tip_state, request, q, Budget(1000), plateau=3)
+    run = search(Crawl(0.0), tip_state, request, q, Budget(1000), Plateau(3))
     assert run.status == Status.STALLED and run.iterations == 3
     assert search(Crawl(0.0), tip_state, request, q, Budget(50)).status == Status.MAX_ITERATIONS
     # Steepest descent with a good step more than halves the cost every 3 iterations here:
     # the plateau stop leaves it to converge.
-    descent = search(Gradient(0.3), tip_state, request, q, Budget(1000), plateau=3)
+    descent = search(Gradient(0.3), tip_state, request, q, Budget(1000), Plateau(3))
     assert descent.status == Status.CONVERGED
 
 
@@ -157,15 +157,14 @@ def test_a_step_a_joint_limit_holds_ends_a_held_stop_attempt_unless_it_halves_th
     target = np.array([0.3, -0.2, 0.4])
     request, q = checked_target(SETTINGS, target, None), np.zeros(3)
     # Each step lowers the cost by 1 - 0.75^2 ~ 44 %: not half, but more than half over 3.
-    run = search(HeldStride(case), tip_state, request, q, Budget(1000), plateau=3,
-                 held_stop=True)
+    run = search(HeldStride(case), tip_state, request, q, Budget(1000), Plateau(3, held=True))
     if case in (Case.POSITION, Case.BOTH):
         assert run.status == Status.STALLED and run.iterations == 1
     else:       # free, or held by a motion bound only: the descent goes on
         assert run.status == Status.CONVERGED and run.iterations > 3
-    for plateau, held_stop in ((3, False), (0, True), (0, False)):
-        assert search(HeldStride(case), tip_state, request, q, Budget(1000), plateau,
-                      held_stop).status == Status.CONVERGED
+    for plateau in (Plateau(3), None):
+        assert search(HeldStride(case), tip_state, request, q, Budget(1000),
+                      plateau).status == Status.CONVERGED
 
 
 def test_a_held_period_ends_by_its_progress_stop_where_an_independent_count_says():
