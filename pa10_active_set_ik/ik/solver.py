@@ -115,7 +115,7 @@ class ActiveSetIK:
 
     def step_period(self, q: ArrayLike, target_position: ArrayLike, dt: float,
                     target_orientation: ArrayLike | None = None,
-                    velocity: ArrayLike | None = None, budget: PeriodBudget | None = None,
+                    velocity: ArrayLike | None = None, budget: PeriodBudget = PeriodBudget(),
                     leash: Leash | None = None) -> PeriodResult:
         """
         Run one control period of the paper's outer loop, warm-started from ``q``.
@@ -158,7 +158,6 @@ class ActiveSetIK:
         settings, model = self.settings, self.model
         target, start, previous = self._period_request(q, target_position, target_orientation,
                                                        dt, velocity)
-        budget = budget or PeriodBudget()
         seconds = _budget('compute_budget', budget.seconds)
         limits = containing(model.lower, model.upper, start)
         bounds, seed = self._period_bounds(target, start, previous, dt, limits, leash)
@@ -239,7 +238,7 @@ class ActiveSetIK:
 
     def track(self, positions: ArrayLike, dt: float, q0: ArrayLike,
               orientations: ArrayLike | None = None, velocity0: ArrayLike | None = None,
-              come_to_rest: bool = True, budget: PeriodBudget | None = None) -> TrackResult:
+              come_to_rest: bool = True, budget: PeriodBudget = PeriodBudget()) -> TrackResult:
         """
         Follow one target per control period ``dt`` (the paper's "for t = 1 to t_final").
 
@@ -262,7 +261,7 @@ class ActiveSetIK:
     def periods(self, positions: ArrayLike, dt: float, q0: ArrayLike,
                 orientations: ArrayLike | None = None, velocity0: ArrayLike | None = None,
                 come_to_rest: bool = True,
-                budget: PeriodBudget | None = None) -> Iterator[PeriodResult]:
+                budget: PeriodBudget = PeriodBudget()) -> Iterator[PeriodResult]:
         """
         Yield the control periods that follow one target each, computed as they are asked for.
 
@@ -320,7 +319,7 @@ class ActiveSetIK:
                                      None if rotations is None else rotations[-1], dt, budget)
 
     def _to_rest(self, last: PeriodResult, position: Array, rotation: Array | None, dt: float,
-                 budget: PeriodBudget | None) -> Iterator[PeriodResult]:
+                 budget: PeriodBudget) -> Iterator[PeriodResult]:
         """Yield the periods onto the last target, braking onto it, then those to rest."""
         stop = self.model.deceleration_limits * dt      # a period can stop from this
         outcome, q, velocity = last, last.q, last.velocity

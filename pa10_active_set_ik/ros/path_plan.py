@@ -103,10 +103,9 @@ class PathPlan:
 
     The periods of ``ActiveSetIK.periods`` for ``job``, as ``track`` computes them (with
     acceleration limits followed by settling and braking periods, so that the plan ends at
-    rest), one at a time: by a thread
-    of the plan's own with ``ik``, or by ``solver`` (a worker process), which hands them to
-    :meth:`feed` and :meth:`finish`. Sample 0 is solved with ``ik`` either way
-    (:meth:`solve_first`).
+    rest), one at a time: by a thread of the plan's own with ``ik``, or by ``solver`` (a
+    worker process), which hands them to :meth:`feed` and :meth:`finish`. Sample 0 is solved
+    with ``ik`` either way (:meth:`solve_first`).
     """
 
     def __init__(self, ik: ActiveSetIK, job: PathJob, solver: PathSolver | None = None):

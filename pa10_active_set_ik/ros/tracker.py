@@ -346,8 +346,8 @@ class GoalTracker:
                           None if measured is None else measured.leash)
         command_velocity = step.velocity
         if measured is not None and self._corrects_velocity:
-            # None from a stale state: an error that no measurement updates would keep the
-            # arm moving while the commands brake and hold.
+            # No correction while the state is stale: an error that no measurement updates
+            # would keep the arm moving while the commands brake and hold.
             error = (np.zeros_like(q) if measured.status is Feedback.STALE
                      else q - self.measured.q)
             command_velocity = self._sent_velocity = self._corrected(config, step.velocity,

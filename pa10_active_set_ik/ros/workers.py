@@ -89,11 +89,12 @@ def _solve_path(connection, config: NodeConfig, plan: int, job, later: deque) ->
             periods.append(result)
             # s of samples ahead of playback, which has played at most one per period since
             # the job was made: those solved, and those the node has
-            elapsed = time.monotonic() - job.created
+            now = time.monotonic()
+            elapsed = now - job.created
             solved, held = len(periods) * job.period - elapsed, sent * job.period - elapsed
             wait = solved - MAX_LEAD / 2 if solved > MAX_LEAD else 0.0
             if wait or held < BATCH_LEAD * job.period or (
-                    time.monotonic() - sent_at >= min(held / 4, MAX_BATCH)):
+                    now - sent_at >= min(held / 4, MAX_BATCH)):
                 send()
             if _stop_asked(connection, plan, later, wait):
                 return
