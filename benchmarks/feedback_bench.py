@@ -3,15 +3,16 @@
 """
 The arm in the loop: what feedback costs a control period, and how fresh the state it uses is.
 
-* ``period``: ``GoalTracker.cycle`` with ``feedback`` off and on (the packaged config), each
+* ``period``: a control period with ``feedback`` off and on (the packaged config), each
   following a 0.15 m circle streamed at the control rate, the one with feedback measuring an
   arm simulated here that lags one period; rounds of off and on interleaved, at 1 kHz and
-  100 Hz. The intake of a measured state (``measure``) runs in the executor, not the period,
-  and is timed apart.
+  100 Hz. With feedback a period takes the arm's state in as the node's loop does (its
+  serialized JointState read and measured) before ``GoalTracker.cycle``; that intake is also
+  timed apart.
 * ``age``: the installed ik_node with ``feedback: true`` and mock_arm publishing joint_states at
   the control rate; for each measured state (``ik_status.measured_stamp``), its
-  ``measured_age`` in the first period that used it: the time from its arrival in the node
-  (its subscription's callback) to that period's start, over ``--seconds``.
+  ``measured_age`` in the first period that used it: the time from its arrival in the node's
+  process (the middleware's receive stamp) to that period's start, over ``--seconds``.
 
     scripts/with_env.sh python benchmarks/feedback_bench.py [--rounds N] [--seconds S]
 """
@@ -25,8 +26,11 @@ import time
 
 import numpy as np
 from pa10_active_set_ik.ros.files import executable_path, load_config, packaged_parameters_file
+from pa10_active_set_ik.ros.joint_state_bytes import JointStateReader
 from pa10_active_set_ik.ros.tracker import Goal, GoalTracker, Mode
 from pa10_active_set_ik_demo.ros_domain import isolate
+from rclpy.serialization import serialize_message
+from sensor_msgs.msg import JointState
 
 RATES = (1000.0, 100.0)
 CENTRE = np.array([0.45, 0.15, 0.75])
@@ -38,29 +42,33 @@ def circle(k: int, rate: float) -> np.ndarray:
 
 
 def cycles(rate: float, feedback: bool, periods: int) -> tuple[np.ndarray, np.ndarray]:
-    """Return the seconds of each cycle() and of each measure() (empty without feedback)."""
+    """Return the seconds of each period and of each intake in it (empty without feedback)."""
     config = load_config(overrides={'control_rate': rate, 'feedback': feedback})
     tracker = GoalTracker(config)
     names, clock = list(config.model.joint_names), time.perf_counter
     arm, now = config.initial_positions.copy(), 0.0
-    cycle_times, intake_times = [], []
+    cycle_times, intake_times, reader = [], [], JointStateReader()
     for k in range(periods):
         tracker.follow(Goal(Mode.POINT, circle(k, rate)))
-        if feedback:
-            start = clock()
-            tracker.measure(names, arm.tolist(), [], now, now)
-            intake_times.append(clock() - start)
+        state = JointState(name=names, position=arm.tolist())
+        state.header.stamp.sec, state.header.stamp.nanosec = divmod(round(now * 1e9), 10**9)
+        raw = serialize_message(state)          # the robot's work, not the period's
         now += config.period
         start = clock()
-        report = tracker.cycle(now)
+        if feedback:
+            tracker.measure(*reader.read(raw), now)
+            intake_times.append(clock() - start)
+            report = tracker.cycle(now)
+        else:
+            report = tracker.cycle()
         cycle_times.append(clock() - start)
         arm = report.q          # the arm reaches each command a period later
     return np.array(cycle_times), np.array(intake_times)
 
 
 def period_cost(rounds: int, seconds: float) -> None:
-    print('| rate | off: cycle p50 / p99 (us) | on | p50 ratio on / off (rounds) | p99 ratio | '
-          'measure() p50 (us) |')
+    print('| rate | off: period p50 / p99 (us) | on | p50 ratio on / off (rounds) | p99 ratio | '
+          'intake p50 (us) |')
     print('| --- | --- | --- | --- | --- | --- |')
     for rate in RATES:
         periods = int(seconds * rate)

@@ -62,56 +62,69 @@ class FeedbackConfig:
         return Leash(q - half, q + half)
 
 
-@dataclass(frozen=True)
-class Measured:
+class Measured(NamedTuple):
     """One measured joint state, in the chain's order."""
 
     q: Array               # rad
     velocity: Array        # rad/s; 0 where the message gave none
     stamp: float           # s: its header stamp
     received: float        # s: the node's clock when it arrived
-    leash: Leash           # the band around it (built at intake, off the control period)
+    leash: Leash           # the band around it
 
 
-def chain_state(names, positions, velocities,
-                chain: tuple[str, ...]) -> tuple[Array, Array]:
+class ChainOrder:
     """
-    Return the positions and velocities of the ``chain`` joints from a JointState's arrays.
+    The chain's joints in a JointState's arrays: in any order, among other joints (a gripper's).
 
-    In any order; other joints (a gripper's) are ignored; velocities that do not name every
-    chain joint with a finite value (empty, NaN: a joint without that interface) are 0.
-    RequestError for names and positions of different lengths, a joint named twice, or a
-    chain joint missing or not finite.
+    Where they are is found once for the names a robot sends and kept while it sends the same.
     """
-    q = chain_positions(names, positions, chain)
-    if len(velocities) != len(names):
-        return q, np.zeros_like(q)
-    by_name = dict(zip(names, velocities))
-    velocity = np.array([by_name[name] for name in chain], dtype=float)
-    return q, velocity if np.all(np.isfinite(velocity)) else np.zeros_like(q)
 
+    def __init__(self, chain: tuple[str, ...]):
+        self.chain = chain
+        self._names: tuple[str, ...] | None = None
+        self._index: list[int] = []
 
-def chain_positions(names, positions, chain: tuple[str, ...]) -> Array:
-    """
-    Return the positions of the ``chain`` joints from a JointState's names and positions.
+    def state(self, names, positions, velocities) -> tuple[Array, Array]:
+        """
+        Return the positions and velocities of the chain joints.
 
-    In any order; other joints (a gripper's) are ignored. RequestError for names and positions
-    of different lengths, a joint named twice, or a chain joint missing or not finite.
-    """
-    if len(names) != len(positions):
-        raise RequestError(f'{len(names)} names but {len(positions)} positions')
-    by_name = dict(zip(names, positions))
-    if len(by_name) != len(names):
-        twice = sorted({name for name in names if list(names).count(name) > 1})
-        raise RequestError(f'joints named more than once: {twice}')
-    missing = [name for name in chain if name not in by_name]
-    if missing:
-        raise RequestError(f'chain joints missing: {missing}')
-    q = np.array([by_name[name] for name in chain], dtype=float)
-    bad = [name for name, value in zip(chain, q.tolist()) if not math.isfinite(value)]
-    if bad:
-        raise RequestError(f'positions not finite: {bad}')
-    return q
+        Velocities that do not name every chain joint with a finite value (empty, NaN: a joint
+        without that interface) are 0. RequestError as :meth:`positions`.
+        """
+        q = self.positions(names, positions)
+        velocity = [velocities[k] for k in self._index] if len(velocities) == len(names) else []
+        finite = velocity and all(map(math.isfinite, velocity))
+        return q, np.array(velocity, dtype=float) if finite else np.zeros(len(self.chain))
+
+    def positions(self, names, positions) -> Array:
+        """
+        Return the positions of the chain joints.
+
+        RequestError for names and positions of different lengths, a joint named twice, or a
+        chain joint missing or not finite.
+        """
+        if len(names) != len(positions):
+            raise RequestError(f'{len(names)} names but {len(positions)} positions')
+        names = tuple(names)
+        if names != self._names:
+            self._index = self._find(names)
+            self._names = names
+        # Plain floats: the few values of one state cost less so than as numpy's small arrays.
+        q = [float(positions[k]) for k in self._index]
+        if not all(map(math.isfinite, q)):
+            bad = [name for name, value in zip(self.chain, q) if not math.isfinite(value)]
+            raise RequestError(f'positions not finite: {bad}')
+        return np.array(q)
+
+    def _find(self, names: tuple[str, ...]) -> list[int]:
+        where = {name: k for k, name in enumerate(names)}
+        if len(where) != len(names):
+            twice = sorted({name for name in names if names.count(name) > 1})
+            raise RequestError(f'joints named more than once: {twice}')
+        missing = [name for name in self.chain if name not in where]
+        if missing:
+            raise RequestError(f'chain joints missing: {missing}')
+        return [where[name] for name in self.chain]
 
 
 class FeedbackStep(NamedTuple):
@@ -134,6 +147,7 @@ class ArmFeedback:
     def __init__(self, config: FeedbackConfig, joint_names: tuple[str, ...]):
         self.config = config
         self._names = joint_names
+        self._order = ChainOrder(joint_names)
         self._lock = threading.Lock()
         self._newest: Measured | None = None
         self._started = False
@@ -152,7 +166,7 @@ class ArmFeedback:
     def measure(self, names, positions, velocities, stamp: float, received: float) -> None:
         """Take a measured state (RequestError, counted, for one that is bad or out of order)."""
         try:
-            q, velocity = chain_state(names, positions, velocities, self._names)
+            q, velocity = self._order.state(names, positions, velocities)
             leash = self.config.leash(q)
             with self._lock:
                 newest = self._newest

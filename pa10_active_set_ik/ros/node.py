@@ -31,8 +31,10 @@ from .config import build_config, NODE_NAME, NodeConfig
 from .deferred import DeferredResponses
 from .follow_path import FollowPathServer
 from .health import LoopHealth
+from .joint_state_bytes import JointStateReader
 from .parameters import declare_parameters, integers_as_doubles
 from .paths import path_times, resample
+from .polled import PolledSubscription
 from .schedule import PeriodSchedule
 from .tracker import Goal, GoalTracker, Mode
 from .workers import close_all, PathWorker, ServicePool
@@ -90,8 +92,9 @@ class IKNode(Node):
         else:    # the robot publishes joint_states; commands go to joint_command
             self._commands = self.create_publisher(
                 conversions.command_type(self._feedback.command_interface), 'joint_command', 10)
-            self.create_subscription(JointState, 'joint_states', self._on_measured,
-                                     MEASURED_QOS)
+            self._measured = PolledSubscription(self, JointState, 'joint_states', MEASURED_QOS,
+                                                raw=True)
+            self._reader = JointStateReader()
         self._status = self.create_publisher(IKStatus, 'ik_status', 10)
         self._trajectory = self.create_publisher(JointTrajectory, 'joint_trajectory', 10)
         self.create_subscription(Point, 'target_point', self._on_point, STREAMING_QOS)
@@ -194,12 +197,15 @@ class IKNode(Node):
         Run one control cycle; one that raises brakes instead, and its goal is dropped.
 
         The error is logged with its traceback the first time it is seen, in one line after.
-        With feedback, the cycle ages the measured state on the node's clock (sim time too).
+        With feedback, the cycle first takes the measured states that arrived, and ages them on
+        the node's clock (sim time too).
         """
         try:
             if self._feedback is None:
                 return self._tracker.cycle()
-            return self._tracker.cycle(self.get_clock().now().nanoseconds * 1e-9)
+            now = self.get_clock().now().nanoseconds * 1e-9
+            self._take_measured(now)
+            return self._tracker.cycle(now)
         except Exception as error:
             report = self._tracker.fault(error)
             frame = traceback.extract_tb(error.__traceback__)[-1]
@@ -259,15 +265,22 @@ class IKNode(Node):
 
     # The measured state ------------------------------------------------------------------
 
-    def _on_measured(self, msg: JointState):
-        """Take the robot's joint state; a bad one is ignored, counted and warned about."""
-        try:
-            self._tracker.measure(msg.name, msg.position, msg.velocity,
-                                  conversions.stamp_seconds(msg.header.stamp),
-                                  self.get_clock().now().nanoseconds * 1e-9)
-        except IKError as error:
-            self.get_logger().warning(f'joint_states ignored: {error}',
-                                      throttle_duration_sec=THROTTLE)
+    def _take_measured(self, now: float):
+        """
+        Take the robot's joint states that arrived since the last period, oldest first.
+
+        A bad one is ignored, counted and warned about. Each arrived at the middleware's
+        receive stamp, on the node's clock unless that is a simulator's (then ``now``).
+        """
+        taken = self._measured.take()
+        sim_time = bool(taken) and self.get_clock().ros_time_is_active
+        for raw, arrival in taken:
+            received = now if sim_time or arrival <= 0 else min(arrival * 1e-9, now)
+            try:
+                self._tracker.measure(*self._reader.read(raw), received)
+            except IKError as error:
+                self.get_logger().warning(f'joint_states ignored: {error}',
+                                          throttle_duration_sec=THROTTLE)
 
     # Streaming targets and paths ----------------------------------------------------------
 

@@ -115,7 +115,11 @@ def test_a_lagging_arm_chasing_a_moving_target_stays_within_the_tolerance(loop):
     gaps = [np.max(np.abs(np.array(msg.position) - measured)) for msg, _, measured in commands]
     # The arm measured itself when each command arrived: a lag, bounded by the tolerance.
     assert 0.005 < max(gaps) <= TOLERANCE, max(gaps)
-    assert loop.status.last().resyncs == 0 and loop.status.last().measured_gap <= TOLERANCE
+    last = loop.status.last()
+    assert last.resyncs == 0 and last.measured_gap <= TOLERANCE
+    # Its age counts from its arrival, after the arm stamped and sent it, to a period's start.
+    sent = last.measured_stamp.sec + 1e-9 * last.measured_stamp.nanosec
+    assert 0.0 <= last.measured_age <= time.time() - sent
     assert_stream_within_limits(MODEL, [msg for msg, _, _ in commands], PERIOD)
     loop.lag = 0.0
 

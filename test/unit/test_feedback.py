@@ -11,7 +11,7 @@ import math
 from hypothesis import given, HealthCheck, settings, strategies as st
 import numpy as np
 from pa10_active_set_ik import RequestError
-from pa10_active_set_ik.ros.feedback import chain_positions, Feedback, LEASH_FRACTION
+from pa10_active_set_ik.ros.feedback import ChainOrder, Feedback, LEASH_FRACTION
 from pa10_active_set_ik.ros.files import load_config
 from pa10_active_set_ik.ros.tracker import Goal, GoalTracker, Mode
 import pytest
@@ -249,12 +249,34 @@ def test_bad_measured_states_are_refused_and_counted(names, positions, reason):
 
 def test_measured_states_come_in_any_order_with_other_joints_but_not_from_the_past():
     order = NAMES[::-1] + ['gripper']
-    q = chain_positions(order, list(range(7, 0, -1)) + [5.0], tuple(NAMES))
+    q = ChainOrder(tuple(NAMES)).positions(order, list(range(7, 0, -1)) + [5.0])
     np.testing.assert_array_equal(q, np.arange(1, 8))
     loop = Loop(SimulatedArm(CONFIG.initial_positions))
     loop.tracker.measure(NAMES, CONFIG.initial_positions.tolist(), [], 2.0, 2.0)
     with pytest.raises(RequestError, match='older than the last measured state'):
         loop.tracker.measure(NAMES, CONFIG.initial_positions.tolist(), [], 1.0, 2.1)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(st.permutations(NAMES + ['gripper', 'finger']), st.integers(0, 2),
+                          st.booleans()), min_size=1, max_size=6), st.integers(0, 10**6))
+def test_the_chain_is_read_from_any_order_however_the_names_change(messages, seed):
+    """The kept index never outlives the names it was found for (oracle: a dict by name)."""
+    rng = np.random.default_rng(seed)
+    order = ChainOrder(tuple(NAMES))
+    for names, extra, twice in messages:
+        names = list(names[:len(names) - extra]) + ([names[0]] if twice else [])
+        positions, velocities = rng.uniform(-1, 1, len(names)), rng.uniform(-1, 1, len(names))
+        missing = set(NAMES) - set(names)
+        if twice or missing:
+            with pytest.raises(RequestError, match='named more than once' if twice else
+                               'chain joints missing'):
+                order.state(names, positions, velocities)
+            continue
+        q, velocity = order.state(names, positions, velocities)
+        by_name = dict(zip(names, zip(positions, velocities)))
+        np.testing.assert_array_equal(q, [by_name[name][0] for name in NAMES])
+        np.testing.assert_array_equal(velocity, [by_name[name][1] for name in NAMES])
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -1,0 +1,94 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""
+Measured JointStates read straight from their serialized bytes, in the control loop's period.
+
+rclpy's conversion of a JointState into a Python message costs several times what reading the
+fields the loop needs from little-endian CDR costs (which every ROS 2 middleware sends here);
+other encodings go through rclpy (doc/design.md, "The control loop takes its own inputs").
+"""
+
+import struct
+
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import JointState
+
+from ..exceptions import RequestError
+
+# names, positions, velocities (as sent, empty if none), header stamp (s)
+Fields = tuple[tuple[str, ...], tuple[float, ...], tuple[float, ...], float]
+CDR_LE = b'\x00\x01'        # the encapsulation of plain little-endian CDR
+_UINT32 = struct.Struct('<I')
+_STAMP = struct.Struct('<iII')      # header.stamp.sec, .nanosec, frame_id's length
+
+
+class JointStateReader:
+    """
+    Reads serialized JointStates; keeps the last one's names, which a robot sends every time.
+
+    One thread's: the control loop's.
+    """
+
+    def __init__(self):
+        self._names_bytes = b''
+        self._names: tuple[str, ...] = ()
+
+    def read(self, raw: bytes) -> Fields:
+        """Return a serialized JointState's fields; RequestError if it is not one."""
+        try:
+            return self.read_cdr(raw) if raw[:2] == CDR_LE else read_deserialized(raw)
+        except (struct.error, UnicodeDecodeError, RuntimeError) as error:
+            # RuntimeError: rclpy's deserializer
+            raise RequestError(f'not a serialized JointState ({error})') from None
+
+    def read_cdr(self, raw: bytes) -> Fields:
+        """
+        Return the fields of a JointState in little-endian CDR.
+
+        Alignment counts from the end of the 4-byte encapsulation header; a sequence of
+        doubles is aligned to 8 only when it has an element.
+        """
+        sec, nanosec, length = _STAMP.unpack_from(raw, 4)
+        start = _align(16 + length, 4)            # past header.frame_id
+        if self._names_bytes and raw.startswith(self._names_bytes, start):
+            names, at = self._names, start + len(self._names_bytes)
+        else:
+            names, at = _read_names(raw, start)
+            self._names_bytes, self._names = raw[start:at], names
+        arrays = []
+        for _ in range(2):                        # position, velocity; effort is not read
+            at = _align(at, 4)
+            count, = _UINT32.unpack_from(raw, at)
+            at += 4
+            if count:
+                at = _align(at, 8)
+            arrays.append(struct.unpack_from(f'<{count}d', raw, at))
+            at += 8 * count
+        return names, arrays[0], arrays[1], sec + 1e-9 * nanosec
+
+
+def read_deserialized(raw: bytes) -> Fields:
+    """Return the fields of a serialized JointState by rclpy's deserialization."""
+    msg = deserialize_message(raw, JointState)
+    stamp = msg.header.stamp
+    return (tuple(msg.name), tuple(msg.position), tuple(msg.velocity),
+            stamp.sec + 1e-9 * stamp.nanosec)
+
+
+def _read_names(raw: bytes, at: int) -> tuple[tuple[str, ...], int]:
+    """Return the sequence of strings at ``at`` and the offset past it."""
+    count, = _UINT32.unpack_from(raw, at)
+    at += 4
+    names = []
+    for _ in range(count):
+        at = _align(at, 4)
+        length, = _UINT32.unpack_from(raw, at)
+        if length == 0 or at + 4 + length > len(raw):
+            raise struct.error(f'a string of {length} bytes at {at}')
+        names.append(raw[at + 4:at + 3 + length].decode())     # without its NUL
+        at += 4 + length
+    return tuple(names), at
+
+
+def _align(offset: int, size: int) -> int:
+    return offset + (-(offset - 4) % size)

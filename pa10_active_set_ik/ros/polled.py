@@ -1,0 +1,55 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""
+Subscriptions the control loop reads itself, at the start of a period, instead of the executor.
+
+A message waits in the middleware's queue until the loop takes it: the first period that
+starts after its arrival uses it, however long the executor is busy elsewhere (doc/design.md,
+"The control loop takes its own inputs").
+"""
+
+from rclpy.callback_groups import CallbackGroup
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+
+
+class _NeverRun(CallbackGroup):
+    """A callback group whose entities no executor waits for or runs."""
+
+    def can_execute(self, entity) -> bool:
+        return False
+
+    def beginning_execution(self, entity) -> bool:
+        return False
+
+    def ending_execution(self, entity) -> None:
+        pass
+
+
+def _never_called(msg) -> None:
+    """Stand in for the callback rclpy requires: no executor runs the subscription."""
+
+
+class PolledSubscription:
+    """A subscription whose messages one thread takes when it wants them (:meth:`take`)."""
+
+    def __init__(self, node: Node, msg_type, topic: str, qos: QoSProfile, raw: bool = False):
+        self._subscription = node.create_subscription(
+            msg_type, topic, _never_called, qos, callback_group=_NeverRun(), raw=raw)
+
+    def take(self) -> list:
+        """
+        Return the messages waiting, oldest first, each with its arrival time.
+
+        Each item is (message, arrival): the message (its serialized bytes if ``raw``) and the
+        middleware's receive stamp in ns on the system clock, 0 where it gives none.
+        """
+        subscription, taken = self._subscription, []
+        handle = subscription.handle
+        with handle:
+            while True:
+                item = handle.take_message(subscription.msg_type, subscription.raw)
+                if item is None:
+                    return taken
+                msg, info = item
+                taken.append((msg, info.get('received_timestamp', 0)))

@@ -1,0 +1,74 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""A measured JointState read from its bytes: the CDR reader against rclpy's deserializer."""
+
+from hypothesis import given, settings, strategies as st
+import numpy as np
+from pa10_active_set_ik import RequestError
+from pa10_active_set_ik.ros.joint_state_bytes import CDR_LE, JointStateReader, \
+    read_deserialized
+import pytest
+from rclpy.serialization import serialize_message
+from sensor_msgs.msg import JointState
+
+NAME = st.text(st.characters(blacklist_categories=('Cs',), blacklist_characters='\x00'),
+               max_size=12)      # any UTF-8 string without a NUL, as ROS strings are
+VALUES = st.lists(st.floats(allow_nan=True, allow_infinity=True), max_size=9)
+
+
+@st.composite
+def joint_states(draw) -> JointState:
+    msg = JointState(name=draw(st.lists(NAME, max_size=9)), position=draw(VALUES),
+                     velocity=draw(VALUES), effort=draw(VALUES))
+    msg.header.frame_id = draw(NAME)
+    msg.header.stamp.sec = draw(st.integers(-2**31, 2**31 - 1))
+    msg.header.stamp.nanosec = draw(st.integers(0, 999_999_999))
+    return msg
+
+
+def assert_same(fields, msg: JointState):
+    names, positions, velocities, stamp = fields
+    assert names == tuple(msg.name)
+    for got, sent in ((positions, msg.position), (velocities, msg.velocity)):
+        assert all(isinstance(value, float) for value in got)
+        np.testing.assert_array_equal(np.array(got, dtype=float), np.array(sent))
+    assert stamp == msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(joint_states(), min_size=1, max_size=4), st.lists(st.integers(0, 3), max_size=8))
+def test_the_cdr_reader_reads_what_rclpy_deserializes(messages, repeats):
+    """One reader, messages whose names change and repeat, as a robot's may."""
+    reader = JointStateReader()
+    for msg in messages + [messages[k % len(messages)] for k in repeats]:
+        raw = serialize_message(msg)
+        assert raw[:2] == CDR_LE        # the encoding every middleware here sends
+        assert_same(reader.read_cdr(raw), msg)
+        assert_same(read_deserialized(raw), msg)
+        assert_same(reader.read(raw), msg)
+
+
+@settings(max_examples=200, deadline=None)
+@given(joint_states(), st.data())
+def test_bytes_cut_before_the_velocities_end_are_refused(msg, data):
+    raw = serialize_message(msg)
+    # The reader stops after the velocities, which end before the efforts' count, padding
+    # (0 or 4 bytes, before values only) and values.
+    end = len(raw) - 4 - 8 * len(msg.effort) - (4 if msg.effort else 0) - 1
+    cut = raw[:data.draw(st.integers(0, max(end, 0)))]
+    with pytest.raises(RequestError, match='not a serialized JointState'):
+        JointStateReader().read(cut)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.binary(max_size=200))
+def test_any_bytes_give_fields_or_a_request_error(tail):
+    reader = JointStateReader()
+    for raw in (CDR_LE + tail, tail):
+        try:
+            names, positions, velocities, stamp = reader.read(raw)
+        except RequestError:
+            continue
+        assert all(isinstance(name, str) for name in names)
+        assert all(isinstance(value, float) for value in positions + velocities)
+        assert isinstance(stamp, float)
