@@ -31,6 +31,9 @@ CONTEXT = multiprocessing.get_context('forkserver')
 CONTEXT.set_forkserver_preload([__name__])
 _SERVER_LOCK = threading.Lock()
 EXIT_WAIT = 0.3            # s a worker gets to exit when told to, before it is killed
+# What starting a worker raises when the fork server cannot start one (it has gone, as when
+# a signal stops the node's whole process group at once): reported, never raised in a thread.
+WORKER_START_ERRORS = (OSError, EOFError)
 PR_SET_PDEATHSIG = 1       # prctl(2): the signal a process gets when its parent dies
 BATCH_LEAD = 50            # periods a path's solver must be ahead before it batches samples
 MAX_BATCH = 0.05           # s between two messages of samples at most (and one more solve)
@@ -237,6 +240,7 @@ class ServicePool:
         self._calls = itertools.count()
         self.served = 0          # answers sent back
         self.replaced = 0        # workers that died and were replaced
+        self._size = count
         self._workers = [self._start() for _ in range(count)]
         self._idle = deque(self._workers)
 
@@ -249,14 +253,18 @@ class ServicePool:
     @property
     def size(self) -> int:
         """Return how many workers the pool keeps."""
-        return len(self._workers)
+        return self._size
 
     def submit(self, request: SolveRequest) -> Future:
         """Queue ``request``; the future's result is its SolveOutcome."""
         future: Future = Future()
         with self._lock:
-            self._pending.append((next(self._calls), request, future))
-            self._dispatch()
+            reason = 'the node is stopping' if self._closed else self._refill()
+            if not reason:
+                self._pending.append((next(self._calls), request, future))
+                self._dispatch()
+                return future
+        future.set_result(failed(request, reason))
         return future
 
     def reconfigure(self, values: dict) -> None:
@@ -279,6 +287,19 @@ class ServicePool:
 
     def _start(self) -> Worker:
         return Worker(self._values, 'solve_ik worker', self._on_message, self._on_exit)
+
+    def _refill(self) -> str:
+        """Start workers up to the pool's size (the lock held); '' unless none runs, then why."""
+        problem = ''
+        while len(self._workers) < self._size:
+            try:
+                worker = self._start()
+            except WORKER_START_ERRORS as error:
+                problem = f'{type(error).__name__}: {error}'
+                break
+            self._workers.append(worker)
+            self._idle.append(worker)
+        return '' if self._workers else f'no solver worker could be started: {problem}'
 
     def _dispatch(self) -> None:
         """Send queued requests to idle workers (the lock held)."""
@@ -304,14 +325,19 @@ class ServicePool:
             entry = self._busy.pop(worker, None)
             if worker in self._idle:
                 self._idle.remove(worker)
-            replacement = self._start()
-            self._workers[self._workers.index(worker)] = replacement
-            self._idle.append(replacement)
+            self._workers.remove(worker)
             self.replaced += 1
-            self._dispatch()
+            reason = self._refill()
+            stranded = list(self._pending) if reason else []
+            if reason:
+                self._pending.clear()
+            else:
+                self._dispatch()
         if entry is not None:
             entry[2].set_result(failed(entry[1], f'the solver worker died (exit code {code}) '
                                        'while it solved this call; a new one takes the next'))
+        for _, request, future in stranded:
+            future.set_result(failed(request, reason))
 
 
 class PathWorker:
@@ -324,12 +350,13 @@ class PathWorker:
         self._plans: dict[int, PathPlan] = {}
         self._ids = itertools.count()
         self.replaced = 0
-        self._worker = self._start()
+        self._worker: Worker | None = self._start()
 
     @property
     def alive(self) -> int:
         """Return 1 if the worker runs, else 0."""
-        return int(self._worker.process.is_alive())
+        worker = self._worker
+        return int(worker is not None and worker.process.is_alive())
 
     @property
     def solving(self) -> int:
@@ -339,10 +366,19 @@ class PathWorker:
 
     def solve(self, plan: PathPlan) -> None:
         """Solve ``plan``'s samples in the worker; they reach ``plan.feed`` as they come."""
+        problem = ''
         with self._lock:
-            ident = next(self._ids)
-            self._plans[ident] = plan
-            self._worker.send(('path', ident, plan.job))
+            if self._worker is None:
+                try:
+                    self._worker = self._start()
+                except WORKER_START_ERRORS as error:
+                    problem = f'no path solver could be started: {type(error).__name__}: {error}'
+            if self._worker is not None:
+                ident = next(self._ids)
+                self._plans[ident] = plan
+                self._worker.send(('path', ident, plan.job))
+        if problem:
+            plan.finish(error=problem)
 
     def stop(self, plan: PathPlan) -> None:
         """Stop solving ``plan``."""
@@ -356,13 +392,14 @@ class PathWorker:
         """Use ``values`` for every path from now on."""
         with self._lock:
             self._values = values
-            self._worker.send(('config', values))
+            if self._worker is not None:
+                self._worker.send(('config', values))
 
     def closing(self) -> list[Worker]:
         """Stop taking paths; return the worker to stop."""
         with self._lock:
             self._closed = True
-        return [self._worker]
+        return [] if self._worker is None else [self._worker]
 
     def _start(self) -> Worker:
         return Worker(self._values, 'path worker', self._on_message, self._on_exit)
@@ -385,7 +422,13 @@ class PathWorker:
                 return
             stranded = list(self._plans.values())
             self._plans.clear()
-            self._worker = self._start()
             self.replaced += 1
+            try:
+                self._worker = self._start()
+            except WORKER_START_ERRORS as error:    # the next path tries again
+                self._worker = None
+                problem = f'; no new one could be started: {type(error).__name__}: {error}'
+            else:
+                problem = ''
         for plan in stranded:
-            plan.finish(error=f'the path solver died (exit code {code})')
+            plan.finish(error=f'the path solver died (exit code {code}){problem}')

@@ -64,8 +64,12 @@ class IKNodeProcess:
     """``ik_node --ros-args --params-file ... <ros_args>`` as a subprocess."""
 
     def __init__(self, log: pathlib.Path, *ros_args: str, params_file: pathlib.Path = PARAMS_FILE,
-                 ignore_sigint: bool = False):
-        """``ignore_sigint``: start with SIGINT ignored, as a shell's background job does."""
+                 ignore_sigint: bool = False, new_session: bool = False):
+        """
+        ``ignore_sigint``: start with SIGINT ignored, as a shell's background job does.
+
+        ``new_session``: in a process group of its own, with its workers (as a service's).
+        """
         self.log = log
         command = [str(EXECUTABLE), '--ros-args', '--params-file', str(params_file), *ros_args]
         with open(log, 'w') as output:
@@ -73,7 +77,7 @@ class IKNodeProcess:
                 command, stdout=output, stderr=subprocess.STDOUT,
                 env={**os.environ, 'PYTHONUNBUFFERED': '1'},
                 preexec_fn=(lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
-                if ignore_sigint else None)
+                if ignore_sigint else None, start_new_session=new_session)
 
     def output(self) -> str:
         return self.log.read_text()

@@ -10,6 +10,7 @@ on the exit is ros2 launch's: it sends SIGKILL 5 s after SIGTERM (the latency it
 figure of benchmarks/service_bench.py, not a test).
 """
 
+import os
 import signal
 import threading
 import time
@@ -26,12 +27,12 @@ LAUNCH_SIGKILL_AFTER = 5.0      # s; ros2 launch's sigterm_timeout
 HOME = np.array([0.0, 0.5, 0.0, 1.2, 0.0, 0.5, 0.0])
 
 
-def start(tmp_path, ignore_sigint=False, **changes):
+def start(tmp_path, ignore_sigint=False, new_session=False, **changes):
     """Start ik_node (packaged parameters with ``changes``) and connect a client to it."""
     parameters = {**packaged_parameters(), **changes}
     process = IKNodeProcess(tmp_path / 'ik_node.log',
                             params_file=write_parameters(tmp_path / 'p.yaml', parameters),
-                            ignore_sigint=ignore_sigint)
+                            ignore_sigint=ignore_sigint, new_session=new_session)
     return process, ik_client(process)
 
 
@@ -163,6 +164,16 @@ def test_a_second_signal_at_any_moment_of_the_stop(tmp_path, stopped, gap):
     stopped.append((process, client))
     client.paths.publish(line_path(5_000))
     assert_clean_stop(process, signal.SIGTERM, signal.SIGINT, gap=gap)
+
+
+@pytest.mark.parametrize('signum', [signal.SIGTERM, signal.SIGINT])
+def test_the_whole_process_group_signalled_at_once(tmp_path, stopped, signum):
+    """The node, its fork server and workers at once: systemd's stop, `timeout`, a terminal."""
+    process, client = start(tmp_path, new_session=True, max_iterations=1_000_000)
+    stopped.append((process, client))
+    long_solve(client)                 # one worker busy; the others and the path worker idle
+    os.killpg(process.process.pid, signum)
+    assert_clean_stop(process)
 
 
 def test_sigint_inherited_as_ignored(tmp_path, stopped):

@@ -6,6 +6,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
@@ -124,6 +125,79 @@ def test_a_path_worker_solves_the_samples_track_solves_and_a_killed_one_fails_th
         assert long.finished and str(long.error).startswith('the path solver died')
         assert paths.replaced == 1
         long.end(PathOutcome.ABORTED)
+    finally:
+        close_all([paths])
+
+
+class NoForkServer:
+    """Have a pool's workers fail to start, as when the fork server has gone, while set."""
+
+    def __init__(self, monkeypatch, pool_type):
+        self.refusing = True
+        start = pool_type._start
+
+        def refused(pool):
+            if self.refusing:
+                raise ConnectionRefusedError(111, 'Connection refused')
+            return start(pool)
+        monkeypatch.setattr(pool_type, '_start', refused)
+
+
+def test_a_worker_that_cannot_be_replaced_fails_the_calls_until_one_can(monkeypatch):
+    pool = ServicePool(node_values(), 1)
+    errors = []
+    monkeypatch.setattr(threading, 'excepthook', errors.append)
+    try:
+        assert pool.submit(request(REACHABLE)).result(60.0).success
+        server = NoForkServer(monkeypatch, ServicePool)
+        os.kill(pool._workers[0].process.pid, signal.SIGKILL)
+        wait = time.monotonic() + 5.0
+        while pool.replaced == 0 and time.monotonic() < wait:
+            time.sleep(0.01)
+        outcome = pool.submit(request(REACHABLE)).result(5.0)
+        assert not outcome.success and outcome.message == (
+            'no solver worker could be started: ConnectionRefusedError: [Errno 111] Connection '
+            'refused')
+        assert pool.alive == 0 and pool.size == 1
+        server.refusing = False
+        assert pool.submit(request(REACHABLE)).result(60.0).success     # started for it
+        assert pool.alive == 1 and not errors       # no thread ended on the refusal
+    finally:
+        close_all([pool])
+
+
+def test_a_path_worker_that_cannot_be_replaced_fails_its_path_and_the_next(monkeypatch):
+    paths = PathWorker(node_values())
+    errors = []
+    monkeypatch.setattr(threading, 'excepthook', errors.append)
+    targets = np.linspace(MODEL.position(HOME), REACHABLE, 80)
+
+    def plan(repeats=1):
+        job = PathJob(np.repeat(targets, repeats, axis=0), None, CONFIG.period, HOME)
+        return PathPlan(CONFIG.make_solver(), job, solver=paths)
+    try:
+        server = NoForkServer(monkeypatch, PathWorker)
+        long = plan(100)
+        long.start()
+        long.take(5, budget=30.0)
+        os.kill(paths._worker.process.pid, signal.SIGKILL)
+        long.join(5.0)
+        assert long.finished and str(long.error) == (
+            'the path solver died (exit code -9); no new one could be started: '
+            'ConnectionRefusedError: [Errno 111] Connection refused')
+        assert paths.alive == 0
+        refused = plan()
+        refused.start()
+        refused.join(5.0)
+        assert refused.finished and str(refused.error).startswith('no path solver could be')
+        server.refusing = False
+        solved = plan()
+        solved.solve_first()
+        solved.start()
+        solved.join(60.0)
+        assert solved.complete and paths.alive == 1 and not errors
+        for each in (long, refused):
+            each.end(PathOutcome.ABORTED)
     finally:
         close_all([paths])
 
