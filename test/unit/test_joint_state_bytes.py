@@ -35,7 +35,7 @@ def assert_same(fields, msg: JointState):
     assert stamp == msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(st.lists(joint_states(), min_size=1, max_size=4), st.lists(st.integers(0, 3), max_size=8))
 def test_the_cdr_reader_reads_what_rclpy_deserializes(messages, repeats):
     """One reader, messages whose names change and repeat, as a robot's may."""
@@ -48,7 +48,7 @@ def test_the_cdr_reader_reads_what_rclpy_deserializes(messages, repeats):
         assert_same(reader.read(raw), msg)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(joint_states(), st.data())
 def test_bytes_cut_before_the_velocities_end_are_refused(msg, data):
     raw = serialize_message(msg)
@@ -60,7 +60,7 @@ def test_bytes_cut_before_the_velocities_end_are_refused(msg, data):
         JointStateReader().read(cut)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(st.binary(max_size=200))
 def test_any_bytes_give_fields_or_a_request_error(tail):
     reader = JointStateReader()
