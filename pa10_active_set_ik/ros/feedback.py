@@ -110,11 +110,11 @@ class ChainOrder:
             self._index = self._find(names)
             self._names = names
         # Plain floats: the few values of one state cost less so than as numpy's small arrays.
-        q = [float(positions[k]) for k in self._index]
+        q = [positions[k] for k in self._index]
         if not all(map(math.isfinite, q)):
             bad = [name for name, value in zip(self.chain, q) if not math.isfinite(value)]
             raise RequestError(f'positions not finite: {bad}')
-        return np.array(q)
+        return np.array(q, dtype=float)
 
     def _find(self, names: tuple[str, ...]) -> list[int]:
         where = {name: k for k, name in enumerate(names)}
