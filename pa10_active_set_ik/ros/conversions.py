@@ -189,11 +189,6 @@ def command_type(interface: CommandInterface):
             CommandInterface.TRAJECTORY: JointTrajectory}[interface]
 
 
-def stamp_seconds(stamp: Time) -> float:
-    """Return a builtin_interfaces/Time in seconds."""
-    return stamp.sec + 1e-9 * stamp.nanosec
-
-
 def time(seconds: float) -> Time:
     """Return seconds (>= 0; NaN: none) as a builtin_interfaces/Time, to the nanosecond."""
     if not seconds >= 0:

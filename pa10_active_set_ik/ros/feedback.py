@@ -142,7 +142,11 @@ class FeedbackStep(NamedTuple):
 
 
 class ArmFeedback:
-    """The newest measured joint state and what it makes of each period (thread-safe)."""
+    """
+    The newest measured joint state and what it makes of each period.
+
+    One thread measures and steps (the control loop); any may read :attr:`newest`.
+    """
 
     def __init__(self, config: FeedbackConfig, joint_names: tuple[str, ...]):
         self.config = config

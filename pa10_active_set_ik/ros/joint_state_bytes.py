@@ -64,7 +64,7 @@ class JointStateReader:
                 at = _align(at, 8)
             arrays.append(struct.unpack_from(f'<{count}d', raw, at))
             at += 8 * count
-        return names, arrays[0], arrays[1], sec + 1e-9 * nanosec
+        return names, arrays[0], arrays[1], _seconds(sec, nanosec)
 
 
 def read_deserialized(raw: bytes) -> Fields:
@@ -72,7 +72,7 @@ def read_deserialized(raw: bytes) -> Fields:
     msg = deserialize_message(raw, JointState)
     stamp = msg.header.stamp
     return (tuple(msg.name), tuple(msg.position), tuple(msg.velocity),
-            stamp.sec + 1e-9 * stamp.nanosec)
+            _seconds(stamp.sec, stamp.nanosec))
 
 
 def _read_names(raw: bytes, at: int) -> tuple[tuple[str, ...], int]:
@@ -83,11 +83,15 @@ def _read_names(raw: bytes, at: int) -> tuple[tuple[str, ...], int]:
     for _ in range(count):
         at = _align(at, 4)
         length, = _UINT32.unpack_from(raw, at)
-        if length == 0 or at + 4 + length > len(raw):
+        if at + 4 + length > len(raw):
             raise struct.error(f'a string of {length} bytes at {at}')
-        names.append(raw[at + 4:at + 3 + length].decode())     # without its NUL
+        names.append(raw[at + 4:at + 3 + length].decode())     # without its NUL, if any
         at += 4 + length
     return tuple(names), at
+
+
+def _seconds(sec: int, nanosec: int) -> float:
+    return sec + 1e-9 * nanosec
 
 
 def _align(offset: int, size: int) -> int:

@@ -267,17 +267,19 @@ class IKNode(Node):
 
     def _take_measured(self, now: float):
         """
-        Take the robot's joint states that arrived since the last period, oldest first.
+        Take the newest good one of the robot's joint states that arrived since the last period.
 
-        A bad one is ignored, counted and warned about. Each arrived at the middleware's
-        receive stamp, on the node's clock unless that is a simulator's (then ``now``).
+        Read newest first: the older ones behind a good one are superseded, and not read. A bad
+        one is ignored, counted and warned about. A state arrived at the middleware's receive
+        stamp, on the node's clock unless that is a simulator's (then, or with no stamp, ``now``).
         """
         taken = self._measured.take()
         sim_time = bool(taken) and self.get_clock().ros_time_is_active
-        for raw, arrival in taken:
+        for raw, arrival in reversed(taken):
             received = now if sim_time or arrival <= 0 else min(arrival * 1e-9, now)
             try:
                 self._tracker.measure(*self._reader.read(raw), received)
+                return
             except IKError as error:
                 self.get_logger().warning(f'joint_states ignored: {error}',
                                           throttle_duration_sec=THROTTLE)

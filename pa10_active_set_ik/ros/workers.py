@@ -228,7 +228,8 @@ class ServicePool:
     """
     ``count`` workers answering solve_ik requests, as many at once; the others queue.
 
-    :meth:`submit` never waits: it returns a future of the SolveOutcome.
+    :meth:`submit` never waits for a search: it returns a future of the SolveOutcome (and
+    starts a worker only where one could not be replaced).
     """
 
     def __init__(self, values: dict, count: int):
@@ -326,16 +327,17 @@ class ServicePool:
             if worker in self._idle:
                 self._idle.remove(worker)
             self._workers.remove(worker)
-            self.replaced += 1
             reason = self._refill()
             stranded = list(self._pending) if reason else []
             if reason:
                 self._pending.clear()
             else:
+                self.replaced += 1
                 self._dispatch()
         if entry is not None:
             entry[2].set_result(failed(entry[1], f'the solver worker died (exit code {code}) '
-                                       'while it solved this call; a new one takes the next'))
+                                       'while it solved this call; ' +
+                                       (reason or 'a new one takes the next')))
         for _, request, future in stranded:
             future.set_result(failed(request, reason))
 
@@ -366,14 +368,14 @@ class PathWorker:
 
     def solve(self, plan: PathPlan) -> None:
         """Solve ``plan``'s samples in the worker; they reach ``plan.feed`` as they come."""
-        problem = ''
         with self._lock:
-            if self._worker is None:
+            problem = 'the node is stopping' if self._closed else ''
+            if self._worker is None and not problem:
                 try:
                     self._worker = self._start()
                 except WORKER_START_ERRORS as error:
                     problem = f'no path solver could be started: {type(error).__name__}: {error}'
-            if self._worker is not None:
+            if self._worker is not None and not problem:
                 ident = next(self._ids)
                 self._plans[ident] = plan
                 self._worker.send(('path', ident, plan.job))
@@ -422,13 +424,13 @@ class PathWorker:
                 return
             stranded = list(self._plans.values())
             self._plans.clear()
-            self.replaced += 1
             try:
                 self._worker = self._start()
             except WORKER_START_ERRORS as error:    # the next path tries again
                 self._worker = None
                 problem = f'; no new one could be started: {type(error).__name__}: {error}'
             else:
+                self.replaced += 1
                 problem = ''
         for plan in stranded:
             plan.finish(error=f'the path solver died (exit code {code}){problem}')

@@ -208,10 +208,13 @@ def test_joints_in_another_order_with_a_gripper_joint_are_followed(loop):
 ])
 def test_a_bad_measured_message_is_ignored_and_counted(loop, names, positions, offset):
     rejected = loop.status.last().measured_rejected
+    loop.silent = True      # the newest at a period's start: one behind a good state is not read
+    time.sleep(3 * PERIOD)
     now = loop.node.get_clock().now().nanoseconds
     loop.publish_state(list(names), list(positions), now + offset)
     counted = loop.status.wait_for(lambda s: s.measured_rejected == rejected + 1)
-    assert counted.feedback == IKStatus.FEEDBACK_TRACKING       # the arm's states go on
+    loop.silent = False
+    assert counted.feedback == IKStatus.FEEDBACK_TRACKING       # within state_timeout
     streamed_until(loop, TARGET)
 
 

@@ -52,9 +52,10 @@ def test_the_cdr_reader_reads_what_rclpy_deserializes(messages, repeats):
 @given(joint_states(), st.data())
 def test_bytes_cut_before_the_velocities_end_are_refused(msg, data):
     raw = serialize_message(msg)
-    # The reader stops after the velocities, which end before the efforts' count, padding
-    # (0 or 4 bytes, before values only) and values.
-    end = len(raw) - 4 - 8 * len(msg.effort) - (4 if msg.effort else 0) - 1
+    # The reader stops after the velocities. Without efforts, what follows them is the efforts'
+    # count and the serializer's padding: 8 to 16 bytes (Fast DDS), so cut 17 short of that.
+    msg.effort = []
+    end = len(serialize_message(msg)) - 17
     cut = raw[:data.draw(st.integers(0, max(end, 0)))]
     with pytest.raises(RequestError, match='not a serialized JointState'):
         JointStateReader().read(cut)

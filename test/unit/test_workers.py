@@ -152,13 +152,13 @@ def test_a_worker_that_cannot_be_replaced_fails_the_calls_until_one_can(monkeypa
         server = NoForkServer(monkeypatch, ServicePool)
         os.kill(pool._workers[0].process.pid, signal.SIGKILL)
         wait = time.monotonic() + 5.0
-        while pool.replaced == 0 and time.monotonic() < wait:
+        while pool._workers and time.monotonic() < wait:      # its exit seen
             time.sleep(0.01)
         outcome = pool.submit(request(REACHABLE)).result(5.0)
         assert not outcome.success and outcome.message == (
             'no solver worker could be started: ConnectionRefusedError: [Errno 111] Connection '
             'refused')
-        assert pool.alive == 0 and pool.size == 1
+        assert pool.alive == 0 and pool.size == 1 and pool.replaced == 0
         server.refusing = False
         assert pool.submit(request(REACHABLE)).result(60.0).success     # started for it
         assert pool.alive == 1 and not errors       # no thread ended on the refusal
@@ -185,7 +185,7 @@ def test_a_path_worker_that_cannot_be_replaced_fails_its_path_and_the_next(monke
         assert long.finished and str(long.error) == (
             'the path solver died (exit code -9); no new one could be started: '
             'ConnectionRefusedError: [Errno 111] Connection refused')
-        assert paths.alive == 0
+        assert paths.alive == 0 and paths.replaced == 0
         refused = plan()
         refused.start()
         refused.join(5.0)
