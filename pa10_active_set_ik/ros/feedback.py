@@ -83,6 +83,8 @@ class ChainOrder:
         self.chain = chain
         self._names: tuple[str, ...] | None = None
         self._index: list[int] = []
+        self._at_rest = np.zeros(len(chain))      # shared by the states without velocities
+        self._at_rest.flags.writeable = False
 
     def state(self, names, positions, velocities) -> tuple[Array, Array]:
         """
@@ -94,7 +96,7 @@ class ChainOrder:
         q = self.positions(names, positions)
         velocity = [velocities[k] for k in self._index] if len(velocities) == len(names) else []
         finite = velocity and all(map(math.isfinite, velocity))
-        return q, np.array(velocity, dtype=float) if finite else np.zeros(len(self.chain))
+        return q, np.array(velocity, dtype=float) if finite else self._at_rest
 
     def positions(self, names, positions) -> Array:
         """
