@@ -2,12 +2,14 @@
 # SPDX-License-Identifier: Apache-2.0
 """The step rule of ``method='coupled'``: Levenberg-Marquardt damping around the exact step."""
 
+from collections.abc import Callable
+
 import numpy as np
 from numpy.typing import NDArray
 
 from .bounds import StepBounds
 from .box_qp import CoupledStepSolver, LOWER, step_solver, UPPER
-from .numerics import Array, clip
+from .numerics import Array, clip, solve
 from .posture import Posture, PostureStage, PostureSteps
 from .rule import MIN_STEP_SQUARED, NOTHING
 
@@ -20,6 +22,9 @@ class CoupledRule(PostureSteps):
     mu = mu_k + CHAN_FACTOR * cost (POSITION_CHAN_FACTOR for a position target); a cost rise
     multiplies mu_k by DAMPING_UP and re-solves, an accepted step divides it by DAMPING_DOWN
     and warm-starts the next solve from its held bounds (doc/design.md, "The coupled step").
+    With ``task_error``, a free step on the floor of a valley gets its second-order
+    (geodesic) correction (doc/design.md, "Restarts, plateau stop and damping on several
+    arms").
 
     Parameters
     ----------
@@ -33,6 +38,9 @@ class CoupledRule(PostureSteps):
         The held bounds of the previous control period's last step, or None.
     posture
         The posture objective of :meth:`refine`, or None.
+    task_error
+        The task error e(q) (position error, then rotation error with an orientation) at a
+        configuration inside the bounds, for the curvature correction; None: none.
 
     """
 
@@ -44,9 +52,18 @@ class CoupledRule(PostureSteps):
     DAMPING_UP = 10.0
     DAMPING_DOWN = 3.0
     HELD_CROSSINGS = 2         # fast path 2 only when the free step crosses at most this many
+    # The curvature correction: on a valley floor (the cost under VALLEY_DEPTH of the loop's
+    # first, the last step gaining under VALLEY_PROGRESS of it), the free step d gets a / 2,
+    # a from the second derivative of e along d, by a difference over CURVATURE_PROBE d, if
+    # |a| <= CURVATURE_RATIO |d|.
+    VALLEY_DEPTH = 1e-3
+    VALLEY_PROGRESS = 0.5
+    CURVATURE_PROBE = 0.1
+    CURVATURE_RATIO = 0.75
 
     def __init__(self, orientation_weight: float, n: int, bounds: StepBounds,
-                 held: NDArray[np.int8] | None = None, posture: Posture | None = None):
+                 held: NDArray[np.int8] | None = None, posture: Posture | None = None,
+                 task_error: Callable[[Array], Array] | None = None):
         self._position = step_solver(0.0)
         self._pose = step_solver(orientation_weight) if orientation_weight else self._position
         self._n = n
@@ -63,6 +80,9 @@ class CoupledRule(PostureSteps):
         self._primary: Array | None = None
         self._posture_part = False
         self._refining = False
+        self._task_error = task_error
+        self._first_cost = self._last_cost = -1.0      # the costs of the first and last problem
+        self._on_floor = False
 
     def propose(self, q: Array, jacobian: Array, cost: float, position_error: Array,
                 rotation_error: Array | None) -> Array | None:
@@ -90,6 +110,12 @@ class CoupledRule(PostureSteps):
             self._error = np.concatenate((position_error, rotation_error))
             factor = self.CHAN_FACTOR
         self._q, self._cost_damping = q, factor * cost
+        if self._task_error is not None:
+            if self._first_cost < 0.0:
+                self._first_cost = cost
+            self._on_floor = (cost < self.VALLEY_DEPTH * self._first_cost
+                              and cost > self.VALLEY_PROGRESS * self._last_cost)
+            self._last_cost = cost
 
     def retry(self) -> Array | None:
         """Return the trial re-solved with more damping after a cost rise, or None to give up."""
@@ -141,7 +167,9 @@ class CoupledRule(PostureSteps):
             clamped = clip(trial, lower, upper)
             if clamped.tobytes() == trial.tobytes():              # fast path 1
                 self._trial_held = None
-                return trial if v.dot(v) >= MIN_STEP_SQUARED else None
+                if v.dot(v) < MIN_STEP_SQUARED:
+                    return None
+                return self._curved(v, gram, trial, lower, upper) if self._on_floor else trial
             held = self._held_at_bounds(v, gram, trial, clamped, lower, upper)  # fast path 2
             if held is not None:
                 d = held - q
@@ -154,6 +182,24 @@ class CoupledRule(PostureSteps):
         d = result.step
         # The bounds of held joints are differences to the box: q + d can round outside.
         return clip(q + d, lower, upper) if d.dot(d) >= MIN_STEP_SQUARED else None
+
+    def _curved(self, v: Array, gram: Array, trial: Array, lower: Array, upper: Array) -> Array:
+        """
+        Return the free step's trial q - v with its curvature correction, or as it is.
+
+        With d = -v, e(q + h d) = e + h J d + h^2/2 e'' gives the second derivative e'' of the
+        task error along d; a minimises the damped ||J a + e''||_W^2 as d does for e
+        (a = -J^T G^-1 e'', the same G), and q + d + a / 2 is the step to second order. Kept
+        if |a| <= CURVATURE_RATIO |d| and q + d + a / 2 stays in the box [lower, upper].
+        """
+        assert self._task_error is not None
+        q, jacobian, h = self._q, self._jacobian, self.CURVATURE_PROBE
+        along = (2.0 / h) * ((self._task_error(q - h * v) - self._error) / h + jacobian.dot(v))
+        half = 0.5 * jacobian.T.dot(solve(gram, along))         # -a / 2
+        if not 4.0 * half.dot(half) <= self.CURVATURE_RATIO ** 2 * v.dot(v):
+            return trial
+        curved = trial - half
+        return curved if clip(curved, lower, upper).tobytes() == curved.tobytes() else trial
 
     def _held_at_bounds(self, v: Array, gram: Array, trial: Array, clamped: Array, lower: Array,
                         upper: Array) -> Array | None:

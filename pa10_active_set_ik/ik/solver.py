@@ -485,18 +485,20 @@ class ActiveSetIK:
         """
         Search from ``q``, restarted from :func:`restart_seeds` while attempts stall.
 
-        Returns the converged attempt, else the lowest-cost one, with the iterations and
-        backtracks of all, and the number of restarts (doc/design.md, "Restarts, plateau
-        stop and damping on several arms").
+        Restart attempts correct their steps for the curvature of a valley
+        (:meth:`_curving_rule`). Returns the converged attempt, else the lowest-cost one, with
+        the iterations and backtracks of all, and the number of restarts (doc/design.md,
+        "Restarts, plateau stop and damping on several arms").
         """
         remaining = self.settings.max_iterations
         best: Run | None = None
         restarts, total, backtracks = 0, 0, 0
         seeds: Iterator[Array] | None = None
         cut_short = (Status.TIME_BUDGET, Status.INTERRUPTED)
+        rule = self._rule(target, bounds)
         while True:
             # Attempts from restart seeds also end on a held step that does not pay.
-            run = search(self._rule(target, bounds), self.model.tip_state, target, q,
+            run = search(rule, self.model.tip_state, target, q,
                          Budget(min(remaining, ATTEMPT_ITERATIONS), deadline, should_stop),
                          Plateau(held=restarts > 0))
             total += run.iterations
@@ -515,9 +517,23 @@ class ActiveSetIK:
                 seeds = restart_seeds(target.key() + seed.tobytes(), self.model.finite_lower,
                                       self.model.finite_upper, self.model.unbounded, seed)
             q = next(seeds)
+            rule = self._curving_rule(target, bounds)
             restarts += 1
         best.iterations, best.backtracks = total, backtracks
         return best, restarts
+
+    def _curving_rule(self, target: Target, bounds: StepBounds) -> CoupledRule:
+        """Return a coupled rule whose steps on a valley floor get the curvature correction."""
+        tip_state = self.model.tip_state
+
+        def task_error(q: Array) -> Array:
+            _, position, rotation = tip_state(q)
+            _, _, position_error, rotation_error = target.evaluate(position, rotation)
+            if rotation_error is None:
+                return position_error
+            return np.concatenate((position_error, rotation_error))
+
+        return CoupledRule(target.weight, self.model.n, bounds, task_error=task_error)
 
 
 def restart_seeds(key: bytes, lower: Array, upper: Array, unbounded: NDArray[np.bool_],
