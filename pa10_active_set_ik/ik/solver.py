@@ -485,10 +485,10 @@ class ActiveSetIK:
         """
         Search from ``q``, restarted from :func:`restart_seeds` while attempts stall.
 
-        Restart attempts correct their steps for the curvature of a valley
-        (:meth:`_curving_rule`). Returns the converged attempt, else the lowest-cost one, with
-        the iterations and backtracks of all, and the number of restarts (doc/design.md,
-        "Restarts, plateau stop and damping on several arms").
+        Restart attempts of the coupled method correct their steps for the curvature of a
+        valley (:meth:`_restart_rule`). Returns the converged attempt, else the lowest-cost
+        one, with the iterations and backtracks of all, and the number of restarts
+        (doc/design.md, "Restarts, plateau stop and damping on several arms").
         """
         remaining = self.settings.max_iterations
         best: Run | None = None
@@ -517,13 +517,20 @@ class ActiveSetIK:
                 seeds = restart_seeds(target.key() + seed.tobytes(), self.model.finite_lower,
                                       self.model.finite_upper, self.model.unbounded, seed)
             q = next(seeds)
-            rule = self._curving_rule(target, bounds)
+            rule = self._restart_rule(target, bounds)
             restarts += 1
         best.iterations, best.backtracks = total, backtracks
         return best, restarts
 
-    def _curving_rule(self, target: Target, bounds: StepBounds) -> CoupledRule:
-        """Return a coupled rule whose steps on a valley floor get the curvature correction."""
+    def _restart_rule(self, target: Target, bounds: StepBounds) -> StepRule:
+        """
+        Return the rule of an attempt from a restart seed.
+
+        The coupled method's steps on a valley floor get the curvature correction there; the
+        paper's rule stays the paper's.
+        """
+        if self.settings.method is not Method.COUPLED:
+            return self._rule(target, bounds)
         tip_state = self.model.tip_state
 
         def task_error(q: Array) -> Array:

@@ -5,8 +5,11 @@
 from hypothesis import given, settings, strategies as st
 from hypothesis.extra import numpy as hnp
 import numpy as np
+from pa10_active_set_ik import ActiveSetIK, ArmModel, SolverSettings
 from pa10_active_set_ik.ik.bounds import StepBounds
 from pa10_active_set_ik.ik.coupled_rule import CoupledRule
+from pa10_active_set_ik.ik.paper_rule import PaperRule
+from pa10_active_set_ik.ik.target import Target
 
 N, M = 4, 3                    # a synthetic task: 4 joints, a 3-D position error
 
@@ -95,3 +98,14 @@ def test_a_corrected_trial_stays_in_the_box_and_within_the_ratio_of_the_step(
     assert np.all(np.abs(trial) <= half_width)
     step = np.linalg.norm(plain - q0)
     assert np.linalg.norm(trial - plain) <= 0.5 * CoupledRule.CURVATURE_RATIO * step + 1e-15
+
+
+def test_only_the_coupled_method_restarts_with_the_curvature_correction():
+    model = ArmModel.from_urdf()
+    bounds = StepBounds(np.full(model.n, -0.1), np.full(model.n, 0.1))
+    for method, rule in (('coupled', CoupledRule), ('paper', PaperRule)):
+        settings = SolverSettings(method=method)
+        target = Target(model.position(np.zeros(model.n)), None, settings)
+        restart = ActiveSetIK(model, settings)._restart_rule(target, bounds)
+        assert type(restart) is rule
+        assert (getattr(restart, '_task_error', None) is not None) == (method == 'coupled')
