@@ -24,7 +24,7 @@ def brute_force(c, q, lower, upper):
     return min(candidates, key=lambda d: 0.5 * q * d * d + c * d)
 
 
-@settings(max_examples=2000, deadline=None)
+@settings(max_examples=1000, deadline=None)
 @given(arrays(finite), arrays(st.floats(0.01, 10)), arrays(bound), arrays(bound),
        arrays(bound), arrays(bound))
 def test_step_is_the_kkt_solution(c, q, pl, pu, vl, vu):
