@@ -6,7 +6,7 @@ The solver: one IK query, one control period, or a whole path, under the joint l
 The method and where it departs from the paper: doc/design.md, "The method".
 """
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 import time
 
 import numpy as np
@@ -430,10 +430,15 @@ class ActiveSetIK:
         return StepBounds(np.full(n, -np.inf), np.full(n, np.inf), reach, start)
 
     def _rule(self, target: Target, bounds: StepBounds, held: NDArray[np.int8] | None = None,
-              posture: Posture | None = None) -> StepRule:
-        """Return a fresh step rule of the settings' method for one loop."""
+              posture: Posture | None = None,
+              task_error: Callable[[Array], Array] | None = None) -> StepRule:
+        """
+        Return a fresh step rule of the settings' method for one loop.
+
+        ``task_error``: the coupled rule's curvature correction (the paper's rule has none).
+        """
         if self.settings.method is Method.COUPLED:
-            return CoupledRule(target.weight, self.model.n, bounds, held, posture)
+            return CoupledRule(target.weight, self.model.n, bounds, held, posture, task_error)
         return PaperRule(self.settings, target.weight, self.model.n, bounds, posture)
 
     def _period_posture(self, start: Array, dt: float) -> Posture | None:
@@ -529,8 +534,6 @@ class ActiveSetIK:
         The coupled method's steps on a valley floor get the curvature correction there; the
         paper's rule stays the paper's.
         """
-        if self.settings.method is not Method.COUPLED:
-            return self._rule(target, bounds)
         tip_state = self.model.tip_state
 
         def task_error(q: Array) -> Array:
@@ -540,7 +543,7 @@ class ActiveSetIK:
                 return position_error
             return np.concatenate((position_error, rotation_error))
 
-        return CoupledRule(target.weight, self.model.n, bounds, task_error=task_error)
+        return self._rule(target, bounds, task_error=task_error)
 
 
 def restart_seeds(key: bytes, lower: Array, upper: Array, unbounded: NDArray[np.bool_],

@@ -252,11 +252,16 @@ class GoalTracker:
         """
         if self._feedback is not None and self._feedback.newest is None:
             raise RequestError('no measured joint state yet: a path starts from one')
+
+        def plan_from(ik: ActiveSetIK, config: NodeConfig, q: Array, velocity: Array):
+            job = PathJob(targets, followed_rotation(config, rotations, use_orientation),
+                          config.period, q, velocity)
+            return PathPlan(ik, job, self.paths)
+
         with self._lock:
             config, q0, v0 = self._config, self._q, self._velocity
         ik = config.make_solver()       # outside the lock: copies the model
-        plan = PathPlan(ik, PathJob(targets, followed_rotation(config, rotations, use_orientation),
-                                    config.period, q0, v0), self.paths)
+        plan = plan_from(ik, config, q0, v0)
         plan.solve_first()         # ready for the first period after acceptance
         with self._lock:
             # A cycle being computed would move the arm from the state the plan starts from.
@@ -267,9 +272,7 @@ class GoalTracker:
             # otherwise the plan's thread solves it from the state the path starts from.
             moved = not (np.array_equal(self._q, q0) and np.array_equal(self._velocity, v0))
             if self._config is not config or moved:
-                plan = PathPlan(ik, PathJob(
-                    targets, followed_rotation(self._config, rotations, use_orientation),
-                    self._config.period, self._q, self._velocity), self.paths)
+                plan = plan_from(ik, self._config, self._q, self._velocity)
             goal = Goal(Mode.PATH, plan=plan, path_length=len(targets))
             if self._closed:
                 return goal

@@ -8,6 +8,7 @@ consistent with the node: doc/design.md, "Solving in worker processes".
 """
 
 from collections import deque
+from collections.abc import Callable
 from concurrent.futures import Future
 import ctypes
 import itertools
@@ -215,6 +216,14 @@ class Worker:
         on_exit(self, self.process.exitcode)
 
 
+def started(start: Callable[[], Worker]) -> tuple[Worker | None, str]:
+    """Return ``start()``'s worker and '', or None and why it could not start."""
+    try:
+        return start(), ''
+    except WORKER_START_ERRORS as error:
+        return None, f'{type(error).__name__}: {error}'
+
+
 def close_all(pools) -> None:
     """Stop the workers of several pools (ServicePool, PathWorker) together."""
     workers = [worker for pool in pools for worker in pool.closing()]
@@ -292,14 +301,11 @@ class ServicePool:
     def _refill(self) -> str:
         """Start workers up to the pool's size (the lock held); '' unless none runs, then why."""
         problem = ''
-        while len(self._workers) < self._size:
-            try:
-                worker = self._start()
-            except WORKER_START_ERRORS as error:
-                problem = f'{type(error).__name__}: {error}'
-                break
-            self._workers.append(worker)
-            self._idle.append(worker)
+        while len(self._workers) < self._size and not problem:
+            worker, problem = started(self._start)
+            if worker is not None:
+                self._workers.append(worker)
+                self._idle.append(worker)
         return '' if self._workers else f'no solver worker could be started: {problem}'
 
     def _dispatch(self) -> None:
@@ -371,10 +377,8 @@ class PathWorker:
         with self._lock:
             problem = 'the node is stopping' if self._closed else ''
             if self._worker is None and not problem:
-                try:
-                    self._worker = self._start()
-                except WORKER_START_ERRORS as error:
-                    problem = f'no path solver could be started: {type(error).__name__}: {error}'
+                self._worker, why = started(self._start)
+                problem = why and f'no path solver could be started: {why}'
             if self._worker is not None and not problem:
                 ident = next(self._ids)
                 self._plans[ident] = plan
@@ -424,13 +428,8 @@ class PathWorker:
                 return
             stranded = list(self._plans.values())
             self._plans.clear()
-            try:
-                self._worker = self._start()
-            except WORKER_START_ERRORS as error:    # the next path tries again
-                self._worker = None
-                problem = f'; no new one could be started: {type(error).__name__}: {error}'
-            else:
-                self.replaced += 1
-                problem = ''
+            self._worker, why = started(self._start)     # None: the next path tries again
+            self.replaced += self._worker is not None
+            problem = why and f'; no new one could be started: {why}'
         for plan in stranded:
             plan.finish(error=f'the path solver died (exit code {code}){problem}')
