@@ -75,7 +75,8 @@ def record(start, logs: Path) -> ClosedLoop:
         for command, name in ((mock, 'mock_arm'), (node, 'ik_node_closed_loop')):
             processes.append(subprocess.Popen(command, stdout=open(logs / f'{name}.log', 'w'),
                                               stderr=subprocess.STDOUT))
-        _spin_until(recorder, lambda: recorder.commands and recorder.paths
+        # mock_arm's states too: each pair of processes discovers the other on its own.
+        _spin_until(recorder, lambda: recorder.commands and recorder.states and recorder.paths
                     .get_subscription_count(), 'start')
         recorder.paths.publish(path_message(RUN))
         _spin_until(recorder, lambda: _played(recorder.status), 'play the line')
