@@ -12,6 +12,7 @@ band around the newest one, and starts again from it when the arm has left its c
 from dataclasses import dataclass
 from enum import IntEnum, StrEnum
 import math
+from operator import itemgetter
 import threading
 from typing import NamedTuple
 
@@ -56,11 +57,6 @@ class FeedbackConfig:
     resync_tolerance: float       # rad: a command and the measured state further apart resync
     state_timeout: float          # s on the node's clock: a measured state older is stale
 
-    def leash(self, q: Array) -> Leash:
-        """Return the band around ``q`` the commands keep to: LEASH_FRACTION of the tolerance."""
-        half = LEASH_FRACTION * self.resync_tolerance
-        return Leash(q - half, q + half)
-
 
 class Measured(NamedTuple):
     """One measured joint state, in the chain's order."""
@@ -82,7 +78,7 @@ class ChainOrder:
     def __init__(self, chain: tuple[str, ...]):
         self.chain = chain
         self._names: tuple[str, ...] | None = None
-        self._index: list[int] = []
+        self._pick = _picker([])
         self._at_rest = np.zeros(len(chain))      # shared by the states without velocities
         self._at_rest.flags.writeable = False
 
@@ -90,33 +86,27 @@ class ChainOrder:
         """
         Return the positions and velocities of the chain joints.
 
-        Velocities that do not name every chain joint with a finite value (empty, NaN: a joint
-        without that interface) are 0. RequestError as :meth:`positions`.
-        """
-        q = self.positions(names, positions)
-        velocity = [velocities[k] for k in self._index] if len(velocities) == len(names) else []
-        finite = velocity and all(map(math.isfinite, velocity))
-        return q, np.array(velocity, dtype=float) if finite else self._at_rest
-
-    def positions(self, names, positions) -> Array:
-        """
-        Return the positions of the chain joints.
-
         RequestError for names and positions of different lengths, a joint named twice, or a
-        chain joint missing or not finite.
+        chain joint missing or with a position not finite. Velocities that do not name every
+        chain joint with a finite value (empty, NaN: a joint without that interface) are 0.
         """
         if len(names) != len(positions):
             raise RequestError(f'{len(names)} names but {len(positions)} positions')
-        names = tuple(names)
-        if names != self._names:
-            self._index = self._find(names)
+        if names is not self._names:
+            names = tuple(names)
+            if names != self._names:
+                self._pick = _picker(self._find(names))
             self._names = names
         # Plain floats: the few values of one state cost less so than as numpy's small arrays.
-        q = [positions[k] for k in self._index]
-        if not all(map(math.isfinite, q)):
+        q = self._pick(positions)
+        if not _finite(q):
             bad = [name for name, value in zip(self.chain, q) if not math.isfinite(value)]
             raise RequestError(f'positions not finite: {bad}')
-        return np.array(q, dtype=float)
+        if len(velocities) != len(names):
+            return np.array(q, dtype=float), self._at_rest
+        velocity = self._pick(velocities)
+        return (np.array(q, dtype=float),
+                np.array(velocity, dtype=float) if _finite(velocity) else self._at_rest)
 
     def _find(self, names: tuple[str, ...]) -> list[int]:
         where = {name: k for k, name in enumerate(names)}
@@ -127,6 +117,18 @@ class ChainOrder:
         if missing:
             raise RequestError(f'chain joints missing: {missing}')
         return [where[name] for name in self.chain]
+
+
+def _picker(index: list[int]):
+    """Return a function giving the items at ``index`` of a sequence, as a tuple."""
+    if len(index) < 2:          # itemgetter of one index gives the item, not a tuple
+        return lambda values: tuple(values[k] for k in index)
+    return itemgetter(*index)
+
+
+def _finite(values: tuple[float, ...]) -> bool:
+    """Say whether every value is finite (their sum is, unless one is not or it overflows)."""
+    return math.isfinite(sum(values)) or all(map(math.isfinite, values))
 
 
 class FeedbackStep(NamedTuple):
@@ -151,8 +153,8 @@ class ArmFeedback:
     """
 
     def __init__(self, config: FeedbackConfig, joint_names: tuple[str, ...]):
-        self.config = config
         self._names = joint_names
+        self.config = config
         self._order = ChainOrder(joint_names)
         self._lock = threading.Lock()
         self._newest: Measured | None = None
@@ -165,6 +167,18 @@ class ArmFeedback:
         self.resync_joints: tuple[str, ...] = ()     # those of the last one
 
     @property
+    def config(self) -> FeedbackConfig:
+        """Return the feedback parameters."""
+        return self._config
+
+    @config.setter
+    def config(self, config: FeedbackConfig) -> None:
+        self._config = config
+        # The band the commands keep to around a measured state: LEASH_FRACTION of the
+        # tolerance on either side.
+        self._half_band = np.full(len(self._names), LEASH_FRACTION * config.resync_tolerance)
+
+    @property
     def newest(self) -> Measured | None:
         """Return the newest measured state, None before the first."""
         return self._newest
@@ -173,7 +187,7 @@ class ArmFeedback:
         """Take a measured state (RequestError, counted, for one that is bad or out of order)."""
         try:
             q, velocity = self._order.state(names, positions, velocities)
-            leash = self.config.leash(q)
+            leash = Leash(q - self._half_band, q + self._half_band)
             with self._lock:
                 newest = self._newest
                 if newest is not None and stamp < newest.stamp:
@@ -211,8 +225,8 @@ class ArmFeedback:
                        's): braking to rest and holding') if first else ''
             return FeedbackStep(Feedback.STALE, q, velocity, age=age, stamp=newest.stamp,
                                 message=message)
-        distance = np.abs(q - newest.q)
-        gap = float(distance.max())
+        difference = (q - newest.q).tolist()
+        gap = max(max(difference), -min(difference))
         if self._started and gap <= self.config.resync_tolerance:
             # Back from a silence within the tolerance: the arm kept to the commands, which
             # go on from where they are; a start from the state would jump back to it.
@@ -221,7 +235,7 @@ class ArmFeedback:
             self._stale = False
             return FeedbackStep(Feedback.TRACKING, q, velocity, newest.leash, message=message,
                                 age=age, gap=gap, stamp=newest.stamp)
-        message = self._restart_message(distance > self.config.resync_tolerance)
+        message = self._restart_message(np.abs(q - newest.q) > self.config.resync_tolerance)
         # At start-up at rest; a resync from the arm's motion, so that its commands do not
         # stop it short where it still moves (pushed by hand, or after the node stalled).
         limits = model.velocity_limits

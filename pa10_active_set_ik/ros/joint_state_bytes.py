@@ -9,6 +9,7 @@ other encodings go through rclpy (doc/design.md, "The control loop takes its own
 """
 
 import struct
+from typing import NamedTuple
 
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
@@ -22,9 +23,51 @@ _UINT32 = struct.Struct('<I')
 _STAMP = struct.Struct('<iII')      # header.stamp.sec, .nanosec, frame_id's length
 
 
+class _Arrays(NamedTuple):
+    """Where a JointState's positions and velocities are: both counts and arrays in one unpack."""
+
+    at: int                 # the offset past the names
+    positions: int          # how many
+    velocities: int
+    layout: struct.Struct   # from ``at``: positions' count, positions, velocities' count, ...
+
+    @classmethod
+    def read(cls, raw: bytes, at: int) -> '_Arrays':
+        """
+        Find the arrays of ``raw`` from ``at``.
+
+        Alignment counts from the end of the 4-byte encapsulation header; a sequence of
+        doubles is aligned to 8 only when it has an element.
+        """
+        start, layout, counts = at, '<', []
+        for _ in range(2):                        # position, velocity; effort is not read
+            pad = _align(at, 4) - at
+            count, = _UINT32.unpack_from(raw, at + pad)
+            at += pad + 4
+            layout += f'{pad}xI'
+            if count:
+                layout += f'{_align(at, 8) - at}x'
+                at = _align(at, 8)
+            layout += f'{count}d'
+            at += 8 * count
+            counts.append(count)
+        return cls(start, *counts, struct.Struct(layout))
+
+    def values(self, raw: bytes) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
+        """Return the positions and velocities, None if ``raw`` has others than these."""
+        try:
+            values = self.layout.unpack_from(raw, self.at)
+        except struct.error:
+            return None
+        n = self.positions
+        if values[0] != n or values[n + 1] != self.velocities:
+            return None
+        return values[1:n + 1], values[n + 2:]
+
+
 class JointStateReader:
     """
-    Reads serialized JointStates; keeps the last one's names, which a robot sends every time.
+    Reads serialized JointStates; keeps the last one's layout, which a robot sends every time.
 
     One thread's: the control loop's.
     """
@@ -32,6 +75,7 @@ class JointStateReader:
     def __init__(self):
         self._names_bytes = b''
         self._names: tuple[str, ...] = ()
+        self._arrays: _Arrays | None = None
 
     def read(self, raw: bytes) -> Fields:
         """Return a serialized JointState's fields; RequestError if it is not one."""
@@ -42,12 +86,7 @@ class JointStateReader:
             raise RequestError(f'not a serialized JointState ({error})') from None
 
     def read_cdr(self, raw: bytes) -> Fields:
-        """
-        Return the fields of a JointState in little-endian CDR.
-
-        Alignment counts from the end of the 4-byte encapsulation header; a sequence of
-        doubles is aligned to 8 only when it has an element.
-        """
+        """Return the fields of a JointState in little-endian CDR (alignment: _Arrays.read)."""
         sec, nanosec, length = _STAMP.unpack_from(raw, 4)
         start = _align(16 + length, 4)            # past header.frame_id
         if self._names_bytes and raw.startswith(self._names_bytes, start):
@@ -55,16 +94,14 @@ class JointStateReader:
         else:
             names, at = _read_names(raw, start)
             self._names_bytes, self._names = raw[start:at], names
-        arrays = []
-        for _ in range(2):                        # position, velocity; effort is not read
-            at = _align(at, 4)
-            count, = _UINT32.unpack_from(raw, at)
-            at += 4
-            if count:
-                at = _align(at, 8)
-            arrays.append(struct.unpack_from(f'<{count}d', raw, at))
-            at += 8 * count
-        return names, arrays[0], arrays[1], _seconds(sec, nanosec)
+        arrays = self._arrays
+        values = None if arrays is None or arrays.at != at else arrays.values(raw)
+        if values is None:
+            arrays = self._arrays = _Arrays.read(raw, at)
+            values = arrays.values(raw)
+            if values is None:
+                raise struct.error('the arrays end beyond the message')
+        return names, values[0], values[1], _seconds(sec, nanosec)
 
 
 def read_deserialized(raw: bytes) -> Fields:

@@ -249,7 +249,7 @@ def test_bad_measured_states_are_refused_and_counted(names, positions, reason):
 
 def test_measured_states_come_in_any_order_with_other_joints_but_not_from_the_past():
     order = NAMES[::-1] + ['gripper']
-    q = ChainOrder(tuple(NAMES)).positions(order, list(range(7, 0, -1)) + [5.0])
+    q, _ = ChainOrder(tuple(NAMES)).state(order, list(range(7, 0, -1)) + [5.0], [])
     np.testing.assert_array_equal(q, np.arange(1, 8))
     loop = Loop(SimulatedArm(CONFIG.initial_positions))
     loop.tracker.measure(NAMES, CONFIG.initial_positions.tolist(), [], 2.0, 2.0)
@@ -277,6 +277,38 @@ def test_the_chain_is_read_from_any_order_however_the_names_change(messages, see
         by_name = dict(zip(names, zip(positions, velocities)))
         np.testing.assert_array_equal(q, [by_name[name][0] for name in NAMES])
         np.testing.assert_array_equal(velocity, [by_name[name][1] for name in NAMES])
+
+
+VALUE = st.one_of(st.floats(-4.0, 4.0), st.sampled_from([math.nan, math.inf, -math.inf, 1e308]))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(1, 3), st.data())
+def test_a_state_is_refused_exactly_when_a_chain_position_is_not_finite(size, data):
+    """
+    Chains of one joint and more, names repeated as the same tuple, values of any size.
+
+    1e308 twice overflows a sum of finite values; velocities not all finite are 0.
+    """
+    chain = tuple(f'joint_{k}' for k in range(size))
+    order, names = ChainOrder(chain), None
+    for _ in range(data.draw(st.integers(1, 5))):
+        if names is None or data.draw(st.booleans()):
+            names = tuple(data.draw(st.permutations(chain + ('gripper',))))
+        positions = data.draw(st.lists(VALUE, min_size=len(names), max_size=len(names)))
+        velocities = data.draw(st.lists(VALUE, min_size=len(names), max_size=len(names))
+                               | st.just([]))
+        by_name = dict(zip(names, zip(positions, velocities or [0.0] * len(names))))
+        wanted_q = [by_name[name][0] for name in chain]
+        if not all(map(math.isfinite, wanted_q)):
+            with pytest.raises(RequestError, match='positions not finite'):
+                order.state(names, tuple(positions), tuple(velocities))
+            continue
+        q, velocity = order.state(names, tuple(positions), tuple(velocities))
+        wanted_velocity = [by_name[name][1] for name in chain]
+        np.testing.assert_array_equal(q, wanted_q)
+        np.testing.assert_array_equal(velocity, wanted_velocity
+                                      if all(map(math.isfinite, wanted_velocity)) else 0.0)
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])

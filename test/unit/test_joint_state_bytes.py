@@ -49,6 +49,18 @@ def test_the_cdr_reader_reads_what_rclpy_deserializes(messages, repeats):
 
 
 @settings(max_examples=100, deadline=None)
+@given(st.lists(NAME, max_size=9), st.lists(st.tuples(VALUES, VALUES, st.sampled_from(['', 'b'])),
+                                            min_size=1, max_size=6))
+def test_the_same_names_with_arrays_of_other_lengths_are_read_as_sent(names, arrays):
+    """The kept layout never outlives the arrays it was found for."""
+    reader = JointStateReader()
+    for positions, velocities, frame in arrays:
+        msg = JointState(name=names, position=positions, velocity=velocities)
+        msg.header.frame_id = frame
+        assert_same(reader.read(serialize_message(msg)), msg)
+
+
+@settings(max_examples=100, deadline=None)
 @given(joint_states(), st.data())
 def test_bytes_cut_before_the_velocities_end_are_refused(msg, data):
     raw = serialize_message(msg)
