@@ -7,6 +7,7 @@ The method and where it departs from the paper: doc/design.md, "The method".
 """
 
 from collections.abc import Callable, Iterator
+import itertools
 import time
 
 import numpy as np
@@ -29,7 +30,8 @@ from .target import bounded, checked_configuration, checked_target, MAX_COORDINA
     Target
 from ..exceptions import ConfigError, RequestError
 
-RESTART_SPAN = 0.6       # restart seeds: uniform over the middle 60 % of each joint range
+RESTART_SPAN = 0.8       # restart seeds: over the middle 80 % of each joint range ...
+RESTART_CYCLE = 1024     # ... in cells of a scrambled Halton sequence, distinct for this many
 SETTLE_PERIODS = 200     # track(): periods onto the last target before braking to rest
 MIN_PERIOD, MAX_PERIOD = 1e-6, 3600.0     # s; the control periods a call may ask for
 
@@ -551,6 +553,12 @@ def restart_seeds(key: bytes, lower: Array, upper: Array, unbounded: NDArray[np.
     """
     Yield the restart configurations of one request, from a generator seeded by ``key``.
 
+    The k-th seed is the k-th point of a Halton sequence, joint i in base the i-th prime
+    (2 for the first joint), each digit place of each joint scrambled by a random
+    permutation of its digits, and jittered uniformly within its finest cell: every joint's
+    seeds cover its span evenly from the first ones on (doc/design.md, "Restarts, plateau
+    stop and damping on several arms").
+
     Parameters
     ----------
     key
@@ -565,8 +573,8 @@ def restart_seeds(key: bytes, lower: Array, upper: Array, unbounded: NDArray[np.
     Yields
     ------
     Array
-        Configurations uniform over the middle RESTART_SPAN of each range; for an unbounded
-        joint, over a whole turn about its ``seed`` angle.
+        Configurations over the middle RESTART_SPAN of each range; for an unbounded joint,
+        over a whole turn about its ``seed`` angle.
 
     """
     rng = np.random.default_rng(np.frombuffer(key, dtype=np.uint32))
@@ -575,9 +583,33 @@ def restart_seeds(key: bytes, lower: Array, upper: Array, unbounded: NDArray[np.
     low = middle - half
     width = (middle + half) - low
     n = len(low)
-    while True:
-        # rng.uniform(low, high)'s own arithmetic, without its argument handling.
-        yield low + width * rng.random(n)
+    bases = _primes(n)
+    # The digit places of each joint's index, as many as RESTART_CYCLE takes in base 2 (the
+    # unused places of larger bases weigh nothing).
+    places = RESTART_CYCLE.bit_length() - 1
+    powers = bases[:, None].astype(float) ** np.arange(places)
+    weights = np.where(powers < RESTART_CYCLE, 1.0 / (bases[:, None] * powers), 0.0)
+    finest = weights.min(axis=1, where=weights > 0.0, initial=1.0)
+    # One permutation of the digits 0 .. base - 1 per joint and place.
+    digit = np.arange(int(bases[-1]))
+    permutations = np.where(digit < bases[:, None, None], rng.random((n, places, len(digit))),
+                            2.0).argsort(axis=2)
+    joints, place = np.arange(n)[:, None], np.arange(places)
+    for k in itertools.count():
+        digits = (k // powers % bases[:, None]).astype(np.intp)
+        cell = (permutations[joints, place, digits] * weights).sum(axis=1)
+        yield low + width * (cell + finest * rng.random(n))
+
+
+def _primes(count: int) -> NDArray[np.int64]:
+    """Return the first ``count`` primes."""
+    primes: list[int] = []
+    candidate = 2
+    while len(primes) < count:
+        if all(candidate % p for p in primes):
+            primes.append(candidate)
+        candidate += 1
+    return np.array(primes)
 
 
 def _task_error(target: Target, position_error: Array, rotation_error: Array | None) -> Array:

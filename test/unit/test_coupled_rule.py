@@ -99,6 +99,21 @@ def test_restart_seeds_repeat_for_a_request_and_stay_in_the_middle_of_the_ranges
     assert np.all(np.abs(wide - seed)[:, unbounded] <= np.pi)
 
 
+@given(st.binary(min_size=4, max_size=200).filter(lambda key: len(key) % 4 == 0))
+def test_restart_seeds_cover_each_joints_span_evenly_from_the_first_ones_on(key):
+    # Joint i's first p_i seeds (p_i the i-th prime) fall one in each p_i-th of its span;
+    # the first joint's first 16, one in each sixteenth. iid seeds do so rarely.
+    bounded, seed = np.zeros(ARM.n, bool), np.zeros(ARM.n)
+    seeds = np.array(list(itertools.islice(solver.restart_seeds(key, ARM.lower, ARM.upper,
+                                                                bounded, seed), 17)))
+    middle, half = 0.5 * (ARM.upper + ARM.lower), solver.RESTART_SPAN * 0.5 * (
+        ARM.upper - ARM.lower)
+    fraction = (seeds - (middle - half)) / (2.0 * half)
+    assert sorted((fraction[:16, 0] * 16).astype(int).tolist()) == list(range(16))
+    for joint, base in enumerate((2, 3, 5, 7, 11, 13, 17)):
+        assert sorted((fraction[:base, joint] * base).astype(int).tolist()) == list(range(base))
+
+
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(points, configurations, configurations, st.sampled_from([0.0, 0.3]),
        st.one_of(st.none(), st.floats(0.05, 1.0)))
@@ -189,8 +204,10 @@ def test_unreachable_target_ends_at_the_closest_point_within_the_limits():
         target, HOME)
     assert not result.converged and result.status == 'max_iterations'
     assert ARM.within_limits(result.q) and result.iterations == 400
+    # The stretched arm is singular: attempts crawl towards it and stop on a plateau, the best
+    # a few mm short of the full reach of 1 m (which attempts come closest depends on the seeds).
     reach = np.linalg.norm(ARM.position(result.q) - [0, 0, 0.317])
-    assert abs(reach - 1.0) < 1e-3
+    assert abs(reach - 1.0) < 5e-3
 
 
 def test_time_budget_stops_the_restarts():
