@@ -7,6 +7,7 @@ The method and where it departs from the paper: doc/design.md, "The method".
 """
 
 from collections.abc import Callable, Iterator
+import functools
 import itertools
 import time
 
@@ -583,33 +584,39 @@ def restart_seeds(key: bytes, lower: Array, upper: Array, unbounded: NDArray[np.
     low = middle - half
     width = (middle + half) - low
     n = len(low)
-    bases = _primes(n)
-    # The digit places of each joint's index, as many as RESTART_CYCLE takes in base 2 (the
-    # unused places of larger bases weigh nothing).
-    places = RESTART_CYCLE.bit_length() - 1
-    powers = bases[:, None].astype(float) ** np.arange(places)
-    weights = np.where(powers < RESTART_CYCLE, 1.0 / (bases[:, None] * powers), 0.0)
-    finest = weights.min(axis=1, where=weights > 0.0, initial=1.0)
-    # One permutation of the digits 0 .. base - 1 per joint and place.
-    digit = np.arange(int(bases[-1]))
-    permutations = np.where(digit < bases[:, None, None], rng.random((n, places, len(digit))),
-                            2.0).argsort(axis=2)
-    joints, place = np.arange(n)[:, None], np.arange(places)
+    bases, divisors, weights, finest, offsets = _halton_layout(n)
+    places, top = divisors.shape[1], int(bases[-1, 0])
+    # One permutation of the digits 0 .. base - 1 per joint and place; values[j, l, d] is
+    # digit d's share of joint j's coordinate at place l (flat, from offsets[j, l]).
+    keys = np.where(np.arange(top) < bases[:, :, None], rng.random((n, places, top)), 2.0)
+    values = (keys.argsort(axis=2) * weights[:, :, None]).ravel()
     for k in itertools.count():
-        digits = (k // powers % bases[:, None]).astype(np.intp)
-        cell = (permutations[joints, place, digits] * weights).sum(axis=1)
-        yield low + width * (cell + finest * rng.random(n))
+        index = (k // divisors % bases + offsets).astype(np.intp)
+        yield low + width * (values.take(index).sum(axis=1) + finest * rng.random(n))
 
 
-def _primes(count: int) -> NDArray[np.int64]:
-    """Return the first ``count`` primes."""
+@functools.cache
+def _halton_layout(n: int) -> tuple[Array, Array, Array, Array, Array]:
+    """
+    Return what the restart seeds of n joints share: bases, places, weights, cells, offsets.
+
+    Joint i's base b (``bases``, n x 1) is the i-th prime; its digit places (``divisors``
+    b^l, n x places) are as many as RESTART_CYCLE takes in base 2, the weight b^-(l+1) of a
+    place past RESTART_CYCLE cells 0; its finest cell (n,) is its smallest weight; row (j, l)
+    of the flat digit values starts at ``offsets[j, l]``. Cached: it depends on n alone.
+    """
     primes: list[int] = []
     candidate = 2
-    while len(primes) < count:
+    while len(primes) < n:
         if all(candidate % p for p in primes):
             primes.append(candidate)
         candidate += 1
-    return np.array(primes)
+    bases: Array = np.array(primes, dtype=float)[:, None]
+    divisors: Array = bases ** np.arange(RESTART_CYCLE.bit_length() - 1, dtype=float)
+    weights: Array = np.where(divisors < RESTART_CYCLE, 1.0 / (bases * divisors), 0.0)
+    finest: Array = weights.min(axis=1, where=weights > 0.0, initial=1.0)
+    offsets: Array = np.arange(divisors.size, dtype=float).reshape(divisors.shape) * primes[-1]
+    return bases, divisors, weights, finest, offsets
 
 
 def _task_error(target: Target, position_error: Array, rotation_error: Array | None) -> Array:
