@@ -7,6 +7,8 @@ The method and where it departs from the paper: doc/design.md, "The method".
 """
 
 from collections.abc import Callable, Iterator
+import functools
+import itertools
 import time
 
 import numpy as np
@@ -29,7 +31,8 @@ from .target import bounded, checked_configuration, checked_target, MAX_COORDINA
     Target
 from ..exceptions import ConfigError, RequestError
 
-RESTART_SPAN = 0.6       # restart seeds: uniform over the middle 60 % of each joint range
+RESTART_SPAN = 0.8       # restart seeds: over the middle 80 % of each joint range ...
+RESTART_CYCLE = 1024     # ... in cells of a scrambled Halton sequence, distinct for this many
 SETTLE_PERIODS = 200     # track(): periods onto the last target before braking to rest
 MIN_PERIOD, MAX_PERIOD = 1e-6, 3600.0     # s; the control periods a call may ask for
 
@@ -551,6 +554,12 @@ def restart_seeds(key: bytes, lower: Array, upper: Array, unbounded: NDArray[np.
     """
     Yield the restart configurations of one request, from a generator seeded by ``key``.
 
+    The k-th seed is the k-th point of a Halton sequence, joint i in base the i-th prime
+    (2 for the first joint), each digit place of each joint scrambled by a random
+    permutation of its digits, and jittered uniformly within its finest cell: every joint's
+    seeds cover its span evenly from the first ones on (doc/design.md, "Restarts, plateau
+    stop and damping on several arms").
+
     Parameters
     ----------
     key
@@ -565,8 +574,8 @@ def restart_seeds(key: bytes, lower: Array, upper: Array, unbounded: NDArray[np.
     Yields
     ------
     Array
-        Configurations uniform over the middle RESTART_SPAN of each range; for an unbounded
-        joint, over a whole turn about its ``seed`` angle.
+        Configurations over the middle RESTART_SPAN of each range; for an unbounded joint,
+        over a whole turn about its ``seed`` angle.
 
     """
     rng = np.random.default_rng(np.frombuffer(key, dtype=np.uint32))
@@ -575,9 +584,39 @@ def restart_seeds(key: bytes, lower: Array, upper: Array, unbounded: NDArray[np.
     low = middle - half
     width = (middle + half) - low
     n = len(low)
-    while True:
-        # rng.uniform(low, high)'s own arithmetic, without its argument handling.
-        yield low + width * rng.random(n)
+    bases, divisors, weights, finest, offsets = _halton_layout(n)
+    places, top = divisors.shape[1], int(bases[-1, 0])
+    # One permutation of the digits 0 .. base - 1 per joint and place; values[j, l, d] is
+    # digit d's share of joint j's coordinate at place l (flat, from offsets[j, l]).
+    keys = np.where(np.arange(top) < bases[:, :, None], rng.random((n, places, top)), 2.0)
+    values = (keys.argsort(axis=2) * weights[:, :, None]).ravel()
+    for k in itertools.count():
+        index = (k // divisors % bases + offsets).astype(np.intp)
+        yield low + width * (values.take(index).sum(axis=1) + finest * rng.random(n))
+
+
+@functools.cache
+def _halton_layout(n: int) -> tuple[Array, Array, Array, Array, Array]:
+    """
+    Return what the restart seeds of n joints share: bases, places, weights, cells, offsets.
+
+    Joint i's base b (``bases``, n x 1) is the i-th prime; its digit places (``divisors``
+    b^l, n x places) are as many as RESTART_CYCLE takes in base 2, the weight b^-(l+1) of a
+    place past RESTART_CYCLE cells 0; its finest cell (n,) is its smallest weight; row (j, l)
+    of the flat digit values starts at ``offsets[j, l]``. Cached: it depends on n alone.
+    """
+    primes: list[int] = []
+    candidate = 2
+    while len(primes) < n:
+        if all(candidate % p for p in primes):
+            primes.append(candidate)
+        candidate += 1
+    bases: Array = np.array(primes, dtype=float)[:, None]
+    divisors: Array = bases ** np.arange(RESTART_CYCLE.bit_length() - 1, dtype=float)
+    weights: Array = np.where(divisors < RESTART_CYCLE, 1.0 / (bases * divisors), 0.0)
+    finest: Array = weights.min(axis=1, where=weights > 0.0, initial=1.0)
+    offsets: Array = np.arange(divisors.size, dtype=float).reshape(divisors.shape) * primes[-1]
+    return bases, divisors, weights, finest, offsets
 
 
 def _task_error(target: Target, position_error: Array, rotation_error: Array | None) -> Array:
