@@ -73,12 +73,14 @@ def test_posture_step_is_in_the_null_space_inside_the_box_and_optimal(problem):
     assert np.sum((delta - goal) ** 2) <= np.sum(goal ** 2) + 1e-12
     # KKT of min 1/2 |delta - goal|^2 on {J delta = 0, delta_H = 0, box}, checked by least
     # squares whenever more joints than task rows are strictly inside (the stage's own stop
-    # at <= m free joints returns a feasible, not necessarily optimal, step).
+    # at <= m free joints returns a feasible, not necessarily optimal, step) and their J_S is
+    # far enough from singular that the stage's Gram regularisation (SINGULAR cond(J_S J_S^T)
+    # |goal|, as below) stays under the tolerance.
     at_lower = ~held & (trial + delta <= lower + 1e-12)
     at_upper = ~held & (trial + delta >= upper - 1e-12)
     inside = ~held & ~at_lower & ~at_upper
-    if np.count_nonzero(inside) > jacobian.shape[0] and np.linalg.matrix_rank(
-            jacobian[:, inside]) == jacobian.shape[0]:
+    if np.count_nonzero(inside) > jacobian.shape[0] and SINGULAR * np.linalg.cond(
+            jacobian[:, inside] @ jacobian[:, inside].T) * (1 + np.linalg.norm(goal)) < 1e-8:
         y = np.linalg.lstsq(jacobian[:, inside].T, (goal - delta)[inside], rcond=None)[0]
         pull = goal - delta - jacobian.T @ y       # the bounds' multipliers
         assert np.allclose(pull[inside], 0.0, atol=1e-7)
