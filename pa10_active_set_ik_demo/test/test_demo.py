@@ -4,27 +4,24 @@
 make demo's claims, checked on real runs: the paper's two tasks through real ik_node processes.
 
 The installed ``paper_demo`` runs once online (one ik_node process per run, over loopback DDS in
-this test process's own domain, see conftest.py) and, at the same time, once with
-``--offline``. Every check recomputes what it needs from the recorded CSV series, the packaged
-YAML's limits and the model's forward kinematics; the demo's own summary (summary.json,
-results.md) is only compared against, never used as evidence.
+a domain of its own) and, at the same time, once with ``--offline``; conftest.py beside this
+file starts both as soon as the session's tests are collected. Every check recomputes what it
+needs from the recorded CSV series, the packaged YAML's limits and the model's forward
+kinematics; the demo's own summary (summary.json, results.md) is only compared against, never
+used as evidence.
 """
 
 import csv
 import json
 from pathlib import Path
 import struct
-import subprocess
 
-from ament_index_python.packages import get_package_prefix
 import numpy as np
 from pa10_active_set_ik import ArmModel
 from pa10_active_set_ik.ros.files import packaged_parameters_file, read_parameters_file
 import pytest
 
 pytestmark = pytest.mark.demo
-DEMO_PACKAGE = 'pa10_active_set_ik_demo'
-DEMO = Path(get_package_prefix(DEMO_PACKAGE)) / 'lib' / DEMO_PACKAGE / 'paper_demo'
 RUNS = [f'{task}_{setting}_{mode}' for setting in ('fast', 'slow') for task in ('line', 'circle')
         for mode in ('unconstrained', 'constrained')]
 CONSTRAINED = [run for run in RUNS if run.endswith('_constrained')]
@@ -36,29 +33,7 @@ SLACK = 1e-9           # rad, rad/s: what the demo counts as rounding at a limit
 FIGURE_SIZES = {'configuration': (1200, 600), 'angles': (1200, 800),
                 'velocities': (1200, 800), 'error': (1000, 500), 'laps': (1200, 800),
                 'accelerations': (1200, 800), 'loop': (900, 600)}
-DEMO_TIMEOUT = 600     # s; a stuck run fails the fixture instead of hanging the suite
 CLOSED_LOOP = '## The arm in the loop'     # results.md's section of the closed loop
-
-
-@pytest.fixture(scope='module')
-def demo_runs(tmp_path_factory):
-    """Run the online and the offline demo side by side (the online one mostly waits)."""
-    directories = {name: tmp_path_factory.mktemp(name) for name in ('online', 'offline')}
-    processes = {name: subprocess.Popen(
-        [str(DEMO), '--output', str(directory)] + (['--offline'] if name == 'offline' else []),
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        for name, directory in directories.items()}
-    outputs = {}
-    try:
-        for name, process in processes.items():
-            outputs[name], _ = process.communicate(timeout=DEMO_TIMEOUT)
-            assert process.returncode == 0, outputs[name][-3000:]
-    finally:
-        for process in processes.values():
-            if process.poll() is None:
-                process.kill()
-                process.wait()
-    return {name: (directories[name], outputs[name]) for name in directories}
 
 
 @pytest.fixture(scope='module')
