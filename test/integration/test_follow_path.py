@@ -2,6 +2,7 @@
 # SPDX-License-Identifier: Apache-2.0
 """follow_path through a real rclpy ActionClient: success, rejection, cancel, preemption."""
 
+import re
 import time
 
 from action_msgs.msg import GoalStatus
@@ -140,7 +141,10 @@ def test_a_path_too_fast_for_the_limits_ends_saying_so(client, action):
     assert answer.result.outcome == FollowPath.Result.ABORTED
     message = answer.result.message
     assert 'it was too fast for the ' in message and 'limits of joint1' in message, message
-    assert message.endswith('the pose is reachable from where the arm stopped'), message
+    # The reason ends the message, but for the note a machine too busy for the solver adds.
+    reason = re.fullmatch(r'(.*?)(; playback waited for the solver in \d+ periods)?',
+                          message).group(1)
+    assert reason.endswith('the pose is reachable from where the arm stopped'), message
     # Reachable indeed: from where the arm stopped, as the node's solver found.
     stopped = np.array(client.joint_states.last().position)
     assert CONFIG.make_solver().solve(MODEL.position(turned), stopped).converged
