@@ -17,14 +17,17 @@ import time
 
 from nav_msgs.msg import Path
 from node_harness import ik_client, IKNodeProcess, packaged_parameters, point, pose, \
-    write_parameters
+    wait_until, write_parameters
 import numpy as np
 from pa10_active_set_ik_interfaces.msg import IKStatus
 from pa10_active_set_ik_interfaces.srv import SolveIK
+from processes import children, cpu_time
 import pytest
 
 LAUNCH_SIGKILL_AFTER = 5.0      # s; ros2 launch's sigterm_timeout
 HOME = np.array([0.0, 0.5, 0.0, 1.2, 0.0, 0.5, 0.0])
+WORKERS = packaged_parameters()['solver_workers'] + 1     # and the paths' worker
+SEARCHING = 0.2                 # s of CPU time a solver worker spends only on a search
 
 
 def start(tmp_path, ignore_sigint=False, new_session=False, **changes):
@@ -132,15 +135,24 @@ def test_while_a_path_is_played(tmp_path, stopped, signum):
     assert_clean_stop(process, signum)
 
 
-def long_solve(client):
-    """Start a solve_ik call that would compute for 30 s: unreachable, 10^6 iterations."""
+def long_solve(process, client):
+    """
+    Start a solve_ik call that would compute for 30 s (unreachable, 10^6 iterations).
+
+    Return it once a solver worker computes it: one of them has spent SEARCHING s of CPU
+    time since the call was sent (an idle worker spends none).
+    """
+    wait_until(lambda: len(children(process.process.pid)) == WORKERS, what='the workers')
+    workers = children(process.process.pid)
+    before = [cpu_time(pid) for pid in workers]
     request = SolveIK.Request()
     request.target = pose([3.0, 3.0, 3.0])
     request.timeout.sec = 30
     service = client.node.create_client(SolveIK, 'solve_ik')
     assert service.wait_for_service(10.0)
     future = service.call_async(request)
-    time.sleep(1.0)          # computing by now
+    wait_until(lambda: any(cpu_time(pid) - spent >= SEARCHING
+                           for pid, spent in zip(workers, before)), what='a worker computing')
     assert not future.done()
     return future
 
@@ -151,7 +163,7 @@ def long_solve(client):
 def test_while_solve_ik_computes_the_solve_is_interrupted(tmp_path, stopped, signals):
     process, client = start(tmp_path, max_iterations=1_000_000)
     stopped.append((process, client))
-    future = long_solve(client)
+    future = long_solve(process, client)
     assert_clean_stop(process, *signals)       # its worker stopped with it, at once
     if future.done():        # answered before the node left the graph
         assert not future.result().success
@@ -171,7 +183,7 @@ def test_the_whole_process_group_signalled_at_once(tmp_path, stopped, signum):
     """The node, its fork server and workers at once: systemd's stop, `timeout`, a terminal."""
     process, client = start(tmp_path, new_session=True, max_iterations=1_000_000)
     stopped.append((process, client))
-    long_solve(client)                 # one worker busy; the others and the path worker idle
+    long_solve(process, client)        # one worker busy; the others and the path worker idle
     os.killpg(process.process.pid, signum)
     assert_clean_stop(process)
 

@@ -3,7 +3,6 @@
 """ik_node's solver workers: the executor never waits, changes reach them, faults are survived."""
 
 import os
-from pathlib import Path
 import signal
 import time
 
@@ -15,7 +14,7 @@ from node_harness import assert_stream_within_limits, IKNodeProcess, packaged_mo
 import numpy as np
 from pa10_active_set_ik_interfaces.msg import IKStatus
 from pa10_active_set_ik_interfaces.srv import SolveIK
-from processes import alive, stat
+from processes import alive, children
 import pytest
 from rclpy.qos import QoSProfile
 
@@ -24,21 +23,6 @@ PARAMETERS = packaged_parameters()
 PERIOD = 1.0 / PARAMETERS['control_rate']
 HOME = np.array(PARAMETERS['initial_positions'])
 TARGET = np.array([0.45, 0.15, 0.75])
-
-
-def children(pid: int) -> list[int]:
-    """Return the solver workers of process ``pid``: the live children of its fork server."""
-    parents = {}
-    for entry in Path('/proc').iterdir():
-        if entry.name.isdigit() and alive(int(entry.name)):
-            try:
-                command = (entry / 'cmdline').read_bytes()
-                parents[int(entry.name)] = (int(stat(int(entry.name))[1]), command)
-            except (FileNotFoundError, ProcessLookupError, TypeError):
-                continue
-    servers = {child for child, (parent, command) in parents.items()
-               if parent == pid and b'forkserver' in command}
-    return [child for child, (parent, _) in parents.items() if parent in servers]
 
 
 @pytest.fixture(scope='module')
