@@ -74,7 +74,8 @@ def started(config) -> dict:
 
 
 def pytest_collection_finish(session):
-    if any(item.get_closest_marker('demo') for item in session.items):
+    if not session.config.option.collectonly and any(
+            item.get_closest_marker('demo') for item in session.items):
         started(session.config)
 
 
