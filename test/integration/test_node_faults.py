@@ -10,6 +10,7 @@ put into the solver or the node's code; a client in a context of its own talks t
 import os
 import signal
 import threading
+import time
 
 from geometry_msgs.msg import Point
 import node_harness
@@ -27,6 +28,7 @@ MODEL = packaged_model()
 PARAMETERS = packaged_parameters()
 PERIOD = 1.0 / PARAMETERS['control_rate']
 TARGET = np.array([0.45, 0.15, 0.75])
+FAULT_TIMEOUT = 20.0      # s a scenario waits for an injected fault to stop the node
 
 
 @pytest.fixture
@@ -116,7 +118,17 @@ def test_an_executor_thread_that_dies_stops_the_node_with_a_fatal_line_and_code_
     def broken(self, msg):
         raise RuntimeError('injected callback fault')
     monkeypatch.setattr(IKNode, '_on_point', broken)
-    assert run_node(lambda client: client.points.publish(point(TARGET)), stop=False) == 1
+
+    def publish_until_the_node_is_gone(client):
+        # Streamed points are best effort: one sent before the node has matched this publisher
+        # is lost. A node that never fails is stopped, and its exit code 0 fails the test.
+        deadline = time.monotonic() + FAULT_TIMEOUT
+        while client.points.get_subscription_count() and time.monotonic() < deadline:
+            client.points.publish(point(TARGET))
+            time.sleep(0.05)
+        if client.points.get_subscription_count():
+            os.kill(os.getpid(), signal.SIGINT)
+    assert run_node(publish_until_the_node_is_gone, stop=False) == 1
     log = capfd.readouterr().err
     assert '[FATAL]' in log and 'the executor thread ended on an exception; ik_node stops' in log
     assert 'RuntimeError: injected callback fault' in log
