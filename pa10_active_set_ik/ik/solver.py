@@ -33,6 +33,7 @@ from ..exceptions import ConfigError, RequestError
 
 RESTART_SPAN = 0.8       # restart seeds: over the middle 80 % of each joint range ...
 RESTART_CYCLE = 1024     # ... in cells of a scrambled Halton sequence, distinct for this many
+HALTON_JOINTS = 12       # ... for the first joints; those past them are drawn independently
 SETTLE_PERIODS = 200     # track(): periods onto the last target before braking to rest
 MIN_PERIOD, MAX_PERIOD = 1e-6, 3600.0     # s; the control periods a call may ask for
 
@@ -558,7 +559,8 @@ def restart_seeds(key: bytes, lower: Array, upper: Array, unbounded: NDArray[np.
     (2 for the first joint), each digit place of each joint scrambled by a random
     permutation of its digits, and jittered uniformly within its finest cell: every joint's
     seeds cover its span evenly from the first ones on (doc/design.md, "Restarts, plateau
-    stop and damping on several arms").
+    stop and damping on several arms"). Joints past the first HALTON_JOINTS are drawn
+    uniformly, each seed on its own.
 
     Parameters
     ----------
@@ -584,15 +586,17 @@ def restart_seeds(key: bytes, lower: Array, upper: Array, unbounded: NDArray[np.
     low = middle - half
     width = (middle + half) - low
     n = len(low)
-    bases, divisors, weights, finest, offsets = _halton_layout(n)
+    m = min(n, HALTON_JOINTS)
+    bases, divisors, weights, finest, offsets = _halton_layout(m)
     places, top = divisors.shape[1], int(bases[-1, 0])
     # One permutation of the digits 0 .. base - 1 per joint and place; values[j, l, d] is
     # digit d's share of joint j's coordinate at place l (flat, from offsets[j, l]).
-    keys = np.where(np.arange(top) < bases[:, :, None], rng.random((n, places, top)), 2.0)
+    keys = np.where(np.arange(top) < bases[:, :, None], rng.random((m, places, top)), 2.0)
     values = (keys.argsort(axis=2) * weights[:, :, None]).ravel()
     for k in itertools.count():
         index = (k // divisors % bases + offsets).astype(np.intp)
-        yield low + width * (values.take(index).sum(axis=1) + finest * rng.random(n))
+        point = values.take(index).sum(axis=1) + finest * rng.random(m)
+        yield low + width * (point if m == n else np.concatenate([point, rng.random(n - m)]))
 
 
 @functools.cache

@@ -114,6 +114,22 @@ def test_restart_seeds_cover_each_joints_span_evenly_from_the_first_ones_on(key)
         assert sorted((fraction[:base, joint] * base).astype(int).tolist()) == list(range(base))
 
 
+@given(st.integers(solver.HALTON_JOINTS + 1, 60), st.binary(min_size=4, max_size=40).filter(
+    lambda key: len(key) % 4 == 0))
+def test_a_long_chain_has_halton_seeds_for_its_first_joints_and_draws_the_others(n, key):
+    lower, upper = -np.linspace(0.5, 3.0, n), np.linspace(1.0, 2.0, n)
+    seeds = np.array(list(itertools.islice(solver.restart_seeds(
+        key, lower, upper, np.zeros(n, bool), np.zeros(n)), 17)))
+    again = np.array(list(itertools.islice(solver.restart_seeds(
+        key, lower, upper, np.zeros(n, bool), np.zeros(n)), 17)))
+    assert seeds.tobytes() == again.tobytes()
+    middle, half = 0.5 * (upper + lower), solver.RESTART_SPAN * 0.5 * (upper - lower)
+    fraction = (seeds - (middle - half)) / (2.0 * half)
+    assert np.all((fraction >= 0.0) & (fraction < 1.0))
+    assert sorted((fraction[:16, 0] * 16).astype(int).tolist()) == list(range(16))
+    assert sorted((fraction[:5, 2] * 5).astype(int).tolist()) == list(range(5))
+
+
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(points, configurations, configurations, st.sampled_from([0.0, 0.3]),
        st.one_of(st.none(), st.floats(0.05, 1.0)))
