@@ -348,6 +348,8 @@ class ArmModel:
         """
         jacobian = pin.computeFrameJacobian(self._model, self._data, q, self._tip,
                                             _LOCAL_WORLD_ALIGNED)
+        if jacobian.ndim == 1:      # eigenpy hands a 6 x 1 matrix over as a vector
+            jacobian = jacobian.reshape(6, 1)
         return jacobian, self._tip_position, self._tip_rotation
 
     def position(self, q: ArrayLike) -> Array:

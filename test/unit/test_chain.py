@@ -183,3 +183,25 @@ def test_restarts_and_the_posture_keep_an_unbounded_joint_on_its_turn():
     posture = ActiveSetIK(ARM, SolverSettings(posture_weight=0.5))
     result = posture.solve(ARM.position(seed + [0.1, 0.1, 0.1]), seed)
     assert result.converged and np.all(np.abs(result.q - seed) < math.pi)
+
+
+ONE_JOINT = """<robot name="one"><link name="base_link"/><link name="arm"/><link name="tool0"/>
+  <joint name="swing" type="revolute"><parent link="base_link"/><child link="arm"/>
+    <axis xyz="0 0 1"/><limit lower="-2" upper="2" velocity="1" effort="1"/></joint>
+  <joint name="tool0" type="fixed"><parent link="arm"/><child link="tool0"/>
+    <origin xyz="0.5 0 0"/></joint></robot>"""
+
+
+@pytest.mark.parametrize('method', ['coupled', 'paper'])
+def test_a_chain_of_one_joint_is_solved(method):
+    """Pinocchio hands a one-joint chain's 6 x 1 Jacobian over as a vector; the model does not."""
+    arm = ArmModel.from_urdf_string(ONE_JOINT)
+    state = arm.frame_state(np.array([0.3]))
+    assert state.jacobian.shape == (6, 1)
+    # The tip on a circle of 0.5 m: d/dq of (0.5 cos q, 0.5 sin q, 0), and 1 about z.
+    np.testing.assert_allclose(state.jacobian[:, 0], [-0.5 * math.sin(0.3),
+                                                      0.5 * math.cos(0.3), 0, 0, 0, 1],
+                               atol=1e-12)
+    result = ActiveSetIK(arm, SolverSettings(method=method)).solve(
+        [0.5 * math.cos(0.7), 0.5 * math.sin(0.7), 0.0], np.array([0.0]))
+    assert result.converged and abs(result.q[0] - 0.7) < 1e-3
