@@ -216,8 +216,13 @@ class CoupledRule(PostureSteps):
         crossing = (clamped != trial).nonzero()[0]
         if len(crossing) > self.HELD_CROSSINGS:
             return None
-        first = int(crossing[0] if len(crossing) == 1 else
-                    crossing[((clamped - q)[crossing] / v[crossing]).argmax()])
+        if len(crossing) == 1:
+            first = int(crossing[0])
+        else:
+            # A joint outside the box that the step leaves where it is (v = 0: a measured state
+            # beyond a limit) gives +-inf; the KKT check below decides either way.
+            with np.errstate(divide='ignore'):
+                first = int(crossing[((clamped - q)[crossing] / v[crossing]).argmax()])
         joints: list[int] = [first]
         held_at: list[float] = [clamped.item(first)]
         for _ in range(2):
