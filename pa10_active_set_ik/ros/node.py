@@ -14,6 +14,7 @@ import threading
 import time
 import traceback
 
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import Path
@@ -182,13 +183,13 @@ class IKNode(Node):
         epoch = self.get_clock().now().nanoseconds - round(
             (schedule.clock() - schedule.start) * 1e9)
         schedule.begin()                    # the cycle just run is period 0
-        self._publish(report, conversions.period_stamp(epoch, period, schedule.current), period)
+        self._publish(report, self._stamp(epoch, period, schedule.current), period)
         while not self._stopping.wait(schedule.delay()):
             skipped = schedule.begin()
             self._overruns += skipped
             start = schedule.clock()
-            self._publish(self._cycle(period),
-                          conversions.period_stamp(epoch, period, schedule.current), period)
+            self._publish(self._cycle(period), self._stamp(epoch, period, schedule.current),
+                          period)
             self._health.record(start, start - schedule.due(), schedule.clock() - start,
                                 skipped)
 
@@ -217,6 +218,19 @@ class IKNode(Node):
                 trace = ''.join(traceback.format_exception(error)).rstrip()
                 self.get_logger().error(f'{report.message}\n{trace}')
             return report
+
+    def _stamp(self, epoch: int, period: float, index: int) -> Time:
+        """
+        Return period ``index``'s stamp: its nominal end, or on sim time the simulator's now.
+
+        The loop paces on the host's clock, which a simulator's /clock need not keep to (it
+        starts after the node, pauses, runs slower or faster): on sim time a period is stamped
+        by that clock as it ends, so that TF and RViz see the simulator's time.
+        """
+        clock = self.get_clock()
+        if clock.ros_time_is_active:
+            return clock.now().to_msg()
+        return conversions.period_stamp(epoch, period, index)
 
     def _publish(self, report, stamp, period: float):
         """Publish one control period's joint_states or command, and ik_status, at its end."""

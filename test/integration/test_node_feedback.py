@@ -19,6 +19,8 @@ from node_harness import assert_stream_within_limits, IKNodeProcess, packaged_mo
 import numpy as np
 from pa10_active_set_ik_interfaces.msg import IKStatus
 import pytest
+from rclpy.time import Time
+from rosgraph_msgs.msg import Clock
 
 MODEL = packaged_model()
 PARAMETERS = packaged_parameters()
@@ -262,3 +264,79 @@ def test_each_command_interface_reaches_a_target_within_the_limits(tmp_path, int
     finally:
         arm.close()
         node.stop()
+
+
+class Simulator:
+    """A simulator's /clock and the fake arm's states stamped by it, driven from the test."""
+
+    def __init__(self, arm, start: float = 1000.0):
+        self.arm, self.now = arm, start
+        self.clock = arm.publisher(Clock, '/clock')
+
+    def run(self, seconds: float, speed: float = 1.0, states: bool = True, ticking: bool = True):
+        """Run ``seconds`` of the host's time: the clock ``speed`` times as fast, 100 Hz."""
+        for _ in range(round(seconds * 100)):
+            if ticking:
+                self.now += 0.01 * speed
+                self.clock.publish(Clock(clock=Time(seconds=self.now).to_msg()))
+            if states:
+                self.measured = self.arm.q.copy()
+                self.arm.publish_state(self.arm.names, self.measured.tolist(),
+                                       stamp_ns=round(self.now * 1e9))
+            time.sleep(0.01)
+
+
+def stamp(msg) -> float:
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+def test_on_sim_time_stamps_ages_and_state_timeout_follow_the_simulators_clock(tmp_path):
+    node = IKNodeProcess(tmp_path / 'ik_node.log', '-p', 'feedback:=true', '-p',
+                         'use_sim_time:=true', '-p', f'state_timeout:={STATE_TIMEOUT}',
+                         '-r', '__ns:=/sim')
+    arm = FakeArm(NAMES, FAR, silent=True, namespace='/sim')
+    status = arm.subscribe(IKStatus, 'ik_status')
+    sim = Simulator(arm)
+    try:
+        arm.wait_for_subscriber(sim.clock)
+        started = sim.now
+        sim.run(1.5)
+        tracking = status.wait_for(lambda s: s.feedback == IKStatus.FEEDBACK_TRACKING)
+        assert started <= stamp(tracking) <= sim.now + 0.05
+        points = arm.publisher(Point, 'target_point')
+        arm.wait_for_subscriber(points)
+        points.publish(point(TARGET))
+        sim.run(1.0)
+        assert arm.commands
+        stamps = [stamp(msg) for msg, _, _ in arm.commands]
+        # 0, ROS's "no time yet", only before the node's clock has the simulator's first time
+        assert stamps == sorted(stamps)
+        assert all(started <= s <= sim.now + 0.05 for s in stamps if s), stamps
+        assert all(0.0 <= s.measured_age <= 0.1 for s in status.messages()
+                   if s.feedback == IKStatus.FEEDBACK_TRACKING)
+        # Paused: no time passes on the node's clock, so nothing goes stale; the commands
+        # towards a new target keep within the band around the last measured state.
+        status.clear()
+        count = len(arm.commands)
+        points.publish(point(TARGET + [0.0, 0.2, 0.0]))
+        sim.run(2 * STATE_TIMEOUT, states=False, ticking=False)
+        assert status.messages()
+        assert all(s.feedback == IKStatus.FEEDBACK_TRACKING for s in status.messages())
+        paused = arm.command_positions()[count:]
+        assert np.abs(paused - sim.measured).max() <= 0.5 * TOLERANCE + 1e-9
+        assert np.abs(paused[-1] - sim.measured).max() > 0.25 * TOLERANCE    # it moved
+        # Running at twice the host's speed without states: stale once state_timeout has
+        # passed on the simulator's clock.
+        status.clear()
+        silent_since = sim.now
+        sim.run(1.5, speed=2.0, states=False)
+        stale = status.wait_for(lambda s: s.feedback == IKStatus.FEEDBACK_STALE, timeout=1.0)
+        assert STATE_TIMEOUT <= stale.measured_age <= sim.now - silent_since + 0.05
+        sim.run(1.0)
+        status.wait_for(lambda s: s.feedback == IKStatus.FEEDBACK_TRACKING, timeout=1.0)
+        assert_commands_within_limits(MODEL, arm.command_positions(), PERIOD,
+                                      [msg.velocity for msg, _, _ in arm.commands])
+    finally:
+        arm.close()
+        code = node.interrupt()
+    assert code == 0 and 'Traceback' not in node.output()
