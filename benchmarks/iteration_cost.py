@@ -98,9 +98,12 @@ def main(argv=None) -> None:
     if not args.callgrind:
         solve_batch(args)
         return
-    # The same interpreter state in both runs: a fixed hash seed, and no re-execution by the
-    # ROS wheels' bootstrapper (the solver needs none of their libraries).
-    environment = {**os.environ, 'PYTHONHASHSEED': '0', '_ROS_WHEELS_BOOTSTRAP_COMPLETE': '1'}
+    # The same interpreter state in both runs: a fixed hash seed, no re-execution by the ROS
+    # wheels' bootstrapper (the solver needs none of their libraries), and no OpenBLAS worker
+    # threads, whose busy waits callgrind counts as they happen to be scheduled (tens of
+    # millions of instructions either way: more than a small batch's solves).
+    environment = {**os.environ, 'PYTHONHASHSEED': '0', '_ROS_WHEELS_BOOTSTRAP_COMPLETE': '1',
+                   'OPENBLAS_NUM_THREADS': '1'}
     forwarded = [str(args.task), args.seeds, '--count', str(args.count), '--repeat',
                  str(args.repeat)] + ([] if args.tree is None else ['--tree', str(args.tree)])
     with_solves, printed = instructions(forwarded, environment)
