@@ -183,13 +183,16 @@ class CoupledStepSolver:
         G_F = G - J_A J_A^T, G_F y = e + J_A b_A and v' = J^T y (one m x m solve whatever A);
         finally r_A / mu = v'_A + b_A.
         """
-        held_columns = jacobian[:, joints]
-        held_values = np.array(values)
-        y = _solve(gram - held_columns.dot(held_columns.T), error + held_columns.dot(held_values))
+        columns = jacobian.T
+        # Rows of J^T taken, then turned back: J_A column-major, as indexing J[:, A] gives it
+        # (the layout decides BLAS's path through the products), at half that indexing's cost.
+        held_columns = columns.take(joints, axis=0).T
+        y = _solve(gram - held_columns.dot(held_columns.T),
+                   error + held_columns.dot(np.array(values)))
         if not math.isfinite(y.dot(y)):
             return None
-        v = jacobian.T.dot(y)
-        return v, (v[joints] + held_values).tolist()
+        v = columns.dot(y)
+        return v, [v.item(k) + b for k, b in zip(joints, values)]
 
     def _stopped(self, jacobian: Array, error: Array, damping: float, current: Array,
                  side: NDArray[np.int8], passes: int) -> CoupledStep:

@@ -217,7 +217,7 @@ class CoupledRule(PostureSteps):
         if len(crossing) > self.HELD_CROSSINGS:
             return None
         if len(crossing) == 1:
-            first = int(crossing[0])
+            first = crossing.item(0)
         else:
             # A joint outside the box that the step leaves where it is (v = 0: a measured state
             # beyond a limit) gives +-inf; the KKT check below decides either way.
@@ -236,13 +236,15 @@ class CoupledRule(PostureSteps):
             if any(side * gradient > 0.0 for side, gradient in zip(sides, held[1])):
                 return None
             trial = q - held[0]
-            trial[joints] = held_at
+            for k, bound in zip(joints, held_at):       # one or a few: item by item
+                trial[k] = bound
             clamped = clip(trial, lower, upper)
-            outside = (clamped != trial).nonzero()[0]
-            if not len(outside):
+            outside = (clamped != trial).nonzero()[0].tolist()
+            if not outside:
                 self._trial_held = np.zeros(self._n, np.int8)
-                self._trial_held[joints] = sides
+                for k, side in zip(joints, sides):
+                    self._trial_held[k] = side
                 return trial
-            joints += outside.tolist()
-            held_at += clamped[outside].tolist()
+            joints += outside
+            held_at += [clamped.item(k) for k in outside]
         return None

@@ -10,6 +10,7 @@ from hypothesis.extra import numpy as hnp
 import numpy as np
 from pa10_active_set_ik.ik import box_qp
 from pa10_active_set_ik.ik.box_qp import CoupledStepSolver, LOWER, UPPER
+from pa10_active_set_ik.ik.numerics import solve
 import pytest
 
 FLOATS = st.floats(-3.0, 3.0, allow_nan=False, allow_infinity=False)
@@ -163,6 +164,26 @@ def test_held_steps_solve_the_normal_equations_with_the_joints_fixed(problem, da
     r = hessian @ reference + gradient
     np.testing.assert_allclose(np.array(held[1]) * damping, r[joints],
                                atol=1e-8 * scale * (1.0 + damping))
+
+
+@settings(max_examples=200, deadline=None)
+@given(problems(), st.data())
+def test_held_steps_are_the_bits_of_the_held_columns_indexed_out_of_j(problem, data):
+    # The hashed per-period outputs rest on these bits: BLAS's products follow J_A's layout,
+    # which hold() must give as J[:, A] does.
+    jacobian, error, weights, damping, _, _ = problem
+    joints = data.draw(st.lists(st.integers(0, jacobian.shape[1] - 1), min_size=1,
+                                max_size=min(jacobian.shape[1], 3), unique=True))
+    bounds = data.draw(st.lists(FLOATS, min_size=len(joints), max_size=len(joints)))
+    solver = CoupledStepSolver(weights)
+    gram = solver.unconstrained(jacobian, error, damping)[1]
+    held = solver.hold(jacobian, error, gram, joints, bounds)
+    columns = jacobian[:, joints]
+    y = solve(gram - columns.dot(columns.T), error + columns.dot(np.array(bounds)))
+    v = jacobian.T.dot(y)
+    assert held is not None
+    assert held[0].tobytes() == v.tobytes()
+    assert np.array(held[1]).tobytes() == (v[joints] + np.array(bounds)).tobytes()
 
 
 TINY = 1.17549435e-38     # a problem at this scale once passed a negative multiplier as zero
