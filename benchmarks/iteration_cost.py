@@ -3,19 +3,20 @@
 """
 Instructions per iteration of single-point solves, by callgrind: stable on a busy machine.
 
-Solves a fixed batch (the first ``--count`` targets of targets.py on the PA-10, ``coupled``,
-1e-5 m / 1e-4 rad, ``orientation_weight`` 0.3 for 6-D, no time budget, so the work is
-deterministic) ``--repeat`` times, with the garbage collector off while it runs (a
-collection's cost would land on whichever solve it falls in). With ``--callgrind`` the script
-runs itself twice under ``valgrind --tool=callgrind``, with and without the solves, and prints
-the difference per iteration and per solve; without, it prints wall-clock times.
+Solves a fixed batch (the first ``--count`` targets of targets.py on the PA-10, or on
+``--arm``, one of arms.py's chains, ``coupled``, 1e-5 m / 1e-4 rad, ``orientation_weight`` 0.3
+for 6-D, no time budget, so the work is deterministic) ``--repeat`` times, with the garbage
+collector off while it runs (a collection's cost would land on whichever solve it falls in).
+With ``--callgrind`` the script runs itself twice under ``valgrind --tool=callgrind``, with and
+without the solves, and prints the difference per iteration and per solve; without, it prints
+wall-clock times.
 
     scripts/with_env.sh python benchmarks/iteration_cost.py TASK SEEDS [--callgrind]
-        [--tree PATH] [--count N] [--repeat R]
+        [--tree PATH] [--arm NAME] [--count N] [--repeat R]
 
-TASK is 3 or 6, SEEDS home or random; ``--tree`` a source tree of the package to measure
-instead of the installed one (another commit's ``git worktree``, also from before the
-package's ``ik/`` layout).
+TASK is 3 or 6, SEEDS home or random (an ``--arm``'s home: the middle of its ranges);
+``--tree`` a source tree of the package to measure instead of the installed one (another
+commit's ``git worktree``, also from before the package's ``ik/`` layout).
 """
 
 import argparse
@@ -45,10 +46,12 @@ def solve_batch(args) -> None:
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     import targets as problem
     ActiveSetIK, ArmModel, SolverSettings = solver_api()
-    arm = ArmModel.from_urdf()
+    if args.arm is None:
+        arm, home = ArmModel.from_urdf(), problem.SEED_CONFIGURATION
+    else:
+        arm, home = chain(args.arm, ArmModel)
     target_set = problem.make_targets(arm, args.count)
-    seeds = target_set.seeds if args.seeds == 'random' else np.tile(
-        problem.SEED_CONFIGURATION, (args.count, 1))
+    seeds = target_set.seeds if args.seeds == 'random' else np.tile(home, (args.count, 1))
     settings = SolverSettings(method='coupled', position_tolerance=1e-5,
                               orientation_tolerance=1e-4, max_iterations=20000,
                               orientation_weight=0.3 if args.task == 6 else 0.0)
@@ -67,6 +70,16 @@ def solve_batch(args) -> None:
     print(f'iterations {iterations}')
     print(f'wall clock: {elapsed / (args.count * args.repeat) * 1e6:.1f} us per solve, '
           f'{elapsed / max(iterations, 1) * 1e6:.2f} us per iteration')
+
+
+def chain(name: str, arm_model: type) -> tuple:
+    """Return the ArmModel of arms.py's arm ``name`` and its home seed, mid-range."""
+    import arms
+    spec = {arm.name: arm for arm in arms.ARMS}.get(name)
+    if spec is None:
+        raise SystemExit(f'--arm must be one of {[arm.name for arm in arms.ARMS]}')
+    model = arm_model.from_urdf_string(arms.chain_urdf(spec), spec.base, spec.tip)
+    return model, 0.5 * (model.lower + model.upper)
 
 
 def instructions(argv: list, environment: dict) -> tuple[int, str]:
@@ -90,6 +103,7 @@ def main(argv=None) -> None:
     parser.add_argument('--count', type=int, default=300)
     parser.add_argument('--repeat', type=int, default=3)
     parser.add_argument('--tree', type=Path)
+    parser.add_argument('--arm')
     parser.add_argument('--callgrind', action='store_true')
     parser.add_argument('--no-solves', action='store_true', help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -105,7 +119,9 @@ def main(argv=None) -> None:
     environment = {**os.environ, 'PYTHONHASHSEED': '0', '_ROS_WHEELS_BOOTSTRAP_COMPLETE': '1',
                    'OPENBLAS_NUM_THREADS': '1'}
     forwarded = [str(args.task), args.seeds, '--count', str(args.count), '--repeat',
-                 str(args.repeat)] + ([] if args.tree is None else ['--tree', str(args.tree)])
+                 str(args.repeat)]
+    for option, value in (('--tree', args.tree), ('--arm', args.arm)):
+        forwarded += [] if value is None else [option, str(value)]
     with_solves, printed = instructions(forwarded, environment)
     without, _ = instructions(forwarded + ['--no-solves'], environment)
     iterations = int(printed.split('iterations ')[1].split()[0])
