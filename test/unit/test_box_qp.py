@@ -3,6 +3,7 @@
 """The coupled step: feasibility, KKT and a brute-force reference on random problems."""
 
 import itertools
+import math
 from unittest import mock
 
 from hypothesis import example, given, settings, strategies as st
@@ -181,7 +182,9 @@ def test_held_steps_are_the_bits_of_the_held_columns_indexed_out_of_j(problem, d
     columns = jacobian[:, joints]
     y = solve(gram - columns.dot(columns.T), error + columns.dot(np.array(bounds)))
     v = jacobian.T.dot(y)
-    assert held is not None
+    if held is None:            # G_F singular: the formula's step is not finite either
+        assert not math.isfinite(y.dot(y))
+        return
     assert held[0].tobytes() == v.tobytes()
     assert np.array(held[1]).tobytes() == (v[joints] + np.array(bounds)).tobytes()
 
