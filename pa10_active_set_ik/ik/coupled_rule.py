@@ -220,8 +220,9 @@ class CoupledRule(PostureSteps):
             first = crossing.item(0)
         else:
             # A joint outside the box that the step leaves where it is (v = 0: a measured state
-            # beyond a limit) gives +-inf; the KKT check below decides either way.
-            with np.errstate(divide='ignore'):
+            # beyond a limit), or one of a step too small to divide by, gives +-inf; the KKT
+            # check below decides either way.
+            with np.errstate(divide='ignore', over='ignore'):
                 first = int(crossing[((clamped - q)[crossing] / v[crossing]).argmax()])
         joints: list[int] = [first]
         held_at: list[float] = [clamped.item(first)]

@@ -241,17 +241,24 @@ def pose(position, frame_id: str = '') -> PoseStamped:
     return msg
 
 
-def stream_until_reached(client: Client, model: ArmModel, position, tolerance: float,
-                         timeout: float = 20.0) -> JointState:
-    """Stream ``position`` on target_point until the joint state reaches it at rest."""
+def stream_until(client: Client, position, inbox: Inbox, predicate, timeout: float = 20.0):
+    """Stream ``position`` on target_point until a message of ``inbox`` satisfies ``predicate``."""
     deadline = time.monotonic() + timeout
     while True:
         client.points.publish(point(position))    # best effort: repeat, as a stream does
-        state = client.joint_states.wait_for()
-        reached = model.position(np.array(state.position))
-        if np.linalg.norm(reached - position) <= tolerance and not np.any(state.velocity):
-            return state
-        assert time.monotonic() < deadline, f'{position} not reached: at {reached}'
+        msg = inbox.wait_for()
+        if predicate(msg):
+            return msg
+        assert time.monotonic() < deadline, f'{position}: not there within {timeout} s: {msg}'
+
+
+def stream_until_reached(client: Client, model: ArmModel, position, tolerance: float,
+                         timeout: float = 20.0) -> JointState:
+    """Stream ``position`` on target_point until the joint state reaches it at rest."""
+    def reached(state: JointState) -> bool:
+        return (np.linalg.norm(model.position(np.array(state.position)) - position) <= tolerance
+                and not np.any(state.velocity))
+    return stream_until(client, position, client.joint_states, reached, timeout)
 
 
 def stamp_ns(msg) -> int:

@@ -9,7 +9,8 @@ import time
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point, PoseStamped
 from node_harness import assert_stream_within_limits, assert_within_limits, ik_client, \
-    IKNodeProcess, packaged_model, packaged_parameters, point, pose, stream_until_reached
+    IKNodeProcess, packaged_model, packaged_parameters, point, pose, stream_until, \
+    stream_until_reached
 import numpy as np
 from pa10_active_set_ik import rotation_to_quaternion
 from pa10_active_set_ik.ros.node import SERVICE_QOS, STREAMING_QOS
@@ -79,8 +80,7 @@ def test_a_step_target_preempted_mid_motion_ramps_within_every_limit(client):
     go_to(client, MODEL.position(REACHABLE_Q))
     client.joint_states.clear()
     far = MODEL.position(REACHABLE_Q) + np.array([0.0, 0.3, 0.0])
-    client.points.publish(point(far))
-    client.joint_states.wait_for(lambda msg: np.abs(msg.velocity).max() > 0.3)
+    stream_until(client, far, client.joint_states, lambda msg: np.abs(msg.velocity).max() > 0.3)
     go_to(client, MODEL.position(REACHABLE_Q))      # preempts the moving arm; ends at rest
     received = client.joint_states.messages()
     assert_stream_within_limits(MODEL, received, PERIOD)
@@ -122,8 +122,7 @@ def test_target_pose_from_a_best_effort_publisher_is_followed(client):
 def test_unreachable_target_is_tracked_to_the_closest_point(client):
     far = np.array([3.0, 0.0, 1.0])
     client.joint_states.clear()
-    client.points.publish(point(far))
-    status = client.status.wait_for(lambda s: 'not reached' in s.message, timeout=20.0)
+    status = stream_until(client, far, client.status, lambda s: 'not reached' in s.message)
     assert status.mode == IKStatus.MODE_POINT and not status.converged
     assert status.position_error > 1.0
     assert_stream_within_limits(MODEL, client.joint_states.messages(), PERIOD)

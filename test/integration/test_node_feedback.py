@@ -15,7 +15,7 @@ from fake_arm import assert_commands_within_limits, FakeArm
 from geometry_msgs.msg import Point
 from nav_msgs.msg import Path
 from node_harness import assert_stream_within_limits, IKNodeProcess, packaged_model, \
-    packaged_parameters, point, pose
+    packaged_parameters, point, pose, stream_until
 import numpy as np
 from pa10_active_set_ik_interfaces.msg import IKStatus
 import pytest
@@ -303,9 +303,9 @@ def test_on_sim_time_stamps_ages_and_state_timeout_follow_the_simulators_clock(t
         sim.run(1.5)
         tracking = status.wait_for(lambda s: s.feedback == IKStatus.FEEDBACK_TRACKING)
         assert started <= stamp(tracking) <= sim.now + 0.05
-        points = arm.publisher(Point, 'target_point')
-        arm.wait_for_subscriber(points)
-        points.publish(point(TARGET))
+        arm.points = arm.publisher(Point, 'target_point')
+        arm.wait_for_subscriber(arm.points)
+        arm.points.publish(point(TARGET))
         sim.run(1.0)
         assert arm.commands
         stamps = [stamp(msg) for msg, _, _ in arm.commands]
@@ -318,7 +318,7 @@ def test_on_sim_time_stamps_ages_and_state_timeout_follow_the_simulators_clock(t
         # towards a new target keep within the band around the last measured state.
         status.clear()
         count = len(arm.commands)
-        points.publish(point(TARGET + [0.0, 0.2, 0.0]))
+        stream_until(arm, TARGET + [0.0, 0.2, 0.0], status, lambda s: s.position_error > 0.1)
         sim.run(2 * STATE_TIMEOUT, states=False, ticking=False)
         assert status.messages()
         assert all(s.feedback == IKStatus.FEEDBACK_TRACKING for s in status.messages())
@@ -334,8 +334,9 @@ def test_on_sim_time_stamps_ages_and_state_timeout_follow_the_simulators_clock(t
         assert STATE_TIMEOUT <= stale.measured_age <= sim.now - silent_since + 0.05
         sim.run(1.0)
         status.wait_for(lambda s: s.feedback == IKStatus.FEEDBACK_TRACKING, timeout=1.0)
-        assert_commands_within_limits(MODEL, arm.command_positions(), PERIOD,
-                                      [msg.velocity for msg, _, _ in arm.commands])
+        commands = [msg for msg, _, _ in list(arm.commands)]     # it grows meanwhile
+        assert_commands_within_limits(MODEL, [msg.position for msg in commands], PERIOD,
+                                      [msg.velocity for msg in commands])
     finally:
         arm.close()
         code = node.interrupt()
