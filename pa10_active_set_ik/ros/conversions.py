@@ -182,6 +182,16 @@ def duration(seconds: float) -> Duration:
     return Duration(sec=nanoseconds // 10**9, nanosec=nanoseconds % 10**9)
 
 
+def final_command(interface: CommandInterface, n: int) -> Float64MultiArray | None:
+    """
+    Return the command to send as the node stops, None where none is needed.
+
+    A velocity controller holds its last command until another comes, so the arm would run on:
+    it is left at rest. The position forms hold their last position themselves.
+    """
+    return Float64MultiArray(data=[0.0] * n) if interface is CommandInterface.VELOCITY else None
+
+
 def command_type(interface: CommandInterface):
     """Return the message type of ``interface``'s commands."""
     return {CommandInterface.JOINT_STATE: JointState, CommandInterface.POSITION: Float64MultiArray,

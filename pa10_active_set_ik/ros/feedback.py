@@ -184,13 +184,20 @@ class ArmFeedback:
         return self._newest
 
     def measure(self, names, positions, velocities, stamp: float, received: float) -> None:
-        """Take a measured state (RequestError, counted, for one that is bad or out of order)."""
+        """
+        Take a measured state (RequestError, counted, for one that is bad or out of order).
+
+        Out of order: stamped before the newest, which arrived within state_timeout. Past that,
+        or once the node's clock has gone back, the stamps start again: a robot's clock that
+        stepped (one stamp in the future), a simulator reset.
+        """
         try:
             q, velocity = self._order.state(names, positions, velocities)
             leash = Leash(q - self._half_band, q + self._half_band)
             with self._lock:
                 newest = self._newest
-                if newest is not None and stamp < newest.stamp:
+                if newest is not None and stamp < newest.stamp and (
+                        0.0 <= received - newest.received <= self.config.state_timeout):
                     raise RequestError(f'stamp {stamp:.9f} s is older than the last measured '
                                        f"state's, {newest.stamp:.9f} s")
                 self._newest = Measured(q, velocity, stamp, received, leash)

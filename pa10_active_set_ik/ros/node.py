@@ -141,6 +141,8 @@ class IKNode(Node):
         """
         Hold from now on; stop the control loop after its cycle, and the solver workers.
 
+        A velocity controller is then told to stop (:func:`.conversions.final_command`).
+
         Returns whether the threads ended within SHUTDOWN_WAIT.
         """
         self._tracker.close()
@@ -148,6 +150,10 @@ class IKNode(Node):
         threads = [t for t in (self._control_thread, self._planner) if t is not None]
         for thread in threads:
             thread.join(SHUTDOWN_WAIT)
+        final = None if self._feedback is None else conversions.final_command(
+            self._feedback.command_interface, len(self._names))
+        if final is not None and self.context.ok():
+            self._commands.publish(final)
         close_all([self._solvers, self._paths])
         return not any(thread.is_alive() for thread in threads)
 

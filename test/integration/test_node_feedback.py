@@ -341,3 +341,20 @@ def test_on_sim_time_stamps_ages_and_state_timeout_follow_the_simulators_clock(t
         arm.close()
         code = node.interrupt()
     assert code == 0 and 'Traceback' not in node.output()
+
+
+def test_velocity_commands_stopped_by_sigint_mid_motion_leave_the_arm_at_rest(tmp_path):
+    """A velocity controller holds its last command: the node's last one is zero."""
+    node, arm = start(tmp_path, HOME, 'velocity', namespace='/velocity')
+    try:
+        arm.wait_for_commands(5)
+        stream_until(arm, np.array([-0.4, -0.4, 0.9]), arm.status,
+                     lambda s: np.abs(arm.commands[-1][0].data).max() > 0.1)
+        assert node.interrupt() == 0
+        last = np.array(arm.commands[-1][0].data)
+        q = arm.q.copy()
+        time.sleep(0.3)
+    finally:
+        arm.close()
+        node.stop()
+    assert not np.any(last) and np.array_equal(arm.q, q)

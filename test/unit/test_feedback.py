@@ -257,6 +257,47 @@ def test_measured_states_come_in_any_order_with_other_joints_but_not_from_the_pa
         loop.tracker.measure(NAMES, CONFIG.initial_positions.tolist(), [], 1.0, 2.1)
 
 
+def measured(tracker, stamp: float, received: float) -> bool:
+    """Measure the initial positions; return whether the state was taken."""
+    try:
+        tracker.measure(NAMES, CONFIG.initial_positions.tolist(), [], stamp, received)
+    except RequestError:
+        return False
+    return True
+
+
+def test_after_one_state_stamped_in_the_future_the_stamps_start_again_past_state_timeout():
+    tracker, now = GoalTracker(CONFIG), 1000.0
+    assert measured(tracker, now, now)
+    tracker.cycle(now)
+    assert measured(tracker, now + 3600.0, now + DT)      # a robot's clock stepped ahead
+    timeout, taken = CONFIG.feedback.state_timeout, []
+    for _ in range(round(3 * timeout / DT)):
+        now += DT
+        taken.append(measured(tracker, now, now))
+        report = tracker.cycle(now)
+    refused = taken.index(True)
+    assert not any(taken[:refused]) and all(taken[refused:])
+    assert refused * DT == pytest.approx(timeout, abs=2 * DT)
+    assert report.feedback == Feedback.TRACKING and report.measured_stamp == now
+
+
+def test_after_the_clock_went_back_the_stamps_start_again():
+    """A simulator reset on sim time: its clock and stamps start again from 0."""
+    tracker, now = GoalTracker(CONFIG), 100.0
+    for _ in range(20):
+        now += DT
+        assert measured(tracker, now, now)
+        tracker.cycle(now)
+    now = 0.0
+    for _ in range(5):
+        now += DT
+        assert measured(tracker, now, now)
+        report = tracker.cycle(now)
+    assert report.feedback == Feedback.TRACKING
+    assert report.measured_stamp == now and 0.0 <= report.measured_age < DT
+
+
 @settings(max_examples=200, deadline=None)
 @given(st.lists(st.tuples(st.permutations(NAMES + ['gripper', 'finger']), st.integers(0, 2),
                           st.booleans()), min_size=1, max_size=6), st.integers(0, 10**6))
