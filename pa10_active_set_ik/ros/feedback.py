@@ -46,7 +46,8 @@ class Feedback(IntEnum):
     OFF = 0          # feedback false: the node drives the arm it integrates
     WAITING = 1      # no measured state with every joint of the chain yet: nothing commanded
     TRACKING = 2     # commands follow the goal within the band around the measured state
-    STALE = 3        # no measured state for state_timeout: braking to rest, holding
+    STALE = 3        # braking to rest, holding: no measured state for state_timeout, or one
+    #                  farther beyond a limit than commanded
 
 
 @dataclass(frozen=True)
@@ -242,6 +243,10 @@ class ArmFeedback:
             self._stale = False
             return FeedbackStep(Feedback.TRACKING, q, velocity, newest.leash, message=message,
                                 age=age, gap=gap, stamp=newest.stamp)
+        if self._started:
+            farther = beyond_limits(newest.q, model) > beyond_limits(q, model)
+            if farther.any():
+                return self._hold_off_limits(farther, q, velocity, age, newest.stamp, gap)
         message = self._restart_message(np.abs(q - newest.q) > self.config.resync_tolerance)
         # At start-up at rest; a resync from the arm's motion, so that its commands do not
         # stop it short where it still moves (pushed by hand, or after the node stalled).
@@ -254,6 +259,25 @@ class ArmFeedback:
                             message + (f'; {outside}' if outside else ''), age, newest.stamp,
                             gap)
 
+    def _hold_off_limits(self, farther: NDArray[np.bool_], q: Array, velocity: Array,
+                         age: float, stamp: float, gap: float) -> FeedbackStep:
+        """
+        Brake to rest and hold: the arm is measured farther beyond a limit than commanded.
+
+        A resync would command it there, where no command had taken it; an arm whose state
+        reads off its commands (an offset) would then be read farther on at every resync, and
+        commanded past its limits without end. So the node holds until the state is back
+        within resync_tolerance of the commands, or inside the limits (then a resync).
+        """
+        first = not self._stale
+        self._stale = True
+        joints = ', '.join(n for n, f in zip(self._names, farther.tolist()) if f)
+        message = (f'measured joint state off the commands by more than resync_tolerance, '
+                   f'{joints} farther beyond a limit than commanded (an offset between the '
+                   "arm's commands and its state?): braking to rest and holding") if first else ''
+        return FeedbackStep(Feedback.STALE, q, velocity, age=age, stamp=stamp, gap=gap,
+                            message=message)
+
     def _restart_message(self, beyond: NDArray[np.bool_]) -> str:
         """Count a start from the measured state (``beyond``: the joints off the command)."""
         if not self._started:
@@ -263,6 +287,11 @@ class ArmFeedback:
         return (f'resynchronised: {", ".join(self.resync_joints)} left the command by more '
                 f'than resync_tolerance ({self.config.resync_tolerance:g} rad; the arm was '
                 'stopped, blocked or moved): started again from the measured state')
+
+
+def beyond_limits(q: Array, model: ArmModel) -> Array:
+    """Return how far each joint of ``q`` is beyond its position limits (rad, 0 inside)."""
+    return np.maximum(np.maximum(model.lower - q, q - model.upper), 0.0)
 
 
 def outside_message(names, q: Array, lower: Array, upper: Array) -> str:

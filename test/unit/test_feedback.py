@@ -409,3 +409,29 @@ def test_a_node_that_stalls_does_not_take_its_own_stall_for_a_silent_arm():
     loop.now += 2 * CONFIG.feedback.state_timeout              # the whole node stalled
     report = loop.period(measured=False)
     assert report.feedback == Feedback.TRACKING and report.resyncs == 0
+
+
+@pytest.mark.parametrize('offset, tolerance', [(0.3, 0.2), (-0.06, 0.05)])
+def test_an_arm_whose_state_reads_off_its_commands_is_held_inside_the_limits(offset, tolerance):
+    """Idle, joint2 read ``offset`` off (mock_arm's position_offset): no runaway."""
+    config = load_config(overrides={'feedback': True, 'resync_tolerance': tolerance})
+    tracker, now, arm = GoalTracker(config), 0.0, config.initial_positions.copy()
+    shift = np.zeros(MODEL.n)
+    shift[1] = offset
+    previous, messages = arm, []
+    for _ in range(300):
+        tracker.measure(NAMES, (arm + shift).tolist(), [], now, now)
+        now += DT
+        report = tracker.cycle(now)
+        messages.append(report.message)
+        if report.command:
+            assert MODEL.within_limits(report.q)
+            # a resync's step is the offset, at most
+            assert np.all(np.abs(report.q - previous) <= MODEL.velocity_limits * DT
+                          + abs(offset) * (1 + 1e-9))
+            arm = previous = report.q.copy()          # a stiff position controller
+    assert report.feedback == Feedback.STALE and not np.any(report.velocity)
+    room = ((MODEL.upper if offset > 0 else -MODEL.lower)[1]
+            - np.sign(offset) * config.initial_positions[1])
+    assert report.resyncs <= room / abs(offset) + 2       # one offset a resync, to the limit
+    assert any('joint2 farther beyond a limit than commanded' in m for m in messages)
