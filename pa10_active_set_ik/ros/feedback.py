@@ -23,6 +23,7 @@ from ..exceptions import RequestError
 from ..ik.model import ArmModel
 from ..ik.motion_limits import JointLimits, Leash, velocity_window
 from ..ik.numerics import clip
+from ..ik.target import MAX_COORDINATE
 
 Array = NDArray[np.float64]
 # Of resync_tolerance: how far a command may run ahead of the measured state it follows.
@@ -88,8 +89,9 @@ class ChainOrder:
         Return the positions and velocities of the chain joints.
 
         RequestError for names and positions of different lengths, a joint named twice, or a
-        chain joint missing or with a position not finite. Velocities that do not name every
-        chain joint with a finite value (empty, NaN: a joint without that interface) are 0.
+        chain joint missing or with a position not finite or beyond MAX_COORDINATE. Velocities
+        that do not name every chain joint with a finite value (empty, NaN: a joint without
+        that interface) are 0.
         """
         if len(names) != len(positions):
             raise RequestError(f'{len(names)} names but {len(positions)} positions')
@@ -103,6 +105,9 @@ class ChainOrder:
         if not _finite(q):
             bad = [name for name, value in zip(self.chain, q) if not math.isfinite(value)]
             raise RequestError(f'positions not finite: {bad}')
+        if max(q) > MAX_COORDINATE or min(q) < -MAX_COORDINATE:     # no arm's, nor the solver's
+            bad = [name for name, value in zip(self.chain, q) if abs(value) > MAX_COORDINATE]
+            raise RequestError(f'positions beyond +-{MAX_COORDINATE:g} rad: {bad}')
         if len(velocities) != len(names):
             return np.array(q, dtype=float), self._at_rest
         velocity = self._pick(velocities)

@@ -325,7 +325,8 @@ VALUE = st.one_of(st.floats(-4.0, 4.0), st.sampled_from([math.nan, math.inf, -ma
 
 @settings(max_examples=200, deadline=None)
 @given(st.integers(1, 3), st.data())
-def test_a_state_is_refused_exactly_when_a_chain_position_is_not_finite(size, data):
+def test_a_state_is_refused_exactly_when_a_chain_position_is_not_finite_or_absurd(
+        size, data):
     """
     Chains of one joint and more, names repeated as the same tuple, values of any size.
 
@@ -343,6 +344,10 @@ def test_a_state_is_refused_exactly_when_a_chain_position_is_not_finite(size, da
         wanted_q = [by_name[name][0] for name in chain]
         if not all(map(math.isfinite, wanted_q)):
             with pytest.raises(RequestError, match='positions not finite'):
+                order.state(names, tuple(positions), tuple(velocities))
+            continue
+        if max(map(abs, wanted_q)) > 1e6:
+            with pytest.raises(RequestError, match=r'positions beyond \+-1e\+06 rad'):
                 order.state(names, tuple(positions), tuple(velocities))
             continue
         q, velocity = order.state(names, tuple(positions), tuple(velocities))
