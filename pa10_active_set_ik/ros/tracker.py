@@ -18,8 +18,8 @@ from numpy.typing import NDArray
 
 from .answers import answer, SolveOutcome, SolveRequest
 from .config import NodeConfig
-from .feedback import ArmFeedback, CommandInterface, corrected_velocity, Feedback, \
-    FeedbackStep
+from .feedback import ArmFeedback, beyond_limits, CommandInterface, corrected_velocity, \
+    Feedback, FeedbackStep
 from .path_plan import PathJob, PathOutcome, PathPlan, PathSolver
 from ..exceptions import ConfigError, RequestError
 from ..ik.bounds import containing
@@ -91,19 +91,38 @@ NOT_SOLVED = {'iterations': 0, 'backtracked': False, 'compute_time': 0.0,
               'cases': np.zeros(0, np.int8)}
 
 
-def check_state(config: NodeConfig, q: Array, what: str) -> None:
-    """Refuse limits that exclude the state the arm is in: it would have to jump."""
+def check_state(config: NodeConfig, q: Array, what: str,
+                current: NodeConfig | None = None) -> None:
+    """
+    Refuse limits that exclude the state the arm is in: it would have to jump.
+
+    A change at run time (``current``, the configuration in force) is refused only where it
+    excludes the state farther than ``current`` does: an arm measured beyond a limit blocks
+    no other change.
+    """
     outside = config.settings.enforce_limits and config.outside_limits(q)
+    if outside and current is not None and current.settings.enforce_limits and not np.any(
+            beyond_limits(q, config.model) > beyond_limits(q, current.model)):
+        return
     if outside:
         raise ConfigError(f'{what}: {outside}')
 
 
-def check_motion(config: NodeConfig, q: Array, velocity: Array) -> None:
-    """Refuse limits under which the moving arm is too fast or cannot brake before a limit."""
+def check_motion(config: NodeConfig, q: Array, velocity: Array,
+                 current: NodeConfig | None = None) -> None:
+    """
+    Refuse limits under which the moving arm is too fast or cannot brake before a limit.
+
+    With ``current``, only for joints that can under the configuration in force (as
+    :func:`check_state`).
+    """
     model = config.model
     if not config.settings.enforce_limits:
         return
-    joints = np.flatnonzero(unbrakeable(q, velocity, config.period, model.limits))
+    refused = unbrakeable(q, velocity, config.period, model.limits)
+    if current is not None and current.settings.enforce_limits:
+        refused &= ~unbrakeable(q, velocity, current.period, current.model.limits)
+    joints = np.flatnonzero(refused)
     if len(joints):
         i = joints[0]
         raise ConfigError(f'{model.joint_names[i]} moves at {velocity[i]:.6g} rad/s: beyond '
@@ -220,8 +239,9 @@ class GoalTracker:
     def reconfigure(self, config: NodeConfig) -> None:
         """Run with ``config`` from the next cycle on; ConfigError if it excludes the state."""
         with self._lock:
-            check_state(config, self._q, 'the current joint state (move it first)')
-            check_motion(config, self._q, self._velocity)
+            check_state(config, self._q, 'the current joint state (move it first)',
+                        self._config)
+            check_motion(config, self._q, self._velocity, self._config)
             self._config = config
             if self._feedback is not None and config.feedback is not None:
                 self._feedback.config = config.feedback

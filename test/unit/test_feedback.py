@@ -10,7 +10,7 @@ import math
 
 from hypothesis import given, HealthCheck, settings, strategies as st
 import numpy as np
-from pa10_active_set_ik import RequestError
+from pa10_active_set_ik import ConfigError, RequestError
 from pa10_active_set_ik.ros.feedback import ChainOrder, Feedback, LEASH_FRACTION
 from pa10_active_set_ik.ros.files import load_config
 from pa10_active_set_ik.ros.tracker import Goal, GoalTracker, Mode
@@ -440,3 +440,16 @@ def test_an_arm_whose_state_reads_off_its_commands_is_held_inside_the_limits(off
             - np.sign(offset) * config.initial_positions[1])
     assert report.resyncs <= room / abs(offset) + 2       # one offset a resync, to the limit
     assert any('joint2 farther beyond a limit than commanded' in m for m in messages)
+
+
+def test_a_state_measured_beyond_a_limit_blocks_only_limits_that_exclude_it_farther():
+    tracker, now = GoalTracker(CONFIG), 0.0
+    q = CONFIG.initial_positions.copy()
+    q[1] = MODEL.upper[1] + 0.06            # a real arm can sit past a soft limit
+    tracker.measure(NAMES, q.tolist(), [], now, now)
+    tracker.cycle(now + DT)
+    tracker.reconfigure(load_config(overrides={'feedback': True, 'resync_tolerance': 0.3}))
+    assert tracker.config.feedback.resync_tolerance == 0.3
+    narrower = {'feedback': True, 'joint_limits.joint2.max_position': MODEL.upper[1] - 0.1}
+    with pytest.raises(ConfigError, match='the current joint state'):
+        tracker.reconfigure(load_config(overrides=narrower))
