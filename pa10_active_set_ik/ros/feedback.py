@@ -84,9 +84,11 @@ class ChainOrder:
         self._at_rest = np.zeros(len(chain))      # shared by the states without velocities
         self._at_rest.flags.writeable = False
 
-    def state(self, names, positions, velocities) -> tuple[Array, Array]:
+    def state(self, names, positions, velocities) -> tuple[Array, Array] | None:
         """
-        Return the positions and velocities of the chain joints.
+        Return the positions and velocities of the chain joints; None if it names none of them.
+
+        None: another driver's joints only (a gripper's beside the arm's on joint_states).
 
         RequestError for names and positions of different lengths, a joint named twice, or a
         chain joint missing or with a position not finite or beyond MAX_COORDINATE. Velocities
@@ -98,8 +100,11 @@ class ChainOrder:
         if names is not self._names:
             names = tuple(names)
             if names != self._names:
-                self._pick = _picker(self._find(names))
+                index = self._find(names)
+                self._pick = None if index is None else _picker(index)
             self._names = names
+        if self._pick is None:
+            return None
         # Plain floats: the few values of one state cost less so than as numpy's small arrays.
         q = self._pick(positions)
         if not _finite(q):
@@ -114,12 +119,14 @@ class ChainOrder:
         return (np.array(q, dtype=float),
                 np.array(velocity, dtype=float) if _finite(velocity) else self._at_rest)
 
-    def _find(self, names: tuple[str, ...]) -> list[int]:
+    def _find(self, names: tuple[str, ...]) -> list[int] | None:
         where = {name: k for k, name in enumerate(names)}
         if len(where) != len(names):
             twice = sorted({name for name in names if names.count(name) > 1})
             raise RequestError(f'joints named more than once: {twice}')
         missing = [name for name in self.chain if name not in where]
+        if len(missing) == len(self.chain):
+            return None
         if missing:
             raise RequestError(f'chain joints missing: {missing}')
         return [where[name] for name in self.chain]
@@ -189,16 +196,21 @@ class ArmFeedback:
         """Return the newest measured state, None before the first."""
         return self._newest
 
-    def measure(self, names, positions, velocities, stamp: float, received: float) -> None:
+    def measure(self, names, positions, velocities, stamp: float, received: float) -> bool:
         """
-        Take a measured state (RequestError, counted, for one that is bad or out of order).
+        Take a measured state; False for one of none of the chain's joints (not counted).
+
+        RequestError, counted, for one that is bad or out of order.
 
         Out of order: stamped before the newest, which arrived within state_timeout. Past that,
         or once the node's clock has gone back, the stamps start again: a robot's clock that
         stepped (one stamp in the future), a simulator reset.
         """
         try:
-            q, velocity = self._order.state(names, positions, velocities)
+            picked = self._order.state(names, positions, velocities)
+            if picked is None:
+                return False
+            q, velocity = picked
             leash = Leash(q - self._half_band, q + self._half_band)
             with self._lock:
                 newest = self._newest
@@ -211,6 +223,7 @@ class ArmFeedback:
             with self._lock:
                 self.rejected += 1
             raise
+        return True
 
     def step(self, now: float, period: float, q: Array, velocity: Array,
              model: ArmModel) -> FeedbackStep:

@@ -44,7 +44,8 @@ from ..exceptions import ConfigError, IKError, RequestError
 STREAMING_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 GOAL_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 # Matches reliable and best-effort joint_states publishers; the newest state is what counts.
-MEASURED_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+# Deep enough for the arm's state behind a period of other drivers' (a gripper's at 1 kHz).
+MEASURED_QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT)
 # Requests and responses queue this deep: at the default 10, a burst of concurrent calls drops
 # some unanswered (benchmarks/service_bench.py). Otherwise the services' default profile.
 SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
@@ -290,7 +291,8 @@ class IKNode(Node):
         Take the newest good one of the robot's joint states that arrived since the last period.
 
         Read newest first: the older ones behind a good one are superseded, and not read. A bad
-        one is ignored, counted and warned about. A state arrived at the middleware's receive
+        one is ignored, counted and warned about; one of other joints only (a gripper's) is
+        passed over. A state arrived at the middleware's receive
         stamp, on the node's clock unless that is a simulator's (then, or with no stamp, ``now``).
         """
         taken = self._measured.take()
@@ -298,8 +300,8 @@ class IKNode(Node):
         for raw, arrival in reversed(taken):
             received = now if sim_time or arrival <= 0 else min(arrival * 1e-9, now)
             try:
-                self._tracker.measure(*self._reader.read(raw), received)
-                return
+                if self._tracker.measure(*self._reader.read(raw), received):
+                    return
             except IKError as error:
                 self.get_logger().warning(f'joint_states ignored: {error}',
                                           throttle_duration_sec=THROTTLE)

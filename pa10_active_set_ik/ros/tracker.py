@@ -335,10 +335,10 @@ class GoalTracker:
                                mode=Mode.IDLE, message=self._message,
                                **_reported(self._errors), **NOT_SOLVED)
 
-    def measure(self, names, positions, velocities, stamp: float, received: float) -> None:
-        """Take a measured joint state (RequestError if it is refused; feedback on only)."""
+    def measure(self, names, positions, velocities, stamp: float, received: float) -> bool:
+        """Take a measured joint state (:meth:`.feedback.ArmFeedback.measure`; feedback on)."""
         assert self._feedback is not None
-        self._feedback.measure(names, positions, velocities, stamp, received)
+        return self._feedback.measure(names, positions, velocities, stamp, received)
 
     def reject(self, message: str) -> None:
         """Record why an input was refused, for ik_status.message."""

@@ -8,6 +8,7 @@ arrived.
 """
 
 import math
+import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -199,6 +200,28 @@ def test_joints_in_another_order_with_a_gripper_joint_are_followed(loop):
     loop.shuffled = True
     streamed_until(loop, TARGET + [0.05, -0.05, 0.0])
     loop.shuffled = False
+
+
+def test_a_grippers_joint_states_beside_the_arms_are_passed_over(loop):
+    """Another driver floods joint_states with its own joints: ten messages a period."""
+    rejected = loop.status.wait_for().measured_rejected
+    flooding = threading.Event()
+
+    def flood():
+        while not flooding.is_set():
+            loop.publish_state(['gripper_left', 'gripper_right'], [0.04, 0.04])
+            time.sleep(PERIOD / 10)
+    thread = threading.Thread(target=flood)
+    thread.start()
+    try:
+        loop.status.clear()
+        streamed_until(loop, TARGET + [0.0, 0.05, 0.0])
+    finally:
+        flooding.set()
+        thread.join()
+    statuses = loop.status.messages()
+    assert all(s.feedback == IKStatus.FEEDBACK_TRACKING for s in statuses)
+    assert statuses[-1].measured_rejected == rejected
 
 
 @pytest.mark.parametrize('names, positions, offset', [

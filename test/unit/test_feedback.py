@@ -453,3 +453,13 @@ def test_a_state_measured_beyond_a_limit_blocks_only_limits_that_exclude_it_fart
     narrower = {'feedback': True, 'joint_limits.joint2.max_position': MODEL.upper[1] - 0.1}
     with pytest.raises(ConfigError, match='the current joint state'):
         tracker.reconfigure(load_config(overrides=narrower))
+
+
+def test_a_state_of_other_joints_only_is_passed_over_not_refused():
+    """A gripper's driver publishes its own joints on joint_states beside the arm's."""
+    assert ChainOrder(tuple(NAMES)).state(['gripper', 'finger'], [0.04, 0.01], []) is None
+    tracker = GoalTracker(CONFIG)
+    assert tracker.measure(NAMES, CONFIG.initial_positions.tolist(), [], 1.0, 1.0)
+    assert not tracker.measure(['gripper'], [0.04], [], 2.0, 2.0)
+    report = tracker.cycle(2.0)
+    assert report.measured_rejected == 0 and report.measured_stamp == 1.0
