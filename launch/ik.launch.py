@@ -51,6 +51,7 @@ def generate_launch_description():
         Node(
             package='pa10_active_set_ik', executable='mock_arm', name='mock_arm',
             namespace=namespace, output='screen', condition=IfCondition(mock),
-            parameters=[{'command_interface': interface}],
+            # The node's file: its joint_names and initial_positions are the mock arm's.
+            parameters=[LaunchConfiguration('params_file'), {'command_interface': interface}],
         ),
     ])
