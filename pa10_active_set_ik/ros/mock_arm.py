@@ -124,23 +124,43 @@ class MockArm(Node):
 
     def _apply(self, parameters) -> None:
         """Take run-time parameters (ConfigError for a bad one; nothing changes then)."""
-        state, changes = self._state, {}
+        state, changes, own = self._state, {}, {}
         for parameter in parameters:
             name, value = parameter.name, parameter.value
             if name == 'lag':
                 changes['lag'] = Lag(value)
-            elif name in ('time_constant', 'position_proportional_gain'):
-                if not (isinstance(value, float) and value > 0):
+            elif name == 'time_constant':
+                if not (isinstance(value, float) and 0 < value < math.inf):
                     raise ConfigError(f'{name} must be a positive double, got {value!r}')
-                changes['time_constant' if name == 'time_constant' else 'gain'] = value
+                changes['time_constant'] = value
+            elif name == 'position_proportional_gain':
+                # Each update moves by gain x the error: above 1 it overshoots, above 2 diverges.
+                if not (isinstance(value, float) and 0 < value <= 1):
+                    raise ConfigError(f'{name} must be a double in (0, 1], got {value!r}')
+                changes['gain'] = value
             elif name == 'position_offset':
+                if not math.isfinite(value):
+                    raise ConfigError(f'{name} must be finite, got {value!r}')
                 changes['offset'] = float(value)
             elif name == 'blocked_joints':
-                changes['blocked'] = frozenset(_names(value))
-            elif name in ('publish_states', 'shuffled', 'extra_joints'):
-                setattr(self, '_' + name, _names(value) if name == 'extra_joints' else value)
+                changes['blocked'] = frozenset(self._joints(name, value, known=True))
+            elif name == 'extra_joints':
+                own[name] = self._joints(name, value, known=False)
+            elif name in ('publish_states', 'shuffled'):
+                own[name] = value
         for key, value in changes.items():
             setattr(state, key, value)
+        for key, value in own.items():
+            setattr(self, '_' + key, value)
+
+    def _joints(self, parameter: str, value: str, known: bool) -> list[str]:
+        """Return the names in ``value``: all of the arm's (``known``) or none of them."""
+        names = _names(value)
+        wrong = [n for n in names if (n in self._names) != known]
+        if wrong:
+            raise ConfigError(f'{parameter}: {wrong} ' + (
+                'are not joints of the arm' if known else 'are joints of the arm already'))
+        return names
 
     def _on_command(self, msg) -> None:
         if self._interface is CommandInterface.JOINT_STATE:

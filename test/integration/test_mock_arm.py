@@ -100,6 +100,16 @@ def test_lags_offset_blocked_joints_silence_and_order_change_at_run_time(mock):
     assert not mock.set_parameters('/mock_arm', {'lag': 'sometimes'}).successful
 
 
+@pytest.mark.parametrize('values', [
+    {'position_offset': math.nan}, {'position_proportional_gain': 1.5},
+    {'time_constant': math.inf}, {'blocked_joints': 'joint3, elbow'},
+    {'extra_joints': 'gripper, joint1'}, {'publish_states': False, 'time_constant': -1.0}])
+def test_bad_run_time_values_are_refused_and_change_nothing(mock, values):
+    assert not mock.set_parameters('/mock_arm', values).successful
+    state = mock.states.wait_for()
+    assert list(state.name) == NAMES and np.all(np.isfinite(positions(state)))
+
+
 @pytest.mark.parametrize('mock', ['velocity'], indirect=True)
 def test_velocity_commands_are_integrated(mock):
     before = positions(mock.states.last())
