@@ -587,12 +587,15 @@ def restart_seeds(key: bytes, lower: Array, upper: Array, unbounded: NDArray[np.
     width = (middle + half) - low
     n = len(low)
     m = min(n, HALTON_JOINTS)
-    bases, divisors, weights, finest, offsets = _halton_layout(m)
-    places, top = divisors.shape[1], int(bases[-1, 0])
-    # One permutation of the digits 0 .. base - 1 per joint and place; values[j, l, d] is
-    # digit d's share of joint j's coordinate at place l (flat, from offsets[j, l]).
-    keys = np.where(np.arange(top) < bases[:, :, None], rng.random((m, places, top)), 2.0)
-    values = (keys.argsort(axis=2) * weights[:, :, None]).ravel()
+    bases, divisors, weights, finest, offsets, padding = _halton_layout(m)
+    # One permutation of the digits 0 .. base - 1 per joint and place, by sorting random keys;
+    # values[j, l, d] is digit d's share of joint j's coordinate at place l (flat, from
+    # offsets[j, l]). The padding sorts the digits past a joint's base last, where no index
+    # reads them. A stable sort: the default one's order of equal keys depends on numpy's
+    # SIMD dispatch, and it takes three times as long on these short rows.
+    keys = rng.random(padding.shape)
+    keys += padding
+    values = (keys.argsort(axis=2, kind='stable') * weights[:, :, None]).ravel()
     for k in itertools.count():
         index = (k // divisors % bases + offsets).astype(np.intp)
         point = values.take(index).sum(axis=1) + finest * rng.random(m)
@@ -600,14 +603,16 @@ def restart_seeds(key: bytes, lower: Array, upper: Array, unbounded: NDArray[np.
 
 
 @functools.cache
-def _halton_layout(n: int) -> tuple[Array, Array, Array, Array, Array]:
+def _halton_layout(n: int) -> tuple[Array, Array, Array, Array, Array, Array]:
     """
-    Return what the restart seeds of n joints share: bases, places, weights, cells, offsets.
+    Return what the restart seeds of n joints share: bases, places, weights, cells and more.
 
     Joint i's base b (``bases``, n x 1) is the i-th prime; its digit places (``divisors``
     b^l, n x places) are as many as RESTART_CYCLE takes in base 2, the weight b^-(l+1) of a
     place past RESTART_CYCLE cells 0; its finest cell (n,) is its smallest weight; row (j, l)
-    of the flat digit values starts at ``offsets[j, l]``. Cached: it depends on n alone.
+    of the flat digit values starts at ``offsets[j, l]``; ``padding`` (n x places x the
+    largest base) is 0 for joint j's digits below its base, 2 past them (above any key in
+    [0, 1)). Cached: it depends on n alone.
     """
     primes: list[int] = []
     candidate = 2
@@ -620,7 +625,9 @@ def _halton_layout(n: int) -> tuple[Array, Array, Array, Array, Array]:
     weights: Array = np.where(divisors < RESTART_CYCLE, 1.0 / (bases * divisors), 0.0)
     finest: Array = weights.min(axis=1, where=weights > 0.0, initial=1.0)
     offsets: Array = np.arange(divisors.size, dtype=float).reshape(divisors.shape) * primes[-1]
-    return bases, divisors, weights, finest, offsets
+    padding: Array = np.where(np.arange(primes[-1]) < bases[:, :, None], 0.0, 2.0).repeat(
+        divisors.shape[1], axis=1)
+    return bases, divisors, weights, finest, offsets, padding
 
 
 def _task_error(target: Target, position_error: Array, rotation_error: Array | None) -> Array:

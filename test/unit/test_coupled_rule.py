@@ -114,6 +114,31 @@ def test_restart_seeds_cover_each_joints_span_evenly_from_the_first_ones_on(key)
         assert sorted((fraction[:base, joint] * base).astype(int).tolist()) == list(range(base))
 
 
+@given(st.binary(min_size=4, max_size=200).filter(lambda key: len(key) % 4 == 0))
+def test_restart_seeds_permute_each_places_digits_in_the_order_of_their_keys(key):
+    # The seeds' digit permutations against Python's sort of each joint and place's keys
+    # (the first base of them): restart_seeds sorts them padded, by numpy's stable sort.
+    bounded, seed = np.zeros(ARM.n, bool), np.zeros(ARM.n)
+    seeds = np.array(list(itertools.islice(solver.restart_seeds(key, ARM.lower, ARM.upper,
+                                                                bounded, seed), 20)))
+    rng = np.random.default_rng(np.frombuffer(key, dtype=np.uint32))
+    bases, divisors, weights, finest, _, padding = solver._halton_layout(ARM.n)
+    keys = rng.random(padding.shape)
+    expected = np.empty_like(seeds)
+    for k in range(len(seeds)):
+        jitter = rng.random(ARM.n)
+        for joint, base in enumerate(bases[:, 0].astype(int).tolist()):
+            point = finest[joint] * jitter[joint]
+            for place, divisor in enumerate(divisors[joint].astype(int).tolist()):
+                order = sorted(range(base), key=keys[joint, place].tolist().__getitem__)
+                point += order[k // divisor % base] * weights[joint, place]
+            expected[k, joint] = point
+    middle, half = 0.5 * (ARM.upper + ARM.lower), solver.RESTART_SPAN * 0.5 * (
+        ARM.upper - ARM.lower)
+    # Another permutation would move a seed by a place's weight, 1 / 1024 of a span or more.
+    np.testing.assert_allclose((seeds - (middle - half)) / (2.0 * half), expected, atol=1e-12)
+
+
 @given(st.integers(solver.HALTON_JOINTS + 1, 60), st.binary(min_size=4, max_size=40).filter(
     lambda key: len(key) % 4 == 0))
 def test_a_long_chain_has_halton_seeds_for_its_first_joints_and_draws_the_others(n, key):
