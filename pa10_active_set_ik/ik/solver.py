@@ -36,6 +36,9 @@ RESTART_CYCLE = 1024     # ... in cells of a scrambled Halton sequence, distinct
 HALTON_JOINTS = 12       # ... for the first joints; those past them are drawn independently
 SETTLE_PERIODS = 200     # track(): periods onto the last target before braking to rest
 MIN_PERIOD, MAX_PERIOD = 1e-6, 3600.0     # s; the control periods a call may ask for
+# When a restarted search's first attempt gives up, and when an attempt from a restart seed
+# does (made once: a NamedTuple built by keyword costs as much as a numpy call).
+_FIRST_PLATEAU, _RESTART_PLATEAU = Plateau(), Plateau(held=True)
 
 
 class ActiveSetIK:
@@ -113,9 +116,7 @@ class ActiveSetIK:
         posture = self._posture(run.q, 1.0)
         if posture is not None and run.status is Status.CONVERGED:
             run = self._settled(run, target, bounds, deadline, posture)
-        return IKResult(run.q, run.status is Status.CONVERGED, run.position_error,
-                        run.orientation_error, run.iterations, run.status, run.backtracks,
-                        seed_clamped, run.cases, restarts)
+        return _result(run, seed_clamped, restarts)
 
     def step_period(self, q: ArrayLike, target_position: ArrayLike, dt: float,
                     target_orientation: ArrayLike | None = None,
@@ -509,7 +510,7 @@ class ActiveSetIK:
             # Attempts from restart seeds also end on a held step that does not pay.
             run = search(rule, self.model.tip_state, target, q,
                          Budget(min(remaining, ATTEMPT_ITERATIONS), deadline, should_stop),
-                         Plateau(held=restarts > 0))
+                         _RESTART_PLATEAU if restarts else _FIRST_PLATEAU)
             total += run.iterations
             backtracks += run.backtracks
             remaining -= run.iterations
@@ -628,6 +629,23 @@ def _halton_layout(n: int) -> tuple[Array, Array, Array, Array, Array, Array]:
     padding: Array = np.where(np.arange(primes[-1]) < bases[:, :, None], 0.0, 2.0).repeat(
         divisors.shape[1], axis=1)
     return bases, divisors, weights, finest, offsets, padding
+
+
+def _result(run: Run, seed_clamped: bool, restarts: int) -> IKResult:
+    """
+    Return the IKResult of a solve's ``run``.
+
+    Built as the frozen dataclass's ``__init__`` builds it, its fields in the instance's
+    ``__dict__``, without the ``object.__setattr__`` call per field that costs as much as
+    the rest of a solve's return (benchmarks/README.md, "Cost per iteration").
+    """
+    result = object.__new__(IKResult)
+    result.__dict__.update(q=run.q, converged=run.status is Status.CONVERGED,
+                           position_error=run.position_error,
+                           orientation_error=run.orientation_error, iterations=run.iterations,
+                           status=run.status, backtracks=run.backtracks,
+                           seed_clamped=seed_clamped, cases=run.cases, restarts=restarts)
+    return result
 
 
 def _task_error(target: Target, position_error: Array, rotation_error: Array | None) -> Array:

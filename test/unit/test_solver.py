@@ -6,8 +6,9 @@ import dataclasses
 
 from hypothesis import given, HealthCheck, settings, strategies as st
 import numpy as np
-from pa10_active_set_ik import ActiveSetIK, ArmModel, Case, PeriodBudget, SolverSettings
-from pa10_active_set_ik.ik import loop
+from pa10_active_set_ik import ActiveSetIK, ArmModel, Case, IKResult, PeriodBudget, \
+    SolverSettings
+from pa10_active_set_ik.ik import loop, solver
 from pa10_active_set_ik.ik.settings import DEFAULT_ORIENTATION_WEIGHT
 import pytest
 
@@ -424,3 +425,16 @@ def test_a_joint_that_starts_beyond_its_limit_moves_only_back_inside(joint, abov
         assert np.all(result.q[others] <= arm.upper[others])
         assert np.all(np.abs(result.velocity) <= arm.velocity_limits * (1 + 1e-9))
         q, velocity = result.q, result.velocity
+
+
+@pytest.mark.parametrize('restarts', [0, 2])
+def test_a_solves_result_is_the_frozen_dataclass_its_init_would_build(restarts):
+    run = loop.Run(HOME.copy(), np.zeros(7, np.int8), loop.Status.STALLED, 4, 1, 0.25, 0.5)
+    result = solver._result(run, True, restarts)
+    expected = IKResult(run.q, False, 0.25, 0.5, 4, loop.Status.STALLED, 1, True, run.cases,
+                        restarts)
+    assert vars(result) == vars(expected)       # every field, in the same order
+    assert list(vars(result)) == [field.name for field in dataclasses.fields(IKResult)]
+    assert repr(result) == repr(expected)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        result.iterations = 0       # type: ignore[misc]
