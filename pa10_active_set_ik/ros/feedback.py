@@ -323,7 +323,7 @@ def outside_message(names, q: Array, lower: Array, upper: Array) -> str:
     return f'measured {", ".join(beyond)}: moving it only back inside'
 
 
-def corrected_velocity(velocity: Array, error: Array, sent: Array, dt: float,
+def corrected_velocity(velocity: Array, error: Array, sent: Array, measured: Array, dt: float,
                        limits: JointLimits) -> Array:
     """
     Return a velocity command: the period's ``velocity`` and the correction of ``error``.
@@ -332,12 +332,17 @@ def corrected_velocity(velocity: Array, error: Array, sent: Array, dt: float,
     ``error`` (command - measured, rad) is corrected over CORRECTION_TIME, within the velocity
     limits and the acceleration window after the command ``sent`` last (the window of
     :func:`.motion_limits.velocity_window`), so that the velocity commands keep every limit.
+    Nor does it take the ``measured`` arm past a position limit within CORRECTION_TIME: a
+    measurement that comes late makes the error look larger than it is, and its correction
+    would overshoot a limit the commands press on.
     """
     wanted = velocity + error / CORRECTION_TIME
     command = []
-    for v, last, v_max, a, b in zip(wanted.tolist(), sent.tolist(), limits.velocity.tolist(),
-                                    limits.acceleration.tolist(),
-                                    limits.deceleration.tolist()):
+    for v, last, at, lowest, highest, v_max, a, b in zip(
+            wanted.tolist(), sent.tolist(), measured.tolist(), limits.lower.tolist(),
+            limits.upper.tolist(), limits.velocity.tolist(), limits.acceleration.tolist(),
+            limits.deceleration.tolist()):
+        v = min(max(v, (lowest - at) / CORRECTION_TIME), (highest - at) / CORRECTION_TIME)
         low, high = velocity_window(last, a * dt, b * dt)
         command.append(min(max(v, low, -v_max), high, v_max))
     return np.array(command)

@@ -373,8 +373,9 @@ class GoalTracker:
             # would keep the arm moving while the commands brake and hold.
             error = (np.zeros_like(q) if measured.status is Feedback.STALE
                      else q - self.measured.q)
-            command_velocity = self._sent_velocity = self._corrected(config, step.velocity,
-                                                                     error)
+            command_velocity = self._sent_velocity = corrected_velocity(
+                step.velocity, error, self._sent_velocity, self.measured.q, config.period,
+                config.model.limits)
         with self._lock:
             moved, velocity, errors, message = self._write(config, goal, (q, previous), step,
                                                            held, measured)
@@ -384,11 +385,6 @@ class GoalTracker:
                            if goal.plan is None else goal.plan.length,
                            command_velocity=command_velocity, **_reported(errors),
                            **{**NOT_SOLVED, **step.report}, **self._measured_report(measured))
-
-    def _corrected(self, config: NodeConfig, velocity: Array, error: Array) -> Array:
-        """Return the velocity command that also corrects ``error``, the arm's drift (rad)."""
-        return corrected_velocity(velocity, error, self._sent_velocity, config.period,
-                                  config.model.limits)
 
     def _write(self, config: NodeConfig, goal: Goal, start: tuple[Array, Array],
                step: '_Step', held: bool, measured: FeedbackStep | None) -> tuple:

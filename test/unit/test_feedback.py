@@ -463,3 +463,28 @@ def test_a_state_of_other_joints_only_is_passed_over_not_refused():
     assert not tracker.measure(['gripper'], [0.04], [], 2.0, 2.0)
     report = tracker.cycle(2.0)
     assert report.measured_rejected == 0 and report.measured_stamp == 1.0
+
+
+@pytest.mark.parametrize('delay', [0, 1])
+def test_velocity_commands_keep_an_arm_measured_late_inside_its_position_limits(delay):
+    """An arm that integrates the commands exactly, measured ``delay`` periods late."""
+    config = load_config(overrides={
+        'feedback': True, 'command_interface': 'velocity',
+        'joint_limits.joint1.has_position_limits': True,
+        'joint_limits.joint1.min_position': -3.0, 'joint_limits.joint1.max_position': 2.7,
+        'initial_positions': [2.6, 0.0, 0.0, 0.8, 0.0, 0.5, 0.0]})
+    tracker, now = GoalTracker(config), 0.0
+    arm = config.initial_positions.copy()
+    history = [arm] * (delay + 1)
+    tracker.follow(Goal(Mode.POINT, np.array([-0.6, 0.02, 0.9])))   # presses joint1 up
+    highest = arm[0]
+    for _ in range(400):
+        tracker.measure(NAMES, history[-1 - delay].tolist(), [], now, now)
+        now += DT
+        report = tracker.cycle(now)
+        if report.command:
+            arm = arm + report.command_velocity * DT
+        history.append(arm)
+        highest = max(highest, arm[0])
+    assert highest <= config.model.upper[0] + 1e-9
+    assert highest > config.model.upper[0] - 0.01         # it did press on the limit
