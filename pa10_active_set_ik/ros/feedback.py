@@ -261,11 +261,13 @@ class ArmFeedback:
             self._stale = False
             return FeedbackStep(Feedback.TRACKING, q, velocity, newest.leash, message=message,
                                 age=age, gap=gap, stamp=newest.stamp)
+        off = np.abs(q - newest.q) > self.config.resync_tolerance
         if self._started:
-            farther = beyond_limits(newest.q, model) > beyond_limits(q, model)
+            # Of the joints that left the commands: a hair past a limit elsewhere is no offset.
+            farther = off & (beyond_limits(newest.q, model) > beyond_limits(q, model))
             if farther.any():
                 return self._hold_off_limits(farther, q, velocity, age, newest.stamp, gap)
-        message = self._restart_message(np.abs(q - newest.q) > self.config.resync_tolerance)
+        message = self._restart_message(off)
         # At start-up at rest; a resync from the arm's motion, so that its commands do not
         # stop it short where it still moves (pushed by hand, or after the node stalled).
         limits = model.velocity_limits

@@ -488,3 +488,19 @@ def test_velocity_commands_keep_an_arm_measured_late_inside_its_position_limits(
         highest = max(highest, arm[0])
     assert highest <= config.model.upper[0] + 1e-9
     assert highest > config.model.upper[0] - 0.01         # it did press on the limit
+
+
+def test_a_blocked_joint_resyncs_while_another_sits_a_hair_past_its_limit():
+    """Only the joints that left the commands decide whether a resync may start from them."""
+    start = CONFIG.initial_positions.copy()
+    start[1] = MODEL.upper[1] - 0.05          # joint2 commanded near its limit
+    config = load_config(overrides={'feedback': True, 'initial_positions': start.tolist()})
+    loop = Loop(SimulatedArm(start), config)
+    loop.period()
+    q = start.copy()
+    q[0] += 2 * TOLERANCE                     # joint1 pushed away
+    q[1] = MODEL.upper[1] + 1e-3              # joint2 a hair past its limit, on its command
+    loop.tracker.measure(NAMES, q.tolist(), [], loop.now, loop.now)
+    report = loop.period(measured=False)
+    assert report.feedback == Feedback.TRACKING and report.resyncs == 1
+    assert report.resync_joints == ('joint1',)
