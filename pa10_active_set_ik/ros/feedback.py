@@ -171,6 +171,7 @@ class ArmFeedback:
         self._order = ChainOrder(joint_names)
         self._lock = threading.Lock()
         self._newest: Measured | None = None
+        self._refused_since: float | None = None     # s: the first of older stamps in a row
         self._started = False
         self._stale = False
         self._seen: Measured | None = None     # the newest state at the last period
@@ -200,24 +201,31 @@ class ArmFeedback:
         """
         Take a measured state; False for one of none of the chain's joints (not counted).
 
-        RequestError, counted, for one that is bad or out of order.
+        RequestError, counted, for one that is bad or out of order, or of none of the chain's
+        joints before the first good one (a robot whose joints are named otherwise).
 
-        Out of order: stamped before the newest, which arrived within state_timeout. Past that,
-        or once the node's clock has gone back, the stamps start again: a robot's clock that
-        stepped (one stamp in the future), a simulator reset.
+        Out of order: stamped before the newest. Once such states have been refused for
+        state_timeout, or the node's clock has gone back, the stamps start again: a robot's
+        clock that stepped (one stamp in the future) or restarted, a simulator reset.
         """
         try:
             picked = self._order.state(names, positions, velocities)
             if picked is None:
+                if self._newest is None:      # the arm's joints named otherwise: say so
+                    raise RequestError(f'none of the chain joints {list(self._names)} named: '
+                                       f'{list(names)[:10]}')
                 return False
             q, velocity = picked
             leash = Leash(q - self._half_band, q + self._half_band)
             with self._lock:
                 newest = self._newest
-                if newest is not None and stamp < newest.stamp and (
-                        0.0 <= received - newest.received <= self.config.state_timeout):
-                    raise RequestError(f'stamp {stamp:.9f} s is older than the last measured '
-                                       f"state's, {newest.stamp:.9f} s")
+                if newest is not None and stamp < newest.stamp and received >= newest.received:
+                    if self._refused_since is None:
+                        self._refused_since = received
+                    if received - self._refused_since <= self.config.state_timeout:
+                        raise RequestError(f'stamp {stamp:.9f} s is older than the last '
+                                           f"measured state's, {newest.stamp:.9f} s")
+                self._refused_since = None
                 self._newest = Measured(q, velocity, stamp, received, leash)
         except RequestError:
             with self._lock:
@@ -226,14 +234,15 @@ class ArmFeedback:
         return True
 
     def step(self, now: float, period: float, q: Array, velocity: Array,
-             model: ArmModel) -> FeedbackStep:
+             model: ArmModel, limits_enforced: bool = True) -> FeedbackStep:
         """
         Say where this period steps from: the command's state, or the measured one.
 
         ``now`` is the node's clock (s), ``period`` the control period; ``q`` and ``velocity``
         the state of the last command; ``model`` has the limits, which a measured state may be
-        beyond. A state is stale once it is older than state_timeout and as many periods have
-        run without a newer one: a node that stalled has not seen the newest yet.
+        beyond (``limits_enforced``: the configuration's enforce_limits). A state is stale once
+        it is older than state_timeout and as many periods have run without a newer one: a
+        node that stalled has not seen the newest yet.
         """
         newest = self._newest
         if newest is None:
@@ -262,7 +271,7 @@ class ArmFeedback:
             return FeedbackStep(Feedback.TRACKING, q, velocity, newest.leash, message=message,
                                 age=age, gap=gap, stamp=newest.stamp)
         off = np.abs(q - newest.q) > self.config.resync_tolerance
-        if self._started:
+        if self._started and limits_enforced:
             # Of the joints that left the commands: a hair past a limit elsewhere is no offset.
             farther = off & (beyond_limits(newest.q, model) > beyond_limits(q, model))
             if farther.any():
@@ -325,8 +334,8 @@ def outside_message(names, q: Array, lower: Array, upper: Array) -> str:
     return f'measured {", ".join(beyond)}: moving it only back inside'
 
 
-def corrected_velocity(velocity: Array, error: Array, sent: Array, measured: Array, dt: float,
-                       limits: JointLimits) -> Array:
+def corrected_velocity(velocity: Array, error: Array, sent: Array, measured: Array | None,
+                       dt: float, limits: JointLimits) -> Array:
     """
     Return a velocity command: the period's ``velocity`` and the correction of ``error``.
 
@@ -336,15 +345,19 @@ def corrected_velocity(velocity: Array, error: Array, sent: Array, measured: Arr
     :func:`.motion_limits.velocity_window`), so that the velocity commands keep every limit.
     Nor does it take the ``measured`` arm past a position limit within CORRECTION_TIME: a
     measurement that comes late makes the error look larger than it is, and its correction
-    would overshoot a limit the commands press on.
+    would overshoot a limit the commands press on. ``measured`` None (a stale state): no bound,
+    as no correction.
     """
     wanted = velocity + error / CORRECTION_TIME
+    at = [math.nan] * len(wanted) if measured is None else measured.tolist()
     command = []
-    for v, last, at, lowest, highest, v_max, a, b in zip(
-            wanted.tolist(), sent.tolist(), measured.tolist(), limits.lower.tolist(),
-            limits.upper.tolist(), limits.velocity.tolist(), limits.acceleration.tolist(),
+    for v, now_at, lowest, highest, last, v_max, a, b in zip(
+            wanted.tolist(), at, limits.lower.tolist(), limits.upper.tolist(), sent.tolist(),
+            limits.velocity.tolist(), limits.acceleration.tolist(),
             limits.deceleration.tolist()):
-        v = min(max(v, (lowest - at) / CORRECTION_TIME), (highest - at) / CORRECTION_TIME)
+        if measured is not None:
+            v = min(max(v, (lowest - now_at) / CORRECTION_TIME),
+                    (highest - now_at) / CORRECTION_TIME)
         low, high = velocity_window(last, a * dt, b * dt)
         command.append(min(max(v, low, -v_max), high, v_max))
     return np.array(command)

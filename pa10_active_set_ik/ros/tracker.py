@@ -358,7 +358,7 @@ class GoalTracker:
         if self._ik_config is not config:
             self._ik, self._ik_config = config.make_solver(), config
         measured = None if self._feedback is None else self._feedback.step(
-            now, config.period, q, previous, config.model)
+            now, config.period, q, previous, config.model, config.settings.enforce_limits)
         if measured is not None and measured.status is Feedback.WAITING:
             return self._wait(goal, measured)
         if measured is not None:
@@ -371,11 +371,11 @@ class GoalTracker:
         if measured is not None and self._corrects_velocity:
             # No correction while the state is stale: an error that no measurement updates
             # would keep the arm moving while the commands brake and hold.
-            error = (np.zeros_like(q) if measured.status is Feedback.STALE
-                     else q - self.measured.q)
+            stale = measured.status is Feedback.STALE
+            error = np.zeros_like(q) if stale else q - self.measured.q
             command_velocity = self._sent_velocity = corrected_velocity(
-                step.velocity, error, self._sent_velocity, self.measured.q, config.period,
-                config.model.limits)
+                step.velocity, error, self._sent_velocity, None if stale else self.measured.q,
+                config.period, config.model.limits)
         with self._lock:
             moved, velocity, errors, message = self._write(config, goal, (q, previous), step,
                                                            held, measured)

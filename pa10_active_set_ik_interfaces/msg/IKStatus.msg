@@ -34,7 +34,8 @@ uint64 overruns              # control periods skipped since start-up: the loop 
 uint8 FEEDBACK_OFF = 0        # feedback false: the node drives the arm it integrates
 uint8 FEEDBACK_WAITING = 1    # no measured state with every joint of the chain yet: no command
 uint8 FEEDBACK_TRACKING = 2   # commands follow the goal, within reach of the measured state
-uint8 FEEDBACK_STALE = 3      # no measured state for state_timeout: braking to rest, holding
+uint8 FEEDBACK_STALE = 3      # braking to rest, holding: no measured state for state_timeout,
+                              # or one farther past a limit than the commands
 uint8 feedback
 float64 measured_age          # s (node clock) from the newest measured state's arrival to now
 builtin_interfaces/Time measured_stamp   # header stamp of that measured state

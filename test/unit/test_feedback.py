@@ -504,3 +504,78 @@ def test_a_blocked_joint_resyncs_while_another_sits_a_hair_past_its_limit():
     report = loop.period(measured=False)
     assert report.feedback == Feedback.TRACKING and report.resyncs == 1
     assert report.resync_joints == ('joint1',)
+
+
+def test_velocity_commands_come_to_rest_while_stale_after_a_state_beyond_a_limit():
+    """No drift correction, nor its bound from the last state, while the state is stale."""
+    config = load_config(overrides={'feedback': True, 'command_interface': 'velocity'})
+    arm = config.initial_positions.copy()
+    arm[1] = MODEL.upper[1] + 0.05
+    tracker, now = GoalTracker(config), 0.0
+    for k in range(300):
+        if k < 10:                                  # then the driver is silent
+            tracker.measure(NAMES, arm.tolist(), [], now, now)
+        now += DT
+        report = tracker.cycle(now)
+        if report.command:
+            arm = arm + report.command_velocity * DT
+    assert report.feedback == Feedback.STALE
+    np.testing.assert_array_equal(report.command_velocity, np.zeros(MODEL.n))
+    assert MODEL.within_limits(arm)
+
+
+def _pushed_past_the_limit_and_released(config):
+    """joint2 pushed by hand at 0.5 rad/s to 0.15 rad past its upper limit; it stays there."""
+    arm = config.initial_positions.copy()
+    arm[1] = 1.2
+    tracker, now = GoalTracker(config), 0.0
+    for k in range(1000):
+        if 10 <= k and arm[1] < MODEL.upper[1] + 0.15:
+            arm[1] += 0.5 * DT
+        if k == 200:
+            tracker.follow(Goal(Mode.POINT, TARGET))
+        tracker.measure(NAMES, arm.tolist(), [], now, now)
+        now += DT
+        report = tracker.cycle(now)
+    return report
+
+
+def test_limits_not_enforced_do_not_hold_an_arm_pushed_past_them():
+    config = load_config(overrides={'feedback': True, 'enforce_limits': False})
+    report = _pushed_past_the_limit_and_released(config)
+    assert report.feedback == Feedback.TRACKING, report.message
+
+
+def test_a_delayed_state_older_than_the_newest_is_not_started_from_after_a_short_silence():
+    """A state held up 0.4 s, after a silence longer than state_timeout: refused."""
+    arm = CONFIG.initial_positions.copy()
+    tracker, now = GoalTracker(CONFIG), 0.0
+    goal = arm.copy()
+    goal[0] = 2.5
+    tracker.follow(Goal(Mode.POINT, MODEL.position(goal)))
+    history = {}
+    for k in range(132):
+        history[k] = (arm.copy(), now)
+        if k < 100:
+            tracker.measure(NAMES, arm.tolist(), [], now, now)
+        elif k == 131:
+            old_q, old_stamp = history[60]
+            try:
+                tracker.measure(NAMES, old_q.tolist(), [], old_stamp, now)
+            except RequestError:
+                pass
+        now += DT
+        report = tracker.cycle(now)
+        if report.command:
+            arm = report.q.copy()
+    assert report.resyncs == 0
+
+
+def test_states_that_name_none_of_the_chain_are_refused_until_the_first_good_one():
+    """A robot whose joints are named otherwise is told why nothing is commanded."""
+    tracker = GoalTracker(CONFIG)
+    with pytest.raises(RequestError, match=r"none of the chain joints .* named: \['arm_joint1'"):
+        tracker.measure(['arm_' + n for n in NAMES], CONFIG.initial_positions.tolist(), [],
+                        0.0, 0.0)
+    report = tracker.cycle(DT)
+    assert report.feedback == Feedback.WAITING and report.measured_rejected == 1
