@@ -87,7 +87,13 @@ class MockArm(Node):
         super().__init__(NODE_NAME)
         ro = ParameterDescriptor(read_only=True)
         self._names = tuple(self.declare_parameter('joint_names', PA10_JOINTS, ro).value)
-        start = self.declare_parameter('initial_positions', PA10_HOME, ro).value
+        # Dynamically typed: a parameters file may give whole numbers ([0, 1, 0, ...]).
+        given = self.declare_parameter('initial_positions', PA10_HOME, ParameterDescriptor(
+            read_only=True, dynamic_typing=True)).value
+        try:
+            start = [float(v) for v in given]
+        except (TypeError, ValueError):
+            raise ConfigError(f'initial_positions must be numbers, got {given!r}') from None
         interface = self.declare_parameter('command_interface', 'joint_state', ro).value
         self._rate = float(self.declare_parameter('rate', 100.0, ro).value)
         if len(start) != len(self._names) or not self._rate > 0:

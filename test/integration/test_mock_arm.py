@@ -128,3 +128,25 @@ def test_joint_state_commands_are_taken_by_name(mock):
     state = mock.states.wait_for(lambda m: abs(positions(m)[6]) < 1e-12)
     np.testing.assert_allclose(positions(state), [k / 10 for k in range(6, -1, -1)],
                                atol=1e-12)
+
+
+def test_it_takes_the_nodes_parameters_file_with_whole_numbers_and_refuses_words(tmp_path):
+    """The launch file hands mock_arm ik_node's file; `[0, 1, ...]` are whole numbers there."""
+    good, bad = tmp_path / 'whole.yaml', tmp_path / 'words.yaml'
+    good.write_text('/**:\n  ros__parameters:\n    joint_names: [a, b]\n'
+                    '    initial_positions: [0, 1]\n    control_rate: 100.0\n')
+    bad.write_text('/**:\n  ros__parameters:\n    initial_positions: "home"\n')
+    refused = subprocess.run([str(MOCK_ARM), '--ros-args', '--params-file', str(bad)],
+                             capture_output=True, text=True, timeout=30)
+    assert refused.returncode == 1 and 'initial_positions must be numbers' in refused.stderr
+    process = subprocess.Popen([str(MOCK_ARM), '--ros-args', '--params-file', str(good)],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
+    client = Client('mock_client')
+    states = client.subscribe(JointState, 'joint_states')
+    try:
+        state = states.wait_for(timeout=node_harness.STARTUP_TIMEOUT)
+        assert list(state.name) == ['a', 'b'] and list(state.position) == [0.0, 1.0]
+    finally:
+        client.close()
+        process.send_signal(2)
+        assert process.wait(10) == 0
