@@ -349,15 +349,13 @@ def corrected_velocity(velocity: Array, error: Array, sent: Array, measured: Arr
     as no correction.
     """
     wanted = velocity + error / CORRECTION_TIME
-    at = [math.nan] * len(wanted) if measured is None else measured.tolist()
+    if measured is not None:
+        wanted = clip(wanted, (limits.lower - measured) / CORRECTION_TIME,
+                      (limits.upper - measured) / CORRECTION_TIME)
     command = []
-    for v, now_at, lowest, highest, last, v_max, a, b in zip(
-            wanted.tolist(), at, limits.lower.tolist(), limits.upper.tolist(), sent.tolist(),
-            limits.velocity.tolist(), limits.acceleration.tolist(),
-            limits.deceleration.tolist()):
-        if measured is not None:
-            v = min(max(v, (lowest - now_at) / CORRECTION_TIME),
-                    (highest - now_at) / CORRECTION_TIME)
+    for v, last, v_max, a, b in zip(wanted.tolist(), sent.tolist(), limits.velocity.tolist(),
+                                    limits.acceleration.tolist(),
+                                    limits.deceleration.tolist()):
         low, high = velocity_window(last, a * dt, b * dt)
         command.append(min(max(v, low, -v_max), high, v_max))
     return np.array(command)

@@ -313,6 +313,10 @@ def stamp(msg) -> float:
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
 
+def measured(status) -> float:
+    return status.measured_stamp.sec + 1e-9 * status.measured_stamp.nanosec
+
+
 def test_on_sim_time_stamps_ages_and_state_timeout_follow_the_simulators_clock(tmp_path):
     node = IKNodeProcess(tmp_path / 'ik_node.log', '-p', 'feedback:=true', '-p',
                          'use_sim_time:=true', '-p', f'state_timeout:={STATE_TIMEOUT}',
@@ -335,8 +339,11 @@ def test_on_sim_time_stamps_ages_and_state_timeout_follow_the_simulators_clock(t
         # 0, ROS's "no time yet", only before the node's clock has the simulator's first time
         assert stamps == sorted(stamps)
         assert all(started <= s <= sim.now + 0.05 for s in stamps if s), stamps
-        assert all(0.0 <= s.measured_age <= 0.1 for s in status.messages()
-                   if s.feedback == IKStatus.FEEDBACK_TRACKING)
+        # On the simulator's clock: no older than the state's own stamp at the period's end
+        # (its arrival may wait for the node's clock to take the simulator's newest time).
+        assert all(0.0 <= s.measured_age <= stamp(s) - measured(s) + 0.05
+                   for s in status.messages()
+                   if s.feedback == IKStatus.FEEDBACK_TRACKING and stamp(s))
         # Paused: no time passes on the node's clock, so nothing goes stale; the commands
         # towards a new target keep within the band around the last measured state.
         status.clear()
