@@ -51,7 +51,8 @@ def generate_launch_description():
         Node(
             package='pa10_active_set_ik', executable='mock_arm', name='mock_arm',
             namespace=namespace, output='screen', condition=IfCondition(mock),
-            # The node's file: its joint_names and initial_positions are the mock arm's.
-            parameters=[LaunchConfiguration('params_file'), {'command_interface': interface}],
+            # The node's joint_names and initial_positions are the mock arm's.
+            parameters=[{'node_parameters_file': LaunchConfiguration('params_file'),
+                         'command_interface': interface}],
         ),
     ])

@@ -12,7 +12,7 @@ band around the newest one, and starts again from it when the arm has left its c
 from dataclasses import dataclass
 from enum import IntEnum, StrEnum
 import math
-from operator import itemgetter
+from operator import gt, itemgetter, lt
 import threading
 from typing import NamedTuple
 
@@ -68,6 +68,7 @@ class Measured(NamedTuple):
     stamp: float           # s: its header stamp
     received: float        # s: the node's clock when it arrived
     leash: Leash           # the band around it
+    outside: bool          # beyond a position limit (enforced ones only)
 
 
 class ChainOrder:
@@ -174,6 +175,8 @@ class ArmFeedback:
         self._refused_since: float | None = None     # s: the first of older stamps in a row
         self._started = False
         self._stale = False
+        self._limits: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+        self._said_outside = False      # the last state reported was beyond a limit
         self._seen: Measured | None = None     # the newest state at the last period
         self._unchanged = 0       # periods run since a new measured state arrived
         self.rejected = 0         # measured messages refused (bad or out of order)
@@ -191,6 +194,17 @@ class ArmFeedback:
         # The band the commands keep to around a measured state: LEASH_FRACTION of the
         # tolerance on either side.
         self._half_band = np.full(len(self._names), LEASH_FRACTION * config.resync_tolerance)
+
+    @property
+    def limits(self) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
+        """Return the (lower, upper) position limits states are checked against; None: none."""
+        return self._limits
+
+    @limits.setter
+    def limits(self, limits: tuple[Array, Array] | None) -> None:
+        # Plain floats: the check of every state costs less so (as in ChainOrder.state).
+        self._limits = None if limits is None else (tuple(limits[0].tolist()),
+                                                    tuple(limits[1].tolist()))
 
     @property
     def newest(self) -> Measured | None:
@@ -217,6 +231,9 @@ class ArmFeedback:
                 return False
             q, velocity = picked
             leash = Leash(q - self._half_band, q + self._half_band)
+            limits, values = self._limits, q.tolist()
+            outside = limits is not None and (any(map(lt, values, limits[0]))
+                                              or any(map(gt, values, limits[1])))
             with self._lock:
                 newest = self._newest
                 if newest is not None and stamp < newest.stamp and received >= newest.received:
@@ -226,7 +243,7 @@ class ArmFeedback:
                         raise RequestError(f'stamp {stamp:.9f} s is older than the last '
                                            f"measured state's, {newest.stamp:.9f} s")
                 self._refused_since = None
-                self._newest = Measured(q, velocity, stamp, received, leash)
+                self._newest = Measured(q, velocity, stamp, received, leash, outside)
         except RequestError:
             with self._lock:
                 self.rejected += 1
@@ -268,6 +285,8 @@ class ArmFeedback:
             message = ('measured joint state back within resync_tolerance: following on from '
                        'the commands') if self._stale else ''
             self._stale = False
+            if newest.outside is not self._said_outside:
+                message = '; '.join(filter(None, (message, self._outside_news(newest, model))))
             return FeedbackStep(Feedback.TRACKING, q, velocity, newest.leash, message=message,
                                 age=age, gap=gap, stamp=newest.stamp)
         off = np.abs(q - newest.q) > self.config.resync_tolerance
@@ -283,10 +302,17 @@ class ArmFeedback:
         moving = (clip(newest.velocity, -limits, limits) if self._started
                   else np.zeros_like(newest.q))
         self._started, self._stale = True, False
-        outside = outside_message(self._names, newest.q, model.lower, model.upper)
+        outside = self._outside_news(newest, model)
         return FeedbackStep(Feedback.TRACKING, newest.q, moving, newest.leash, True,
                             message + (f'; {outside}' if outside else ''), age, newest.stamp,
                             gap)
+
+    def _outside_news(self, newest: Measured, model: ArmModel) -> str:
+        """Say which joints ``newest`` has beyond a limit, or that it is back inside them."""
+        was, self._said_outside = self._said_outside, newest.outside
+        if newest.outside:
+            return outside_message(self._names, newest.q, model.lower, model.upper)
+        return 'measured joint state back inside the position limits' if was else ''
 
     def _hold_off_limits(self, farther: NDArray[np.bool_], q: Array, velocity: Array,
                          age: float, stamp: float, gap: float) -> FeedbackStep:

@@ -28,17 +28,18 @@ def packaged_parameters_file() -> Path:
     return packaged_file('config', 'pa10.yaml')
 
 
-def read_parameters_file(path: Path) -> dict:
+def read_parameters_file(path: Path, namespace: str = '') -> dict:
     """
     Return the parameters a --params-file gives this node, by their ROS names.
 
-    Sections for every node ('/**') and for this node's name are merged in that order, and
-    nested mappings are flattened: joint_limits: {joint1: {max_velocity: 1}} gives
-    'joint_limits.joint1.max_velocity'.
+    Sections for every node ('/**') and for this node's name (in ``namespace``, if given)
+    are merged in that order, and nested mappings are flattened: joint_limits: {joint1:
+    {max_velocity: 1}} gives 'joint_limits.joint1.max_velocity'.
     """
     document = yaml.safe_load(Path(path).read_text()) or {}
     given: dict = {}
-    for key in ('/**', NODE_NAME, '/' + NODE_NAME):
+    name = '/'.join(filter(None, (namespace.strip('/'), NODE_NAME)))
+    for key in dict.fromkeys(('/**', NODE_NAME, '/' + NODE_NAME, name, '/' + name)):
         given.update(_flatten((document.get(key) or {}).get('ros__parameters', {})))
     return given
 

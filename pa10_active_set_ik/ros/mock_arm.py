@@ -9,6 +9,7 @@ What it does and the faults it can show: doc/design.md, "The mock arm".
 from dataclasses import dataclass, field
 from enum import StrEnum
 import math
+from pathlib import Path
 import signal
 import sys
 
@@ -23,8 +24,10 @@ from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
+import yaml
 
 from .feedback import CommandInterface
+from .files import read_parameters_file
 from ..exceptions import ConfigError
 
 Array = NDArray[np.float64]
@@ -86,10 +89,14 @@ class MockArm(Node):
     def __init__(self):
         super().__init__(NODE_NAME)
         ro = ParameterDescriptor(read_only=True)
-        self._names = tuple(self.declare_parameter('joint_names', PA10_JOINTS, ro).value)
+        node = self._node_parameters(
+            self.declare_parameter('node_parameters_file', '', ro).value)
+        self._names = tuple(self.declare_parameter(
+            'joint_names', node.get('joint_names', PA10_JOINTS), ro).value)
         # Dynamically typed: a parameters file may give whole numbers ([0, 1, 0, ...]).
-        given = self.declare_parameter('initial_positions', PA10_HOME, ParameterDescriptor(
-            read_only=True, dynamic_typing=True)).value
+        given = self.declare_parameter('initial_positions', node.get(
+            'initial_positions', PA10_HOME), ParameterDescriptor(
+                read_only=True, dynamic_typing=True)).value
         try:
             start = [float(v) for v in given]
         except (TypeError, ValueError):
@@ -127,6 +134,16 @@ class MockArm(Node):
         except ValueError as error:
             return SetParametersResult(successful=False, reason=str(error))
         return SetParametersResult(successful=True)
+
+    def _node_parameters(self, path: str) -> dict:
+        """Return what ik_node's parameters file gives ik_node in this namespace ('': none)."""
+        if not path:
+            return {}
+        try:
+            return read_parameters_file(Path(path), self.get_namespace())
+        except (OSError, yaml.YAMLError, AttributeError) as error:
+            raise ConfigError(f'node_parameters_file {path}: '
+                              + ' '.join(str(error).split())) from None
 
     def _apply(self, parameters) -> None:
         """Take run-time parameters (ConfigError for a bad one; nothing changes then)."""

@@ -198,6 +198,7 @@ class GoalTracker:
         self._closed = False
         self._feedback = (None if config.feedback is None
                           else ArmFeedback(config.feedback, config.model.joint_names))
+        self._limit_feedback(config)
         # Velocity commands correct the drift of the arm that integrates them.
         self._corrects_velocity = (config.feedback is not None and config.feedback.
                                    command_interface is CommandInterface.VELOCITY)
@@ -245,9 +246,16 @@ class GoalTracker:
             self._config = config
             if self._feedback is not None and config.feedback is not None:
                 self._feedback.config = config.feedback
+            self._limit_feedback(config)
             if self._goal.plan is not None:
                 self._end_path(self._goal.plan, 'path stopped: it was solved with the previous '
                                'parameters; send it again')
+
+    def _limit_feedback(self, config: NodeConfig) -> None:
+        """Check measured states against the position limits ``config`` enforces."""
+        if self._feedback is not None:
+            self._feedback.limits = ((config.model.lower, config.model.upper)
+                                     if config.settings.enforce_limits else None)
 
     def follow(self, goal: Goal) -> None:
         """Follow ``goal`` (a point, a pose, or IDLE) from now on."""

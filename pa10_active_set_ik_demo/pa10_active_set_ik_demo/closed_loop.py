@@ -27,11 +27,11 @@ from .online import node_command, path_message, stop_process
 from .paper_tasks import ACCELERATION_LIMITED
 
 RUN = ACCELERATION_LIMITED[0]      # the fast line, with the packaged acceleration limits
-LAG = 0.05                         # s: mock_arm's first-order time constant (5 periods)
+LAG = 0.03                         # s: mock_arm's first-order time constant (3 periods)
 NAMESPACE = '/paper_demo/closed_loop'
 HEADING = '## The arm in the loop: the fast line on a lagging mock_arm'
 TIMEOUT = 60.0                     # s for the whole run
-SETTLE = 0.5                       # s recorded after the path has ended: 10 lags
+SETTLE = 0.5                       # s recorded after the path has ended: 16 lags
 
 
 @dataclass(frozen=True)

@@ -130,19 +130,24 @@ def test_joint_state_commands_are_taken_by_name(mock):
                                atol=1e-12)
 
 
-def test_it_takes_the_nodes_parameters_file_with_whole_numbers_and_refuses_words(tmp_path):
-    """The launch file hands mock_arm ik_node's file; `[0, 1, ...]` are whole numbers there."""
-    good, bad = tmp_path / 'whole.yaml', tmp_path / 'words.yaml'
-    good.write_text('/**:\n  ros__parameters:\n    joint_names: [a, b]\n'
-                    '    initial_positions: [0, 1]\n    control_rate: 100.0\n')
-    bad.write_text('/**:\n  ros__parameters:\n    initial_positions: "home"\n')
-    refused = subprocess.run([str(MOCK_ARM), '--ros-args', '--params-file', str(bad)],
-                             capture_output=True, text=True, timeout=30)
-    assert refused.returncode == 1 and 'initial_positions must be numbers' in refused.stderr
-    process = subprocess.Popen([str(MOCK_ARM), '--ros-args', '--params-file', str(good)],
+def test_it_takes_ik_nodes_parameters_file_however_keyed_with_whole_numbers(tmp_path):
+    """The launch file names ik_node's file; `[0, 1, ...]` are whole numbers there."""
+    keyed, words = tmp_path / 'keyed.yaml', tmp_path / 'words.yaml'
+    keyed.write_text('/**:\n  ros__parameters:\n    control_rate: 100.0\n'
+                     '/arm1/pa10_ik:\n  ros__parameters:\n    joint_names: [a, b]\n'
+                     '    initial_positions: [0, 1]\n')
+    words.write_text('/**:\n  ros__parameters:\n    initial_positions: "home"\n')
+    for path, reason in ((words, 'initial_positions must be numbers'),
+                         (tmp_path / 'missing.yaml', 'node_parameters_file')):
+        refused = subprocess.run([str(MOCK_ARM), '--ros-args', '-p',
+                                  f'node_parameters_file:={path}'],
+                                 capture_output=True, text=True, timeout=30)
+        assert refused.returncode == 1 and reason in refused.stderr, refused.stderr
+    process = subprocess.Popen([str(MOCK_ARM), '--ros-args', '-r', '__ns:=/arm1', '-p',
+                                f'node_parameters_file:={keyed}'],
                                stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
     client = Client('mock_client')
-    states = client.subscribe(JointState, 'joint_states')
+    states = client.subscribe(JointState, '/arm1/joint_states')
     try:
         state = states.wait_for(timeout=node_harness.STARTUP_TIMEOUT)
         assert list(state.name) == ['a', 'b'] and list(state.position) == [0.0, 1.0]

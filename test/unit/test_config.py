@@ -156,6 +156,17 @@ def test_the_packaged_file_has_no_unknown_name():
     assert unknown_parameters(read_parameters_file(packaged_parameters_file()), URDF) == ''
 
 
+def test_a_file_keyed_by_the_node_name_in_its_namespace_is_read_after_the_one_for_all(tmp_path):
+    path = tmp_path / 'keyed.yaml'
+    path.write_text(yaml.safe_dump({
+        '/**': {'ros__parameters': {'learning_rate': 0.1, 'control_rate': 50.0}},
+        '/arm1/pa10_ik': {'ros__parameters': {'learning_rate': 0.2}},
+        'other_node': {'ros__parameters': {'control_rate': 10.0}}}))
+    assert read_parameters_file(path, '/arm1') == {'learning_rate': 0.2, 'control_rate': 50.0}
+    assert read_parameters_file(path, 'arm1/') == {'learning_rate': 0.2, 'control_rate': 50.0}
+    assert read_parameters_file(path) == {'learning_rate': 0.1, 'control_rate': 50.0}
+
+
 def test_malformed_yaml_is_one_line_with_its_position(tmp_path):
     path = tmp_path / 'bad.yaml'
     path.write_text('/**:\n  ros__parameters:\n    learning_rate: [0.5\n    method: coupled\n')

@@ -233,6 +233,39 @@ def test_a_state_beyond_a_limit_moves_only_back_inside():
         previous = report.q[1]
 
 
+def test_a_state_that_crosses_a_limit_while_tracking_is_reported_once_per_crossing():
+    """The arm overshooting a soft limit its commands press on, within resync_tolerance."""
+    start = CONFIG.initial_positions.copy()
+    start[1] = MODEL.upper[1] - 0.005
+    config = load_config(overrides={'feedback': True, 'initial_positions': start.tolist()})
+    loop = Loop(SimulatedArm(start), config)
+    loop.period()
+    messages = []
+    for beyond in (-0.01, 0.004, 0.006, -0.002, 0.003):       # of joint2's upper limit
+        q = loop.tracker.q.copy()
+        q[1] = MODEL.upper[1] + beyond
+        loop.tracker.measure(NAMES, q.tolist(), [], loop.now, loop.now)
+        loop.now += DT
+        report = loop.tracker.cycle(loop.now)
+        assert report.feedback == Feedback.TRACKING and report.resyncs == 0
+        assert report.q[1] <= MODEL.upper[1]
+        messages.append(report.message)
+    assert messages[0] == 'started from the measured joint state'
+    assert messages[2] == messages[1] and messages[4] != messages[1]
+    assert messages[3] == 'measured joint state back inside the position limits'
+    assert 'measured joint2 0.003 rad beyond its upper limit' in messages[4]
+    assert 'measured joint2 0.004 rad beyond its upper limit: moving it only back inside' in \
+        messages[1]
+
+
+def test_a_state_beyond_a_limit_not_enforced_is_not_reported():
+    config = load_config(overrides={'feedback': True, 'enforce_limits': False})
+    outside = config.initial_positions.copy()
+    outside[1] = MODEL.upper[1] + 0.01
+    first = Loop(SimulatedArm(outside), config).period()
+    assert first.message == 'started from the measured joint state'
+
+
 @pytest.mark.parametrize('names, positions, reason', [
     (NAMES, [0.0] * 6, '7 names but 6 positions'),
     (NAMES[:6] + ['joint6'], [0.0] * 7, r"joints named more than once: \['joint6'\]"),
