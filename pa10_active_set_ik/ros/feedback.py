@@ -369,15 +369,17 @@ def corrected_velocity(velocity: Array, error: Array, sent: Array, measured: Arr
     ``error`` (command - measured, rad) is corrected over CORRECTION_TIME, within the velocity
     limits and the acceleration window after the command ``sent`` last (the window of
     :func:`.motion_limits.velocity_window`), so that the velocity commands keep every limit.
-    Nor does it take the ``measured`` arm past a position limit within CORRECTION_TIME: a
+    Nor does it take the arm past a position limit within CORRECTION_TIME from where it is
+    ``measured`` or commanded to be (``measured + error``), whichever is nearer the limit: a
     measurement that comes late makes the error look larger than it is, and its correction
     would overshoot a limit the commands press on. ``measured`` None (a stale state): no bound,
     as no correction.
     """
     wanted = velocity + error / CORRECTION_TIME
     if measured is not None:
-        wanted = clip(wanted, (limits.lower - measured) / CORRECTION_TIME,
-                      (limits.upper - measured) / CORRECTION_TIME)
+        command = measured + error
+        wanted = clip(wanted, (limits.lower - np.minimum(measured, command)) / CORRECTION_TIME,
+                      (limits.upper - np.maximum(measured, command)) / CORRECTION_TIME)
     command = []
     for v, last, v_max, a, b in zip(wanted.tolist(), sent.tolist(), limits.velocity.tolist(),
                                     limits.acceleration.tolist(),

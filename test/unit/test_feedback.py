@@ -498,7 +498,7 @@ def test_a_state_of_other_joints_only_is_passed_over_not_refused():
     assert report.measured_rejected == 0 and report.measured_stamp == 1.0
 
 
-@pytest.mark.parametrize('delay', [0, 1])
+@pytest.mark.parametrize('delay', [0, 1, 2, 3, 5, 10])
 def test_velocity_commands_keep_an_arm_measured_late_inside_its_position_limits(delay):
     """An arm that integrates the commands exactly, measured ``delay`` periods late."""
     config = load_config(overrides={
@@ -520,7 +520,8 @@ def test_velocity_commands_keep_an_arm_measured_late_inside_its_position_limits(
         history.append(arm)
         highest = max(highest, arm[0])
     assert highest <= config.model.upper[0] + 1e-9
-    assert highest > config.model.upper[0] - 0.01         # it did press on the limit
+    if delay <= 3:
+        assert highest > config.model.upper[0] - 0.01     # it did press on the limit
 
 
 def test_a_blocked_joint_resyncs_while_another_sits_a_hair_past_its_limit():
