@@ -21,15 +21,13 @@ from numpy.typing import NDArray
 
 from ..exceptions import RequestError
 from ..ik.model import ArmModel
-from ..ik.motion_limits import JointLimits, Leash, velocity_window
+from ..ik.motion_limits import Leash
 from ..ik.numerics import clip
 from ..ik.target import MAX_COORDINATE
 
 Array = NDArray[np.float64]
 # Of resync_tolerance: how far a command may run ahead of the measured state it follows.
 LEASH_FRACTION = 0.5
-# s: a velocity command corrects the position error its arm has summed up over this time.
-CORRECTION_TIME = 0.1
 
 
 class CommandInterface(StrEnum):
@@ -157,6 +155,7 @@ class FeedbackStep(NamedTuple):
     age: float = math.nan             # s since the newest measured state arrived
     stamp: float = math.nan           # s: its header stamp
     gap: float = math.nan             # rad: the largest |command - measured| before the step
+    measured: Array | None = None     # the newest measured positions (tracking)
 
 
 class ArmFeedback:
@@ -269,6 +268,11 @@ class ArmFeedback:
         self._unchanged = self._unchanged + 1 if newest is self._seen else 0
         self._seen = newest
         age = now - newest.received
+        if age < 0.0:       # the node's clock went back (a simulator's reset): age it from now
+            with self._lock:
+                if self._newest is newest:
+                    self._newest = newest = self._seen = newest._replace(received=now)
+            age = 0.0
         timeout = self.config.state_timeout
         if age > timeout and self._unchanged * period > timeout:
             first = not self._stale
@@ -288,7 +292,7 @@ class ArmFeedback:
             if newest.outside is not self._said_outside:
                 message = '; '.join(filter(None, (message, self._outside_news(newest, model))))
             return FeedbackStep(Feedback.TRACKING, q, velocity, newest.leash, message=message,
-                                age=age, gap=gap, stamp=newest.stamp)
+                                age=age, gap=gap, stamp=newest.stamp, measured=newest.q)
         off = np.abs(q - newest.q) > self.config.resync_tolerance
         if self._started and limits_enforced:
             # Of the joints that left the commands: a hair past a limit elsewhere is no offset.
@@ -296,16 +300,15 @@ class ArmFeedback:
             if farther.any():
                 return self._hold_off_limits(farther, q, velocity, age, newest.stamp, gap)
         message = self._restart_message(off)
-        # At start-up at rest; a resync from the arm's motion, so that its commands do not
-        # stop it short where it still moves (pushed by hand, or after the node stalled).
+        # From the arm's motion, so that its commands do not stop it short where it still
+        # moves (pushed by hand, after the node stalled, or at start-up).
         limits = model.velocity_limits
-        moving = (clip(newest.velocity, -limits, limits) if self._started
-                  else np.zeros_like(newest.q))
+        moving = clip(newest.velocity, -limits, limits)
         self._started, self._stale = True, False
         outside = self._outside_news(newest, model)
         return FeedbackStep(Feedback.TRACKING, newest.q, moving, newest.leash, True,
                             message + (f'; {outside}' if outside else ''), age, newest.stamp,
-                            gap)
+                            gap, newest.q)
 
     def _outside_news(self, newest: Measured, model: ArmModel) -> str:
         """Say which joints ``newest`` has beyond a limit, or that it is back inside them."""
@@ -358,32 +361,3 @@ def outside_message(names, q: Array, lower: Array, upper: Array) -> str:
     if not beyond:
         return ''
     return f'measured {", ".join(beyond)}: moving it only back inside'
-
-
-def corrected_velocity(velocity: Array, error: Array, sent: Array, measured: Array | None,
-                       dt: float, limits: JointLimits) -> Array:
-    """
-    Return a velocity command: the period's ``velocity`` and the correction of ``error``.
-
-    An arm that integrates velocity commands drifts from the positions they add up to;
-    ``error`` (command - measured, rad) is corrected over CORRECTION_TIME, within the velocity
-    limits and the acceleration window after the command ``sent`` last (the window of
-    :func:`.motion_limits.velocity_window`), so that the velocity commands keep every limit.
-    Nor does it take the arm past a position limit within CORRECTION_TIME from where it is
-    ``measured`` or commanded to be (``measured + error``), whichever is nearer the limit: a
-    measurement that comes late makes the error look larger than it is, and its correction
-    would overshoot a limit the commands press on. ``measured`` None (a stale state): no bound,
-    as no correction.
-    """
-    wanted = velocity + error / CORRECTION_TIME
-    if measured is not None:
-        command = measured + error
-        wanted = clip(wanted, (limits.lower - np.minimum(measured, command)) / CORRECTION_TIME,
-                      (limits.upper - np.maximum(measured, command)) / CORRECTION_TIME)
-    command = []
-    for v, last, v_max, a, b in zip(wanted.tolist(), sent.tolist(), limits.velocity.tolist(),
-                                    limits.acceleration.tolist(),
-                                    limits.deceleration.tolist()):
-        low, high = velocity_window(last, a * dt, b * dt)
-        command.append(min(max(v, low, -v_max), high, v_max))
-    return np.array(command)

@@ -294,9 +294,12 @@ class IKNode(Node):
         one is ignored, counted and warned about; one of other joints only (a gripper's) is
         passed over. A state arrived at the middleware's receive
         stamp, on the node's clock unless that is a simulator's (then, or with no stamp, ``now``).
+        On sim time none is taken before the first /clock: it would age from 0, not its arrival.
         """
+        sim_time = self.get_clock().ros_time_is_active
+        if sim_time and now <= 0.0:
+            return
         taken = self._measured.take()
-        sim_time = bool(taken) and self.get_clock().ros_time_is_active
         for raw, arrival in reversed(taken):
             received = now if sim_time or arrival <= 0 else min(arrival * 1e-9, now)
             try:

@@ -18,9 +18,9 @@ from numpy.typing import NDArray
 
 from .answers import answer, SolveOutcome, SolveRequest
 from .config import NodeConfig
-from .feedback import ArmFeedback, beyond_limits, CommandInterface, corrected_velocity, \
-    Feedback, FeedbackStep
+from .feedback import ArmFeedback, beyond_limits, CommandInterface, Feedback, FeedbackStep
 from .path_plan import PathJob, PathOutcome, PathPlan, PathSolver
+from .velocity_commands import VelocityCommands
 from ..exceptions import ConfigError, RequestError
 from ..ik.bounds import containing
 from ..ik.loop import PeriodBudget, ShouldStop
@@ -200,9 +200,9 @@ class GoalTracker:
                           else ArmFeedback(config.feedback, config.model.joint_names))
         self._limit_feedback(config)
         # Velocity commands correct the drift of the arm that integrates them.
-        self._corrects_velocity = (config.feedback is not None and config.feedback.
-                                   command_interface is CommandInterface.VELOCITY)
-        self._sent_velocity = np.zeros_like(self._q)
+        self._velocity_commands = (VelocityCommands(self._q) if config.feedback is not None
+                                   and config.feedback.command_interface
+                                   is CommandInterface.VELOCITY else None)
         self._ik: ActiveSetIK = config.make_solver()
         self._ik_config: NodeConfig | None = config     # None: make the solver anew
         self._service_ik, self._service_config = config.make_solver(), config
@@ -336,12 +336,17 @@ class GoalTracker:
                     self._end_path(failed.plan, self._message)
                 self._goal = IDLE
             self._ik_config = None
-            previous = self._velocity
-            self._q, self._velocity = braked(self._config, self._q, previous)
+            config, start, previous = self._config, self._q, self._velocity
+            self._q, self._velocity = braked(config, start, previous)
+            # Velocity commands brake from the one sent last, without a correction.
+            command_velocity = None if self._velocity_commands is None else \
+                self._velocity_commands.command(self._velocity, start, None, config.period,
+                                                config.model.limits)
             return CycleReport(q=self._q, velocity=self._velocity,
-                               acceleration=(self._velocity - previous) / self._config.period,
+                               acceleration=(self._velocity - previous) / config.period,
                                mode=Mode.IDLE, message=self._message,
-                               **_reported(self._errors), **NOT_SOLVED)
+                               command_velocity=command_velocity, **_reported(self._errors),
+                               **NOT_SOLVED)
 
     def measure(self, names, positions, velocities, stamp: float, received: float) -> bool:
         """Take a measured joint state (:meth:`.feedback.ArmFeedback.measure`; feedback on)."""
@@ -375,18 +380,18 @@ class GoalTracker:
                                          or (measured.resynced and goal.plan is not None))
         step = self._step(config, IDLE if held else goal, q, previous, index,
                           None if measured is None else measured.leash)
-        command_velocity = step.velocity
-        if measured is not None and self._corrects_velocity:
+        with self._lock:
+            moved, velocity, errors, message, written = self._write(
+                config, goal, (q, previous), step, held, measured)
+        command_velocity = None
+        if measured is not None and self._velocity_commands is not None:
+            if measured.resynced:
+                self._velocity_commands.restart(q, previous)
             # No correction while the state is stale: an error that no measurement updates
             # would keep the arm moving while the commands brake and hold.
-            stale = measured.status is Feedback.STALE
-            error = np.zeros_like(q) if stale else q - self.measured.q
-            command_velocity = self._sent_velocity = corrected_velocity(
-                step.velocity, error, self._sent_velocity, None if stale else self.measured.q,
-                config.period, config.model.limits)
-        with self._lock:
-            moved, velocity, errors, message = self._write(config, goal, (q, previous), step,
-                                                           held, measured)
+            command_velocity = self._velocity_commands.command(
+                velocity, q, None if measured.status is Feedback.STALE else measured.measured,
+                written.period, written.model.limits)
         return CycleReport(q=moved, velocity=velocity,
                            acceleration=(velocity - previous) / config.period, mode=goal.mode,
                            message=message, path_length=goal.path_length
@@ -397,10 +402,11 @@ class GoalTracker:
     def _write(self, config: NodeConfig, goal: Goal, start: tuple[Array, Array],
                step: '_Step', held: bool, measured: FeedbackStep | None) -> tuple:
         """
-        Write a computed period back (the lock held); return (q, velocity, errors, message).
+        Write a computed period back (the lock held).
 
-        A configuration that arrived meanwhile drops the period: the arm brakes from
-        ``start`` (q, velocity) instead.
+        Return (q, velocity, errors, message, the configuration they keep). A configuration
+        that arrived meanwhile drops the period: the arm brakes from ``start`` (q, velocity)
+        instead, within the new one's limits.
         """
         self._computing = False
         self._written.notify_all()
@@ -411,7 +417,7 @@ class GoalTracker:
             self._end_path(goal.plan, f'path stopped: {self._message}')
         if self._config is not config:
             self._q, self._velocity = braked(self._config, *start)
-            return self._q, self._velocity, self._errors, self._message
+            return self._q, self._velocity, self._errors, self._message, self._config
         self._q, self._velocity, self._errors = step.q, step.velocity, step.errors
         if current is goal and goal.plan is not None and not held:
             self._path_index = step.path_index
@@ -419,7 +425,7 @@ class GoalTracker:
         if current is goal and step.stalled:
             self._message = (f'target not reached: {step.errors[0]:.4g} m away at the closest '
                              'point found')
-        return step.q, step.velocity, step.errors, self._message
+        return step.q, step.velocity, step.errors, self._message, config
 
     def _step(self, config: NodeConfig, goal: Goal, q: Array, previous: Array, index: int,
               leash: Leash | None) -> '_Step':

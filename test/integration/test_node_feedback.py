@@ -8,6 +8,7 @@ arrived.
 """
 
 import math
+import subprocess
 import threading
 import time
 
@@ -15,13 +16,14 @@ from diagnostic_msgs.msg import DiagnosticArray
 from fake_arm import assert_commands_within_limits, FakeArm
 from geometry_msgs.msg import Point
 from nav_msgs.msg import Path
-from node_harness import assert_stream_within_limits, IKNodeProcess, packaged_model, \
-    packaged_parameters, point, pose, stream_until
+from node_harness import assert_stream_within_limits, Client, EXECUTABLE, IKNodeProcess, \
+    packaged_model, packaged_parameters, point, pose, stream_until
 import numpy as np
 from pa10_active_set_ik_interfaces.msg import IKStatus
 import pytest
 from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 
 MODEL = packaged_model()
 PARAMETERS = packaged_parameters()
@@ -340,10 +342,14 @@ def test_on_sim_time_stamps_ages_and_state_timeout_follow_the_simulators_clock(t
         assert stamps == sorted(stamps)
         assert all(started <= s <= sim.now + 0.05 for s in stamps if s), stamps
         # On the simulator's clock: no older than the state's own stamp at the period's end
-        # (its arrival may wait for the node's clock to take the simulator's newest time).
-        assert all(0.0 <= s.measured_age <= stamp(s) - measured(s) + 0.05
-                   for s in status.messages()
-                   if s.feedback == IKStatus.FEEDBACK_TRACKING and stamp(s))
+        # (its arrival may wait for the node's clock to take the simulator's newest time, and
+        # a loaded node's clock may lag the stamps: then the state is new on it).
+        ages = [(s.measured_age, stamp(s) - measured(s)) for s in status.messages()
+                if s.feedback == IKStatus.FEEDBACK_TRACKING]
+        assert ages and all(0.0 <= age <= max(behind, 0.0) + 0.05 for age, behind in ages), ages
+        # No state is taken before the first /clock: it would age from 0.
+        assert all(stamp(s) > 0 for s in status.messages()
+                   if s.feedback != IKStatus.FEEDBACK_WAITING)
         # Paused: no time passes on the node's clock, so nothing goes stale; the commands
         # towards a new target keep within the band around the last measured state.
         status.clear()
@@ -388,3 +394,82 @@ def test_velocity_commands_stopped_by_sigint_mid_motion_leave_the_arm_at_rest(tm
         arm.close()
         node.stop()
     assert not np.any(last) and np.array_equal(arm.q, q)
+
+
+# joint2 at 0.9 rad and a target beyond its upper limit: the commands press joint2 on it
+PRESSED_FROM = np.array([0.0, 0.9, 0.0, 1.2, 0.0, 0.5, 0.0])
+PRESSING = MODEL.position(PRESSED_FROM + [0.0, MODEL.upper[1] + 0.5 - 0.9, 0, 0, 0, 0, 0])
+
+
+def test_velocity_commands_keep_a_lagging_arm_that_integrates_them_inside_its_limits(
+        tmp_path):
+    """The fake arm follows the integral of the commands with a 30 ms lag (a velocity loop)."""
+    node, arm = start(tmp_path, PRESSED_FROM, 'velocity', namespace='/pressed')
+    arm.lag = 0.03
+    try:
+        highest = arm.q[1]
+        deadline = time.monotonic() + 3.0
+        while time.monotonic() < deadline:
+            arm.points.publish(point(PRESSING))
+            highest = max(highest, arm.q[1])
+            time.sleep(0.002)
+        highest = max([highest, *(q[1] for _, _, q in list(arm.commands))])
+        assert 'Traceback' not in node.output()
+        assert MODEL.upper[1] - 0.01 < highest <= MODEL.upper[1] + 1e-9
+    finally:
+        arm.close()
+        node.stop()
+
+
+@pytest.mark.parametrize('lag', ['none', 'first_order'])
+def test_velocity_commands_keep_mock_arm_inside_its_limits(tmp_path, lag):
+    """mock_arm integrating the commands, at once or with its first-order lag (0.05 s)."""
+    mock = subprocess.Popen(
+        [str(EXECUTABLE.parent / 'mock_arm'), '--ros-args', '-r', '__ns:=/mock',
+         '-p', 'command_interface:=velocity', '-p', f'lag:={lag}',
+         '-p', f'initial_positions:={PRESSED_FROM.tolist()}'],
+        stdout=open(tmp_path / 'mock_arm.log', 'w'), stderr=subprocess.STDOUT)
+    node = IKNodeProcess(tmp_path / 'ik_node.log', '-p', 'feedback:=true',
+                         '-p', 'command_interface:=velocity', '-r', '__ns:=/mock')
+    client = Client('pressing_client', '/mock')
+    states = client.subscribe(JointState, 'joint_states')
+    status = client.subscribe(IKStatus, 'ik_status')
+    points = client.publisher(Point, 'target_point')
+    try:
+        status.wait_for(lambda s: s.feedback == IKStatus.FEEDBACK_TRACKING, timeout=30.0)
+        client.wait_for_subscriber(points)
+        deadline = time.monotonic() + 3.0
+        while time.monotonic() < deadline:
+            points.publish(point(PRESSING))
+            time.sleep(0.01)
+        highest = max(dict(zip(m.name, m.position))['joint2'] for m in states.messages())
+        assert MODEL.upper[1] - 0.01 < highest <= MODEL.upper[1] + 1e-9
+    finally:
+        client.close()
+        node.stop()
+        mock.send_signal(2)
+        assert mock.wait(10) == 0
+
+
+def test_on_sim_time_a_silent_arm_after_a_simulator_reset_goes_stale(tmp_path):
+    """/clock goes back from 1000 s to 0 and runs on; no joint_states follow: stale."""
+    node = IKNodeProcess(tmp_path / 'ik_node.log', '-p', 'feedback:=true', '-p',
+                         'use_sim_time:=true', '-p', f'state_timeout:={STATE_TIMEOUT}',
+                         '-r', '__ns:=/reset')
+    arm = FakeArm(NAMES, HOME, silent=True, namespace='/reset')
+    status = arm.subscribe(IKStatus, 'ik_status')
+    sim = Simulator(arm)
+    points = arm.publisher(Point, 'target_point')
+    try:
+        arm.wait_for_subscriber(sim.clock)
+        sim.run(1.5)
+        status.wait_for(lambda s: s.feedback == IKStatus.FEEDBACK_TRACKING, timeout=5.0)
+        arm.wait_for_subscriber(points)
+        points.publish(point(TARGET))
+        sim.now = 0.0                              # the reset; the arm's driver is silent
+        sim.run(2 * STATE_TIMEOUT + 0.5, states=False)
+        assert 'Traceback' not in node.output()
+        assert status.last().feedback == IKStatus.FEEDBACK_STALE, status.last()
+    finally:
+        arm.close()
+        node.stop()

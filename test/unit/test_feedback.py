@@ -498,30 +498,76 @@ def test_a_state_of_other_joints_only_is_passed_over_not_refused():
     assert report.measured_rejected == 0 and report.measured_stamp == 1.0
 
 
-@pytest.mark.parametrize('delay', [0, 1, 2, 3, 5, 10])
-def test_velocity_commands_keep_an_arm_measured_late_inside_its_position_limits(delay):
-    """An arm that integrates the commands exactly, measured ``delay`` periods late."""
-    config = load_config(overrides={
-        'feedback': True, 'command_interface': 'velocity',
-        'joint_limits.joint1.has_position_limits': True,
-        'joint_limits.joint1.min_position': -3.0, 'joint_limits.joint1.max_position': 2.7,
-        'initial_positions': [2.6, 0.0, 0.0, 0.8, 0.0, 0.5, 0.0]})
+# joint1 limited to 2.7 rad, and a target that presses it on that limit.
+PRESSING = ({'joint_limits.joint1.has_position_limits': True,
+             'joint_limits.joint1.min_position': -3.0,
+             'joint_limits.joint1.max_position': 2.7}, np.array([-0.6, 0.02, 0.9]))
+
+
+def velocity_arm(config, target, delay: int = 0, time_constant: float = 0.0,
+                 periods: int = 400):
+    """
+    Return the arm's positions and the velocity commands sent, period by period.
+
+    The arm integrates each command (a velocity controller); with ``time_constant`` its
+    position follows that integral with a first-order lag (a velocity loop's response,
+    mock_arm's first_order lag). It is measured ``delay`` periods late.
+    """
     tracker, now = GoalTracker(config), 0.0
-    arm = config.initial_positions.copy()
-    history = [arm] * (delay + 1)
-    tracker.follow(Goal(Mode.POINT, np.array([-0.6, 0.02, 0.9])))   # presses joint1 up
-    highest = arm[0]
-    for _ in range(400):
+    arm = integral = config.initial_positions.copy()
+    history, sent = [arm] * (delay + 1), []
+    tracker.follow(Goal(Mode.POINT, target))
+    share = 1.0 if time_constant == 0 else 1.0 - math.exp(-DT / time_constant)
+    for _ in range(periods):
         tracker.measure(NAMES, history[-1 - delay].tolist(), [], now, now)
         now += DT
         report = tracker.cycle(now)
         if report.command:
-            arm = arm + report.command_velocity * DT
+            integral = integral + report.command_velocity * DT
+            sent.append(report.command_velocity)
+        arm = arm + share * (integral - arm)
         history.append(arm)
-        highest = max(highest, arm[0])
-    assert highest <= config.model.upper[0] + 1e-9
-    if delay <= 3:
-        assert highest > config.model.upper[0] - 0.01     # it did press on the limit
+    return np.array(history[delay + 1:]), np.array(sent)
+
+
+def assert_velocity_commands_within_limits(sent, model):
+    assert np.all(np.abs(sent) <= model.velocity_limits * (1 + 1e-9))
+    change = np.diff(np.vstack([np.zeros(model.n), sent]), axis=0) / DT
+    limit = np.maximum(model.acceleration_limits, model.deceleration_limits)
+    assert np.all(np.abs(change) <= limit * (1 + 1e-9) + 1e-9)
+
+
+@pytest.mark.parametrize('start, delay, time_constant', [
+    (2.6, 0, 0.0), (2.6, 2, 0.0), (2.6, 5, 0.0), (2.5, 1, 0.0), (2.5, 3, 0.0), (2.4, 10, 0.0),
+    (2.5, 0, 0.02), (2.5, 0, 0.05), (2.4, 3, 0.05)])
+def test_velocity_commands_keep_an_arm_measured_late_or_lagging_inside_its_limits(
+        start, delay, time_constant):
+    """Pressed on a limit from near its velocity limit, the arm measured late or lagging."""
+    overrides, target = PRESSING
+    config = load_config(overrides={'feedback': True, 'command_interface': 'velocity',
+                                    **overrides,
+                                    'initial_positions': [start, 0, 0, 0.8, 0, 0.5, 0]})
+    arm, sent = velocity_arm(config, target, delay, time_constant)
+    assert arm[:, 0].max() <= config.model.upper[0] + 1e-9
+    assert arm[:, 0].max() > config.model.upper[0] - 0.01      # it did press on the limit
+    assert_velocity_commands_within_limits(sent, config.model)
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(st.floats(-0.95, 0.95), min_size=7, max_size=7), st.integers(0, 6),
+       st.sampled_from([0.0, 0.02, 0.05]), st.integers(0, 10**6))
+def test_velocity_commands_keep_every_limit_however_late_or_lagging_the_arm(
+        start, delay, time_constant, seed):
+    """From anywhere in the joint ranges towards any target, the arm integrating the commands."""
+    middle, half = (MODEL.upper + MODEL.lower) / 2, (MODEL.upper - MODEL.lower) / 2
+    q0 = middle + np.array(start) * half
+    config = load_config(overrides={'feedback': True, 'command_interface': 'velocity',
+                                    'initial_positions': q0.tolist()})
+    rng = np.random.default_rng(seed)
+    target = MODEL.position(middle + rng.uniform(-1.2, 1.2, MODEL.n) * half)   # some beyond
+    arm, sent = velocity_arm(config, target, delay, time_constant, periods=150)
+    assert np.all(arm >= MODEL.lower - 1e-9) and np.all(arm <= MODEL.upper + 1e-9)
+    assert_velocity_commands_within_limits(sent, MODEL)
 
 
 def test_a_blocked_joint_resyncs_while_another_sits_a_hair_past_its_limit():
@@ -555,6 +601,8 @@ def test_velocity_commands_come_to_rest_while_stale_after_a_state_beyond_a_limit
             arm = arm + report.command_velocity * DT
     assert report.feedback == Feedback.STALE
     np.testing.assert_array_equal(report.command_velocity, np.zeros(MODEL.n))
+    assert arm[1] <= MODEL.upper[1] + 0.05 + 1e-12        # no farther beyond than it was
+    arm[1] = MODEL.upper[1]
     assert MODEL.within_limits(arm)
 
 
@@ -613,3 +661,128 @@ def test_states_that_name_none_of_the_chain_are_refused_until_the_first_good_one
                         0.0, 0.0)
     report = tracker.cycle(DT)
     assert report.feedback == Feedback.WAITING and report.measured_rejected == 1
+
+
+def test_a_silent_arm_goes_stale_after_the_nodes_clock_went_back():
+    """A simulator reset (the clock back to 0) after which no state comes: stale all the same."""
+    tracker, now = GoalTracker(CONFIG), 100.0
+    for _ in range(20):
+        now += DT
+        tracker.measure(NAMES, CONFIG.initial_positions.tolist(), [], now, now)
+        tracker.cycle(now)
+    tracker.follow(Goal(Mode.POINT, TARGET))
+    now = 0.0                                    # the clock went back; the arm is silent
+    timeout = CONFIG.feedback.state_timeout
+    for _ in range(round(4 * timeout / DT)):
+        now += DT
+        report = tracker.cycle(now)
+    assert report.feedback == Feedback.STALE, (
+        f'feedback {report.feedback!r} after {now:.2f} s without a measured state '
+        f'(measured_age {report.measured_age:.2f} s)')
+
+
+def test_a_velocity_command_computed_while_the_limits_change_keeps_the_new_limits():
+    """
+    A ros2 param set lowering joint1's max_velocity to its current speed, during a period.
+
+    The period's step is dropped for braking under the new limits, and so is its command.
+    """
+    config = load_config(overrides={'feedback': True, 'command_interface': 'velocity'})
+    tracker, now, arm = GoalTracker(config), 0.0, config.initial_positions.copy()
+    tracker.follow(Goal(Mode.POINT, TARGET))
+    for _ in range(12):
+        tracker.measure(NAMES, arm.tolist(), [], now, now)
+        now += DT
+        report = tracker.cycle(now)
+        arm = arm + report.command_velocity * DT
+    speed = abs(float(report.command_velocity[0]))
+    assert 0.1 < speed < MODEL.velocity_limits[0]          # accelerating, below its limit
+    slower = load_config(overrides={'feedback': True, 'command_interface': 'velocity',
+                                    'joint_limits.joint1.has_velocity_limits': True,
+                                    'joint_limits.joint1.max_velocity': speed})
+    step = tracker._step
+
+    def changed_meanwhile(*args, **kwargs):
+        tracker.reconfigure(slower)        # the parameter service, while the loop computes
+        tracker._step = step
+        return step(*args, **kwargs)
+
+    tracker._step = changed_meanwhile
+    tracker.measure(NAMES, arm.tolist(), [], now, now)
+    report = tracker.cycle(now + DT)
+    assert tracker.config is slower
+    sent = abs(float(report.command_velocity[0]))
+    assert sent <= speed * (1 + 1e-9), (
+        f'joint1 commanded at {sent:.4f} rad/s, max_velocity now {speed:.4f} '
+        f'(the tracker itself brakes to {report.velocity[0]:.4f})')
+
+
+@pytest.mark.parametrize('interface', ['joint_state', 'velocity'])
+def test_an_arm_moving_at_start_up_is_not_commanded_to_stop_in_one_period(interface):
+    """
+    ik_node (re)started while the arm moves: its first state says 0.5 rad/s on joint1.
+
+    Pushed, or a velocity controller still running an earlier command: the first command
+    goes on from that motion, within the acceleration limits.
+    """
+    config = load_config(overrides={'feedback': True, 'command_interface': interface})
+    tracker = GoalTracker(config)
+    moving = np.zeros(MODEL.n)
+    moving[0] = 0.5
+    tracker.measure(NAMES, config.initial_positions.tolist(), moving.tolist(), 0.0, 0.0)
+    report = tracker.cycle(DT)
+    commanded = report.command_velocity if interface == 'velocity' else report.velocity
+    change = np.abs(commanded - moving) / DT
+    assert np.all(change <= MODEL.acceleration_limits * (1 + 1e-9)), (
+        f'first command {commanded[0]:.3f} rad/s from a measured 0.5 rad/s: '
+        f'{change[0]:.3g} rad/s^2 against {MODEL.acceleration_limits[0]:g}')
+
+
+def sent(report) -> np.ndarray:
+    """Return the velocity command ik_node publishes for a period (conversions.command)."""
+    return report.velocity if report.command_velocity is None else report.command_velocity
+
+
+def test_velocity_commands_around_a_failed_control_cycle_keep_the_acceleration_limits():
+    """
+    A control cycle that raises brakes instead (doc/design.md, "A control cycle that fails").
+
+    With velocity commands, from the one sent last, the arm measured a period late (its
+    correction under way): the stream keeps the acceleration limits through the failure.
+    """
+    config = load_config(overrides={'feedback': True, 'command_interface': 'velocity'})
+    tracker, now, arm = GoalTracker(config), 0.0, config.initial_positions.copy()
+    history = [arm, arm]
+    tracker.follow(Goal(Mode.POINT, TARGET))
+    stream = []
+
+    def period():
+        nonlocal now, arm
+        tracker.measure(NAMES, history[-2].tolist(), [], now, now)
+        now += DT
+        try:
+            report = tracker.cycle(now)
+        except ZeroDivisionError as error:          # the node's _cycle does this
+            report = tracker.fault(error)
+        arm = arm + sent(report) * DT
+        history.append(arm)
+        stream.append(sent(report))
+
+    for _ in range(15):
+        period()
+    step = tracker._ik.step_period
+
+    def fails(*args, **kwargs):
+        tracker._ik.step_period = step
+        raise ZeroDivisionError('a solver bug')
+
+    tracker._ik.step_period = fails
+    tracker.follow(Goal(Mode.POINT, TARGET))
+    for _ in range(3):
+        period()
+    change = np.abs(np.diff(np.array(stream), axis=0)) / DT
+    limit = np.maximum(MODEL.acceleration_limits, MODEL.deceleration_limits)
+    worst = np.unravel_index(np.argmax(change / limit), change.shape)
+    assert np.all(change <= limit * (1 + 1e-9) + 1e-9), (
+        f'period {worst[0] + 1}, joint{worst[1] + 1}: the velocity command changed by '
+        f'{change[worst]:.3g} rad/s^2 against {limit[worst[1]]:.3g}')
