@@ -22,6 +22,7 @@ from ..ik.rotations import quaternion_to_rotation, quaternions_to_rotations
 from ..ik.target import check_position, require_bounded
 
 Array = NDArray[np.float64]
+LATEST_NS = (2**31 - 1) * 10**9 + 999_999_999     # the latest builtin_interfaces/Time
 
 
 def check_frame(frame_id: str, base_frame: str) -> None:
@@ -200,10 +201,15 @@ def command_type(interface: CommandInterface):
 
 
 def time(seconds: float) -> Time:
-    """Return seconds (>= 0; NaN: none) as a builtin_interfaces/Time, to the nanosecond."""
+    """
+    Return seconds (>= 0; NaN: none) as a builtin_interfaces/Time, to the nanosecond.
+
+    At most the latest time a Time holds (its sec is an int32): a stamp read from one rounds
+    to the nanosecond, and may round past it.
+    """
     if not seconds >= 0:
         return Time()
-    nanoseconds = round(seconds * 1e9)
+    nanoseconds = min(round(seconds * 1e9), LATEST_NS)
     return Time(sec=nanoseconds // 10**9, nanosec=nanoseconds % 10**9)
 
 

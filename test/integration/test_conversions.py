@@ -5,7 +5,7 @@
 from dataclasses import fields
 import math
 
-from builtin_interfaces.msg import Duration
+from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import PoseStamped
 from hypothesis import given, strategies as st
 import numpy as np
@@ -98,6 +98,13 @@ def test_timeouts_keep_their_fractions_and_zero_means_the_default():
     assert conversions.time_budget(Duration()) is None
     with pytest.raises(RequestError, match='non-negative Duration'):
         conversions.time_budget(Duration(sec=-1))
+
+
+def test_times_are_to_the_nanosecond_up_to_the_latest_a_message_holds():
+    assert conversions.time(1.25) == Time(sec=1, nanosec=250_000_000)
+    assert conversions.time(math.nan) == Time()
+    latest = 2**31 - 1 + 0.9999999999        # a measured stamp read back rounds past it
+    assert conversions.time(latest) == Time(sec=2**31 - 1, nanosec=999_999_999)
 
 
 def test_status_and_trajectory_messages_carry_the_report_and_the_plan():
