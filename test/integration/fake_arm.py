@@ -6,7 +6,8 @@ A fake robot for ik_node with ``feedback: true``, written here independently of 
 It takes ik_node's commands on joint_command in any command_interface, follows them as a robot
 would (one update behind, or with a first-order lag; a joint can be blocked; it can go silent,
 publish its joints in another order with a gripper joint, or publish bad messages), publishes
-joint_states at its own rate, and keeps every command with the state it measured then, so that
+joint_states at its own rate (velocity commands: each moves its target by one control period's
+worth when it arrives, as a controller that runs with the node does, whatever the timing), and keeps every command with the state it measured then, so that
 the tests check what the node commanded against what the arm did.
 """
 
@@ -23,6 +24,7 @@ from trajectory_msgs.msg import JointTrajectory
 TYPES = {'joint_state': JointState, 'position': Float64MultiArray,
          'velocity': Float64MultiArray, 'trajectory': JointTrajectory}
 RATE = 100.0      # Hz of joint_states
+PERIOD = 1.0 / node_harness.packaged_parameters()['control_rate']     # s of a velocity command
 
 
 class FakeArm(node_harness.Client):
@@ -34,7 +36,6 @@ class FakeArm(node_harness.Client):
         self.names, self.interface = list(names), interface
         self.q = np.array(q, dtype=float)
         self.target = self.q.copy()
-        self.velocity_command = np.zeros(len(names))
         self.lag = 0.0                 # s; 0: the state is the last command
         self.blocked: set = set()
         self.silent = silent
@@ -55,15 +56,13 @@ class FakeArm(node_harness.Client):
                 by_name = dict(zip(msg.joint_names, msg.points[-1].positions))
                 self.target = np.array([by_name[name] for name in self.names])
             elif self.interface == 'velocity':
-                self.velocity_command = np.array(msg.data)
+                self.target = self.target + np.array(msg.data) * PERIOD
             else:
                 self.target = np.array(msg.data)
 
     def _update(self):
         dt = 1.0 / RATE
         with self._lock:
-            if self.interface == 'velocity':
-                self.target = self.target + self.velocity_command * dt
             share = 1.0 if self.lag == 0 else 1.0 - math.exp(-dt / self.lag)
             held = np.array([name in self.blocked for name in self.names])
             self.q = np.where(held, self.q, self.q + share * (self.target - self.q))

@@ -553,6 +553,26 @@ def test_velocity_commands_keep_an_arm_measured_late_or_lagging_inside_its_limit
     assert_velocity_commands_within_limits(sent, config.model)
 
 
+def test_velocity_commands_the_arm_did_not_take_leave_it_short_of_a_limit_not_past_it():
+    """One command in five lost on the way to the limit: the sum of those sent is ahead."""
+    overrides, target = PRESSING
+    config = load_config(overrides={'feedback': True, 'command_interface': 'velocity',
+                                    **overrides,
+                                    'initial_positions': [2.4, 0, 0, 0.8, 0, 0.5, 0]})
+    tracker, now, arm = GoalTracker(config), 0.0, config.initial_positions.copy()
+    tracker.follow(Goal(Mode.POINT, target))
+    highest = arm[0]
+    for k in range(600):
+        tracker.measure(NAMES, arm.tolist(), [], now, now)
+        now += DT
+        report = tracker.cycle(now)
+        if k % 5 != 4:
+            arm = arm + report.command_velocity * DT
+        highest = max(highest, arm[0])
+    assert highest <= config.model.upper[0] + 1e-9
+    assert arm[0] > config.model.upper[0] - 0.1          # short by what it did not take
+
+
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(st.floats(-0.95, 0.95), min_size=7, max_size=7), st.integers(0, 6),
        st.sampled_from([0.0, 0.02, 0.05]), st.integers(0, 10**6))
