@@ -7,8 +7,9 @@ It takes ik_node's commands on joint_command in any command_interface, follows t
 would (one update behind, or with a first-order lag; a joint can be blocked; it can go silent,
 publish its joints in another order with a gripper joint, or publish bad messages), publishes
 joint_states at its own rate (velocity commands: each moves its target by one control period's
-worth when it arrives, as a controller that runs with the node does, whatever the timing), and keeps every command with the state it measured then, so that
-the tests check what the node commanded against what the arm did.
+worth when it arrives, as a controller that runs with the node does, whatever the timing),
+and keeps every command with the state it measured then, so that the tests check what the
+node commanded against what the arm did.
 """
 
 import math
