@@ -200,7 +200,8 @@ class GoalTracker:
                           else ArmFeedback(config.feedback, config.model.joint_names))
         self._limit_feedback(config)
         # Velocity commands correct the drift of the arm that integrates them.
-        self._velocity_commands = (VelocityCommands(self._q) if config.feedback is not None
+        self._velocity_commands = (VelocityCommands(self._q, config.period)
+                                   if config.feedback is not None
                                    and config.feedback.command_interface
                                    is CommandInterface.VELOCITY else None)
         self._ik: ActiveSetIK = config.make_solver()
@@ -243,6 +244,9 @@ class GoalTracker:
             check_state(config, self._q, 'the current joint state (move it first)',
                         self._config)
             check_motion(config, self._q, self._velocity, self._config)
+            if self._velocity_commands is not None:     # the arm those commands have moved
+                for reach in self._velocity_commands.extent:
+                    check_motion(config, reach, self._velocity_commands.sent, self._config)
             self._config = config
             if self._feedback is not None and config.feedback is not None:
                 self._feedback.config = config.feedback
@@ -386,7 +390,7 @@ class GoalTracker:
         command_velocity = None
         if measured is not None and self._velocity_commands is not None:
             if measured.resynced:
-                self._velocity_commands.restart(q, previous)
+                self._velocity_commands.restart(previous)
             # No correction while the state is stale: an error that no measurement updates
             # would keep the arm moving while the commands brake and hold.
             command_velocity = self._velocity_commands.command(

@@ -16,24 +16,30 @@ from ..ik.motion_limits import braking_reach, JointLimits, velocity_window
 Array = NDArray[np.float64]
 # s: a velocity command corrects the position error its arm has summed up over this time.
 CORRECTION_TIME = 0.1
+# s: the measurement delay and velocity-loop lag the position bound allows for.
+IN_FLIGHT_TIME = 0.2
 
 
 class VelocityCommands:
     """
-    The velocity commands sent, and where they have taken an arm that integrates them.
+    The velocity commands sent, and how far they may have moved the arm beyond its measurement.
 
-    ``sent`` is the command sent last (rad/s), ``position`` the state the arm was measured in
-    at the last start plus the commands sent since, integrated (rad): where such an arm goes,
-    whatever its lag or the age of its measurements.
+    ``sent`` is the command sent last (rad/s). The arm that integrates the commands is
+    where it was measured plus the commands it has taken since, which a late measurement or a
+    lagging velocity loop has not shown yet: at most those of the last IN_FLIGHT_TIME, summed
+    over whichever of its recent stretches moved each joint farthest either way.
     """
 
-    def __init__(self, q: Array):
+    def __init__(self, q: Array, dt: float):
         self.sent = np.zeros_like(q)
-        self.position = q.copy()
+        self._moves = np.zeros((max(1, round(IN_FLIGHT_TIME / dt)), len(q)))   # a ring
+        self._next = 0
+        self.extent = (q.copy(), q.copy())     # rad: the arm's lowest and highest reach
+        self._measured: Array | None = None    # the measured positions the reach was made from
 
-    def restart(self, q: Array, velocity: Array) -> None:
-        """Start again from a measured state ``q`` moving at ``velocity`` (a start, a resync)."""
-        self.position, self.sent = q.copy(), velocity.copy()
+    def restart(self, velocity: Array) -> None:
+        """Go on from a measured state moving at ``velocity`` (a start, a resync)."""
+        self.sent = velocity.copy()
 
     def command(self, velocity: Array, q: Array, measured: Array | None, dt: float,
                 limits: JointLimits) -> Array:
@@ -41,21 +47,27 @@ class VelocityCommands:
         Return and send the command of a period that steps from ``q`` at ``velocity``.
 
         The error q - ``measured`` is corrected over CORRECTION_TIME (None, a stale state: no
-        correction). The command keeps the velocity limits and the acceleration window after
-        the one sent last, and can stop before each position limit from the farther of the
-        measured state and ``position``, also if held a period more (:func:`held_reach`): a
-        late measurement makes the error look larger than it is, and a lagging arm reaches
-        ``position`` later.
+        correction). The reach is made anew from a measured state that is new (the same
+        array as the last period's is not), and otherwise goes on from the last. The command
+        keeps the velocity
+        limits and the acceleration window after the one sent last, and can stop before each
+        position limit from the arm's reach, also if held a period more (:func:`held_reach`).
         """
+        if measured is None or measured is self._measured:     # nothing new: on from the last
+            lowest, highest = self.extent
+        else:
+            order = (self._next - 1 - np.arange(len(self._moves))) % len(self._moves)
+            recent = np.cumsum(self._moves[order], axis=0)        # the last 1, 2, ... moves
+            lowest = measured + np.minimum(recent.min(axis=0), 0.0)
+            highest = measured + np.maximum(recent.max(axis=0), 0.0)
+            self._measured = measured
         error = np.zeros_like(q) if measured is None else q - measured
         wanted = velocity + error / CORRECTION_TIME
-        seen = [self.position] if measured is None else [self.position, measured]
-        ahead, behind = np.maximum.reduce(seen).tolist(), np.minimum.reduce(seen).tolist()
         command = []
         for v, last, top, bottom, upper, lower, v_max, a, b in zip(
-                wanted.tolist(), self.sent.tolist(), ahead, behind, limits.upper.tolist(),
-                limits.lower.tolist(), limits.velocity.tolist(), limits.acceleration.tolist(),
-                limits.deceleration.tolist()):
+                wanted.tolist(), self.sent.tolist(), highest.tolist(), lowest.tolist(),
+                limits.upper.tolist(), limits.lower.tolist(), limits.velocity.tolist(),
+                limits.acceleration.tolist(), limits.deceleration.tolist()):
             h = b * dt * dt
             fastest = min(v_max, held_reach(upper - top, h) / dt)           # V n B
             slowest = max(-v_max, -held_reach(bottom - lower, h) / dt)
@@ -63,7 +75,10 @@ class VelocityCommands:
             v = min(max(v, slowest), fastest)
             command.append(min(max(v, low), high))
         self.sent = np.array(command)
-        self.position = self.position + self.sent * dt
+        move = self.sent * dt
+        self._moves[self._next] = move
+        self._next = (self._next + 1) % len(self._moves)
+        self.extent = (lowest + np.minimum(move, 0.0), highest + np.maximum(move, 0.0))
         return self.sent
 
 

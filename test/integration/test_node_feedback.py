@@ -406,8 +406,7 @@ def pressed(publish, highest, settle: float = 1.0, timeout: float = 30.0) -> flo
     """
     Stream PRESSING until joint2 is near its limit and ``settle`` s on; return its highest.
 
-    Near: within 0.1 rad; commands the arm did not take (lost, or replaced before its update,
-    on a loaded machine) leave it short of the limit by as much as they would have moved it.
+    Near: within 0.1 rad, however slowly a loaded machine lets the arm get there.
     """
     deadline, near = time.monotonic() + timeout, None
     while time.monotonic() < (deadline if near is None else near + settle):

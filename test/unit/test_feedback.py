@@ -553,8 +553,8 @@ def test_velocity_commands_keep_an_arm_measured_late_or_lagging_inside_its_limit
     assert_velocity_commands_within_limits(sent, config.model)
 
 
-def test_velocity_commands_the_arm_did_not_take_leave_it_short_of_a_limit_not_past_it():
-    """One command in five lost on the way to the limit: the sum of those sent is ahead."""
+def test_velocity_commands_the_arm_did_not_take_neither_hold_it_short_nor_take_it_past():
+    """One command in five lost on the way to a limit: the arm nearly reaches it, no farther."""
     overrides, target = PRESSING
     config = load_config(overrides={'feedback': True, 'command_interface': 'velocity',
                                     **overrides,
@@ -570,7 +570,7 @@ def test_velocity_commands_the_arm_did_not_take_leave_it_short_of_a_limit_not_pa
             arm = arm + report.command_velocity * DT
         highest = max(highest, arm[0])
     assert highest <= config.model.upper[0] + 1e-9
-    assert arm[0] > config.model.upper[0] - 0.1          # short by what it did not take
+    assert arm[0] > config.model.upper[0] - 5e-3       # the lost ones leave it a little short
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
