@@ -68,12 +68,16 @@ class Target:
         ``position`` and ``rotation`` are the tip's (views are fine: nothing keeps them).
         """
         position_error = position - self.position
-        squared = position_error.dot(position_error)
+        # The squared norms on Python floats, added in order as numpy's dot adds three values,
+        # at half its cost: this runs for every trial.
+        x, y, z = position_error.tolist()
+        squared = x * x + y * y + z * z
         cost = 0.5 * squared
         if self._rotation_t is None:
             return cost, squared <= self._position_tolerance, position_error, None
         rotation_error = pin.log3(rotation.dot(self._rotation_t))
-        rotation_squared = rotation_error.dot(rotation_error)
+        x, y, z = rotation_error.tolist()
+        rotation_squared = x * x + y * y + z * z
         cost += self._half_weight * rotation_squared
         reached = (squared <= self._position_tolerance
                    and rotation_squared <= self._orientation_tolerance)
