@@ -9,7 +9,7 @@ from numpy.typing import NDArray
 
 from .bounds import StepBounds
 from .box_qp import CoupledStepSolver, LOWER, step_solver, UPPER
-from .numerics import Array, clip, solve
+from .numerics import Array, clip, concatenate, solve
 from .posture import Posture, PostureStage, PostureSteps
 from .rule import MIN_STEP_SQUARED, NOTHING
 
@@ -107,7 +107,7 @@ class CoupledRule(PostureSteps):
             self._error, factor = position_error, self.POSITION_CHAN_FACTOR
         else:
             self._solver, self._jacobian = self._pose, jacobian
-            self._error = np.concatenate((position_error, rotation_error))
+            self._error = concatenate((position_error, rotation_error))
             factor = self.CHAN_FACTOR
         self._q, self._cost_damping = q, factor * cost
         if self._task_error is not None:

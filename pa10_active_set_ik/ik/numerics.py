@@ -3,8 +3,9 @@
 """
 Small kernels of the solver's steps: numpy's own, without the Python layers around them.
 
-:func:`clip`, :func:`solve` and :func:`solve_rows` are numpy's private kernels, checked at
-import against the public functions (:data:`PUBLIC`, which take their place if they differ);
+:func:`clip`, :func:`solve`, :func:`solve_rows` and :func:`concatenate` are numpy's private
+kernels, checked at import against the public functions (:data:`PUBLIC`, which take their
+place if they differ);
 :func:`gram3` and :func:`solve3` hold three task rows as Python floats (doc/design.md,
 "numpy's own kernels behind `ik/numerics.py`").
 """
@@ -25,6 +26,7 @@ class Kernels(NamedTuple):
     clip: Callable[[Array, Array | float, Array | float], Array]
     solve: Callable[[Array, Array], Array]
     solve_rows: Callable[[Array, Array], Array]
+    concatenate: Callable[[Sequence[Array]], Array]
 
 
 def _public_clip(values: Array, lower: Array | float, upper: Array | float) -> Array:
@@ -48,7 +50,7 @@ def _public_solve_rows(matrix: Array, rhs: Array) -> Array:
         return np.full(rhs.shape, np.nan)
 
 
-PUBLIC = Kernels(_public_clip, _public_solve, _public_solve_rows)
+PUBLIC = Kernels(_public_clip, _public_solve, _public_solve_rows, np.concatenate)
 
 
 def _private() -> Kernels | None:
@@ -56,26 +58,29 @@ def _private() -> Kernels | None:
     try:
         from numpy._core.umath import clip as clip_ufunc  # type: ignore[attr-defined]
         from numpy.linalg._umath_linalg import solve as solve_columns, solve1
+        # np.concatenate's C function, without the __array_function__ dispatch in front of it.
+        from numpy._core._multiarray_umath import concatenate  # type: ignore[import-not-found]
     except ImportError:
         return None
 
     def solve_rows(matrix: Array, rhs: Array) -> Array:
         return solve_columns(matrix, rhs.T).T
 
-    kernels = Kernels(clip_ufunc, solve1, solve_rows)
+    kernels = Kernels(clip_ufunc, solve1, solve_rows, concatenate)
     probe = np.array([[4.0, 2.0, 0.0], [2.0, 5.0, 1.0], [0.0, 1.0, 3.0]])
     rhs = np.array([1.0, -2.0, 0.5])
     try:
         agree = all(np.array_equal(getattr(kernels, name)(*args), getattr(PUBLIC, name)(*args))
                     for name, args in (('clip', (rhs, -1.0, 0.75)), ('solve', (probe, rhs)),
-                                       ('solve_rows', (probe, np.vstack((rhs, 2.0 * rhs))))))
+                                       ('solve_rows', (probe, np.vstack((rhs, 2.0 * rhs)))),
+                                       ('concatenate', ((rhs, probe[0]),))))
     except (TypeError, ValueError):
         return None
     return kernels if agree else None
 
 
 PRIVATE = _private()
-clip, solve, solve_rows = PRIVATE or PUBLIC
+clip, solve, solve_rows, concatenate = PRIVATE or PUBLIC
 
 
 def gram3(columns: Iterable[Sequence[float]], held: Iterable[object], values: Iterable[float],
@@ -143,5 +148,5 @@ def _substitute3(factor: tuple[float, ...], r1: float, r2: float,
     return (y1 - l21 * x2 - l31 * x3) / l11, x2, x3
 
 
-__all__ = ['Array', 'clip', 'gram3', 'Kernels', 'PRIVATE', 'PUBLIC', 'solve', 'solve3',
-           'solve_rows']
+__all__ = ['Array', 'clip', 'concatenate', 'gram3', 'Kernels', 'PRIVATE', 'PUBLIC', 'solve',
+           'solve3', 'solve_rows']

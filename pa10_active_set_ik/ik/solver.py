@@ -21,7 +21,7 @@ from .loop import ATTEMPT_ITERATIONS, Budget, COST_FLOOR, period, PeriodBudget, 
 from .model import ArmModel
 from .motion_limits import braking_step, goal_step, JointLimits, Leash, motion_box, \
     TargetMotion
-from .numerics import Array, clip
+from .numerics import Array, clip, concatenate
 from .paper_rule import PaperRule
 from .posture import Posture
 from .results import IKResult, PeriodResult, Status, TrackResult
@@ -546,7 +546,7 @@ class ActiveSetIK:
             _, _, position_error, rotation_error = target.evaluate(position, rotation)
             if rotation_error is None:
                 return position_error
-            return np.concatenate((position_error, rotation_error))
+            return concatenate((position_error, rotation_error))
 
         return self._rule(target, bounds, task_error=task_error)
 
@@ -652,7 +652,7 @@ def _task_error(target: Target, position_error: Array, rotation_error: Array | N
     """Return the task error of ``target.evaluate``'s errors, orientation scaled by sqrt(w)."""
     if rotation_error is None:
         return position_error
-    return np.concatenate((position_error, np.sqrt(target.weight) * rotation_error))
+    return concatenate((position_error, np.sqrt(target.weight) * rotation_error))
 
 
 def _check_period(dt: float) -> None:

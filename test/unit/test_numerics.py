@@ -17,7 +17,8 @@ KERNELS = [numerics.PUBLIC] + ([] if numerics.PRIVATE is None else [numerics.PRI
 def test_numpys_private_kernels_are_found_on_this_numpy():
     # The fallback exists for a numpy that moves them; the one the project pins has them.
     assert numerics.PRIVATE is not None
-    assert (numerics.clip, numerics.solve, numerics.solve_rows) == tuple(numerics.PRIVATE)
+    assert (numerics.clip, numerics.solve, numerics.solve_rows,
+            numerics.concatenate) == tuple(numerics.PRIVATE)
 
 
 @settings(max_examples=300, deadline=None)
@@ -101,6 +102,18 @@ def test_clip_equals_np_clip(values, lower, upper):
     for kernels in KERNELS:
         np.testing.assert_array_equal(kernels.clip(values, lower, upper),
                                       np.clip(values, lower, upper))
+
+
+@settings(max_examples=300, deadline=None)
+@given(hnp.arrays(float, 3, elements=st.floats(allow_nan=True)),
+       hnp.arrays(float, st.integers(0, 7), elements=st.floats(allow_nan=True)))
+def test_concatenate_equals_np_concatenate(first, second):
+    # NaN, infinities and -0.0 included: a copy of the bits, as the task errors are joined.
+    for kernels in KERNELS:
+        joined = kernels.concatenate((first, second))
+        assert joined.dtype == np.float64
+        np.testing.assert_array_equal(joined.view(np.uint64),
+                                      np.concatenate((first, second)).view(np.uint64))
 
 
 @settings(max_examples=300, deadline=None)
