@@ -225,10 +225,12 @@ def motion_box(q: Array, v0: Array, dt: float, limits: JointLimits,
                   else clipped(-braking_reach(-below, h), lo, hi),
                   hi if hi <= 0.0 or _stops_within(above, h, hi)
                   else clipped(braking_reach(above, h), lo, hi))
-        if edge is not None:                                 # L
+        if edge is not None:                                 # L, on the sides it moves to
             edge_low, edge_high = edge
-            hi = _brake_before(hi, lo, 0.0, edge_high - q_i, h)
-            lo = -_brake_before(-lo, -hi, 0.0, q_i - edge_low, h)
+            if hi > 0.0:
+                hi = _brake_before(hi, lo, 0.0, edge_high - q_i, h)
+            if lo < 0.0:
+                lo = -_brake_before(-lo, -hi, 0.0, q_i - edge_low, h)
         if g > 0.0:                                          # G
             hi = _brake_before(hi, lo, follow, g, h)
         elif g < 0.0:
