@@ -22,6 +22,7 @@ ROUNDING = 1e-9         # relative allowance of unbrakeable() for the rounding o
 STOP_SLACK = 1e-9       # relative shortening of B2's continuous limit
 GOAL_DAMPING = 1e-4     # m^2 (task units squared); keeps goal_step finite near singularities
 EXACT_ROOT = 1e15       # beyond this many braking periods, B2 takes its continuous limit
+WELL_INSIDE = 1.0 - 1e-6    # of the room: a stopping distance so far inside leaves d alone
 _SQRT2 = math.sqrt(2.0)
 
 
@@ -257,10 +258,16 @@ def _stops_within(room: float, h: float, d: float) -> bool:
     """
     Say whether braking_reach(room, h) >= d > 0 surely, so that its bound leaves d as it is.
 
-    S(d) <= d (d / h + 1) (Eq. B2, m <= d / h), and a room of twice that puts d_max near
-    1.4 d or beyond, far from rounding (doc/design.md, "The motion box").
+    S(d) itself (Eq. B1) a millionth inside the room puts d_max that far beyond d, far from
+    rounding (doc/design.md, "The motion box").
     """
-    return h > 0.0 and room - BRAKING_MARGIN >= 2.0 * d * (d / h + 1.0)
+    if not h > 0.0:
+        return False
+    m = d / h
+    if not m < EXACT_ROOT:
+        return room - BRAKING_MARGIN >= 2.0 * d * (m + 1.0)
+    m = float(math.floor(m))
+    return (m + 1.0) * d - m * (m + 1.0) / 2.0 * h <= (room - BRAKING_MARGIN) * WELL_INSIDE
 
 
 def braking_step(v0: Array, deceleration: Array, dt: float) -> Array:

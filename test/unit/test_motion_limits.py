@@ -244,6 +244,16 @@ def test_a_walk_through_the_box_never_leaves_a_leash_it_starts_in(
 
 
 @settings(max_examples=2000, deadline=None)
+@given(st.floats(1e-12, 1e3) | st.just(math.inf), st.floats(1e-15, 10.0), st.floats(-1e-5, 1e-5))
+def test_a_room_just_beyond_the_stopping_distance_is_said_to_stop_short_only_surely(h, d, off):
+    # At the stopping distance S(d) itself, within a few millionths either way.
+    room = BRAKING_MARGIN + float(motion_limits.stopping_distance(np.array(d), np.array(h))) * (
+        1.0 + off)
+    if motion_limits._stops_within(room, h, d):
+        assert braking_reach(room, h) > d * (1.0 + 1e-9)
+
+
+@settings(max_examples=2000, deadline=None)
 @given(st.floats(0.0, 1e6), st.floats(1e-12, 1e3) | st.just(math.inf), st.floats(1e-15, 10.0),
        st.floats(0.0, 4.0))
 def test_a_room_said_to_stop_short_leaves_the_step_to_the_braking_bound(room, h, d, slack):
