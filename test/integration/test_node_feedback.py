@@ -319,13 +319,17 @@ def measured(status) -> float:
     return status.measured_stamp.sec + 1e-9 * status.measured_stamp.nanosec
 
 
-def test_on_sim_time_stamps_ages_and_state_timeout_follow_the_simulators_clock(tmp_path):
+def on_sim_time(tmp_path, q, namespace: str):
+    """Start ik_node on sim time with a silent fake arm at ``q`` and a simulator's clock."""
     node = IKNodeProcess(tmp_path / 'ik_node.log', '-p', 'feedback:=true', '-p',
                          'use_sim_time:=true', '-p', f'state_timeout:={STATE_TIMEOUT}',
-                         '-r', '__ns:=/sim')
-    arm = FakeArm(NAMES, FAR, silent=True, namespace='/sim')
-    status = arm.subscribe(IKStatus, 'ik_status')
-    sim = Simulator(arm)
+                         '-r', f'__ns:={namespace}')
+    arm = FakeArm(NAMES, q, silent=True, namespace=namespace)
+    return node, arm, arm.subscribe(IKStatus, 'ik_status'), Simulator(arm)
+
+
+def test_on_sim_time_stamps_ages_and_state_timeout_follow_the_simulators_clock(tmp_path):
+    node, arm, status, sim = on_sim_time(tmp_path, FAR, '/sim')
     try:
         arm.wait_for_subscriber(sim.clock)
         started = sim.now
@@ -466,12 +470,7 @@ def test_velocity_commands_keep_mock_arm_inside_its_limits(tmp_path, lag):
 
 def test_on_sim_time_a_silent_arm_after_a_simulator_reset_goes_stale(tmp_path):
     """/clock goes back from 1000 s to 0 and runs on; no joint_states follow: stale."""
-    node = IKNodeProcess(tmp_path / 'ik_node.log', '-p', 'feedback:=true', '-p',
-                         'use_sim_time:=true', '-p', f'state_timeout:={STATE_TIMEOUT}',
-                         '-r', '__ns:=/reset')
-    arm = FakeArm(NAMES, HOME, silent=True, namespace='/reset')
-    status = arm.subscribe(IKStatus, 'ik_status')
-    sim = Simulator(arm)
+    node, arm, status, sim = on_sim_time(tmp_path, HOME, '/reset')
     points = arm.publisher(Point, 'target_point')
     try:
         arm.wait_for_subscriber(sim.clock)
