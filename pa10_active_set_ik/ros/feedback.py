@@ -194,13 +194,8 @@ class ArmFeedback:
         # tolerance on either side.
         self._half_band = np.full(len(self._names), LEASH_FRACTION * config.resync_tolerance)
 
-    @property
-    def limits(self) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
-        """Return the (lower, upper) position limits states are checked against; None: none."""
-        return self._limits
-
-    @limits.setter
-    def limits(self, limits: tuple[Array, Array] | None) -> None:
+    def set_limits(self, limits: tuple[Array, Array] | None) -> None:
+        """Check states against (lower, upper) position limits from now on; None: none."""
         # Plain floats: the check of every state costs less so (as in ChainOrder.state).
         self._limits = None if limits is None else (tuple(limits[0].tolist()),
                                                     tuple(limits[1].tolist()))

@@ -292,8 +292,8 @@ class IKNode(Node):
 
         Read newest first: the older ones behind a good one are superseded, and not read. A bad
         one is ignored, counted and warned about; one of other joints only (a gripper's) is
-        passed over. A state arrived at the middleware's receive
-        stamp, on the node's clock unless that is a simulator's (then, or with no stamp, ``now``).
+        passed over. A state arrived at the middleware's receive stamp, on the node's clock
+        unless that is a simulator's (then, or with no stamp, ``now``).
         On sim time none is taken before the first /clock: it would age from 0, not its arrival.
         """
         sim_time = self.get_clock().ros_time_is_active

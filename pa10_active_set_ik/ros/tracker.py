@@ -258,8 +258,8 @@ class GoalTracker:
     def _limit_feedback(self, config: NodeConfig) -> None:
         """Check measured states against the position limits ``config`` enforces."""
         if self._feedback is not None:
-            self._feedback.limits = ((config.model.lower, config.model.upper)
-                                     if config.settings.enforce_limits else None)
+            self._feedback.set_limits((config.model.lower, config.model.upper)
+                                      if config.settings.enforce_limits else None)
 
     def follow(self, goal: Goal) -> None:
         """Follow ``goal`` (a point, a pose, or IDLE) from now on."""

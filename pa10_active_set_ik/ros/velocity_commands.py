@@ -49,9 +49,9 @@ class VelocityCommands:
         The error q - ``measured`` is corrected over CORRECTION_TIME (None, a stale state: no
         correction). The reach is made anew from a measured state that is new (the same
         array as the last period's is not), and otherwise goes on from the last. The command
-        keeps the velocity
-        limits and the acceleration window after the one sent last, and can stop before each
-        position limit from the arm's reach, also if held a period more (:func:`held_reach`).
+        keeps the velocity limits and the acceleration window after the one sent last, and can
+        stop before each position limit from the arm's reach, also if held a period more
+        (:func:`held_reach`).
         """
         if measured is None or measured is self._measured:     # nothing new: on from the last
             lowest, highest = self.extent
