@@ -414,12 +414,17 @@ def test_every_command_is_within_the_limits_from_the_last_or_the_measured_state(
                                  MODEL.upper)
         loop.silent = {'silent': True, 'speak': False}.get(event, loop.silent)
         report = loop.period()
-        if report.resyncs > resyncs:        # started again from the measured state, at rest
+        gap = np.abs(q - loop.measured).max()         # the last command's, before this step
+        resynced = report.resyncs > resyncs
+        if resynced:                        # started again from the measured state, at rest
             q, velocity, resyncs = loop.measured, np.zeros(MODEL.n), report.resyncs
         assert_command_within_limits(report, q, velocity)
         if report.feedback == Feedback.TRACKING:
-            assert np.all(np.abs(report.q - loop.measured) <= TOLERANCE + 1e-9) or \
-                report.resyncs > resyncs
+            # Within the tolerance before the step, or a resync; a pushed arm can leave the
+            # command moving away, one period's step past it, until the next period resyncs.
+            assert gap <= TOLERANCE + 1e-9 or resynced
+            assert np.all(np.abs(report.q - loop.measured)
+                          <= TOLERANCE + MODEL.velocity_limits * DT + 1e-9)
         q, velocity = report.q, report.velocity
 
 
