@@ -7,6 +7,7 @@ The intervals P, V, A, B and the stages L and G, the braking bound's Eqs. B1-B3 
 box is never empty: doc/design.md, "The motion box".
 """
 
+from collections.abc import Sequence
 from functools import lru_cache
 import math
 from typing import NamedTuple
@@ -124,15 +125,15 @@ class Leash(NamedTuple):
 
     Attributes
     ----------
-    lower
-        The band's lower edge per joint, rad.
-    upper
-        Its upper edge, rad.
+    centre
+        The band's middle per joint, rad (floats).
+    half_width
+        How far it reaches on either side of it, rad.
 
     """
 
-    lower: Array
-    upper: Array
+    centre: Sequence[float]
+    half_width: float
 
 
 class JointLimits(NamedTuple):
@@ -208,12 +209,12 @@ def motion_box(q: Array, v0: Array, dt: float, limits: JointLimits,
     n = len(q)
     goals = [0.0] * n if target is None else target.goal.tolist()
     follows = [0.0] * n if target is None else (target.velocity * dt).tolist()
-    edges = [None] * n if leash is None else zip(leash.lower.tolist(), leash.upper.tolist())
+    centres, half = ([None] * n, 0.0) if leash is None else leash
     los, his = [], []
-    for q_i, v_i, low, high, v_max, a, b, g, follow, edge in zip(
+    for q_i, v_i, low, high, v_max, a, b, g, follow, centre in zip(
             q.tolist(), v0.tolist(), limits.lower.tolist(), limits.upper.tolist(),
             limits.velocity.tolist(), limits.acceleration.tolist(),
-            limits.deceleration.tolist(), goals, follows, edges):
+            limits.deceleration.tolist(), goals, follows, centres):
         below, above = low - q_i, high - q_i                # P
         reach = v_max * dt
         lo, hi = clipped(-reach, below, above), clipped(reach, below, above)   # P n V
@@ -226,12 +227,13 @@ def motion_box(q: Array, v0: Array, dt: float, limits: JointLimits,
                   else clipped(-braking_reach(-below, h), lo, hi),
                   hi if hi <= 0.0 or _stops_within(above, h, hi)
                   else clipped(braking_reach(above, h), lo, hi))
-        if edge is not None:                                 # L, on the sides it moves to
-            edge_low, edge_high = edge
-            if hi > 0.0:
-                hi = _brake_before(hi, lo, 0.0, edge_high - q_i, h)
-            if lo < 0.0:
-                lo = -_brake_before(-lo, -hi, 0.0, q_i - edge_low, h)
+        if centre is not None:                               # L, on the sides it moves to
+            room = centre + half - q_i
+            if hi > 0.0 and not _stops_within(room, h, hi):
+                hi = clipped(braking_reach(room, h), lo, hi)
+            room = q_i - (centre - half)
+            if lo < 0.0 and not _stops_within(room, h, -lo):
+                lo = -clipped(braking_reach(room, h), -hi, -lo)
         if g > 0.0:                                          # G
             hi = _brake_before(hi, lo, follow, g, h)
         elif g < 0.0:

@@ -12,8 +12,7 @@ band around the newest one, and starts again from it when the arm has left its c
 from dataclasses import dataclass
 from enum import IntEnum, StrEnum
 import math
-from operator import gt, itemgetter, lt
-import threading
+from operator import gt, itemgetter, le, lt, sub
 from typing import NamedTuple
 
 import numpy as np
@@ -61,12 +60,16 @@ class FeedbackConfig:
 class Measured(NamedTuple):
     """One measured joint state, in the chain's order."""
 
-    q: Array               # rad
-    velocity: Array        # rad/s; 0 where the message gave none
+    positions: tuple[float, ...]          # rad
+    velocities: tuple[float, ...] | None  # rad/s, as sent; None: the message gave none
+    outside: bool          # beyond a position limit (enforced ones only)
     stamp: float           # s: its header stamp
     received: float        # s: the node's clock when it arrived
-    leash: Leash           # the band around it
-    outside: bool          # beyond a position limit (enforced ones only)
+
+    @property
+    def q(self) -> Array:
+        """Return the positions as an array (rad)."""
+        return np.array(self.positions)
 
 
 class ChainOrder:
@@ -80,19 +83,29 @@ class ChainOrder:
         self.chain = chain
         self._names: tuple[str, ...] | None = None
         self._pick = _picker([])
-        self._at_rest = np.zeros(len(chain))      # shared by the states without velocities
-        self._at_rest.flags.writeable = False
+        self.set_limits(None)
 
-    def state(self, names, positions, velocities) -> tuple[Array, Array] | None:
+    def set_limits(self, limits: tuple[Array, Array] | None) -> None:
+        """Say from now on whether states are beyond (lower, upper) position limits; None: none."""
+        n = len(self.chain)
+        self._limits = None if limits is None else (tuple(limits[0].tolist()),
+                                                    tuple(limits[1].tolist()))
+        lower, upper = self._limits or ((-math.inf,) * n, (math.inf,) * n)
+        # Positions within these are finite, within MAX_COORDINATE and inside the limits: one
+        # pass of comparisons checks a state that is fine (NaN fails every comparison).
+        self._inside = (tuple(max(low, -MAX_COORDINATE) for low in lower),
+                        tuple(min(high, MAX_COORDINATE) for high in upper))
+
+    def state(self, names, positions, velocities) -> tuple | None:
         """
-        Return the positions and velocities of the chain joints; None if it names none of them.
+        Return the chain joints' positions, velocities and whether a position is beyond a limit.
 
-        None: another driver's joints only (a gripper's beside the arm's on joint_states).
+        Plain floats, in the chain's order; the velocities as sent, None if the message gives
+        none (the lengths differ). None instead: the message names none of the chain joints
+        (another driver's joints only, a gripper's beside the arm's on joint_states).
 
         RequestError for names and positions of different lengths, a joint named twice, or a
-        chain joint missing or with a position not finite or beyond MAX_COORDINATE. Velocities
-        that do not name every chain joint with a finite value (empty, NaN: a joint without
-        that interface) are 0.
+        chain joint missing or with a position not finite or beyond MAX_COORDINATE.
         """
         if len(names) != len(positions):
             raise RequestError(f'{len(names)} names but {len(positions)} positions')
@@ -104,19 +117,21 @@ class ChainOrder:
             self._names = names
         if self._pick is None:
             return None
-        # Plain floats: the few values of one state cost less so than as numpy's small arrays.
         q = self._pick(positions)
-        if not _finite(q):
+        low, high = self._inside
+        outside = not (all(map(le, low, q)) and all(map(le, q, high))) and self._outside(q)
+        return q, self._pick(velocities) if len(velocities) == len(names) else None, outside
+
+    def _outside(self, q: tuple[float, ...]) -> bool:
+        """Say whether ``q`` is beyond a limit; RequestError if it is not finite or absurd."""
+        if not all(map(math.isfinite, q)):
             bad = [name for name, value in zip(self.chain, q) if not math.isfinite(value)]
             raise RequestError(f'positions not finite: {bad}')
-        if max(q) > MAX_COORDINATE or min(q) < -MAX_COORDINATE:     # no arm's, nor the solver's
+        if max(map(abs, q)) > MAX_COORDINATE:       # no arm's, nor the solver's
             bad = [name for name, value in zip(self.chain, q) if abs(value) > MAX_COORDINATE]
             raise RequestError(f'positions beyond +-{MAX_COORDINATE:g} rad: {bad}')
-        if len(velocities) != len(names):
-            return np.array(q, dtype=float), self._at_rest
-        velocity = self._pick(velocities)
-        return (np.array(q, dtype=float),
-                np.array(velocity, dtype=float) if _finite(velocity) else self._at_rest)
+        return self._limits is not None and (any(map(lt, q, self._limits[0]))
+                                             or any(map(gt, q, self._limits[1])))
 
     def _find(self, names: tuple[str, ...]) -> list[int] | None:
         where = {name: k for k, name in enumerate(names)}
@@ -138,11 +153,6 @@ def _picker(index: list[int]):
     return itemgetter(*index)
 
 
-def _finite(values: tuple[float, ...]) -> bool:
-    """Say whether every value is finite (their sum is, unless one is not or it overflows)."""
-    return math.isfinite(sum(values)) or all(map(math.isfinite, values))
-
-
 class FeedbackStep(NamedTuple):
     """What the measured state makes of one control period (:meth:`ArmFeedback.step`)."""
 
@@ -155,7 +165,7 @@ class FeedbackStep(NamedTuple):
     age: float = math.nan             # s since the newest measured state arrived
     stamp: float = math.nan           # s: its header stamp
     gap: float = math.nan             # rad: the largest |command - measured| before the step
-    measured: Array | None = None     # the newest measured positions (tracking)
+    measured: tuple[float, ...] | None = None     # the newest measured positions (tracking)
 
 
 class ArmFeedback:
@@ -169,12 +179,10 @@ class ArmFeedback:
         self._names = joint_names
         self.config = config
         self._order = ChainOrder(joint_names)
-        self._lock = threading.Lock()
         self._newest: Measured | None = None
         self._refused_since: float | None = None     # s: the first of older stamps in a row
         self._started = False
         self._stale = False
-        self._limits: tuple[tuple[float, ...], tuple[float, ...]] | None = None
         self._said_outside = False      # the last state reported was beyond a limit
         self._seen: Measured | None = None     # the newest state at the last period
         self._unchanged = 0       # periods run since a new measured state arrived
@@ -190,15 +198,12 @@ class ArmFeedback:
     @config.setter
     def config(self, config: FeedbackConfig) -> None:
         self._config = config
-        # The band the commands keep to around a measured state: LEASH_FRACTION of the
-        # tolerance on either side.
-        self._half_band = np.full(len(self._names), LEASH_FRACTION * config.resync_tolerance)
+        # The band the commands keep to around a measured state, on either side.
+        self._half_band = LEASH_FRACTION * config.resync_tolerance
 
     def set_limits(self, limits: tuple[Array, Array] | None) -> None:
         """Check states against (lower, upper) position limits from now on; None: none."""
-        # Plain floats: the check of every state costs less so (as in ChainOrder.state).
-        self._limits = None if limits is None else (tuple(limits[0].tolist()),
-                                                    tuple(limits[1].tolist()))
+        self._order.set_limits(limits)
 
     @property
     def newest(self) -> Measured | None:
@@ -223,24 +228,17 @@ class ArmFeedback:
                     raise RequestError(f'none of the chain joints {list(self._names)} named: '
                                        f'{list(names)[:10]}')
                 return False
-            q, velocity = picked
-            leash = Leash(q - self._half_band, q + self._half_band)
-            limits, values = self._limits, q.tolist()
-            outside = limits is not None and (any(map(lt, values, limits[0]))
-                                              or any(map(gt, values, limits[1])))
-            with self._lock:
-                newest = self._newest
-                if newest is not None and stamp < newest.stamp and received >= newest.received:
-                    if self._refused_since is None:
-                        self._refused_since = received
-                    if received - self._refused_since <= self.config.state_timeout:
-                        raise RequestError(f'stamp {stamp:.9f} s is older than the last '
-                                           f"measured state's, {newest.stamp:.9f} s")
-                self._refused_since = None
-                self._newest = Measured(q, velocity, stamp, received, leash, outside)
+            newest = self._newest
+            if newest is not None and stamp < newest.stamp and received >= newest.received:
+                if self._refused_since is None:
+                    self._refused_since = received
+                if received - self._refused_since <= self._config.state_timeout:
+                    raise RequestError(f'stamp {stamp:.9f} s is older than the last '
+                                       f"measured state's, {newest.stamp:.9f} s")
+            self._refused_since = None
+            self._newest = Measured(*picked, stamp, received)
         except RequestError:
-            with self._lock:
-                self.rejected += 1
+            self.rejected += 1
             raise
         return True
 
@@ -264,11 +262,9 @@ class ArmFeedback:
         self._seen = newest
         age = now - newest.received
         if age < 0.0:       # the node's clock went back (a simulator's reset): age it from now
-            with self._lock:
-                if self._newest is newest:
-                    self._newest = newest = self._seen = newest._replace(received=now)
+            self._newest = newest = self._seen = newest._replace(received=now)
             age = 0.0
-        timeout = self.config.state_timeout
+        timeout = self._config.state_timeout
         if age > timeout and self._unchanged * period > timeout:
             first = not self._stale
             self._stale = True
@@ -276,9 +272,9 @@ class ArmFeedback:
                        's): braking to rest and holding') if first else ''
             return FeedbackStep(Feedback.STALE, q, velocity, age=age, stamp=newest.stamp,
                                 message=message)
-        difference = (q - newest.q).tolist()
-        gap = max(max(difference), -min(difference))
-        if self._started and gap <= self.config.resync_tolerance:
+        positions = newest.positions
+        gap = max(map(abs, map(sub, q.tolist(), positions)))
+        if self._started and gap <= self._config.resync_tolerance:
             # Back from a silence within the tolerance: the arm kept to the commands, which
             # go on from where they are; a start from the state would jump back to it.
             message = ('measured joint state back within resync_tolerance: following on from '
@@ -286,30 +282,32 @@ class ArmFeedback:
             self._stale = False
             if newest.outside is not self._said_outside:
                 message = '; '.join(filter(None, (message, self._outside_news(newest, model))))
-            return FeedbackStep(Feedback.TRACKING, q, velocity, newest.leash, message=message,
-                                age=age, gap=gap, stamp=newest.stamp, measured=newest.q)
-        off = np.abs(q - newest.q) > self.config.resync_tolerance
+            return FeedbackStep(Feedback.TRACKING, q, velocity, Leash(positions, self._half_band),
+                                False, message, age, newest.stamp, gap, positions)
+        measured = newest.q
+        off = np.abs(q - measured) > self._config.resync_tolerance
         if self._started and limits_enforced:
             # Of the joints that left the commands: a hair past a limit elsewhere is no offset.
-            farther = off & (beyond_limits(newest.q, model) > beyond_limits(q, model))
+            farther = off & (beyond_limits(measured, model) > beyond_limits(q, model))
             if farther.any():
                 return self._hold_off_limits(farther, q, velocity, age, newest.stamp, gap)
         message = self._restart_message(off)
         # From the arm's motion, so that its commands do not stop it short where it still
         # moves (pushed by hand, after the node stalled, or at start-up).
         limits = model.velocity_limits
-        moving = clip(newest.velocity, -limits, limits)
+        moving = clip(_velocity(newest.velocities, len(positions)), -limits, limits)
         self._started, self._stale = True, False
         outside = self._outside_news(newest, model)
-        return FeedbackStep(Feedback.TRACKING, newest.q, moving, newest.leash, True,
+        return FeedbackStep(Feedback.TRACKING, measured, moving,
+                            Leash(positions, self._half_band), True,
                             message + (f'; {outside}' if outside else ''), age, newest.stamp,
-                            gap, newest.q)
+                            gap, positions)
 
     def _outside_news(self, newest: Measured, model: ArmModel) -> str:
         """Say which joints ``newest`` has beyond a limit, or that it is back inside them."""
         was, self._said_outside = self._said_outside, newest.outside
         if newest.outside:
-            return outside_message(self._names, newest.q, model.lower, model.upper)
+            return outside_message(self._names, newest.positions, model.lower, model.upper)
         return 'measured joint state back inside the position limits' if was else ''
 
     def _hold_off_limits(self, farther: NDArray[np.bool_], q: Array, velocity: Array,
@@ -338,7 +336,7 @@ class ArmFeedback:
         self.resyncs += 1
         self.resync_joints = tuple(n for n, b in zip(self._names, beyond.tolist()) if b)
         return (f'resynchronised: {", ".join(self.resync_joints)} left the command by more '
-                f'than resync_tolerance ({self.config.resync_tolerance:g} rad; the arm was '
+                f'than resync_tolerance ({self._config.resync_tolerance:g} rad; the arm was '
                 'stopped, blocked or moved): started again from the measured state')
 
 
@@ -347,11 +345,18 @@ def beyond_limits(q: Array, model: ArmModel) -> Array:
     return np.maximum(np.maximum(model.lower - q, q - model.upper), 0.0)
 
 
-def outside_message(names, q: Array, lower: Array, upper: Array) -> str:
-    """Say which joints of a measured state are beyond their limits; '' if none."""
+def _velocity(velocities: tuple[float, ...] | None, n: int) -> Array:
+    """Return measured velocities as an array: 0 unless every one is given and finite."""
+    if velocities is None or not all(map(math.isfinite, velocities)):
+        return np.zeros(n)      # a joint without that interface
+    return np.array(velocities)
+
+
+def outside_message(names, q, lower: Array, upper: Array) -> str:
+    """Say which joints of a measured state (``q``, floats) are beyond their limits; '' if none."""
     beyond = [f'{name} {value - high:.4g} rad beyond its upper limit' if value > high
               else f'{name} {low - value:.4g} rad beyond its lower limit'
-              for name, value, low, high in zip(names, q.tolist(), lower.tolist(),
+              for name, value, low, high in zip(names, q, lower.tolist(),
                                                 upper.tolist()) if not low <= value <= high]
     if not beyond:
         return ''

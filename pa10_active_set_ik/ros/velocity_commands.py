@@ -6,6 +6,7 @@ Velocity commands for an arm that integrates them, without ROS: its drift correc
 The reasoning: doc/design.md, "The arm in the loop" (velocity commands).
 """
 
+from collections.abc import Sequence
 import math
 
 import numpy as np
@@ -35,33 +36,34 @@ class VelocityCommands:
         self._moves = np.zeros((max(1, round(IN_FLIGHT_TIME / dt)), len(q)))   # a ring
         self._next = 0
         self.extent = (q.copy(), q.copy())     # rad: the arm's lowest and highest reach
-        self._measured: Array | None = None    # the measured positions the reach was made from
+        self._measured: Sequence[float] | None = None   # the measured positions of the reach
+        self._measured_q = q.copy()            # the same, as an array
 
     def restart(self, velocity: Array) -> None:
         """Go on from a measured state moving at ``velocity`` (a start, a resync)."""
         self.sent = velocity.copy()
 
-    def command(self, velocity: Array, q: Array, measured: Array | None, dt: float,
+    def command(self, velocity: Array, q: Array, measured: Sequence[float] | None, dt: float,
                 limits: JointLimits) -> Array:
         """
         Return and send the command of a period that steps from ``q`` at ``velocity``.
 
         The error q - ``measured`` is corrected over CORRECTION_TIME (None, a stale state: no
         correction). The reach is made anew from a measured state that is new (the same
-        array as the last period's is not), and otherwise goes on from the last. The command
-        keeps the velocity limits and the acceleration window after the one sent last, and can
-        stop before each position limit from the arm's reach, also if held a period more
-        (:func:`held_reach`).
+        positions object as the last period's is not), and otherwise goes on from the last.
+        The command keeps the velocity limits and the acceleration window after the one sent
+        last, and can stop before each position limit from the arm's reach, also if held a
+        period more (:func:`held_reach`).
         """
         if measured is None or measured is self._measured:     # nothing new: on from the last
             lowest, highest = self.extent
         else:
             order = (self._next - 1 - np.arange(len(self._moves))) % len(self._moves)
             recent = np.cumsum(self._moves[order], axis=0)        # the last 1, 2, ... moves
-            lowest = measured + np.minimum(recent.min(axis=0), 0.0)
-            highest = measured + np.maximum(recent.max(axis=0), 0.0)
-            self._measured = measured
-        error = np.zeros_like(q) if measured is None else q - measured
+            self._measured, self._measured_q = measured, np.array(measured)
+            lowest = self._measured_q + np.minimum(recent.min(axis=0), 0.0)
+            highest = self._measured_q + np.maximum(recent.max(axis=0), 0.0)
+        error = np.zeros_like(q) if measured is None else q - self._measured_q
         wanted = velocity + error / CORRECTION_TIME
         command = []
         for v, last, top, bottom, upper, lower, v_max, a, b in zip(

@@ -11,9 +11,10 @@ import math
 from hypothesis import given, HealthCheck, settings, strategies as st
 import numpy as np
 from pa10_active_set_ik import ConfigError, RequestError
-from pa10_active_set_ik.ros.feedback import ChainOrder, Feedback, LEASH_FRACTION
+from pa10_active_set_ik.ros.feedback import ArmFeedback, ChainOrder, Feedback, LEASH_FRACTION
 from pa10_active_set_ik.ros.files import load_config
 from pa10_active_set_ik.ros.tracker import Goal, GoalTracker, Mode
+from pa10_active_set_ik.ros.velocity_commands import IN_FLIGHT_TIME
 import pytest
 
 CONFIG = load_config(overrides={'feedback': True})
@@ -282,7 +283,7 @@ def test_bad_measured_states_are_refused_and_counted(names, positions, reason):
 
 def test_measured_states_come_in_any_order_with_other_joints_but_not_from_the_past():
     order = NAMES[::-1] + ['gripper']
-    q, _ = ChainOrder(tuple(NAMES)).state(order, list(range(7, 0, -1)) + [5.0], [])
+    q, _, _ = ChainOrder(tuple(NAMES)).state(order, list(range(7, 0, -1)) + [5.0], [])
     np.testing.assert_array_equal(q, np.arange(1, 8))
     loop = Loop(SimulatedArm(CONFIG.initial_positions))
     loop.tracker.measure(NAMES, CONFIG.initial_positions.tolist(), [], 2.0, 2.0)
@@ -347,7 +348,7 @@ def test_the_chain_is_read_from_any_order_however_the_names_change(messages, see
                                'chain joints missing'):
                 order.state(names, positions, velocities)
             continue
-        q, velocity = order.state(names, positions, velocities)
+        q, velocity, _ = order.state(names, positions, velocities)
         by_name = dict(zip(names, zip(positions, velocities)))
         np.testing.assert_array_equal(q, [by_name[name][0] for name in NAMES])
         np.testing.assert_array_equal(velocity, [by_name[name][1] for name in NAMES])
@@ -356,18 +357,27 @@ def test_the_chain_is_read_from_any_order_however_the_names_change(messages, see
 VALUE = st.one_of(st.floats(-4.0, 4.0), st.sampled_from([math.nan, math.inf, -math.inf, 1e308]))
 
 
-@settings(max_examples=200, deadline=None)
+LIMIT = st.one_of(st.floats(-4.0, 4.0), st.sampled_from([math.inf, 2e6]))
+
+
+@settings(max_examples=300, deadline=None)
 @given(st.integers(1, 3), st.data())
 def test_a_state_is_refused_exactly_when_a_chain_position_is_not_finite_or_absurd(
         size, data):
     """
     Chains of one joint and more, names repeated as the same tuple, values of any size.
 
-    1e308 twice overflows a sum of finite values; velocities not all finite are 0.
+    1e308 twice overflows a sum of finite values. A state taken is said to be outside
+    exactly when a position is beyond the limits checked (none, or any, infinite ones too);
+    its velocities are the chain's as sent, None when the message has none.
     """
     chain = tuple(f'joint_{k}' for k in range(size))
     order, names = ChainOrder(chain), None
     for _ in range(data.draw(st.integers(1, 5))):
+        limits = data.draw(st.none() | st.tuples(*[st.tuples(LIMIT, LIMIT)] * size))
+        if limits is not None:
+            limits = (np.array([-a for a, _ in limits]), np.array([b for _, b in limits]))
+        order.set_limits(limits)
         if names is None or data.draw(st.booleans()):
             names = tuple(data.draw(st.permutations(chain + ('gripper',))))
         positions = data.draw(st.lists(VALUE, min_size=len(names), max_size=len(names)))
@@ -383,11 +393,27 @@ def test_a_state_is_refused_exactly_when_a_chain_position_is_not_finite_or_absur
             with pytest.raises(RequestError, match=r'positions beyond \+-1e\+06 rad'):
                 order.state(names, tuple(positions), tuple(velocities))
             continue
-        q, velocity = order.state(names, tuple(positions), tuple(velocities))
-        wanted_velocity = [by_name[name][1] for name in chain]
+        q, velocity, outside = order.state(names, tuple(positions), tuple(velocities))
         np.testing.assert_array_equal(q, wanted_q)
-        np.testing.assert_array_equal(velocity, wanted_velocity
-                                      if all(map(math.isfinite, wanted_velocity)) else 0.0)
+        if velocities:
+            np.testing.assert_array_equal(velocity, [by_name[name][1] for name in chain])
+        else:
+            assert velocity is None
+        assert outside == (limits is not None and bool(
+            np.any((np.array(wanted_q) < limits[0]) | (np.array(wanted_q) > limits[1]))))
+
+
+@pytest.mark.parametrize('velocities, moving', [
+    ([], 0.0), ([0.3] * 7, 0.3), ([0.3] * 6 + [math.nan], 0.0), ([0.3] * 6 + [math.inf], 0.0),
+    ([5.0] * 7, 5.0)])
+def test_a_start_moves_at_the_measured_velocity_where_every_joint_gives_a_finite_one(
+        velocities, moving):
+    """0 where one is missing or not finite (a joint without that interface); limited."""
+    feedback = ArmFeedback(CONFIG.feedback, tuple(NAMES))
+    feedback.measure(NAMES, CONFIG.initial_positions.tolist(), velocities, 1.0, 1.0)
+    step = feedback.step(1.0, DT, CONFIG.initial_positions, np.zeros(MODEL.n), MODEL)
+    assert step.resynced
+    np.testing.assert_array_equal(step.velocity, np.minimum(moving, MODEL.velocity_limits))
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -509,6 +535,18 @@ PRESSING = ({'joint_limits.joint1.has_position_limits': True,
              'joint_limits.joint1.max_position': 2.7}, np.array([-0.6, 0.02, 0.9]))
 
 
+def lag_tail(time_constant: float) -> np.ndarray:
+    """
+    Return how far past a limit a velocity loop's first-order lag may still take each joint.
+
+    Its tail beyond IN_FLIGHT_TIME is not allowed for: the lag leaves exp(-IN_FLIGHT_TIME /
+    tau) of its gap (at most the velocity limit times tau) to come.
+    """
+    if time_constant == 0:
+        return np.zeros(MODEL.n)
+    return MODEL.velocity_limits * time_constant * math.exp(-IN_FLIGHT_TIME / time_constant)
+
+
 def velocity_arm(config, target, delay: int = 0, time_constant: float = 0.0,
                  periods: int = 400):
     """
@@ -591,7 +629,8 @@ def test_velocity_commands_keep_every_limit_however_late_or_lagging_the_arm(
     rng = np.random.default_rng(seed)
     target = MODEL.position(middle + rng.uniform(-1.2, 1.2, MODEL.n) * half)   # some beyond
     arm, sent = velocity_arm(config, target, delay, time_constant, periods=150)
-    assert np.all(arm >= MODEL.lower - 1e-9) and np.all(arm <= MODEL.upper + 1e-9)
+    tail = lag_tail(time_constant) + 1e-9
+    assert np.all(arm >= MODEL.lower - tail) and np.all(arm <= MODEL.upper + tail)
     assert_velocity_commands_within_limits(sent, MODEL)
 
 

@@ -224,7 +224,7 @@ def test_a_walk_through_the_box_never_leaves_a_leash_it_starts_in(
     """
     lower, upper, velocity, acceleration, deceleration = bounds
     centre = 0.5 * (lower + upper)
-    leash = Leash(np.maximum(centre - half, lower), np.minimum(centre + half, upper))
+    leash = Leash(centre.tolist(), half)
     q, v = centre.copy(), np.zeros(joints)
     goal = 10 * np.array(goals)                          # far beyond the band, both ways
     for k in range(80):
@@ -240,7 +240,7 @@ def test_a_walk_through_the_box_never_leaves_a_leash_it_starts_in(
         v1 = d / dt
         assert np.all(accelerations_allowed(v, v1, acceleration, deceleration, dt))
         q, v = q + d, v1
-        assert np.all((q >= leash.lower - 1e-9) & (q <= leash.upper + 1e-9)), (q, leash)
+        assert np.all(np.abs(q - centre) <= half + 1e-9), (q, leash)
 
 
 @settings(max_examples=2000, deadline=None)

@@ -10,10 +10,10 @@ from pa10_active_set_ik import ConfigError
 from pa10_active_set_ik.ik.motion_limits import BRAKING_MARGIN, braking_reach, stopping_distance
 from pa10_active_set_ik.ros.files import load_config
 from pa10_active_set_ik.ros.tracker import Goal, GoalTracker, Mode
-from pa10_active_set_ik.ros.velocity_commands import held_reach, IN_FLIGHT_TIME
+from pa10_active_set_ik.ros.velocity_commands import held_reach
 import pytest
 
-from test_feedback import DT, MODEL, NAMES, TARGET
+from test_feedback import DT, lag_tail, MODEL, NAMES, TARGET
 
 
 @given(st.floats(0.0, 10.0), st.floats(1e-8, 1.0))
@@ -183,15 +183,11 @@ def test_an_integrating_arm_is_not_driven_past_a_limit_by_pushes_blocks_and_sile
     """
     Resyncs mid-motion from states measured late, blocked joints, silences, new targets.
 
-    A lagging loop's tail beyond IN_FLIGHT_TIME is not allowed for: a first-order lag leaves
-    exp(-IN_FLIGHT_TIME / tau) of its gap (at most the velocity limit times tau) to come.
+    A lagging loop's tail is not allowed for (:func:`test_feedback.lag_tail`).
     """
     worst, where, scenario = _integrating_arm(seed)
-    tau = scenario['tau']
-    tail = 0.0 if tau == 0 else MODEL.velocity_limits.max() * tau * math.exp(
-        -IN_FLIGHT_TIME / tau)
-    assert worst <= tail + 1e-9, (f'the arm went {worst:.5f} rad past a limit at period/'
-                                  f'joint {where}: {scenario}')
+    assert worst <= lag_tail(scenario['tau']).max() + 1e-9, (
+        f'the arm went {worst:.5f} rad past a limit at period/joint {where}: {scenario}')
 
 
 @pytest.mark.parametrize('seed', [121, 271, 330, 245, 388])
