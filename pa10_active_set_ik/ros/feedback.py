@@ -25,6 +25,9 @@ from ..ik.numerics import clip
 from ..ik.target import MAX_COORDINATE
 
 Array = NDArray[np.float64]
+Floats = tuple[float, ...]
+# A state's chain joints: positions, velocities (None: none given), beyond a limit.
+Picked = tuple[Floats, Floats | None, bool]
 # Of resync_tolerance: how far a command may run ahead of the measured state it follows.
 LEASH_FRACTION = 0.5
 
@@ -60,8 +63,8 @@ class FeedbackConfig:
 class Measured(NamedTuple):
     """One measured joint state, in the chain's order."""
 
-    positions: tuple[float, ...]          # rad
-    velocities: tuple[float, ...] | None  # rad/s, as sent; None: the message gave none
+    positions: Floats      # rad
+    velocities: Floats | None      # rad/s, as sent; None: the message gave none
     outside: bool          # beyond a position limit (enforced ones only)
     stamp: float           # s: its header stamp
     received: float        # s: the node's clock when it arrived
@@ -88,15 +91,16 @@ class ChainOrder:
     def set_limits(self, limits: tuple[Array, Array] | None) -> None:
         """Say from now on whether states are beyond (lower, upper) position limits; None: none."""
         n = len(self.chain)
-        self._limits = None if limits is None else (tuple(limits[0].tolist()),
-                                                    tuple(limits[1].tolist()))
-        lower, upper = self._limits or ((-math.inf,) * n, (math.inf,) * n)
-        # Positions within these are finite, within MAX_COORDINATE and inside the limits: one
-        # pass of comparisons checks a state that is fine (NaN fails every comparison).
-        self._inside = (tuple(max(low, -MAX_COORDINATE) for low in lower),
-                        tuple(min(high, MAX_COORDINATE) for high in upper))
+        checked = None if limits is None else (tuple(limits[0].tolist()),
+                                               tuple(limits[1].tolist()))
+        lower, upper = checked or ((-math.inf,) * n, (math.inf,) * n)
+        # Positions within the first two are finite, within MAX_COORDINATE and inside the
+        # limits: one pass of comparisons checks a state that is fine (NaN fails every
+        # comparison). One attribute, so that the loop never reads half of a change.
+        self._bounds = (tuple(max(low, -MAX_COORDINATE) for low in lower),
+                        tuple(min(high, MAX_COORDINATE) for high in upper), checked)
 
-    def state(self, names, positions, velocities) -> tuple | None:
+    def state(self, names, positions, velocities) -> Picked | None:
         """
         Return the chain joints' positions, velocities and whether a position is beyond a limit.
 
@@ -118,20 +122,20 @@ class ChainOrder:
         if self._pick is None:
             return None
         q = self._pick(positions)
-        low, high = self._inside
-        outside = not (all(map(le, low, q)) and all(map(le, q, high))) and self._outside(q)
+        low, high, limits = self._bounds
+        outside = (not (all(map(le, low, q)) and all(map(le, q, high)))
+                   and self._outside(q, limits))
         return q, self._pick(velocities) if len(velocities) == len(names) else None, outside
 
-    def _outside(self, q: tuple[float, ...]) -> bool:
-        """Say whether ``q`` is beyond a limit; RequestError if it is not finite or absurd."""
+    def _outside(self, q: Floats, limits: tuple[Floats, Floats] | None) -> bool:
+        """Say whether ``q`` is beyond ``limits``; RequestError if it is not finite or absurd."""
         if not all(map(math.isfinite, q)):
             bad = [name for name, value in zip(self.chain, q) if not math.isfinite(value)]
             raise RequestError(f'positions not finite: {bad}')
         if max(map(abs, q)) > MAX_COORDINATE:       # no arm's, nor the solver's
             bad = [name for name, value in zip(self.chain, q) if abs(value) > MAX_COORDINATE]
             raise RequestError(f'positions beyond +-{MAX_COORDINATE:g} rad: {bad}')
-        return self._limits is not None and (any(map(lt, q, self._limits[0]))
-                                             or any(map(gt, q, self._limits[1])))
+        return limits is not None and (any(map(lt, q, limits[0])) or any(map(gt, q, limits[1])))
 
     def _find(self, names: tuple[str, ...]) -> list[int] | None:
         where = {name: k for k, name in enumerate(names)}
@@ -165,7 +169,7 @@ class FeedbackStep(NamedTuple):
     age: float = math.nan             # s since the newest measured state arrived
     stamp: float = math.nan           # s: its header stamp
     gap: float = math.nan             # rad: the largest |command - measured| before the step
-    measured: tuple[float, ...] | None = None     # the newest measured positions (tracking)
+    measured: Floats | None = None    # the newest measured positions (tracking)
 
 
 class ArmFeedback:
@@ -345,7 +349,7 @@ def beyond_limits(q: Array, model: ArmModel) -> Array:
     return np.maximum(np.maximum(model.lower - q, q - model.upper), 0.0)
 
 
-def _velocity(velocities: tuple[float, ...] | None, n: int) -> Array:
+def _velocity(velocities: Floats | None, n: int) -> Array:
     """Return measured velocities as an array: 0 unless every one is given and finite."""
     if velocities is None or not all(map(math.isfinite, velocities)):
         return np.zeros(n)      # a joint without that interface
