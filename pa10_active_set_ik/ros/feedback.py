@@ -72,7 +72,7 @@ class Measured(NamedTuple):
     @property
     def q(self) -> Array:
         """Return the positions as an array (rad)."""
-        return np.array(self.positions)
+        return np.array(self.positions, dtype=float)
 
 
 class ChainOrder:
@@ -353,7 +353,7 @@ def _velocity(velocities: Floats | None, n: int) -> Array:
     """Return measured velocities as an array: 0 unless every one is given and finite."""
     if velocities is None or not all(map(math.isfinite, velocities)):
         return np.zeros(n)      # a joint without that interface
-    return np.array(velocities)
+    return np.array(velocities, dtype=float)
 
 
 def outside_message(names, q, lower: Array, upper: Array) -> str:

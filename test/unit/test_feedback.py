@@ -519,6 +519,20 @@ def test_a_state_measured_beyond_a_limit_blocks_only_limits_that_exclude_it_fart
         tracker.reconfigure(load_config(overrides=narrower))
 
 
+@pytest.mark.parametrize('positions', [
+    [0, 1, 0, 1, 0, 0, 0], np.array([0, 1, 0, 1, 0, 0, 0]),
+    CONFIG.initial_positions.astype(np.float32)], ids=['int list', 'int array', 'float32'])
+def test_positions_given_as_ints_or_float32_are_taken_as_float64(positions):
+    """The state a start steps from, the tracker's own and a solve_ik seed from it."""
+    tracker = GoalTracker(CONFIG)
+    tracker.measure(NAMES, positions, [0] * MODEL.n, 0.0, 0.0)
+    request = tracker.solve_request(TARGET, None, None, None, False)
+    report = tracker.cycle(DT)
+    assert report.command and report.resyncs == 0
+    for state in (request.seed, report.q, report.velocity, tracker.q, tracker.velocity):
+        assert np.asarray(state).dtype == np.float64
+
+
 def test_a_state_of_other_joints_only_is_passed_over_not_refused():
     """A gripper's driver publishes its own joints on joint_states beside the arm's."""
     assert ChainOrder(tuple(NAMES)).state(['gripper', 'finger'], [0.04, 0.01], []) is None
