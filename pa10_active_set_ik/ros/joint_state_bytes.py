@@ -88,7 +88,7 @@ class JointStateReader:
     def read_cdr(self, raw: bytes) -> Fields:
         """Return the fields of a JointState in little-endian CDR (alignment: _Arrays.read)."""
         sec, nanosec, length = _STAMP.unpack_from(raw, 4)
-        start = 16 + length + -length % 4         # past header.frame_id, aligned to 4
+        start = _align(16 + length, 4)            # past header.frame_id
         if self._names_bytes and raw.startswith(self._names_bytes, start):
             names, at = self._names, start + len(self._names_bytes)
         else:
@@ -101,7 +101,7 @@ class JointStateReader:
             values = arrays.values(raw)
             if values is None:
                 raise struct.error('the arrays end beyond the message')
-        return names, values[0], values[1], sec + 1e-9 * nanosec
+        return names, values[0], values[1], _seconds(sec, nanosec)
 
 
 def read_deserialized(raw: bytes) -> Fields:

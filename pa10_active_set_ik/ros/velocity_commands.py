@@ -60,7 +60,7 @@ class VelocityCommands:
         else:
             order = (self._next - 1 - np.arange(len(self._moves))) % len(self._moves)
             recent = np.cumsum(self._moves[order], axis=0)        # the last 1, 2, ... moves
-            self._measured, self._measured_q = measured, np.array(measured)
+            self._measured, self._measured_q = measured, np.array(measured, dtype=float)
             lowest = self._measured_q + np.minimum(recent.min(axis=0), 0.0)
             highest = self._measured_q + np.maximum(recent.max(axis=0), 0.0)
         error = np.zeros_like(q) if measured is None else q - self._measured_q
