@@ -181,7 +181,7 @@ class ArmFeedback:
 
     def __init__(self, config: FeedbackConfig, joint_names: tuple[str, ...]):
         self._names = joint_names
-        self.config = config
+        self.config = config        # replaced whole when the parameters change
         self._order = ChainOrder(joint_names)
         self._newest: Measured | None = None
         self._refused_since: float | None = None     # s: the first of older stamps in a row
@@ -193,17 +193,6 @@ class ArmFeedback:
         self.rejected = 0         # measured messages refused (bad or out of order)
         self.resyncs = 0          # starts again from the measured state, after the first
         self.resync_joints: tuple[str, ...] = ()     # those of the last one
-
-    @property
-    def config(self) -> FeedbackConfig:
-        """Return the feedback parameters."""
-        return self._config
-
-    @config.setter
-    def config(self, config: FeedbackConfig) -> None:
-        self._config = config
-        # The band the commands keep to around a measured state, on either side.
-        self._half_band = LEASH_FRACTION * config.resync_tolerance
 
     def set_limits(self, limits: tuple[Array, Array] | None) -> None:
         """Check states against (lower, upper) position limits from now on; None: none."""
@@ -236,7 +225,7 @@ class ArmFeedback:
             if newest is not None and stamp < newest.stamp and received >= newest.received:
                 if self._refused_since is None:
                     self._refused_since = received
-                if received - self._refused_since <= self._config.state_timeout:
+                if received - self._refused_since <= self.config.state_timeout:
                     raise RequestError(f'stamp {stamp:.9f} s is older than the last '
                                        f"measured state's, {newest.stamp:.9f} s")
             self._refused_since = None
@@ -268,7 +257,8 @@ class ArmFeedback:
         if age < 0.0:       # the node's clock went back (a simulator's reset): age it from now
             self._newest = newest = self._seen = newest._replace(received=now)
             age = 0.0
-        timeout = self._config.state_timeout
+        config = self.config        # one configuration for the whole period
+        timeout, tolerance = config.state_timeout, config.resync_tolerance
         if age > timeout and self._unchanged * period > timeout:
             first = not self._stale
             self._stale = True
@@ -278,7 +268,9 @@ class ArmFeedback:
                                 message=message)
         positions = newest.positions
         gap = max(map(abs, map(sub, q.tolist(), positions)))
-        if self._started and gap <= self._config.resync_tolerance:
+        # The band the commands keep to around the state, on either side.
+        band = Leash(positions, LEASH_FRACTION * tolerance)
+        if self._started and gap <= tolerance:
             # Back from a silence within the tolerance: the arm kept to the commands, which
             # go on from where they are; a start from the state would jump back to it.
             message = ('measured joint state back within resync_tolerance: following on from '
@@ -286,10 +278,10 @@ class ArmFeedback:
             self._stale = False
             if newest.outside is not self._said_outside:
                 message = '; '.join(filter(None, (message, self._outside_news(newest, model))))
-            return FeedbackStep(Feedback.TRACKING, q, velocity, Leash(positions, self._half_band),
-                                False, message, age, newest.stamp, gap, positions)
+            return FeedbackStep(Feedback.TRACKING, q, velocity, band, False, message, age,
+                                newest.stamp, gap, positions)
         measured = newest.q
-        off = np.abs(q - measured) > self._config.resync_tolerance
+        off = np.abs(q - measured) > tolerance
         if self._started and limits_enforced:
             # Of the joints that left the commands: a hair past a limit elsewhere is no offset.
             farther = off & (beyond_limits(measured, model) > beyond_limits(q, model))
@@ -302,8 +294,7 @@ class ArmFeedback:
         moving = clip(_velocity(newest.velocities, len(positions)), -limits, limits)
         self._started, self._stale = True, False
         outside = self._outside_news(newest, model)
-        return FeedbackStep(Feedback.TRACKING, measured, moving,
-                            Leash(positions, self._half_band), True,
+        return FeedbackStep(Feedback.TRACKING, measured, moving, band, True,
                             message + (f'; {outside}' if outside else ''), age, newest.stamp,
                             gap, positions)
 
@@ -340,7 +331,7 @@ class ArmFeedback:
         self.resyncs += 1
         self.resync_joints = tuple(n for n, b in zip(self._names, beyond.tolist()) if b)
         return (f'resynchronised: {", ".join(self.resync_joints)} left the command by more '
-                f'than resync_tolerance ({self._config.resync_tolerance:g} rad; the arm was '
+                f'than resync_tolerance ({self.config.resync_tolerance:g} rad; the arm was '
                 'stopped, blocked or moved): started again from the measured state')
 
 
