@@ -367,9 +367,9 @@ def test_a_state_is_refused_exactly_when_a_chain_position_is_not_finite_or_absur
     """
     Chains of one joint and more, names repeated as the same tuple, values of any size.
 
-    1e308 twice overflows a sum of finite values. A state taken is said to be outside
-    exactly when a position is beyond the limits checked (none, or any, infinite ones too);
-    its velocities are the chain's as sent, None when the message has none.
+    1e308 is finite but absurd, and NaN fails every comparison of the one pass. A state taken
+    is outside exactly when a position is beyond the limits checked (none, or any, infinite
+    ones too); its velocities are the chain's as sent, None when the message has none.
     """
     chain = tuple(f'joint_{k}' for k in range(size))
     order, names = ChainOrder(chain), None
