@@ -169,7 +169,11 @@ class FeedbackStep(NamedTuple):
     age: float = math.nan             # s since the newest measured state arrived
     stamp: float = math.nan           # s: its header stamp
     gap: float = math.nan             # rad: the largest |command - measured| before the step
-    measured: Floats | None = None    # the newest measured positions (tracking)
+
+    @property
+    def measured(self) -> Floats | None:
+        """Return the newest measured positions while tracking (the band's centre), else None."""
+        return None if self.leash is None else self.leash.centre
 
 
 class ArmFeedback:
@@ -279,7 +283,7 @@ class ArmFeedback:
             if newest.outside is not self._said_outside:
                 message = '; '.join(filter(None, (message, self._outside_news(newest, model))))
             return FeedbackStep(Feedback.TRACKING, q, velocity, band, False, message, age,
-                                newest.stamp, gap, positions)
+                                newest.stamp, gap)
         measured = newest.q
         off = np.abs(q - measured) > tolerance
         if self._started and limits_enforced:
@@ -296,7 +300,7 @@ class ArmFeedback:
         outside = self._outside_news(newest, model)
         return FeedbackStep(Feedback.TRACKING, measured, moving, band, True,
                             message + (f'; {outside}' if outside else ''), age, newest.stamp,
-                            gap, positions)
+                            gap)
 
     def _outside_news(self, newest: Measured, model: ArmModel) -> str:
         """Say which joints ``newest`` has beyond a limit, or that it is back inside them."""
