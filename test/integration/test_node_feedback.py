@@ -7,6 +7,7 @@ Every command is checked against the limits and against what the arm measured wh
 arrived.
 """
 
+import bisect
 import math
 import subprocess
 import threading
@@ -297,6 +298,7 @@ class Simulator:
     def __init__(self, arm, start: float = 1000.0):
         self.arm, self.now = arm, start
         self.clock = arm.publisher(Clock, '/clock')
+        self.ticks = [(-math.inf, start)]       # (time.monotonic(), the clock's time from then)
 
     def run(self, seconds: float, speed: float = 1.0, states: bool = True, ticking: bool = True):
         """Run ``seconds`` of the host's time: the clock ``speed`` times as fast, 100 Hz."""
@@ -304,11 +306,16 @@ class Simulator:
             if ticking:
                 self.now += 0.01 * speed
                 self.clock.publish(Clock(clock=Time(seconds=self.now).to_msg()))
+                self.ticks.append((time.monotonic(), self.now))
             if states:
                 self.measured = self.arm.q.copy()
                 self.arm.publish_state(self.arm.names, self.measured.tolist(),
                                        stamp_ns=round(self.now * 1e9))
             time.sleep(0.01)
+
+    def at(self, monotonic: float) -> float:
+        """Return the clock's time at a ``time.monotonic()`` instant."""
+        return self.ticks[bisect.bisect_right(self.ticks, (monotonic, math.inf)) - 1][1]
 
 
 def stamp(msg) -> float:
@@ -347,11 +354,15 @@ def test_on_sim_time_stamps_ages_and_state_timeout_follow_the_simulators_clock(t
         assert all(started <= s <= sim.now + 0.05 for s in stamps if s), stamps
         # On the simulator's clock: no older than the state's own stamp at the period's end
         # (its arrival may wait for the node's clock to take the simulator's newest time, and
-        # a loaded node's clock may lag the stamps: then the state is new on it).
+        # a loaded node's clock may lag the stamps: then the state is new on it), and than
+        # the lag of the node's clock when it took the state, which its commands' stamps show
+        # against the simulator's time at their arrival.
+        lag = max(sim.at(arrived) - stamp(msg) for msg, arrived, _ in list(arm.commands)
+                  if stamp(msg))
         ages = [(s.measured_age, stamp(s) - measured(s)) for s in status.messages()
                 if s.feedback == IKStatus.FEEDBACK_TRACKING]
         assert ages and not [(age, behind) for age, behind in ages
-                             if not 0.0 <= age <= max(behind, 0.0) + 0.05]
+                             if not 0.0 <= age <= max(behind, 0.0) + lag + 0.05], lag
         # No state is taken before the first /clock: it would age from 0.
         assert all(stamp(s) > 0 for s in status.messages()
                    if s.feedback != IKStatus.FEEDBACK_WAITING)
