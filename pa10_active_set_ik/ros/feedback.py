@@ -123,14 +123,17 @@ class ChainOrder:
             return None
         q = self._pick(positions)
         low, high, limits = self._bounds
-        outside = (not (all(map(le, low, q)) and all(map(le, q, high)))
-                   and self._outside(q, limits))
+        try:
+            inside = all(map(le, low, q)) and all(map(le, q, high))
+        except TypeError:       # not numbers: only the Python API can send them
+            raise RequestError(f'positions not numbers: {list(q)[:10]}') from None
+        outside = not inside and self._outside(q, limits)
         return q, self._pick(velocities) if len(velocities) == len(names) else None, outside
 
     def _outside(self, q: Floats, limits: tuple[Floats, Floats] | None) -> bool:
         """Say whether ``q`` is beyond ``limits``; RequestError if it is not finite or absurd."""
-        if not all(map(math.isfinite, q)):
-            bad = [name for name, value in zip(self.chain, q) if not math.isfinite(value)]
+        if not all(map(_finite, q)):
+            bad = [name for name, value in zip(self.chain, q) if not _finite(value)]
             raise RequestError(f'positions not finite: {bad}')
         if max(map(abs, q)) > MAX_COORDINATE:       # no arm's, nor the solver's
             bad = [name for name, value in zip(self.chain, q) if abs(value) > MAX_COORDINATE]
@@ -344,11 +347,18 @@ def beyond_limits(q: Array, model: ArmModel) -> Array:
     return np.maximum(np.maximum(model.lower - q, q - model.upper), 0.0)
 
 
+def _finite(value) -> bool:
+    """Say whether a number is finite, comparing: an int too large for a float is too."""
+    return value == value and abs(value) != math.inf
+
+
 def _velocity(velocities: Floats | None, n: int) -> Array:
-    """Return measured velocities as an array: 0 unless every one is given and finite."""
-    if velocities is None or not all(map(math.isfinite, velocities)):
-        return np.zeros(n)      # a joint without that interface
-    return np.array(velocities, dtype=float)
+    """Return measured velocities as an array: 0 unless every one is a finite number."""
+    try:
+        given = velocities is not None and all(map(_finite, velocities))
+        return np.array(velocities, dtype=float) if given else np.zeros(n)
+    except (TypeError, ValueError, OverflowError):     # not numbers (the Python API)
+        return np.zeros(n)
 
 
 def outside_message(names, q, lower: Array, upper: Array) -> str:

@@ -272,6 +272,10 @@ def test_a_state_beyond_a_limit_not_enforced_is_not_reported():
     (NAMES[:6] + ['joint6'], [0.0] * 7, r"joints named more than once: \['joint6'\]"),
     (NAMES[1:] + ['gripper'], [0.0] * 7, r"chain joints missing: \['joint1'\]"),
     (NAMES, [0.0, math.nan, 0, 0, 0, 0, 0], r"positions not finite: \['joint2'\]"),
+    # Only the Python API can send these: an int too large for a float, and no number.
+    (NAMES, [0, 0, -10 ** 400, 0, 0, 0, 0], r"positions beyond \+-1e\+06 rad: \['joint3'\]"),
+    (NAMES, [0.0, 0.0, 0.0, '0.5', 0.0, 0.0, 0.0], 'positions not numbers'),
+    (NAMES, [0.0, 0.0, 0.0, 0.0, None, 0.0, 0.0], 'positions not numbers'),
 ])
 def test_bad_measured_states_are_refused_and_counted(names, positions, reason):
     loop = Loop(SimulatedArm(CONFIG.initial_positions))
@@ -405,10 +409,11 @@ def test_a_state_is_refused_exactly_when_a_chain_position_is_not_finite_or_absur
 
 @pytest.mark.parametrize('velocities, moving', [
     ([], 0.0), ([0.3] * 7, 0.3), ([0.3] * 6 + [math.nan], 0.0), ([0.3] * 6 + [math.inf], 0.0),
-    ([5.0] * 7, 5.0)])
+    ([5.0] * 7, 5.0), ([0.3] * 6 + [10 ** 400], 0.0), ([0.3] * 6 + ['0.3'], 0.0),
+    ([0.3] * 6 + [None], 0.0), ([0.3] * 6 + [1j], 0.0)])
 def test_a_start_moves_at_the_measured_velocity_where_every_joint_gives_a_finite_one(
         velocities, moving):
-    """0 where one is missing or not finite (a joint without that interface); limited."""
+    """0 where one is missing, not finite or no number (no such interface); limited."""
     feedback = ArmFeedback(CONFIG.feedback, tuple(NAMES))
     feedback.measure(NAMES, CONFIG.initial_positions.tolist(), velocities, 1.0, 1.0)
     step = feedback.step(1.0, DT, CONFIG.initial_positions, np.zeros(MODEL.n), MODEL)
