@@ -317,6 +317,16 @@ class Simulator:
         """Return the clock's time at a ``time.monotonic()`` instant."""
         return self.ticks[bisect.bisect_right(self.ticks, (monotonic, math.inf)) - 1][1]
 
+    def lag(self) -> float:
+        """
+        Return how far the node's clock lagged this one at most, so far.
+
+        Its commands' stamps against this clock's time at their arrival, which is later than
+        their publication: an upper bound.
+        """
+        return max(self.at(arrived) - stamp(msg) for msg, arrived, _ in list(self.arm.commands)
+                   if stamp(msg))
+
 
 def stamp(msg) -> float:
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
@@ -355,10 +365,8 @@ def test_on_sim_time_stamps_ages_and_state_timeout_follow_the_simulators_clock(t
         # On the simulator's clock: no older than the state's own stamp at the period's end
         # (its arrival may wait for the node's clock to take the simulator's newest time, and
         # a loaded node's clock may lag the stamps: then the state is new on it), and than
-        # the lag of the node's clock when it took the state, which its commands' stamps show
-        # against the simulator's time at their arrival.
-        lag = max(sim.at(arrived) - stamp(msg) for msg, arrived, _ in list(arm.commands)
-                  if stamp(msg))
+        # the lag of the node's clock when it took the state.
+        lag = sim.lag()
         ages = [(s.measured_age, stamp(s) - measured(s)) for s in status.messages()
                 if s.feedback == IKStatus.FEEDBACK_TRACKING]
         assert ages and not [(age, behind) for age, behind in ages
@@ -383,7 +391,7 @@ def test_on_sim_time_stamps_ages_and_state_timeout_follow_the_simulators_clock(t
         silent_since = sim.now
         sim.run(1.5, speed=2.0, states=False)
         stale = status.wait_for(lambda s: s.feedback == IKStatus.FEEDBACK_STALE, timeout=1.0)
-        assert STATE_TIMEOUT <= stale.measured_age <= sim.now - silent_since + 0.05
+        assert STATE_TIMEOUT <= stale.measured_age <= sim.now - silent_since + sim.lag() + 0.05
         sim.run(1.0)
         status.wait_for(lambda s: s.feedback == IKStatus.FEEDBACK_TRACKING, timeout=1.0)
         commands = [msg for msg, _, _ in list(arm.commands)]     # it grows meanwhile
