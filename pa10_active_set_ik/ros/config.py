@@ -11,6 +11,7 @@ and for every run-time change, so a YAML file and ``ros2 param set`` meet the sa
 from dataclasses import dataclass, replace
 import difflib
 import math
+import numbers
 import sys
 
 import numpy as np
@@ -380,10 +381,14 @@ def range_error(spec: Spec, value) -> str:
         return ''
     low, high = spec.bounds
     tolerance = 0 if isinstance(low, int) else RANGE_TOLERANCE
-    for element in (value if isinstance(value, (list, tuple)) else [value]):
+    # Any sequence: rclpy gives a run-time array as an array.array.
+    elements = ([value] if isinstance(value, numbers.Real) else
+                value.tolist() if isinstance(value, np.ndarray) else list(value))
+    for element in elements:
         if not low - tolerance * abs(low) <= element <= high + tolerance * abs(high):  # or NaN
             extra = f' ({spec.constraints})' if spec.constraints else ''
-            return f'{spec.name} = {value} is outside [{low:.10g}, {high:.10g}]{extra}'
+            shown = value if isinstance(value, numbers.Real) else elements
+            return f'{spec.name} = {shown} is outside [{low:.10g}, {high:.10g}]{extra}'
     return ''
 
 

@@ -33,7 +33,7 @@ from .deferred import DeferredResponses
 from .follow_path import FollowPathServer
 from .health import LoopHealth
 from .joint_state_bytes import JointStateReader
-from .parameters import declare_parameters, integers_as_doubles
+from .parameters import declare_parameters, integers_as_doubles, plain_value
 from .paths import path_times, resample
 from .polled import PolledSubscription
 from .schedule import PeriodSchedule
@@ -118,7 +118,7 @@ class IKNode(Node):
 
     def _on_set_parameters(self, parameters) -> SetParametersResult:
         """Validate a run-time change as a whole; the next control cycle runs with it."""
-        changes = {p.name: p.value for p in parameters if p.name in self._values}
+        changes = {p.name: plain_value(p) for p in parameters if p.name in self._values}
         if not changes:
             return SetParametersResult(successful=True)
         values = {**self._values, **changes}

@@ -9,6 +9,8 @@ specs, so that a typo is refused with the closest valid name instead of silently
 then undeclared and declared again with their descriptors.
 """
 
+import array
+
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
@@ -45,6 +47,12 @@ def integers_as_doubles(node: Node, parameters: list[Parameter]) -> list[Paramet
             parameter = Parameter(parameter.name, declared, [float(v) for v in parameter.value])
         coerced.append(parameter)
     return coerced
+
+
+def plain_value(parameter: Parameter):
+    """Return a parameter's value as the node keeps it: a list where rclpy gives an array."""
+    value = parameter.value
+    return list(value) if isinstance(value, array.array) else value
 
 
 def _given_parameters(node: Node) -> dict:

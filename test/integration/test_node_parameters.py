@@ -170,6 +170,20 @@ def test_invalid_run_time_set_is_rejected_with_a_reason(client, values, reason):
     assert not result.successful and reason in result.reason, result.reason
 
 
+def test_a_double_array_set_at_run_time_is_range_checked_and_taken(client):
+    """A double array set at run time reaches the node as an array.array."""
+    result = set_parameters(client, q_gain=[-1.0])
+    assert not result.successful and 'q_gain = [-1.0] is outside [0, 1000000]' in result.reason
+    try:
+        for gain in ([2.0], [1.5] * 7):
+            result = set_parameters(client, q_gain=gain)
+            assert result.successful, result.reason
+    finally:
+        assert set_parameters(client, q_gain=[1.0]).successful
+    client.joint_states.clear()
+    client.joint_states.wait_for()      # the node runs on
+
+
 def test_integer_is_accepted_for_a_double(client):
     assert set_parameters(client, learning_rate=1).successful
     assert set_parameters(client, learning_rate=0.5).successful

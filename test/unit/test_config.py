@@ -2,6 +2,7 @@
 # SPDX-License-Identifier: Apache-2.0
 """The node's ROS-free parts: parameter validation and path sampling."""
 
+import array
 import math
 import re
 
@@ -42,6 +43,11 @@ def test_joint_limits_override_the_urdf_only_where_enabled():
     assert config.model.velocity_limits[2] == URDF.velocity_limits[2]       # not enabled
 
 
+def test_a_run_time_array_within_its_range_is_taken():
+    """A double array set at run time reaches the node as an array.array."""
+    assert build_config(defaults(q_gain=array.array('d', [2.0])), URDF).settings.q_gain == 2.0
+
+
 @pytest.mark.parametrize('changes, message', [
     ({'joint_limits__joint1__has_velocity_limits': True,
       'joint_limits__joint1__max_velocity': -1.0}, 'joint_limits.joint1.max_velocity'),
@@ -49,6 +55,9 @@ def test_joint_limits_override_the_urdf_only_where_enabled():
       'joint_limits__joint1__min_position': math.nan},
      'joint_limits.joint1.min_position = nan is outside'),
     ({'q_gain': [1.0, math.inf]}, 'q_gain = [1.0, inf] is outside [0, 1000000]'),
+    # rclpy's run-time arrays
+    ({'q_gain': array.array('d', [2.0, -1.0])}, 'q_gain = [2.0, -1.0] is outside [0, 1000000]'),
+    ({'q_gain': np.array([-1.0])}, 'q_gain = [-1.0] is outside [0, 1000000]'),
     ({'q_gain': [0.0]}, 'q_gain must be positive'),
     ({'cycle_budget_fraction': 0.0}, 'cycle_budget_fraction must be in (0, 1]'),
     ({'path_default_period': 0.0}, 'path_default_period must be a positive'),
