@@ -203,6 +203,7 @@ class ArmFeedback:
         self._seen: Measured | None = None     # the newest state at the last period
         self._unchanged = 0       # periods run since a new measured state arrived
         self.rejected = 0         # measured messages refused (bad or out of order)
+        self._refusal = ''        # why the last one since the newest good state was refused
         self.resyncs = 0          # starts again from the measured state, after the first
         self.resync_joints: tuple[str, ...] = ()     # those of the last one
 
@@ -242,8 +243,10 @@ class ArmFeedback:
                                        f"measured state's, {newest.stamp:.9f} s")
             self._refused_since = None
             self._newest = Measured(*picked, stamp, received)
-        except RequestError:
+            self._refusal = ''
+        except RequestError as error:
             self.rejected += 1
+            self._refusal = str(error)
             raise
         return True
 
@@ -274,8 +277,9 @@ class ArmFeedback:
         if age > timeout and self._unchanged * period > timeout:
             first = not self._stale
             self._stale = True
-            message = (f'no measured joint state for {age:.3g} s (state_timeout {timeout:g} '
-                       's): braking to rest and holding') if first else ''
+            refused = f'; the last one refused: {self._refusal}' if self._refusal else ''
+            message = (f'no good measured joint state for {age:.3g} s (state_timeout '
+                       f'{timeout:g} s){refused}: braking to rest and holding') if first else ''
             return FeedbackStep(Feedback.STALE, q, velocity, age=age, stamp=newest.stamp,
                                 message=message)
         positions = newest.positions

@@ -88,7 +88,8 @@ def streamed_until(arm, target, timeout=20.0):
         status = arm.status.wait_for()
         if status.converged and np.linalg.norm(MODEL.position(arm.q) - target) < 2e-3:
             return status
-        assert time.monotonic() < deadline, f'{target} not reached: at {MODEL.position(arm.q)}'
+        assert time.monotonic() < deadline, \
+            f'{target} not reached: at {MODEL.position(arm.q)}, {status.message}'
 
 
 def test_it_waits_for_a_measured_state_then_its_first_command_is_that_state(loop):
@@ -163,7 +164,7 @@ def test_a_silent_arm_is_braked_to_rest_and_held_then_followed_on_without_a_jump
     resyncs = loop.status.last().resyncs
     loop.silent = True
     stale = loop.status.wait_for(lambda s: s.feedback == IKStatus.FEEDBACK_STALE, timeout=5.0)
-    assert stale.message.startswith('no measured joint state for')
+    assert stale.message.startswith('no good measured joint state for')
     silent_since = time.monotonic()
     report = loop.diagnostics.wait_for(lambda d: d.status[0].name == '/loop/pa10_ik: control '
                                        'loop and solvers', timeout=3.0).status[0]

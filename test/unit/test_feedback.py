@@ -154,7 +154,7 @@ def test_a_silent_arm_makes_the_node_brake_and_hold_then_follow_on_from_its_comm
     periods = int(CONFIG.feedback.state_timeout / DT) + 60
     report, q, velocity = silent_for(loop, periods, loop.tracker.q, loop.tracker.velocity)
     assert report.feedback == Feedback.STALE and not np.any(report.velocity)
-    assert 'no measured joint state for' in report.message
+    assert 'no good measured joint state for' in report.message
     back = loop.period()
     assert back.feedback == Feedback.TRACKING and back.resyncs == 0
     assert back.message == ('measured joint state back within resync_tolerance: following on '
@@ -283,6 +283,25 @@ def test_bad_measured_states_are_refused_and_counted(names, positions, reason):
     with pytest.raises(RequestError, match=reason):
         loop.tracker.measure(names, positions, [], loop.now, loop.now)
     assert loop.period(measured=False).measured_rejected == 1
+
+
+def test_an_arm_whose_states_are_all_refused_goes_stale_saying_why():
+    """States that come but are refused (NaN) are no silence: the message says so."""
+    loop = Loop(SimulatedArm(CONFIG.initial_positions))
+    loop.period()
+    bad = [math.nan] + CONFIG.initial_positions.tolist()[1:]
+    for _ in range(int(CONFIG.feedback.state_timeout / DT) + 5):
+        with pytest.raises(RequestError):
+            loop.tracker.measure(NAMES, bad, [], loop.now, loop.now)
+        report = loop.period(measured=False)
+    stale = [r for r in loop.reports if r.feedback == Feedback.STALE]
+    assert stale and stale[0].message.startswith('no good measured joint state for')
+    assert "the last one refused: positions not finite: ['joint1']" in stale[0].message
+    assert loop.period().feedback == Feedback.TRACKING        # a good one: back
+    for _ in range(int(CONFIG.feedback.state_timeout / DT) + 5):
+        report = loop.period(measured=False)                   # then silence alone
+    assert report.feedback == Feedback.STALE
+    assert report.message.startswith('no good') and 'refused' not in report.message
 
 
 def test_measured_states_come_in_any_order_with_other_joints_but_not_from_the_past():
