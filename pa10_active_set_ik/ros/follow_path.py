@@ -8,6 +8,7 @@ from the period after its acceptance".
 """
 
 from dataclasses import dataclass
+import time
 
 from pa10_active_set_ik_interfaces.action import FollowPath
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
@@ -46,6 +47,15 @@ class FollowPathServer:
         ActionServer(node, FollowPath, 'follow_path', self._finish,
                      goal_callback=self._on_goal, handle_accepted_callback=self._on_accepted,
                      cancel_callback=self._on_cancel)
+
+    def close(self, timeout: float) -> None:
+        """Send the results of the goals the node's stop ended; wait up to ``timeout`` s."""
+        if not (self._runs or self._ended) or not self._node.context.ok():
+            return
+        self._wake.trigger()        # the executor sends them (_update), while it still runs
+        deadline = time.monotonic() + timeout
+        while (self._runs or self._ended) and time.monotonic() < deadline:
+            time.sleep(0.005)
 
     def cycled(self, report: CycleReport) -> None:
         """Take the period the control loop just ran (its thread): wake the executor at an end."""

@@ -142,12 +142,15 @@ class IKNode(Node):
         """
         Hold from now on; stop the control loop after its cycle, and the solver workers.
 
+        A follow_path goal being played is aborted, its result sent ("the node is stopping").
+
         A velocity controller is then told to stop (:func:`.conversions.final_command`).
 
         Returns whether the threads ended within SHUTDOWN_WAIT.
         """
         self._tracker.close()
         self._stopping.set()
+        self._follow_path.close(SHUTDOWN_WAIT)       # a goal being played is aborted
         threads = [t for t in (self._control_thread, self._planner) if t is not None]
         for thread in threads:
             thread.join(SHUTDOWN_WAIT)

@@ -15,14 +15,17 @@ import signal
 import threading
 import time
 
+from action_msgs.msg import GoalStatus
 from nav_msgs.msg import Path
 from node_harness import ik_client, IKNodeProcess, packaged_parameters, point, pose, \
     wait_until, write_parameters
 import numpy as np
+from pa10_active_set_ik_interfaces.action import FollowPath
 from pa10_active_set_ik_interfaces.msg import IKStatus
 from pa10_active_set_ik_interfaces.srv import SolveIK
 from processes import children, cpu_time
 import pytest
+from rclpy.action import ActionClient
 
 LAUNCH_SIGKILL_AFTER = 5.0      # s; ros2 launch's sigterm_timeout
 HOME = np.array([0.0, 0.5, 0.0, 1.2, 0.0, 0.5, 0.0])
@@ -133,6 +136,33 @@ def test_while_a_path_is_played(tmp_path, stopped, signum):
     client.trajectories.wait_for(timeout=30.0)
     client.status.wait_for(lambda s: s.mode == IKStatus.MODE_PATH and s.path_index > 10)
     assert_clean_stop(process, signum)
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_a_follow_path_goal_being_played_is_aborted_with_its_reason(tmp_path, stopped, signum):
+    process, client = start(tmp_path)
+    stopped.append((process, client))
+    action = ActionClient(client.node, FollowPath, 'follow_path')
+    try:
+        assert action.wait_for_server(10.0)
+        handle = wait_for(action.send_goal_async(FollowPath.Goal(path=line_path(2000))))
+        assert handle.accepted
+        result = handle.get_result_async()
+        client.status.wait_for(lambda s: s.mode == IKStatus.MODE_PATH and s.path_index > 10)
+        assert_clean_stop(process, signum)
+        answer = wait_for(result, timeout=1.0)
+        assert answer.status == GoalStatus.STATUS_ABORTED
+        assert answer.result.outcome == FollowPath.Result.ABORTED
+        assert answer.result.message == 'the node is stopping'
+        assert 0 < answer.result.samples_played < answer.result.samples
+    finally:
+        action.destroy()
+
+
+def wait_for(future, timeout: float = 10.0):
+    """Return the result of an rclpy future (the client's executor completes it)."""
+    wait_until(future.done, timeout=timeout, what='an answer')
+    return future.result()
 
 
 def long_solve(process, client):
