@@ -482,14 +482,18 @@ class GoalTracker:
         """
         Return the request a solver answers for solve_ik (:func:`.answers.answer`).
 
-        ``seed`` None: the newest measured joint state (feedback on), else the joint state;
-        ``time_budget`` None: service_time_budget; the orientation as ``use_orientation`` says.
+        ``seed`` None: the newest measured joint state (feedback on; RequestError before the
+        first), else the joint state; ``time_budget`` None: service_time_budget; the
+        orientation as ``use_orientation`` says.
         """
         with self._lock:
             config, current = self._config, self._q
         measured = None if self._feedback is None else self._feedback.newest
         if measured is not None:
             current = measured.q
+        elif self._feedback is not None and seed is None:
+            raise RequestError('no measured joint state yet: a call without a seed starts '
+                               "from the arm's; give a seed")
         return SolveRequest(position, followed_rotation(config, rotation, use_orientation),
                             current if seed is None else seed,
                             config.service_time_budget if time_budget is None else time_budget)

@@ -21,6 +21,7 @@ from node_harness import assert_stream_within_limits, Client, EXECUTABLE, IKNode
     packaged_model, packaged_parameters, point, pose, stream_until
 import numpy as np
 from pa10_active_set_ik_interfaces.msg import IKStatus
+from pa10_active_set_ik_interfaces.srv import SolveIK
 import pytest
 from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
@@ -98,6 +99,11 @@ def test_it_waits_for_a_measured_state_then_its_first_command_is_that_state(loop
     assert status.message.startswith('waiting for a measured joint state')
     time.sleep(0.3)
     assert not loop.commands                        # nothing commanded while waiting
+    request = SolveIK.Request()
+    request.target = pose(TARGET)
+    answer = loop.call(SolveIK, 'solve_ik', request)       # no seed: the arm's, not yet known
+    assert not answer.success
+    assert answer.message.startswith('invalid request: no measured joint state yet')
     loop.silent = False
     loop.wait_for_commands(5)
     first, _, measured = loop.commands[0]

@@ -544,6 +544,15 @@ def test_a_state_measured_beyond_a_limit_blocks_only_limits_that_exclude_it_fart
         tracker.reconfigure(load_config(overrides=narrower))
 
 
+def test_a_solve_ik_without_a_seed_before_the_first_measured_state_is_refused():
+    """Not solved from initial_positions, where the arm may not be; with a seed it is."""
+    tracker = GoalTracker(CONFIG)
+    with pytest.raises(RequestError, match='no measured joint state yet: .* give a seed'):
+        tracker.solve_request(TARGET, None, None, None, False)
+    seed = CONFIG.initial_positions + 0.1
+    assert np.array_equal(tracker.solve_request(TARGET, None, seed, None, False).seed, seed)
+
+
 @pytest.mark.parametrize('positions', [
     [0, 1, 0, 1, 0, 0, 0], np.array([0, 1, 0, 1, 0, 0, 0]),
     CONFIG.initial_positions.astype(np.float32)], ids=['int list', 'int array', 'float32'])
