@@ -30,9 +30,6 @@ Floats = tuple[float, ...]
 Picked = tuple[Floats, Floats | None, bool]
 # Of resync_tolerance: how far a command may run ahead of the measured state it follows.
 LEASH_FRACTION = 0.5
-# s on the node's clock: a state off the commands this soon after a resync is not started
-# from again (doc/design.md, "The arm in the loop").
-RESYNC_WINDOW = 1.0
 
 
 class CommandInterface(StrEnum):
@@ -197,8 +194,6 @@ class ArmFeedback:
         self._refused_since: float | None = None     # s: the first of older stamps in a row
         self._started = False
         self._stale = False
-        self._resynced_at = -math.inf     # s: the last resync
-        self._chased = False       # holding: off the commands again soon after a resync
         self._said_outside = False      # the last state reported was beyond a limit
         self._seen: Measured | None = None     # the newest state at the last period
         self._unchanged = 0       # periods run since a new measured state arrived
@@ -291,7 +286,7 @@ class ArmFeedback:
             # go on from where they are; a start from the state would jump back to it.
             message = ('measured joint state back within resync_tolerance: following on from '
                        'the commands') if self._stale else ''
-            self._stale = self._chased = False
+            self._stale = False
             if newest.outside is not self._said_outside:
                 message = '; '.join(filter(None, (message, self._outside_news(newest, model))))
             return FeedbackStep(Feedback.TRACKING, q, velocity, band, False, message, age,
@@ -303,10 +298,6 @@ class ArmFeedback:
             farther = off & (beyond_limits(measured, model) > beyond_limits(q, model))
             if farther.any():
                 return self._hold_off_limits(farther, q, velocity, age, newest.stamp, gap)
-        if self._started:
-            if self._chased or 0.0 <= now - self._resynced_at < RESYNC_WINDOW:
-                return self._hold_chased(off, q, velocity, age, newest.stamp, gap)
-            self._resynced_at = now
         message = self._restart_message(off)
         # From the arm's motion, so that its commands do not stop it short where it still
         # moves (pushed by hand, after the node stalled, or at start-up).
@@ -341,25 +332,6 @@ class ArmFeedback:
         message = (f'measured joint state off the commands by more than resync_tolerance, '
                    f'{joints} farther beyond a limit than commanded (an offset between the '
                    "arm's commands and its state?): braking to rest and holding") if first else ''
-        return FeedbackStep(Feedback.STALE, q, velocity, age=age, stamp=stamp, gap=gap,
-                            message=message)
-
-    def _hold_chased(self, off: NDArray[np.bool_], q: Array, velocity: Array, age: float,
-                     stamp: float, gap: float) -> FeedbackStep:
-        """
-        Brake to rest and hold: the state left the commands again soon after a resync.
-
-        An arm whose state reads an offset off its commands is read the offset farther on after
-        every resync, and each would step the commands by the offset: the node does not chase
-        it, and holds until the state is back within resync_tolerance of the commands.
-        """
-        first = not self._chased
-        self._stale = self._chased = True
-        joints = ', '.join(n for n, o in zip(self._names, off.tolist()) if o)
-        message = (f'measured joint state off the commands by more than resync_tolerance again '
-                   f'({joints}) within {RESYNC_WINDOW:g} s of a resync (an offset '
-                   "between the arm's commands and its state, or a controller that does not "
-                   'follow them?): braking to rest and holding') if first else ''
         return FeedbackStep(Feedback.STALE, q, velocity, age=age, stamp=stamp, gap=gap,
                             message=message)
 

@@ -38,7 +38,6 @@ class FakeArm(node_harness.Client):
         self.q = np.array(q, dtype=float)
         self.target = self.q.copy()
         self.lag = 0.0                 # s; 0: the state is the last command
-        self.offset = np.zeros(len(self.names))     # rad the state reads off the arm's own
         self.blocked: set = set()
         self.silent = silent
         self.shuffled = False          # joints in reverse order, after a gripper joint
@@ -68,7 +67,7 @@ class FakeArm(node_harness.Client):
             share = 1.0 if self.lag == 0 else 1.0 - math.exp(-dt / self.lag)
             held = np.array([name in self.blocked for name in self.names])
             self.q = np.where(held, self.q, self.q + share * (self.target - self.q))
-            q = self.q + self.offset
+            q = self.q.copy()
         if not self.silent:
             self.publish_state(self.names, q.tolist())
 

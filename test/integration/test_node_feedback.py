@@ -270,34 +270,6 @@ def test_a_state_beyond_a_limit_moves_only_back_inside(tmp_path):
         node.stop()
 
 
-def test_a_state_read_off_the_commands_by_an_offset_is_not_chased_to_the_limits(tmp_path):
-    """A calibration error: every joint read 0.3 rad below where the commands put it."""
-    node, arm = start(tmp_path, HOME, namespace='/offset')
-    try:
-        streamed_until(arm, TARGET)
-        arm.status.clear()
-        count = len(arm.commands)
-        before = arm.command_positions()[-1]
-        arm.offset = np.full(MODEL.n, -0.3)
-        held = arm.status.wait_for(lambda s: s.feedback == IKStatus.FEEDBACK_STALE, timeout=5.0)
-        time.sleep(1.5)                 # longer than the window: still held, not chased
-        statuses = arm.status.messages()
-        assert statuses[-1].feedback == IKStatus.FEEDBACK_STALE, statuses[-1].message
-        assert held.resyncs == statuses[-1].resyncs <= 1 + statuses[0].resyncs
-        assert any('within 1 s of a resync' in s.message for s in statuses), \
-            [s.message for s in statuses]
-        moved = arm.command_positions()[count:]
-        # One resync's step of the offset, then braking to rest within the limits.
-        assert np.abs(moved - before).max() <= 0.3 + 0.05
-        steps = np.abs(np.diff(moved, axis=0)).max(axis=1)
-        assert np.count_nonzero(steps > 0.1) <= 1
-        assert np.all(moved >= MODEL.lower) and np.all(moved <= MODEL.upper)
-        assert_commands_within_limits(MODEL, moved[steps.argmax() + 1:], PERIOD)
-    finally:
-        arm.close()
-        node.stop()
-
-
 @pytest.mark.parametrize('interface', ['position', 'velocity', 'trajectory'])
 def test_each_command_interface_reaches_a_target_within_the_limits(tmp_path, interface):
     node, arm = start(tmp_path, HOME, interface)

@@ -505,7 +505,7 @@ def test_a_node_that_stalls_does_not_take_its_own_stall_for_a_silent_arm():
 
 
 @pytest.mark.parametrize('offset, tolerance', [(0.3, 0.2), (-0.06, 0.05)])
-def test_an_arm_whose_state_reads_off_its_commands_is_held_after_one_resync(offset, tolerance):
+def test_an_arm_whose_state_reads_off_its_commands_is_held_inside_the_limits(offset, tolerance):
     """Idle, joint2 read ``offset`` off (mock_arm's position_offset): no runaway."""
     config = load_config(overrides={'feedback': True, 'resync_tolerance': tolerance})
     tracker, now, arm = GoalTracker(config), 0.0, config.initial_positions.copy()
@@ -524,11 +524,10 @@ def test_an_arm_whose_state_reads_off_its_commands_is_held_after_one_resync(offs
                           + abs(offset) * (1 + 1e-9))
             arm = previous = report.q.copy()          # a stiff position controller
     assert report.feedback == Feedback.STALE and not np.any(report.velocity)
-    # The start from the first state and one resync, one offset on each; then the state
-    # leaves the commands again within RESYNC_WINDOW and is not chased.
-    assert report.resyncs == 1
-    assert np.abs(report.q - config.initial_positions).max() <= 2 * abs(offset) + 1e-9
-    assert [m for m in messages if 'again (joint2) within 1 s of a resync' in m]
+    room = ((MODEL.upper if offset > 0 else -MODEL.lower)[1]
+            - np.sign(offset) * config.initial_positions[1])
+    assert report.resyncs <= room / abs(offset) + 2       # one offset a resync, to the limit
+    assert any('joint2 farther beyond a limit than commanded' in m for m in messages)
 
 
 def test_a_state_measured_beyond_a_limit_blocks_only_limits_that_exclude_it_farther():
@@ -718,22 +717,26 @@ def test_velocity_commands_come_to_rest_while_stale_after_a_state_beyond_a_limit
     assert MODEL.within_limits(arm)
 
 
-def test_limits_not_enforced_do_not_hold_an_arm_pushed_past_them():
-    """joint2 pushed by hand to 0.15 rad past its upper limit, where its controller holds it."""
-    config = load_config(overrides={'feedback': True, 'enforce_limits': False})
+def _pushed_past_the_limit_and_released(config):
+    """joint2 pushed by hand at 0.5 rad/s to 0.15 rad past its upper limit; it stays there."""
     arm = config.initial_positions.copy()
+    arm[1] = 1.2
     tracker, now = GoalTracker(config), 0.0
-    for k in range(400):
-        if k == 10:
-            arm[1] = MODEL.upper[1] + 0.15
+    for k in range(1000):
+        if 10 <= k and arm[1] < MODEL.upper[1] + 0.15:
+            arm[1] += 0.5 * DT
         if k == 200:
             tracker.follow(Goal(Mode.POINT, TARGET))
         tracker.measure(NAMES, arm.tolist(), [], now, now)
         now += DT
         report = tracker.cycle(now)
-        if report.command and k > 10:
-            arm = report.q.copy()
-    assert report.feedback == Feedback.TRACKING and report.resyncs == 1, report.message
+    return report
+
+
+def test_limits_not_enforced_do_not_hold_an_arm_pushed_past_them():
+    config = load_config(overrides={'feedback': True, 'enforce_limits': False})
+    report = _pushed_past_the_limit_and_released(config)
+    assert report.feedback == Feedback.TRACKING, report.message
 
 
 def test_a_delayed_state_older_than_the_newest_is_not_started_from_after_a_short_silence():
