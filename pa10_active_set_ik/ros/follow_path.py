@@ -42,6 +42,7 @@ class FollowPathServer:
         self._current: Run | None = None
         self._last: CycleReport | None = None    # the control loop's latest period
         self._cycles = 0
+        self._closing = False
         self._wake = node.create_guard_condition(self._update)
         node.create_timer(FEEDBACK_PERIOD, self._update)
         ActionServer(node, FollowPath, 'follow_path', self._finish,
@@ -52,6 +53,7 @@ class FollowPathServer:
         """Send the results of the goals the node's stop ended; wait up to ``timeout`` s."""
         if not (self._runs or self._ended) or not self._node.context.ok():
             return
+        self._closing = True        # a canceled goal's arm is no longer brought to rest
         self._wake.trigger()        # the executor sends them (_update), while it still runs
         deadline = time.monotonic() + timeout
         while (self._runs or self._ended) and time.monotonic() < deadline:
@@ -96,9 +98,9 @@ class FollowPathServer:
             plan = run.goal.plan
             if plan.outcome is None:
                 self._feedback(run)
-            elif plan.outcome != PathOutcome.CANCELED or self._at_rest(run):
+            elif plan.outcome != PathOutcome.CANCELED or self._closing or self._at_rest(run):
+                self._ended[uuid] = run        # before it leaves _runs: close() reads both
                 del self._runs[uuid]
-                self._ended[uuid] = run
                 if run is self._current:
                     self._current = None
                 run.handle.execute()      # rclpy calls _finish for the result

@@ -138,8 +138,10 @@ def test_while_a_path_is_played(tmp_path, stopped, signum):
     assert_clean_stop(process, signum)
 
 
-@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
-def test_a_follow_path_goal_being_played_is_aborted_with_its_reason(tmp_path, stopped, signum):
+@pytest.mark.parametrize('signum, canceled', [(signal.SIGINT, False), (signal.SIGTERM, False),
+                                              (signal.SIGTERM, True)])
+def test_a_follow_path_goal_being_played_gets_its_result(tmp_path, stopped, signum, canceled):
+    """Aborted with the reason; one canceled and still braking: canceled."""
     process, client = start(tmp_path)
     stopped.append((process, client))
     action = ActionClient(client.node, FollowPath, 'follow_path')
@@ -149,11 +151,16 @@ def test_a_follow_path_goal_being_played_is_aborted_with_its_reason(tmp_path, st
         assert handle.accepted
         result = handle.get_result_async()
         client.status.wait_for(lambda s: s.mode == IKStatus.MODE_PATH and s.path_index > 10)
+        if canceled:
+            wait_for(handle.cancel_goal_async())
         assert_clean_stop(process, signum)
         answer = wait_for(result, timeout=1.0)
-        assert answer.status == GoalStatus.STATUS_ABORTED
-        assert answer.result.outcome == FollowPath.Result.ABORTED
-        assert answer.result.message == 'the node is stopping'
+        if canceled:
+            assert answer.status == GoalStatus.STATUS_CANCELED
+        else:
+            assert answer.status == GoalStatus.STATUS_ABORTED
+            assert answer.result.outcome == FollowPath.Result.ABORTED
+            assert answer.result.message == 'the node is stopping'
         assert 0 < answer.result.samples_played < answer.result.samples
     finally:
         action.destroy()
