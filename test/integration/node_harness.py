@@ -60,6 +60,12 @@ def wait_until(condition, timeout: float = 10.0, what: str = 'condition'):
         time.sleep(0.02)
 
 
+def result_of(future, timeout: float = 30.0):
+    """Return the result of an rclpy future, which a client's executor completes."""
+    wait_until(future.done, timeout, 'an answer')
+    return future.result()
+
+
 class IKNodeProcess:
     """``ik_node --ros-args --params-file ... <ros_args>`` as a subprocess."""
 

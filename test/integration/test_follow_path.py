@@ -10,7 +10,7 @@ from builtin_interfaces.msg import Time
 from nav_msgs.msg import Path
 import node_harness
 from node_harness import assert_stream_within_limits, packaged_model, packaged_parameters, \
-    PARAMS_FILE, point, pose, stream_until_reached
+    PARAMS_FILE, point, pose, result_of, stream_until_reached
 import numpy as np
 from pa10_active_set_ik.ros.files import load_config
 from pa10_active_set_ik_interfaces.action import FollowPath
@@ -42,14 +42,6 @@ def line_goal(duration: float, poses: int = 41) -> FollowPath.Goal:
     return FollowPath.Goal(path=path)
 
 
-def wait(future, timeout: float = 30.0):
-    deadline = time.monotonic() + timeout
-    while not future.done():
-        assert time.monotonic() < deadline, 'no answer from follow_path'
-        time.sleep(0.002)
-    return future.result()
-
-
 @pytest.fixture(scope='module')
 def action(client):
     action = ActionClient(client.node, FollowPath, 'follow_path')
@@ -59,7 +51,7 @@ def action(client):
 
 
 def send(action, goal, feedback=None):
-    handle = wait(action.send_goal_async(goal, feedback_callback=feedback))
+    handle = result_of(action.send_goal_async(goal, feedback_callback=feedback))
     return handle, handle.get_result_async() if handle.accepted else None
 
 
@@ -74,7 +66,7 @@ def test_a_goal_succeeds_with_feedback_and_its_errors(client, action):
     feedback = []
     handle, result = send(action, line_goal(2.0), lambda msg: feedback.append(msg.feedback))
     assert handle.accepted
-    answer = wait(result)
+    answer = result_of(result)
     assert answer.status == GoalStatus.STATUS_SUCCEEDED
     outcome = answer.result
     samples = round(2.0 / PERIOD) + 1      # the path's; then, with acceleration limits,
@@ -118,7 +110,7 @@ def test_a_goal_played_to_an_end_off_its_last_pose_is_aborted_with_the_reason(cl
     client.trajectories.clear()
     handle, result = send(action, goal)
     assert handle.accepted
-    answer = wait(result)
+    answer = result_of(result)
     assert answer.status == GoalStatus.STATUS_ABORTED
     outcome = answer.result
     assert outcome.outcome == FollowPath.Result.ABORTED
@@ -137,7 +129,7 @@ def test_a_path_too_fast_for_the_limits_ends_saying_so(client, action):
     goal.path.poses = [pose(MODEL.position(home.position)), pose(MODEL.position(turned))]
     handle, result = send(action, goal)
     assert handle.accepted
-    answer = wait(result)
+    answer = result_of(result)
     assert answer.result.outcome == FollowPath.Result.ABORTED
     message = answer.result.message
     assert 'it was too fast for the ' in message and 'limits of joint1' in message, message
@@ -154,8 +146,8 @@ def test_cancel_brings_the_arm_to_rest_then_reports_canceled(client, action):
     client.joint_states.clear()
     handle, result = send(action, line_goal(20.0))
     client.status.wait_for(lambda s: s.mode == IKStatus.MODE_PATH and s.path_index > 20)
-    wait(handle.cancel_goal_async())
-    answer = wait(result)
+    result_of(handle.cancel_goal_async())
+    answer = result_of(result)
     assert answer.status == GoalStatus.STATUS_CANCELED
     assert answer.result.outcome == FollowPath.Result.CANCELED
     assert 0 < answer.result.samples_played < answer.result.samples
@@ -180,14 +172,14 @@ def test_a_newer_goal_of_any_kind_preempts_the_running_one(client, action, newer
         client.points.publish(point(here))
     else:
         client.poses.publish(pose(here))
-    answer = wait(result)
+    answer = result_of(result)
     assert answer.status == GoalStatus.STATUS_ABORTED
     assert answer.result.outcome == FollowPath.Result.PREEMPTED
     kind = {'action': 'path', 'target_path': 'path', 'target_point': 'point',
             'target_pose': 'pose'}[newer]
     assert f'preempted by a newer {kind} goal' in answer.result.message
     if newer == 'action':
-        assert wait(second_result).status == GoalStatus.STATUS_SUCCEEDED
+        assert result_of(second_result).status == GoalStatus.STATUS_SUCCEEDED
     assert_stream_within_limits(MODEL, client.joint_states.messages(), PERIOD)
 
 
@@ -201,8 +193,8 @@ def test_a_100000_period_path_starts_in_the_first_period_after_acceptance(client
     assert handle.accepted
     accepted = seconds(handle.stamp)
     client.status.wait_for(lambda s: s.mode == IKStatus.MODE_PATH and s.path_index > 5)
-    wait(handle.cancel_goal_async())
-    assert wait(result).result.samples == 100_000
+    result_of(handle.cancel_goal_async())
+    assert result_of(result).result.samples == 100_000
     statuses = client.status.messages()
     # A played sample reports the solver's time on it, a held period none; a status is
     # stamped at the end of its period, and periods the loop skipped (overruns) come on top.

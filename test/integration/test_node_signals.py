@@ -18,7 +18,7 @@ import time
 from action_msgs.msg import GoalStatus
 from nav_msgs.msg import Path
 from node_harness import ik_client, IKNodeProcess, packaged_parameters, point, pose, \
-    wait_until, write_parameters
+    result_of, wait_until, write_parameters
 import numpy as np
 from pa10_active_set_ik_interfaces.action import FollowPath
 from pa10_active_set_ik_interfaces.msg import IKStatus
@@ -147,14 +147,14 @@ def test_a_follow_path_goal_being_played_gets_its_result(tmp_path, stopped, sign
     action = ActionClient(client.node, FollowPath, 'follow_path')
     try:
         assert action.wait_for_server(10.0)
-        handle = wait_for(action.send_goal_async(FollowPath.Goal(path=line_path(2000))))
+        handle = result_of(action.send_goal_async(FollowPath.Goal(path=line_path(2000))))
         assert handle.accepted
         result = handle.get_result_async()
         client.status.wait_for(lambda s: s.mode == IKStatus.MODE_PATH and s.path_index > 10)
         if canceled:
-            wait_for(handle.cancel_goal_async())
+            result_of(handle.cancel_goal_async())
         assert_clean_stop(process, signum)
-        answer = wait_for(result, timeout=1.0)
+        answer = result_of(result, timeout=1.0)
         if canceled:
             assert answer.status == GoalStatus.STATUS_CANCELED
         else:
@@ -164,12 +164,6 @@ def test_a_follow_path_goal_being_played_gets_its_result(tmp_path, stopped, sign
         assert 0 < answer.result.samples_played < answer.result.samples
     finally:
         action.destroy()
-
-
-def wait_for(future, timeout: float = 10.0):
-    """Return the result of an rclpy future (the client's executor completes it)."""
-    wait_until(future.done, timeout=timeout, what='an answer')
-    return future.result()
 
 
 def long_solve(process, client):

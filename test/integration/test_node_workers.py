@@ -10,7 +10,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from nav_msgs.msg import Path as PathMsg
 import node_harness
 from node_harness import assert_stream_within_limits, IKNodeProcess, packaged_model, \
-    packaged_parameters, point, pose, wait_until, write_parameters
+    packaged_parameters, point, pose, result_of, wait_until, write_parameters
 import numpy as np
 from pa10_active_set_ik_interfaces.msg import IKStatus
 from pa10_active_set_ik_interfaces.srv import SolveIK
@@ -50,11 +50,6 @@ def solve(client, target, seconds: float = 0.05):
     return client.solver.call_async(request)
 
 
-def wait(future, timeout: float = 30.0):
-    wait_until(future.done, timeout, 'solve_ik answer')
-    return future.result()
-
-
 def test_a_target_is_followed_from_the_next_period_while_a_long_solve_runs(node):
     process, client = node
     node_harness.stream_until_reached(client, MODEL, MODEL.position(HOME), 1e-3)
@@ -66,7 +61,7 @@ def test_a_target_is_followed_from_the_next_period_while_a_long_solve_runs(node)
     moving = client.joint_states.wait_for(lambda s: np.any(s.velocity), timeout=2.0)
     assert time.monotonic() - sent < 5 * PERIOD + 0.1, 'the target waited for the search'
     assert moving is not None and not long.done()
-    assert not wait(long).success
+    assert not result_of(long).success
 
 
 def test_a_parameter_change_reaches_the_workers_before_the_next_call(node):
@@ -76,7 +71,7 @@ def test_a_parameter_change_reaches_the_workers_before_the_next_call(node):
              'joint_limits.joint1.min_position': -0.1, 'joint_limits.joint1.max_position': 0.1}
     assert client.set_parameters('/pa10_ik', limit).successful
     turned = MODEL.position(HOME + np.array([1.0, 0, 0, 0, 0, 0, 0]))
-    answers = [wait(solve(client, turned)) for _ in range(4)]     # each worker, in turn
+    answers = [result_of(solve(client, turned)) for _ in range(4)]     # each worker, in turn
     assert all(abs(answer.solution.position[0]) <= 0.1 + 1e-12 for answer in answers)
     assert client.set_parameters('/pa10_ik', {
         'joint_limits.joint1.has_position_limits': False}).successful
@@ -93,10 +88,10 @@ def test_a_killed_worker_fails_its_call_at_once_and_the_next_call_succeeds(node)
     for pid in workers:            # whichever took it, and the path worker
         os.kill(pid, signal.SIGKILL)
     killed = time.monotonic()
-    answer = wait(long, 5.0)
+    answer = result_of(long, 5.0)
     assert time.monotonic() - killed < 1.0
     assert not answer.success and answer.message.startswith('the solver worker died')
-    assert wait(solve(client, TARGET), 30.0).success
+    assert result_of(solve(client, TARGET), 30.0).success
     wait_until(lambda: len(children(process.process.pid)) == 2, 30.0, 'replacements')
     wait_until(lambda: any(d.status[0].level == DiagnosticStatus.WARN
                            and 'died and were replaced' in d.status[0].message
