@@ -125,7 +125,7 @@ class ChainOrder:
         low, high, limits = self._bounds
         try:
             inside = all(map(le, low, q)) and all(map(le, q, high))
-        except TypeError:       # not numbers: only the Python API can send them
+        except (TypeError, ArithmeticError):    # not numbers (a Decimal NaN): the Python API's
             raise RequestError(f'positions not numbers: {list(q)[:10]}') from None
         outside = not inside and self._outside(q, limits)
         return q, self._pick(velocities) if len(velocities) == len(names) else None, outside
@@ -361,7 +361,7 @@ def _velocity(velocities: Floats | None, n: int) -> Array:
     try:
         given = velocities is not None and all(map(_finite, velocities))
         return np.array(velocities, dtype=float) if given else np.zeros(n)
-    except (TypeError, ValueError, OverflowError):     # not numbers (the Python API)
+    except (TypeError, ValueError, ArithmeticError):   # not numbers (the Python API)
         return np.zeros(n)
 
 

@@ -6,6 +6,7 @@ The arm in the loop without ROS: the tracker with feedback, a fake clock, a simu
 The arm simulated here lags (first order), blocks joints and goes silent.
 """
 
+from decimal import Decimal
 import math
 
 from hypothesis import given, HealthCheck, settings, strategies as st
@@ -276,6 +277,9 @@ def test_a_state_beyond_a_limit_not_enforced_is_not_reported():
     (NAMES, [0, 0, -10 ** 400, 0, 0, 0, 0], r"positions beyond \+-1e\+06 rad: \['joint3'\]"),
     (NAMES, [0.0, 0.0, 0.0, '0.5', 0.0, 0.0, 0.0], 'positions not numbers'),
     (NAMES, [0.0, 0.0, 0.0, 0.0, None, 0.0, 0.0], 'positions not numbers'),
+    # A Decimal NaN signals when ordered.
+    (NAMES, [0.0] * 6 + [Decimal('sNaN')], 'positions not numbers'),
+    (NAMES, [Decimal('NaN')] + [0.0] * 6, 'positions not numbers'),
 ])
 def test_bad_measured_states_are_refused_and_counted(names, positions, reason):
     loop = Loop(SimulatedArm(CONFIG.initial_positions))
@@ -429,7 +433,8 @@ def test_a_state_is_refused_exactly_when_a_chain_position_is_not_finite_or_absur
 @pytest.mark.parametrize('velocities, moving', [
     ([], 0.0), ([0.3] * 7, 0.3), ([0.3] * 6 + [math.nan], 0.0), ([0.3] * 6 + [math.inf], 0.0),
     ([5.0] * 7, 5.0), ([0.3] * 6 + [10 ** 400], 0.0), ([0.3] * 6 + ['0.3'], 0.0),
-    ([0.3] * 6 + [None], 0.0), ([0.3] * 6 + [1j], 0.0)])
+    ([0.3] * 6 + [None], 0.0), ([0.3] * 6 + [1j], 0.0), ([0.3] * 6 + [Decimal('sNaN')], 0.0),
+    ([0.3] * 6 + [Decimal('NaN')], 0.0), ([Decimal('0.3')] * 7, 0.3)])
 def test_a_start_moves_at_the_measured_velocity_where_every_joint_gives_a_finite_one(
         velocities, moving):
     """0 where one is missing, not finite or no number (no such interface); limited."""
