@@ -3,6 +3,7 @@
 """The files ik_node reads (its parameters files) and where the package installs them."""
 
 from pathlib import Path
+import re
 
 import yaml
 
@@ -107,3 +108,44 @@ def parameters_file_error(args) -> str:
             except yaml.YAMLError:
                 pass                # rcl's own error (rclpy.init) says more
     return ''
+
+
+def parameters_files_missing(args, node: str) -> list[str]:
+    """
+    Say which ``--params-file`` among command-line ``args`` has no section for ``node``.
+
+    ``node`` is the node's fully qualified name. rcl takes a section whose key matches it, a
+    ``*`` for one name and ``**`` for any number; a misspelt key leaves every parameter at
+    its default without a word, and a file shared by several nodes may hold none for this one.
+    """
+    said = []
+    for flag, value in zip(args, args[1:]):
+        if flag != '--params-file':
+            continue
+        try:
+            sections = list(_sections(yaml.safe_load(Path(value).read_text())))
+        except (OSError, yaml.YAMLError):
+            continue               # parameters_file_error's, or rcl's, to say
+        if not any(_names(key, node) for key in sections):
+            said.append(f'--params-file {value} has no section for {node} (only '
+                        f'{", ".join(sections) or "none"}): its parameters are not used')
+    return said
+
+
+def _sections(document, prefix: str = ''):
+    """Yield the node keys of a parameters file, as names from the root: '/ns/node'."""
+    if not isinstance(document, dict):
+        return
+    for key, value in document.items():
+        name = f'{prefix}/{str(key).strip("/")}'
+        if isinstance(value, dict) and 'ros__parameters' in value:
+            yield name
+        else:
+            yield from _sections(value, name)
+
+
+def _names(key: str, node: str) -> bool:
+    """Say whether a section's ``key`` (``*`` one name, ``**`` any number) names ``node``."""
+    pattern = ''.join('(/[^/]+)*' if part == '**' else '/[^/]+' if part == '*'
+                      else '/' + re.escape(part) for part in key.strip('/').split('/'))
+    return re.fullmatch(pattern, node) is not None

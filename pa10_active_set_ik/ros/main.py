@@ -18,7 +18,7 @@ import rclpy.logging
 from rclpy.signals import SignalHandlerOptions
 
 from .config import NODE_NAME
-from .files import parameters_file_error
+from .files import parameters_file_error, parameters_files_missing
 from .node import IKNode, SHUTDOWN_WAIT, WAKE_PERIOD
 from ..exceptions import ConfigError
 
@@ -65,6 +65,8 @@ def main(args=None):
     except ConfigError:
         rclpy.try_shutdown()
         return 1
+    for missing in parameters_files_missing(args, node.get_fully_qualified_name()):
+        node.get_logger().warning(missing)
     return _run(node, stop)
 
 

@@ -18,8 +18,9 @@ from pa10_active_set_ik_interfaces.msg import IKStatus
 from pa10_active_set_ik_interfaces.srv import SolveIK
 import pytest
 from rcl_interfaces.msg import ParameterType
-from rcl_interfaces.srv import DescribeParameters, ListParameters
+from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters
 from sensor_msgs.msg import JointState
+import yaml
 
 MODEL = packaged_model()
 PACKAGED = packaged_parameters()
@@ -313,6 +314,38 @@ def test_robot_description_text_takes_precedence_over_the_file(tmp_path):
     finally:
         client.close()
         process.stop()
+
+
+def test_a_file_without_a_section_for_the_node_is_named_in_a_warning(tmp_path):
+    """The files rcl takes no parameters from are those the node names: checked by their values."""
+    sections = {'pa10_ik': ('learning_rate', 0.3),      # the root namespace's node, not /arm's
+                '/arm/pa10_k': ('position_tolerance', 0.002),               # misspelt
+                '/arm/*': ('service_time_budget', 0.02),
+                '/**/pa10_ik': ('max_iterations', 77)}
+    files = []
+    for number, (key, (name, value)) in enumerate(sections.items()):
+        files += ['--params-file', str(tmp_path / f'{number}.yaml')]
+        (tmp_path / f'{number}.yaml').write_text(yaml.safe_dump({key: {'ros__parameters': {
+            name: value}}}))
+    process = IKNodeProcess(tmp_path / 'ik_node.log', *files, '-r', '__ns:=/arm')
+    client = ik_client(process, '/arm')
+    try:
+        names = [name for name, _ in sections.values()]
+        values = client.call(GetParameters, '/arm/pa10_ik/get_parameters',
+                             GetParameters.Request(names=names)).values
+        taken = {key: getattr(got, 'double_value' if isinstance(value, float) else
+                              'integer_value') == value
+                 for (key, (_, value)), got in zip(sections.items(), values)}
+        assert taken == {'pa10_ik': False, '/arm/pa10_k': False, '/arm/*': True,
+                         '/**/pa10_ik': True}
+    finally:
+        client.close()
+        process.stop()
+    warnings = [line for line in process.output().splitlines() if line.startswith('[WARN]')]
+    assert len(warnings) == 2, warnings
+    for number, key in ((0, 'pa10_ik'), (1, '/arm/pa10_k')):
+        assert f'{number}.yaml has no section for /arm/pa10_ik (only /{key.lstrip("/")})' in \
+            ' '.join(line for line in warnings if f'{number}.yaml' in line)
 
 
 def test_every_numeric_parameter_describes_its_range(client):

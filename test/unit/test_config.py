@@ -12,7 +12,7 @@ from pa10_active_set_ik import ArmModel, ConfigError
 from pa10_active_set_ik.ros.config import build_config, joint_specs, load_model, NODE_SPECS, \
     ROBOT_SPECS, unknown_parameters
 from pa10_active_set_ik.ros.files import load_config, packaged_parameters_file, \
-    parameters_file_error, read_parameters_file
+    parameters_file_error, parameters_files_missing, read_parameters_file
 import pytest
 import yaml
 
@@ -200,6 +200,33 @@ def test_an_empty_list_is_refused_by_name_before_rcl_reads_it_as_unset(tmp_path)
     other = tmp_path / 'other.yaml'             # another node's empty list is not ours
     other.write_text('robot_state_publisher:\n  ros__parameters:\n    ignore: []\n')
     assert parameters_file_error(['ik_node', '--ros-args', '--params-file', str(other)]) == ''
+
+
+@pytest.mark.parametrize('document, node, named', [
+    # named: the sections a warning names, '' where one is taken
+    ({'/**': None}, '/pa10_ik', ''),
+    ({'/**': None}, '/a/b/pa10_ik', ''),
+    ({'pa10_ik': None}, '/pa10_ik', ''),
+    ({'pa10_ik': None}, '/arm/pa10_ik', '/pa10_ik'),     # the root namespace's node only
+    ({'/**/pa10_ik': None}, '/arm/pa10_ik', ''),
+    ({'/arm/*': None}, '/arm/pa10_ik', ''),
+    ({'/*': None}, '/arm/pa10_ik', '/*'),
+    ({'/arm/**/pa10_ik': None}, '/arm/left/pa10_ik', ''),
+    ({'arm': {'pa10_ik': None}}, '/arm/pa10_ik', ''),    # a namespace holding its nodes
+    ({'arm': {'pa10_ik': None}}, '/pa10_ik', '/arm/pa10_ik'),
+    ({'pa10_k': None, 'robot_state_publisher': None}, '/pa10_ik',
+     '/pa10_k, /robot_state_publisher'),
+    ({'pa10.ik': None}, '/pa10_ik', '/pa10.ik'),          # no pattern but * and **
+])
+def test_a_file_is_named_where_no_section_names_the_node(tmp_path, document, node, named):
+    def sections(level):
+        return {key: sections(value) if value else {'ros__parameters': {'learning_rate': 0.4}}
+                for key, value in level.items()}
+    path = tmp_path / 'some.yaml'
+    path.write_text(yaml.safe_dump(sections(document)))
+    said = parameters_files_missing(['ik_node', '--ros-args', '--params-file', str(path)], node)
+    assert said == ([f'--params-file {path} has no section for {node} (only {named}): its '
+                     'parameters are not used'] if named else [])
 
 
 def test_a_continuous_joint_has_no_position_limits_unless_configured(tmp_path):
