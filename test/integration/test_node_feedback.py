@@ -66,8 +66,8 @@ def start(tmp_path, q, interface='joint_state', silent=False, namespace='/arm'):
 
 @pytest.fixture(scope='module')
 def shared_loop(tmp_path_factory):
-    """One ik_node (joint_state commands) and its fake arm, silent at FAR until a test speaks."""
-    node, arm = start(tmp_path_factory.mktemp('feedback'), FAR, silent=True, namespace='/loop')
+    """One ik_node (joint_state commands) and its fake arm at FAR."""
+    node, arm = start(tmp_path_factory.mktemp('feedback'), FAR, namespace='/loop')
     yield arm
     arm.close()
     assert node.interrupt() == 0
@@ -93,24 +93,30 @@ def streamed_until(arm, target, timeout=20.0):
             f'{target} not reached: at {MODEL.position(arm.q)}, {status.message}'
 
 
-def test_it_waits_for_a_measured_state_then_its_first_command_is_that_state(loop):
-    status = loop.status.wait_for()
-    assert status.feedback == IKStatus.FEEDBACK_WAITING
-    assert status.message.startswith('waiting for a measured joint state')
-    time.sleep(0.3)
-    assert not loop.commands                        # nothing commanded while waiting
-    request = SolveIK.Request()
-    request.target = pose(TARGET)
-    answer = loop.call(SolveIK, 'solve_ik', request)       # no seed: the arm's, not yet known
-    assert not answer.success
-    assert answer.message.startswith('invalid request: no measured joint state yet')
-    loop.silent = False
-    loop.wait_for_commands(5)
-    first, _, measured = loop.commands[0]
-    np.testing.assert_array_equal(first.position, FAR)   # exactly where the arm is, at rest
-    np.testing.assert_array_equal(first.velocity, np.zeros(MODEL.n))
-    np.testing.assert_array_equal(measured, FAR)
-    assert loop.status.wait_for(lambda s: s.feedback == IKStatus.FEEDBACK_TRACKING).resyncs == 0
+def test_it_waits_for_a_measured_state_then_its_first_command_is_that_state(tmp_path):
+    node, arm = start(tmp_path, FAR, silent=True, namespace='/waiting')
+    try:
+        status = arm.status.wait_for()
+        assert status.feedback == IKStatus.FEEDBACK_WAITING
+        assert status.message.startswith('waiting for a measured joint state')
+        time.sleep(0.3)
+        assert not arm.commands                        # nothing commanded while waiting
+        request = SolveIK.Request()
+        request.target = pose(TARGET)
+        answer = arm.call(SolveIK, 'solve_ik', request)       # no seed: the arm's, not known
+        assert not answer.success
+        assert answer.message.startswith('invalid request: no measured joint state yet')
+        arm.silent = False
+        arm.wait_for_commands(5)
+        first, _, measured = arm.commands[0]
+        np.testing.assert_array_equal(first.position, FAR)   # exactly where the arm is, at rest
+        np.testing.assert_array_equal(first.velocity, np.zeros(MODEL.n))
+        np.testing.assert_array_equal(measured, FAR)
+        assert arm.status.wait_for(
+            lambda s: s.feedback == IKStatus.FEEDBACK_TRACKING).resyncs == 0
+    finally:
+        arm.close()
+        node.stop()
 
 
 def test_a_lagging_arm_chasing_a_moving_target_stays_within_the_tolerance(loop):
