@@ -19,6 +19,7 @@ import pinocchio as pin
 from .chain import mimic_joints, PINOCCHIO_ERRORS, serial_chain
 from .motion_limits import JointLimits
 from .numerics import Array
+from .target import as_floats
 from ..exceptions import ConfigError, IKError, ModelError, RequestError
 
 PACKAGE = 'pa10_active_set_ik'
@@ -385,7 +386,7 @@ class ArmModel:
         self._tip_position, self._tip_rotation = tip.translation, tip.rotation
 
     def _checked(self, name: str, values: ArrayLike) -> Array:
-        array = np.asarray(values, dtype=float)
+        array = as_floats(name, values)
         if array.shape != (self.n,):
             raise RequestError(f'{name} must have {self.n} values (one per joint '
                                f'{list(self.joint_names)}), got shape {array.shape}')

@@ -6,6 +6,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 import pinocchio as pin
 
+from .target import as_floats
 from ..exceptions import RequestError
 
 
@@ -32,7 +33,7 @@ def quaternion_to_rotation(xyzw: ArrayLike) -> NDArray[np.float64]:
         Not 4 finite values, or a norm too small to normalise.
 
     """
-    values = np.asarray(xyzw, dtype=float)
+    values = as_floats('quaternion', xyzw)
     if values.shape != (4,):
         raise RequestError(f'quaternion must be 4 finite values, got {values}')
     unit, bad = _unit_quaternions(values[None])
@@ -49,7 +50,7 @@ def quaternions_to_rotations(xyzw: ArrayLike) -> NDArray[np.float64]:
     The same rotations as :func:`quaternion_to_rotation` one at a time, for a whole path at
     once; a bad quaternion is refused by its index.
     """
-    values = np.asarray(xyzw, dtype=float).reshape(-1, 4)
+    values = as_floats('quaternions', xyzw).reshape(-1, 4)
     unit, bad = _unit_quaternions(values)
     if bad:
         i, reason, detail = bad[0]
@@ -82,7 +83,7 @@ def rotation_to_quaternion(rotation: ArrayLike) -> NDArray[np.float64]:
 
     The caller checks the matrix (a target orientation is, on intake).
     """
-    return pin.Quaternion(np.asarray(rotation, dtype=float)).coeffs().copy()
+    return pin.Quaternion(as_floats('rotation', rotation)).coeffs().copy()
 
 
 def exp_rotations(vectors: ArrayLike) -> NDArray[np.float64]:

@@ -27,8 +27,8 @@ from .posture import Posture
 from .results import IKResult, PeriodResult, Status, TrackResult
 from .rule import StepRule
 from .settings import Method, PeriodStop, SolverSettings
-from .target import bounded, checked_configuration, checked_target, MAX_COORDINATE, \
-    Target
+from .target import as_float, as_floats, bounded, checked_configuration, checked_target, \
+    MAX_COORDINATE, Target
 from ..exceptions import ConfigError, RequestError
 
 RESTART_SPAN = 0.8       # restart seeds: over the middle 80 % of each joint range ...
@@ -144,7 +144,8 @@ class ActiveSetIK:
         budget
             Its compute time and early stop (default: none).
         leash
-            With limits enforced, a band the motion keeps to as far as the limits allow.
+            With limits enforced, a band the motion keeps to as far as the limits allow; not
+            checked (the node's is around a measured state its intake checked).
 
         Returns
         -------
@@ -161,8 +162,8 @@ class ActiveSetIK:
         """
         start_time = time.perf_counter()
         settings, model = self.settings, self.model
-        target, start, previous = self._period_request(q, target_position, target_orientation,
-                                                       dt, velocity)
+        target, start, previous, dt = self._period_request(q, target_position,
+                                                           target_orientation, dt, velocity)
         seconds = _budget('compute_budget', budget.seconds)
         limits = containing(model.lower, model.upper, start)
         bounds, seed = self._period_bounds(target, start, previous, dt, limits, leash)
@@ -222,8 +223,8 @@ class ActiveSetIK:
         """
         start_time = time.perf_counter()
         model, settings = self.model, self.settings
-        target, start, previous = self._period_request(q, target_position, target_orientation,
-                                                       dt, velocity)
+        target, start, previous, dt = self._period_request(q, target_position,
+                                                           target_orientation, dt, velocity)
         moved = start
         if settings.enforce_limits:
             moved = clip(start + braking_step(previous, model.deceleration_limits, dt) * dt,
@@ -303,10 +304,10 @@ class ActiveSetIK:
             Targets of the wrong shape, or a period :meth:`step_period` refuses.
 
         """
-        points = np.asarray(positions, dtype=float)
+        points = as_floats('positions', positions)
         if points.ndim != 2 or points.shape[1] != 3 or len(points) == 0:
             raise RequestError(f'positions must have shape (T, 3), got {points.shape}')
-        rotations = None if orientations is None else np.asarray(orientations, dtype=float)
+        rotations = None if orientations is None else as_floats('orientations', orientations)
         if rotations is not None and rotations.shape != (len(points), 3, 3):
             raise RequestError(f'orientations must have shape ({len(points)}, 3, 3), '
                                f'got {rotations.shape}')
@@ -340,11 +341,13 @@ class ActiveSetIK:
             q, velocity = outcome.q, outcome.velocity
 
     def _period_request(self, q: ArrayLike, position: ArrayLike, rotation: ArrayLike | None,
-                        dt: float, velocity: ArrayLike | None) -> tuple[Target, Array, Array]:
-        """Return a period's checked target, configuration and previous velocity."""
-        _check_period(dt)
+                        dt: float, velocity: ArrayLike | None
+                        ) -> tuple[Target, Array, Array, float]:
+        """Return a period's checked target, configuration, previous velocity and period."""
+        period = _checked_period(dt)
         target = checked_target(self.settings, position, rotation, self.model.target_bound)
-        return target, checked_configuration('q', q, self.model.n), self._velocity(velocity)
+        start = checked_configuration('q', q, self.model.n)
+        return target, start, self._velocity(velocity), period
 
     def _period_bounds(self, target: Target, start: Array, previous: Array, dt: float,
                        limits: tuple[Array, Array],
@@ -421,7 +424,7 @@ class ActiveSetIK:
         """Return the previous period's joint velocity as an array; None is rest."""
         if velocity is None:
             return np.zeros(self.model.n)
-        array = np.asarray(velocity, dtype=float)
+        array = as_floats('velocity', velocity)
         if array.shape != (self.model.n,) or not bounded(array, MAX_COORDINATE):
             raise RequestError(f'velocity must be {self.model.n} finite values within '
                                f'+-{MAX_COORDINATE:g} rad/s, got {array.tolist()}')
@@ -655,15 +658,18 @@ def _task_error(target: Target, position_error: Array, rotation_error: Array | N
     return concatenate((position_error, np.sqrt(target.weight) * rotation_error))
 
 
-def _check_period(dt: float) -> None:
-    """Refuse a control period outside [MIN_PERIOD, MAX_PERIOD] (NaN too)."""
-    if not MIN_PERIOD <= dt <= MAX_PERIOD:
+def _checked_period(dt: float) -> float:
+    """Return the control period as a float; refuse one outside [MIN_PERIOD, MAX_PERIOD] (NaN)."""
+    seconds = as_float('dt', dt)
+    if not MIN_PERIOD <= seconds <= MAX_PERIOD:
         raise RequestError(f'dt must be a number of seconds in [{MIN_PERIOD:g}, '
                            f'{MAX_PERIOD:g}], got {dt}')
+    return seconds
 
 
 def _budget(name: str, seconds: float | None) -> float | None:
     """Return a time budget in seconds (None: none); refuse one that is not positive."""
+    seconds = None if seconds is None else as_float(name, seconds)
     if seconds is not None and not seconds > 0:
         raise RequestError(f'{name} must be a positive number of seconds or None, got {seconds}')
     return seconds

@@ -115,7 +115,7 @@ def checked_target(settings: SolverSettings, position: ArrayLike, rotation: Arra
         Wrong shapes, non-finite or absurd numbers, or an orientation that is not a rotation.
 
     """
-    position = np.asarray(position, dtype=float)
+    position = as_floats('target position', position)
     if position.shape != (3,):
         raise RequestError(f'target position must have 3 values, got shape {position.shape}')
     check_position(position, reach)
@@ -124,7 +124,7 @@ def checked_target(settings: SolverSettings, position: ArrayLike, rotation: Arra
 
 def checked_rotation(rotation: ArrayLike) -> Array:
     """Return ``rotation`` as a float array; RequestError unless it is a rotation matrix."""
-    matrix = np.asarray(rotation, dtype=float)
+    matrix = as_floats('target orientation', rotation)
     # A rotation's entries are within [-1, 1]: checked first, so that R R^T cannot overflow;
     # then all 9 entries of R R^T within the tolerance of I.
     if matrix.shape != (3, 3) or not bounded(matrix.ravel(), 1.0 + _ROTATION_SLACK):
@@ -150,7 +150,7 @@ def checked_configuration(name: str, q: ArrayLike, n: int) -> Array:
         Not ``n`` finite values within +-MAX_COORDINATE; ``name`` ('seed', 'q') says which.
 
     """
-    configuration = np.asarray(q, dtype=float)
+    configuration = as_floats(name, q)
     if configuration.shape != (n,):
         raise RequestError(f'{name} must have {n} values, got shape {configuration.shape}')
     require_bounded(name, configuration)
@@ -167,6 +167,22 @@ def check_position(position: Array, reach: float) -> None:
             raise RequestError(f'target position must be finite, got {position.tolist()}')
         raise RequestError(f'target position {position.tolist()} is farther than {reach:.4g} m '
                            'from the base frame: beyond any pose this arm can approach')
+
+
+def as_floats(name: str, values: ArrayLike) -> Array:
+    """Return ``values`` as a float array; RequestError if they are no numbers."""
+    try:
+        return np.asarray(values, dtype=float)
+    except (TypeError, ValueError, ArithmeticError):   # a string, a ragged list, a Decimal sNaN
+        raise RequestError(f'{name} must be numbers, got {values!r:.100}') from None
+
+
+def as_float(name: str, value: float) -> float:
+    """Return ``value`` as a float; RequestError if it is no number."""
+    try:
+        return float(value)
+    except (TypeError, ValueError, ArithmeticError):
+        raise RequestError(f'{name} must be a number, got {value!r:.100}') from None
 
 
 def require_bounded(name: str, values: Array, bound: float = MAX_COORDINATE) -> None:

@@ -7,12 +7,14 @@ Warnings are errors here, so a RuntimeWarning (an overflow, an invalid value) fa
 """
 
 import dataclasses
+from decimal import Decimal
 import math
 import warnings
 
 from hypothesis import assume, given, HealthCheck, settings, strategies as st
 import numpy as np
-from pa10_active_set_ik import ActiveSetIK, PeriodBudget, RequestError
+from pa10_active_set_ik import ActiveSetIK, PeriodBudget, quaternion_to_rotation, \
+    RequestError, rotation_to_quaternion
 from pa10_active_set_ik.ik.motion_limits import unbrakeable
 from pa10_active_set_ik.ros.files import load_config
 from pa10_active_set_ik.ros.paths import path_times, resample
@@ -138,3 +140,51 @@ def test_a_budget_that_is_not_positive_is_refused(budget):
                        budget=PeriodBudget(budget))
     with pytest.raises(RequestError, match='time_budget must be a positive number'):
         ik.solve([0.4, 0.2, 0.6], CONFIG.initial_positions, time_budget=budget)
+
+
+HOME = list(CONFIG.initial_positions)
+TARGET = [0.4, 0.2, 0.6]
+# Each public entry with one value replaced: everything the Python API takes that is a number.
+ENTRIES = {
+    'solve target': lambda x: solver('coupled', 0.0).solve([x, 0.2, 0.6], HOME),
+    'solve orientation': lambda x: solver('coupled', 0.5).solve(TARGET, HOME, [[x, 0, 0],
+                                                                               [0, 1, 0],
+                                                                               [0, 0, 1]]),
+    'solve seed': lambda x: solver('coupled', 0.0).solve(TARGET, [x] + HOME[1:]),
+    'solve time_budget': lambda x: solver('coupled', 0.0).solve(TARGET, HOME, time_budget=x),
+    'period q': lambda x: solver('coupled', 0.0).step_period([x] + HOME[1:], TARGET, DT),
+    'period dt': lambda x: solver('coupled', 0.0).step_period(HOME, TARGET, x),
+    'period velocity': lambda x: solver('coupled', 0.0).step_period(
+        HOME, TARGET, DT, velocity=[x] + [0.0] * (MODEL.n - 1)),
+    'period budget': lambda x: solver('coupled', 0.0).step_period(HOME, TARGET, DT,
+                                                                  budget=PeriodBudget(x)),
+    'brake q': lambda x: solver('coupled', 0.0).brake([x] + HOME[1:], None, DT, TARGET),
+    'track positions': lambda x: solver('coupled', 0.0).track([[0.4, x, 0.6]], DT, HOME),
+    'track dt': lambda x: solver('coupled', 0.0).track([TARGET], x, HOME),
+    'frame_state': lambda x: MODEL.frame_state([x] + HOME[1:]),
+    'quaternion_to_rotation': lambda x: quaternion_to_rotation([x, 0.0, 0.0, 1.0]),
+}
+NO_NUMBERS = ['a', Decimal('sNaN'), object(), [1.0, 2.0], 1j]
+
+
+@pytest.mark.parametrize('entry', ENTRIES)
+@pytest.mark.parametrize('value', NO_NUMBERS + [Decimal('NaN')], ids=repr)
+def test_what_is_no_number_is_refused_as_a_request_error(entry, value):
+    """A string, an object, a Decimal NaN, a nested list: RequestError, not numpy's own errors."""
+    with pytest.raises(RequestError):
+        ENTRIES[entry](value)
+
+
+@pytest.mark.parametrize('value', NO_NUMBERS, ids=repr)
+def test_a_rotation_of_no_numbers_has_no_quaternion(value):
+    with pytest.raises(RequestError, match='rotation must be numbers'):
+        rotation_to_quaternion([[value, 0, 0], [0, 1, 0], [0, 0, 1]])
+
+
+def test_numbers_of_other_types_are_taken_as_their_floats():
+    ik = solver('coupled', 0.0)
+    as_floats = ik.step_period(HOME, TARGET, DT, velocity=[0.0] * MODEL.n)
+    as_others = ik.step_period([Decimal(float(value)) for value in HOME],   # the same values
+                               [Decimal(value) for value in TARGET], Decimal(DT),
+                               velocity=[0] * MODEL.n)
+    np.testing.assert_array_equal(as_others.q, as_floats.q)
