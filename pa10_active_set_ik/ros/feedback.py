@@ -9,6 +9,7 @@ band around the newest one, and starts again from it when the arm has left its c
 (doc/design.md, "The arm in the loop").
 """
 
+from collections import Counter
 from dataclasses import dataclass
 from enum import IntEnum, StrEnum
 import math
@@ -128,6 +129,9 @@ class ChainOrder:
         except (TypeError, ArithmeticError):    # not numbers (a Decimal NaN): the Python API's
             raise RequestError(f'positions not numbers: {list(q)[:10]}') from None
         outside = not inside and self._outside(q, limits)
+        # Floats from here on, whatever numbers the Python API gave (a Decimal's arithmetic
+        # with floats fails); within MAX_COORDINATE once checked, so none overflows.
+        q = tuple(map(float, q))
         return q, self._pick(velocities) if len(velocities) == len(names) else None, outside
 
     def _outside(self, q: Floats, limits: tuple[Floats, Floats] | None) -> bool:
@@ -143,8 +147,8 @@ class ChainOrder:
     def _find(self, names: tuple[str, ...]) -> list[int] | None:
         where = {name: k for k, name in enumerate(names)}
         if len(where) != len(names):
-            twice = sorted({name for name in names if names.count(name) > 1})
-            raise RequestError(f'joints named more than once: {twice}')
+            twice = sorted(name for name, count in Counter(names).items() if count > 1)
+            raise RequestError(f'{len(twice)} joints named more than once: {twice[:10]}')
         missing = [name for name in self.chain if name not in where]
         if len(missing) == len(self.chain):
             return None
@@ -266,6 +270,7 @@ class ArmFeedback:
         age = now - newest.received
         if age < 0.0:       # the node's clock went back (a simulator's reset): age it from now
             self._newest = newest = self._seen = newest._replace(received=now)
+            self._refused_since = -math.inf     # and take the stamps that start again
             age = 0.0
         config = self.config        # one configuration for the whole period
         timeout, tolerance = config.state_timeout, config.resync_tolerance

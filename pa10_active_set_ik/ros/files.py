@@ -90,7 +90,9 @@ def parameters_file_error(args) -> str:
     A file that is no YAML, or an empty list ([]) for this node: rcl reads an empty list as a
     parameter without a value, which rclpy then refuses to declare (with a traceback).
     """
-    for flag, value in zip(args, args[1:]):
+    for flag, value, read in _argument_pairs(args):
+        if not read:
+            continue
         if flag == '--params-file':
             try:
                 given = read_parameters_file(Path(value))
@@ -119,8 +121,12 @@ def parameters_files_missing(args, node: str) -> list[str]:
     its default without a word, and a file shared by several nodes may hold none for this one.
     """
     said = []
-    for flag, value in zip(args, args[1:]):
+    for flag, value, read in _argument_pairs(args):
         if flag != '--params-file':
+            continue
+        if not read:
+            said.append(f'--params-file {value} is outside --ros-args: rcl does not read it, '
+                        'its parameters are not used')
             continue
         try:
             sections = list(_sections(yaml.safe_load(Path(value).read_text())))
@@ -149,3 +155,13 @@ def _names(key: str, node: str) -> bool:
     pattern = ''.join('(/[^/]+)*' if part == '**' else '/[^/]+' if part == '*'
                       else '/' + re.escape(part) for part in key.strip('/').split('/'))
     return re.fullmatch(pattern, node) is not None
+
+
+def _argument_pairs(args):
+    """Yield each argument with the next and whether rcl reads it: after --ros-args, before --."""
+    read = False
+    for flag, value in zip(args, args[1:]):
+        if flag in ('--ros-args', '--'):
+            read = flag == '--ros-args'
+        else:
+            yield flag, value, read

@@ -229,6 +229,20 @@ def test_a_file_is_named_where_no_section_names_the_node(tmp_path, document, nod
                      'parameters are not used'] if named else [])
 
 
+@pytest.mark.parametrize('before, after', [([], []), (['--ros-args', '--'], []),
+                                           (['--ros-args', '-p', 'a:=1', '--'], ['--ros-args'])],
+                         ids=['no --ros-args', 'after --', 'between sections'])
+def test_a_params_file_outside_ros_args_is_named_as_read_by_no_one(tmp_path, before, after):
+    """rcl reads --params-file only after --ros-args and before --: a file elsewhere is unused."""
+    path = tmp_path / 'mine.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    learning_rate: []\n')     # rcl would fail
+    args = ['ik_node', *before, '--params-file', str(path), *after]
+    assert parameters_files_missing(args, '/pa10_ik') == [
+        f'--params-file {path} is outside --ros-args: rcl does not read it, its parameters are '
+        'not used']
+    assert parameters_file_error(args) == ''
+
+
 def test_a_continuous_joint_has_no_position_limits_unless_configured(tmp_path):
     urdf = tmp_path / 'wrist.urdf'
     urdf.write_text("""<robot name="wrist"><link name="base_link"/><link name="a"/>

@@ -280,6 +280,10 @@ def test_a_state_beyond_a_limit_not_enforced_is_not_reported():
     # A Decimal NaN signals when ordered.
     (NAMES, [0.0] * 6 + [Decimal('sNaN')], 'positions not numbers'),
     (NAMES, [Decimal('NaN')] + [0.0] * 6, 'positions not numbers'),
+    # Each name twice: the reason names ten and the count (it is published in ik_status).
+    (NAMES + [f'x{k}' for k in range(3000)] * 2, [0.0] * 6007,
+     r"^3000 joints named more than once: \['x0', 'x1', 'x10', 'x100', 'x1000', 'x1001', "
+     r"'x1002', 'x1003', 'x1004', 'x1005'\]$"),
 ])
 def test_bad_measured_states_are_refused_and_counted(names, positions, reason):
     loop = Loop(SimulatedArm(CONFIG.initial_positions))
@@ -343,14 +347,22 @@ def test_after_one_state_stamped_in_the_future_the_stamps_start_again_past_state
     assert report.feedback == Feedback.TRACKING and report.measured_stamp == now
 
 
-def test_after_the_clock_went_back_the_stamps_start_again():
-    """A simulator reset on sim time: its clock and stamps start again from 0."""
+@pytest.mark.parametrize('period_first', [False, True], ids=['state first', 'period first'])
+def test_after_the_clock_went_back_the_stamps_start_again(period_first):
+    """
+    A simulator reset on sim time: its clock and stamps start again from 0.
+
+    Also where a period runs after the reset before its first state (a simulator paused on
+    reset, or publishing slower than control_rate): that period ages the newest from now.
+    """
     tracker, now = GoalTracker(CONFIG), 100.0
     for _ in range(20):
         now += DT
         assert measured(tracker, now, now)
         tracker.cycle(now)
     now = 0.0
+    if period_first:
+        tracker.cycle(DT / 2)
     for _ in range(5):
         now += DT
         assert measured(tracker, now, now)
@@ -902,3 +914,36 @@ def test_velocity_commands_around_a_failed_control_cycle_keep_the_acceleration_l
     assert np.all(change <= limit * (1 + 1e-9) + 1e-9), (
         f'period {worst[0] + 1}, joint{worst[1] + 1}: the velocity command changed by '
         f'{change[worst]:.3g} rad/s^2 against {limit[worst[1]]:.3g}')
+
+
+class CountedName(str):
+    """A joint name that counts the comparisons made with names of its kind."""
+
+    comparisons = 0
+
+    def __eq__(self, other):
+        CountedName.comparisons += 1
+        return str.__eq__(self, other)
+
+    __hash__ = str.__hash__
+
+
+def test_a_joint_named_twice_among_many_is_found_in_linear_time():
+    """The loop reads the states itself: one JointState of many names must not stall it."""
+    names = [CountedName(name) for name in NAMES + [f'extra{k}' for k in range(5000)]]
+    names.append(CountedName('extra0'))
+    CountedName.comparisons = 0
+    with pytest.raises(RequestError, match=r"^1 joints named more than once: \['extra0'\]$"):
+        ChainOrder(tuple(NAMES)).state(names, [0.0] * len(names), [])
+    assert CountedName.comparisons < 10 * len(names)      # each name with every other: 25e6
+
+
+def test_a_state_of_finite_decimal_positions_is_followed_on_floats():
+    """The Python API: a Decimal passes the checks, and would then fail in float arithmetic."""
+    commands = []
+    for kind in (float, Decimal):
+        tracker = GoalTracker(CONFIG)
+        tracker.measure(NAMES, list(map(kind, CONFIG.initial_positions.tolist())), [], 0.0, 0.0)
+        tracker.follow(Goal(Mode.POINT, TARGET))
+        commands.append([tracker.cycle(k * DT).q for k in (1, 2, 3)])
+    np.testing.assert_array_equal(commands[1], commands[0])
