@@ -12,6 +12,8 @@ from ..ik.loop import ShouldStop
 from ..ik.model import pose_errors
 from ..ik.solver import ActiveSetIK
 
+STOPPING = 'the node is stopping'      # why a request or a path is refused or ended
+
 Array = NDArray[np.float64]
 
 

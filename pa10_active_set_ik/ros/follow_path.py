@@ -8,6 +8,7 @@ from the period after its acceptance".
 """
 
 from dataclasses import dataclass
+import threading
 import time
 
 from pa10_active_set_ik_interfaces.action import FollowPath
@@ -15,7 +16,7 @@ from rclpy.action import ActionServer, CancelResponse, GoalResponse
 
 from .conversions import duration
 from .path_plan import PathOutcome
-from .tracker import CycleReport, Goal, GoalTracker
+from .tracker import CycleReport, Goal, GoalTracker, Mode
 from ..exceptions import IKError
 
 FEEDBACK_PERIOD = 0.1       # s between two feedback messages of a running goal (10 Hz)
@@ -44,6 +45,8 @@ class FollowPathServer:
         self._cycles = 0
         self._closing = False
         self._wake = node.create_guard_condition(self._update)
+        self._sent = threading.Event()
+        self._after_sends = node.create_guard_condition(self._sent.set)
         node.create_timer(FEEDBACK_PERIOD, self._update)
         ActionServer(node, FollowPath, 'follow_path', self._finish,
                      goal_callback=self._on_goal, handle_accepted_callback=self._on_accepted,
@@ -58,6 +61,10 @@ class FollowPathServer:
         deadline = time.monotonic() + timeout
         while (self._runs or self._ended) and time.monotonic() < deadline:
             time.sleep(0.005)
+        # rclpy sends each result in a task of its own after _finish, and the executor runs
+        # the tasks it has before it waits for a guard condition.
+        self._after_sends.trigger()
+        self._sent.wait(max(0.0, deadline - time.monotonic()))
 
     def cycled(self, report: CycleReport) -> None:
         """Take the period the control loop just ran (its thread): wake the executor at an end."""

@@ -150,14 +150,16 @@ class IKNode(Node):
         """
         self._tracker.close()
         self._stopping.set()
-        self._follow_path.close(SHUTDOWN_WAIT)       # a goal being played is aborted
         threads = [t for t in (self._control_thread, self._planner) if t is not None]
-        for thread in threads:
-            thread.join(SHUTDOWN_WAIT)
+        if self._control_thread is not None:       # its last cycle, then the final command
+            self._control_thread.join(SHUTDOWN_WAIT)
         final = None if self._feedback is None else conversions.final_command(
             self._feedback.command_interface, len(self._names))
         if final is not None and self.context.ok():
             self._commands.publish(final)
+        self._follow_path.close(SHUTDOWN_WAIT)       # a goal being played is aborted
+        for thread in threads:
+            thread.join(SHUTDOWN_WAIT)
         close_all([self._solvers, self._paths])
         return not any(thread.is_alive() for thread in threads)
 

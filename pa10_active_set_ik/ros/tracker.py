@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from .answers import answer, SolveOutcome, SolveRequest
+from .answers import answer, SolveOutcome, SolveRequest, STOPPING
 from .config import NodeConfig
 from .feedback import ArmFeedback, beyond_limits, CommandInterface, Feedback, FeedbackStep
 from .path_plan import PathJob, PathOutcome, PathPlan, PathSolver
@@ -271,7 +271,7 @@ class GoalTracker:
         """Hold from now on: a path being solved stops, newer goals are ignored."""
         with self._lock:
             if self._goal.plan is not None:
-                self._goal.plan.end(PathOutcome.ABORTED, 'the node is stopping')
+                self._goal.plan.end(PathOutcome.ABORTED, STOPPING)
             self._goal, self._closed = IDLE, True
 
     def follow_path(self, targets: Array, rotations: Array | None,
@@ -284,6 +284,8 @@ class GoalTracker:
         """
         if self._feedback is not None and self._feedback.newest is None:
             raise RequestError('no measured joint state yet: a path starts from one')
+        if self._closed:
+            raise RequestError(STOPPING)
 
         def plan_from(ik: ActiveSetIK, config: NodeConfig, q: Array, velocity: Array):
             job = PathJob(targets, followed_rotation(config, rotations, use_orientation),
@@ -305,9 +307,9 @@ class GoalTracker:
             moved = not (np.array_equal(self._q, q0) and np.array_equal(self._velocity, v0))
             if self._config is not config or moved:
                 plan = plan_from(ik, self._config, self._q, self._velocity)
+            if self._closed:        # since the path was checked: nothing would end it
+                raise RequestError(STOPPING)
             goal = Goal(Mode.PATH, plan=plan, path_length=len(targets))
-            if self._closed:
-                return goal
             self._replace(goal)
         plan.start()
         return goal

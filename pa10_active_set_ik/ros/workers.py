@@ -21,7 +21,7 @@ import sys
 import threading
 import time
 
-from .answers import answer, failed, SolveRequest
+from .answers import answer, failed, SolveRequest, STOPPING
 from .config import build_config, load_model, NodeConfig
 from .path_plan import path_end_message, PathPlan
 from ..ik.results import TrackResult
@@ -269,7 +269,7 @@ class ServicePool:
         """Queue ``request``; the future's result is its SolveOutcome."""
         future: Future = Future()
         with self._lock:
-            reason = 'the node is stopping' if self._closed else self._refill()
+            reason = STOPPING if self._closed else self._refill()
             if not reason:
                 self._pending.append((next(self._calls), request, future))
                 self._dispatch()
@@ -292,7 +292,7 @@ class ServicePool:
             self._pending.clear()
             self._busy.clear()
         for _, request, future in stranded:
-            future.set_result(failed(request, 'the node is stopping'))
+            future.set_result(failed(request, STOPPING))
         return list(self._workers)
 
     def _start(self) -> Worker:
@@ -375,7 +375,7 @@ class PathWorker:
     def solve(self, plan: PathPlan) -> None:
         """Solve ``plan``'s samples in the worker; they reach ``plan.feed`` as they come."""
         with self._lock:
-            problem = 'the node is stopping' if self._closed else ''
+            problem = STOPPING if self._closed else ''
             if self._worker is None and not problem:
                 self._worker, why = started(self._start)
                 problem = why and f'no path solver could be started: {why}'

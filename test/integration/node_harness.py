@@ -247,6 +247,14 @@ def pose(position, frame_id: str = '') -> PoseStamped:
     return msg
 
 
+def line_path(count: int) -> Path:
+    """Return a path of ``count`` poses on a line in front of the arm, all stamped alike."""
+    path = Path()
+    for s in np.linspace(0.0, 1.0, count):
+        path.poses.append(pose([0.3 + 0.2 * s, 0.2 - 0.3 * s, 0.6 - 0.1 * s]))
+    return path
+
+
 def stream_until(client: Client, position, inbox: Inbox, predicate, timeout: float = 20.0):
     """Stream ``position`` on target_point until a message of ``inbox`` satisfies ``predicate``."""
     deadline = time.monotonic() + timeout

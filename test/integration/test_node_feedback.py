@@ -18,11 +18,13 @@ from fake_arm import assert_commands_within_limits, FakeArm
 from geometry_msgs.msg import Point
 from nav_msgs.msg import Path
 from node_harness import assert_stream_within_limits, Client, EXECUTABLE, IKNodeProcess, \
-    packaged_model, packaged_parameters, point, pose, stream_until
+    line_path, packaged_model, packaged_parameters, point, pose, stream_until
 import numpy as np
+from pa10_active_set_ik_interfaces.action import FollowPath
 from pa10_active_set_ik_interfaces.msg import IKStatus
 from pa10_active_set_ik_interfaces.srv import SolveIK
 import pytest
+from rclpy.action import ActionClient
 from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -416,21 +418,41 @@ def test_on_sim_time_stamps_ages_and_state_timeout_follow_the_simulators_clock(t
     assert code == 0 and 'Traceback' not in node.output()
 
 
-def test_velocity_commands_stopped_by_sigint_mid_motion_leave_the_arm_at_rest(tmp_path):
-    """A velocity controller holds its last command: the node's last one is zero."""
+@pytest.mark.parametrize('clients', [0, 3], ids=['alone', 'goals sent meanwhile'])
+def test_velocity_commands_stopped_by_sigint_mid_motion_leave_the_arm_at_rest(tmp_path, clients):
+    """A velocity controller holds its last command: the node's last one is zero, and at once."""
     node, arm = start(tmp_path, HOME, 'velocity', namespace='/velocity')
+    action = ActionClient(arm.node, FollowPath, 'follow_path')
+    sending = threading.Event()
+
+    def send_goals():        # back to back, as a behaviour tree retrying
+        while sending.is_set():
+            sent = action.send_goal_async(FollowPath.Goal(path=line_path(300)))
+            deadline = time.monotonic() + 1.0
+            while not sent.done() and time.monotonic() < deadline:
+                time.sleep(0.001)
     try:
         arm.wait_for_commands(5)
         stream_until(arm, np.array([-0.4, -0.4, 0.9]), arm.status,
                      lambda s: np.abs(arm.commands[-1][0].data).max() > 0.1)
+        sending.set()
+        for _ in range(clients):
+            threading.Thread(target=send_goals, daemon=True).start()
+        time.sleep(0.5 if clients else 0.0)
         assert node.interrupt() == 0
-        last = np.array(arm.commands[-1][0].data)
+        sending.clear()
+        commands = list(arm.commands)
         q = arm.q.copy()
         time.sleep(0.3)
     finally:
+        sending.clear()
+        action.destroy()
         arm.close()
         node.stop()
-    assert not np.any(last) and np.array_equal(arm.q, q)
+    assert not np.any(commands[-1][0].data) and np.array_equal(arm.q, q)
+    # Meanwhile the arm runs on at the last moving command: the final one is not held up.
+    moving = [arrival for msg, arrival, _ in commands if np.any(msg.data)]
+    assert commands[-1][1] - moving[-1] < 0.2, commands[-1][1] - moving[-1]
 
 
 # joint2 at 0.9 rad and a target beyond its upper limit: the commands press joint2 on it

@@ -16,9 +16,8 @@ import threading
 import time
 
 from action_msgs.msg import GoalStatus
-from nav_msgs.msg import Path
-from node_harness import ik_client, IKNodeProcess, packaged_parameters, point, pose, \
-    result_of, wait_until, write_parameters
+from node_harness import ik_client, IKNodeProcess, line_path, packaged_parameters, point, \
+    pose, result_of, wait_until, write_parameters
 import numpy as np
 from pa10_active_set_ik_interfaces.action import FollowPath
 from pa10_active_set_ik_interfaces.msg import IKStatus
@@ -57,13 +56,6 @@ def assert_clean_stop(process, *signals, gap: float = 0.05):
     output = process.output()
     assert code == 0 and 'Traceback' not in output and 'Error' not in output, \
         f'exit {code}:\n{output}'
-
-
-def line_path(count: int) -> Path:
-    path = Path()
-    for s in np.linspace(0.0, 1.0, count):
-        path.poses.append(pose([0.3 + 0.2 * s, 0.2 - 0.3 * s, 0.6 - 0.1 * s]))
-    return path
 
 
 @pytest.fixture
@@ -163,6 +155,39 @@ def test_a_follow_path_goal_being_played_gets_its_result(tmp_path, stopped, sign
             assert answer.result.message == 'the node is stopping'
         assert 0 < answer.result.samples_played < answer.result.samples
     finally:
+        action.destroy()
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_goals_sent_while_the_node_stops_each_get_a_result_or_a_rejection(
+        tmp_path, stopped, signum):
+    """A client sending goals back to back (a behaviour tree retrying) at the signal."""
+    process, client = start(tmp_path)
+    stopped.append((process, client))
+    action = ActionClient(client.node, FollowPath, 'follow_path')
+    accepted, sending = [], threading.Event()
+
+    def send_goals():
+        while sending.is_set():
+            sent = action.send_goal_async(FollowPath.Goal(path=line_path(200)))
+            deadline = time.monotonic() + 1.0
+            while not sent.done() and time.monotonic() < deadline:
+                time.sleep(0.001)
+            if sent.done() and sent.result().accepted:
+                accepted.append(sent.result().get_result_async())
+    try:
+        assert action.wait_for_server(10.0)
+        sending.set()
+        sender = threading.Thread(target=send_goals, daemon=True)
+        sender.start()
+        wait_until(lambda: len(accepted) >= 20, timeout=30.0, what='20 goals accepted')
+        assert_clean_stop(process, signum)
+        sending.clear()
+        sender.join(5.0)
+        wait_until(lambda: all(result.done() for result in accepted), timeout=3.0,
+                   what='a result for every accepted goal')
+    finally:
+        sending.clear()
         action.destroy()
 
 

@@ -233,7 +233,7 @@ def test_a_file_is_named_where_no_section_names_the_node(tmp_path, document, nod
                                            (['--ros-args', '-p', 'a:=1', '--'], ['--ros-args'])],
                          ids=['no --ros-args', 'after --', 'between sections'])
 def test_a_params_file_outside_ros_args_is_named_as_read_by_no_one(tmp_path, before, after):
-    """rcl reads --params-file only after --ros-args and before --: a file elsewhere is unused."""
+    """A file rcl does not read: --params-file is read only after --ros-args, before --."""
     path = tmp_path / 'mine.yaml'
     path.write_text('/**:\n  ros__parameters:\n    learning_rate: []\n')     # rcl would fail
     args = ['ik_node', *before, '--params-file', str(path), *after]
