@@ -105,15 +105,17 @@ class FollowPathServer:
             plan = run.goal.plan
             if plan.outcome is None:
                 self._feedback(run)
-            elif plan.outcome != PathOutcome.CANCELED or self._closing or self._at_rest(run):
+            elif plan.outcome != PathOutcome.CANCELED or self._closing or self._braked(run):
                 self._ended[uuid] = run        # before it leaves _runs: close() reads both
                 del self._runs[uuid]
                 if run is self._current:
                     self._current = None
                 run.handle.execute()      # rclpy calls _finish for the result
 
-    def _at_rest(self, run: Run) -> bool:
-        """Return whether a period after the cancel has run and left the arm at rest."""
+    def _braked(self, run: Run) -> bool:
+        """Return whether the canceled ``run`` is over: the arm at rest, or on a newer goal."""
+        if self._tracker.goal.mode != Mode.IDLE:
+            return True
         last = self._last
         return self._cycles > run.canceled_at and last is not None and not last.velocity.any()
 

@@ -157,6 +157,33 @@ def test_cancel_brings_the_arm_to_rest_then_reports_canceled(client, action):
     assert_stream_within_limits(MODEL, client.joint_states.messages(), PERIOD)
 
 
+@pytest.mark.parametrize('newer', ['action', 'target_point'])
+def test_a_canceled_goal_gets_its_result_when_a_newer_goal_keeps_the_arm_moving(
+        client, action, newer):
+    """A client that cancels to send another goal, or streams targets: the arm never rests."""
+    client.joint_states.clear()
+    handle, result = send(action, line_goal(20.0))
+    client.status.wait_for(lambda s: s.mode == IKStatus.MODE_PATH and s.path_index > 20)
+    result_of(handle.cancel_goal_async())
+    if newer == 'action':
+        second, second_result = send(action, line_goal(8.0))
+        assert second.accepted
+    deadline, k = time.monotonic() + 3.0, 0       # braking from full speed takes < 0.3 s
+    while time.monotonic() < deadline and not result.done():
+        if newer == 'target_point':        # back and forth between the line's ends
+            client.points.publish(point(START if (k // 50) % 2 else END))
+            k += 1
+        time.sleep(0.01)
+    assert result.done(), 'the canceled goal has no result 3 s after its cancel'
+    answer = result.result()
+    assert answer.status == GoalStatus.STATUS_CANCELED
+    assert answer.result.outcome == FollowPath.Result.CANCELED
+    if newer == 'action':
+        result_of(second.cancel_goal_async())
+        assert result_of(second_result).status == GoalStatus.STATUS_CANCELED
+    assert_stream_within_limits(MODEL, client.joint_states.messages(), PERIOD)
+
+
 @pytest.mark.parametrize('newer', ['action', 'target_path', 'target_point', 'target_pose'])
 def test_a_newer_goal_of_any_kind_preempts_the_running_one(client, action, newer):
     client.joint_states.clear()
