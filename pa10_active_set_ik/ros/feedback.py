@@ -52,6 +52,14 @@ class Feedback(IntEnum):
     #                  farther beyond a limit than commanded
 
 
+class _Hold(IntEnum):
+    """Why the node holds (Feedback.STALE): each reason is said when it begins."""
+
+    NONE = 0
+    SILENCE = 1         # no good measured state for state_timeout
+    OFF_LIMITS = 2      # a state farther beyond a limit than commanded
+
+
 @dataclass(frozen=True)
 class FeedbackConfig:
     """The feedback parameters: the commands' form and the measured state's tolerances."""
@@ -197,7 +205,7 @@ class ArmFeedback:
         self._newest: Measured | None = None
         self._refused_since: float | None = None     # s: the first of older stamps in a row
         self._started = False
-        self._stale = False
+        self._held = _Hold.NONE
         self._said_outside = False      # the last state reported was beyond a limit
         self._seen: Measured | None = None     # the newest state at the last period
         self._unchanged = 0       # periods run since a new measured state arrived
@@ -275,8 +283,8 @@ class ArmFeedback:
         config = self.config        # one configuration for the whole period
         timeout, tolerance = config.state_timeout, config.resync_tolerance
         if age > timeout and self._unchanged * period > timeout:
-            first = not self._stale
-            self._stale = True
+            first = self._held != _Hold.SILENCE
+            self._held = _Hold.SILENCE
             refused = f'; the last one refused: {self._refusal}' if self._refusal else ''
             message = (f'no good measured joint state for {age:.3g} s (state_timeout '
                        f'{timeout:g} s){refused}: braking to rest and holding') if first else ''
@@ -290,8 +298,8 @@ class ArmFeedback:
             # Back from a silence within the tolerance: the arm kept to the commands, which
             # go on from where they are; a start from the state would jump back to it.
             message = ('measured joint state back within resync_tolerance: following on from '
-                       'the commands') if self._stale else ''
-            self._stale = False
+                       'the commands') if self._held else ''
+            self._held = _Hold.NONE
             if newest.outside is not self._said_outside:
                 message = '; '.join(filter(None, (message, self._outside_news(newest, model))))
             return FeedbackStep(Feedback.TRACKING, q, velocity, band, False, message, age,
@@ -308,7 +316,7 @@ class ArmFeedback:
         # moves (pushed by hand, after the node stalled, or at start-up).
         limits = model.velocity_limits
         moving = clip(_velocity(newest.velocities, len(positions)), -limits, limits)
-        self._started, self._stale = True, False
+        self._started, self._held = True, _Hold.NONE
         outside = self._outside_news(newest, model)
         return FeedbackStep(Feedback.TRACKING, measured, moving, band, True,
                             message + (f'; {outside}' if outside else ''), age, newest.stamp,
@@ -331,8 +339,8 @@ class ArmFeedback:
         commanded past its limits without end. So the node holds until the state is back
         within resync_tolerance of the commands, or inside the limits (then a resync).
         """
-        first = not self._stale
-        self._stale = True
+        first = self._held != _Hold.OFF_LIMITS
+        self._held = _Hold.OFF_LIMITS
         joints = ', '.join(n for n, f in zip(self._names, farther.tolist()) if f)
         message = (f'measured joint state off the commands by more than resync_tolerance, '
                    f'{joints} farther beyond a limit than commanded (an offset between the '

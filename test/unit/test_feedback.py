@@ -220,6 +220,24 @@ def test_an_arm_moved_while_silent_is_resynchronised_when_it_speaks_again():
     assert_command_within_limits(back, loop.measured, np.zeros(MODEL.n))
 
 
+def test_an_arm_back_from_a_silence_farther_beyond_a_limit_is_held_saying_why():
+    """Pushed past joint2's limit while silent: still held, and the reason is the new one."""
+    loop = Loop(SimulatedArm(CONFIG.initial_positions))
+    loop.period()
+    periods = int(CONFIG.feedback.state_timeout / DT) + 5
+    report, _, _ = silent_for(loop, periods, loop.tracker.q, loop.tracker.velocity)
+    assert report.feedback == Feedback.STALE
+    assert loop.tracker.message.startswith('no good measured joint state')
+    loop.arm.q[1] = MODEL.upper[1] + 0.4
+    loop.arm.blocked = {'joint2'}         # held there by a hand
+    for _ in range(5):
+        report = loop.period()
+    assert report.feedback == Feedback.STALE and report.measured_age < 0.05
+    assert 'joint2 farther beyond a limit than commanded' in loop.tracker.message
+    silent_for(loop, periods, loop.tracker.q, loop.tracker.velocity)
+    assert loop.tracker.message.startswith('no good measured joint state')
+
+
 def test_a_state_beyond_a_limit_moves_only_back_inside():
     outside = CONFIG.initial_positions.copy()
     outside[1] = MODEL.upper[1] + 0.01
