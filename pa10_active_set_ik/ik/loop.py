@@ -32,6 +32,7 @@ PERIOD_PROGRESS = 1e-4      # a held period ends on a step gaining under this of
 PERIOD_GAIN = 1e-3          # ... or, for ProgressStop.GAIN, of the period's gain so far
 PLATEAU_FRACTION = 0.5      # a search stalls when its cost has not fallen by this ...
 PLATEAU_ITERATIONS = 3      # ... over this many iterations
+SEED_HELD_FRACTION = 0.85   # the first attempt stalls on a held step not below this of the cost
 ATTEMPT_ITERATIONS = 30     # the iterations of one attempt of a restarted search
 POSTURE_CORRECTIONS = 2     # primary iterations that may correct a period's posture step
 COST_FLOOR = 5e-7           # a period's posture step may raise J to this times tolerance^2
@@ -70,14 +71,15 @@ class Plateau(NamedTuple):
     iterations
         STALLED once the cost has not fallen by PLATEAU_FRACTION over this many iterations.
     held
-        Also STALLED after a step that a joint limit held and that did not lower the cost by
-        PLATEAU_FRACTION (doc/design.md, "Restarts, plateau stop and damping on several
-        arms").
+        Also STALLED after a step that a joint limit held and that left the cost above this
+        fraction of the cost before it (PLATEAU_FRACTION from a restart seed,
+        SEED_HELD_FRACTION from the caller's), or None: no such stop (doc/design.md,
+        "Restarts, plateau stop and damping on several arms").
 
     """
 
     iterations: int = PLATEAU_ITERATIONS
-    held: bool = False
+    held: float | None = None
 
 
 class Budget(NamedTuple):
@@ -219,7 +221,8 @@ def search(rule: StepRule, tip_state: TipState, target: Target, q: Array, budget
             span = plateau.iterations
             if loop.iterations >= span and loop.cost > PLATEAU_FRACTION * costs[-1 - span]:
                 return loop.run(Status.STALLED)
-            if plateau.held and loop.cost > PLATEAU_FRACTION * costs[-2] and _limit_held(loop):
+            if (plateau.held is not None and loop.cost > plateau.held * costs[-2]
+                    and _limit_held(loop)):
                 return loop.run(Status.STALLED)
     return loop.run(Status.CONVERGED)
 

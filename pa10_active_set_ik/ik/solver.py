@@ -17,7 +17,8 @@ from numpy.typing import ArrayLike, NDArray
 from .bounds import containing, StepBounds
 from .coupled_rule import CoupledRule
 from .loop import ATTEMPT_ITERATIONS, Budget, COST_FLOOR, period, PeriodBudget, \
-    PeriodRules, Plateau, ProgressStop, Run, search, settle, ShouldStop
+    PeriodRules, Plateau, PLATEAU_FRACTION, ProgressStop, Run, search, SEED_HELD_FRACTION, \
+    settle, ShouldStop
 from .model import ArmModel
 from .motion_limits import braking_step, goal_step, JointLimits, Leash, motion_box, \
     TargetMotion
@@ -38,7 +39,8 @@ SETTLE_PERIODS = 200     # track(): periods onto the last target before braking 
 MIN_PERIOD, MAX_PERIOD = 1e-6, 3600.0     # s; the control periods a call may ask for
 # When a restarted search's first attempt gives up, and when an attempt from a restart seed
 # does (made once: a NamedTuple built by keyword costs as much as a numpy call).
-_FIRST_PLATEAU, _RESTART_PLATEAU = Plateau(), Plateau(held=True)
+_FIRST_PLATEAU = Plateau(held=SEED_HELD_FRACTION)
+_RESTART_PLATEAU = Plateau(held=PLATEAU_FRACTION)
 
 
 class ActiveSetIK:
@@ -510,7 +512,7 @@ class ActiveSetIK:
         cut_short = (Status.TIME_BUDGET, Status.INTERRUPTED)
         rule = self._rule(target, bounds)
         while True:
-            # Attempts from restart seeds also end on a held step that does not pay.
+            # Every attempt also ends on a held step that does not pay, a restart's sooner.
             run = search(rule, self.model.tip_state, target, q,
                          Budget(min(remaining, ATTEMPT_ITERATIONS), deadline, should_stop),
                          _RESTART_PLATEAU if restarts else _FIRST_PLATEAU)

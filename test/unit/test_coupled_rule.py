@@ -168,7 +168,7 @@ def test_an_attempt_stalls_only_on_a_plateau_a_step_a_limit_held_or_no_descent(
     def attempt(iterations):
         rule = CoupledRule(weight, ARM.n, StepBounds(ARM.lower, ARM.upper, reach))
         return loop.search(rule, ARM.tip_state, request, seed, loop.Budget(iterations),
-                           loop.Plateau(held=True))
+                           loop.Plateau(held=loop.PLATEAU_FRACTION))
 
     run = attempt(loop.ATTEMPT_ITERATIONS)
     assert ARM.within_limits(run.q)
@@ -190,15 +190,17 @@ def test_an_attempt_stalls_only_on_a_plateau_a_step_a_limit_held_or_no_descent(
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(points, configurations, configurations, st.sampled_from([0.0, 0.3]))
-def test_the_first_attempt_is_the_seeds_own_descent_without_the_held_stop(
+def test_the_first_attempt_is_the_seeds_own_descent_with_the_seeds_held_stop(
         target, seed, q_r, weight):
-    # A solve that converges from its seed gives the answer of the plain descent from it.
+    # A solve that converges from its seed gives the answer of the descent from it, which
+    # ends on a held step only if the step gains under 1 - SEED_HELD_FRACTION of the cost.
     config = SolverSettings(method='coupled', orientation_weight=weight, max_iterations=300)
     rotation = ARM.pose(q_r)[:3, :3] if weight else None
     request = checked_target(config, target, rotation, ARM.target_bound)
     rule = CoupledRule(weight, ARM.n, StepBounds(ARM.lower, ARM.upper))
     first = loop.search(rule, ARM.tip_state, request, seed,
-                        loop.Budget(loop.ATTEMPT_ITERATIONS), loop.Plateau())
+                        loop.Budget(loop.ATTEMPT_ITERATIONS),
+                        loop.Plateau(held=loop.SEED_HELD_FRACTION))
     result = ActiveSetIK(ARM, config).solve(target, seed, rotation)
     if first.status == Status.CONVERGED:
         assert result.restarts == 0 and result.q.tobytes() == first.q.tobytes()

@@ -7,7 +7,7 @@ import hypothesis.extra.numpy as hnp
 import numpy as np
 from pa10_active_set_ik import Case, SolverSettings, Status
 from pa10_active_set_ik.ik.loop import Budget, period, PERIOD_GAIN, PERIOD_PROGRESS, \
-    PeriodRules, Plateau, ProgressStop, search
+    PeriodRules, Plateau, PLATEAU_FRACTION, ProgressStop, search, SEED_HELD_FRACTION
 from pa10_active_set_ik.ik.target import checked_target
 import pytest
 
@@ -137,16 +137,16 @@ def test_the_plateau_stop_ends_an_attempt_whose_cost_stops_halving():
 
 
 class HeldStride(Gradient):
-    """A rule whose steps remove a quarter of the error, joint 0 held by a bound of ``case``."""
+    """A rule whose steps remove ``stride`` of the error, joint 0 held by a bound of ``case``."""
 
-    def __init__(self, case):
+    def __init__(self, case, stride=0.25):
         super().__init__(0.0)
-        self.case = case
+        self.case, self.stride = case, stride
         self.held = None if case == Case.FREE else np.array([1, 0, 0], np.int8)
 
     def propose(self, q, jacobian, cost, position_error, rotation_error):
         self.proposed += 1
-        return q + 0.25 * np.linalg.solve(A, -position_error)
+        return q + self.stride * np.linalg.solve(A, -position_error)
 
     def cases(self, q):
         return np.array([self.case, Case.FREE, Case.FREE], np.int8)
@@ -157,14 +157,28 @@ def test_a_step_a_joint_limit_holds_ends_a_held_stop_attempt_unless_it_halves_th
     target = np.array([0.3, -0.2, 0.4])
     request, q = checked_target(SETTINGS, target, None), np.zeros(3)
     # Each step lowers the cost by 1 - 0.75^2 ~ 44 %: not half, but more than half over 3.
-    run = search(HeldStride(case), tip_state, request, q, Budget(1000), Plateau(3, held=True))
+    run = search(HeldStride(case), tip_state, request, q, Budget(1000),
+                 Plateau(3, held=PLATEAU_FRACTION))
     if case in (Case.POSITION, Case.BOTH):
         assert run.status == Status.STALLED and run.iterations == 1
     else:       # free, or held by a motion bound only: the descent goes on
         assert run.status == Status.CONVERGED and run.iterations > 3
-    for plateau in (Plateau(3), None):
+    for plateau in (Plateau(3), Plateau(3, held=SEED_HELD_FRACTION), None):
         assert search(HeldStride(case), tip_state, request, q, Budget(1000),
                       plateau).status == Status.CONVERGED
+
+
+@pytest.mark.parametrize('case', list(Case))
+def test_the_seeds_attempt_ends_on_a_held_step_only_if_it_gains_under_its_fraction(case):
+    target = np.array([0.3, -0.2, 0.4])
+    request, q = checked_target(SETTINGS, target, None), np.zeros(3)
+    # Each step lowers the cost by 1 - 0.95^2 ~ 10 %, under 1 - SEED_HELD_FRACTION.
+    run = search(HeldStride(case, 0.05), tip_state, request, q, Budget(1000),
+                 Plateau(3, held=SEED_HELD_FRACTION))
+    if case in (Case.POSITION, Case.BOTH):
+        assert run.status == Status.STALLED and run.iterations == 1
+    else:       # the three-iteration plateau ends it
+        assert run.status == Status.STALLED and run.iterations == 3
 
 
 def test_a_held_period_ends_by_its_progress_stop_where_an_independent_count_says():
