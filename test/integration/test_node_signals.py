@@ -152,7 +152,8 @@ def test_a_follow_path_goal_being_played_gets_its_result(tmp_path, stopped, sign
         else:
             assert answer.status == GoalStatus.STATUS_ABORTED
             assert answer.result.outcome == FollowPath.Result.ABORTED
-            assert answer.result.message == 'the node is stopping'
+            # (a loaded machine adds how long the playback waited for the solver)
+            assert answer.result.message.split('; ')[0] == 'the node is stopping'
         assert 0 < answer.result.samples_played < answer.result.samples
     finally:
         action.destroy()

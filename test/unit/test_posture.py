@@ -89,8 +89,19 @@ def test_posture_step_is_in_the_null_space_inside_the_box_and_optimal(problem):
         assert np.all(pull[at_lower & ~at_upper] <= 1e-7)
 
 
+# J all but holds the goal (found by hypothesis): its projection 3e-12 against |goal| 0.1.
+_ROUNDING_SIZED = (np.array([[0, 0, 0, 1.0, 0, 0, 0], [0, 0, 0, 0, 0, -3.16759278632651e-11, 1],
+                             [0, 0, 0, 0, 1, 0, 0]]),
+                   np.array([0, 0, 0, 0, 0, -0.014391824840279201, 0]),
+                   np.array([0, 0, 0, 0, 0, -0.014391824840279201, 0.1]),
+                   np.array([0, 0, 0, 0, 0, -0.5143918248402792, -0.4]),
+                   np.array([0, 0, 0, 0, 0, -0.014391824840279201, 0.1]), np.zeros(7, dtype=bool),
+                   np.array([0, 0, 0, 0, 0, -0.014391824840279201, 0]), 0.1)
+
+
 @settings(max_examples=300, deadline=None)
 @given(qp_problems())
+@example(_ROUNDING_SIZED)
 def test_a_shortened_posture_step_is_the_projection_cut_at_the_box(problem):
     jacobian, q, trial, lower, upper, held, rest, gain = problem
     delta = Posture(rest, gain, shorten=True).step(jacobian, q, trial, held, lower, upper)
@@ -111,8 +122,11 @@ def test_a_shortened_posture_step_is_the_projection_cut_at_the_box(problem):
         projection = np.zeros(7)
         projection[free] = basis @ (basis.T @ goal[free])
         scale = delta @ projection / max(projection @ projection, 1e-300)
-        assert -1e-9 <= scale <= 1 + 1e-9
         tolerance = (1e-8 + 10 * SINGULAR * condition) * (1 + np.linalg.norm(goal))
+        # Along a projection of rounding size (J nearly holds the goal), delta's rounding
+        # errors alone move the scale: they are held to the tolerance, not to the projection.
+        slack = tolerance / max(np.linalg.norm(projection), 1e-300)
+        assert -1e-9 - slack <= scale <= 1 + 1e-9 + slack
         assert np.allclose(delta, scale * projection, atol=tolerance)
     assert np.sum((delta - goal) ** 2) <= np.sum(goal ** 2) + 1e-12
 
