@@ -206,6 +206,7 @@ class ArmFeedback:
         self._refused_since: float | None = None     # s: the first of older stamps in a row
         self._started = False
         self._held = _Hold.NONE
+        self._resync_at = config.resync_tolerance     # rad: the tolerance deciding a resync
         self._said_outside = False      # the last state reported was beyond a limit
         self._seen: Measured | None = None     # the newest state at the last period
         self._unchanged = 0       # periods run since a new measured state arrived
@@ -282,7 +283,9 @@ class ArmFeedback:
             age = 0.0
         config = self.config        # one configuration for the whole period
         timeout, tolerance = config.state_timeout, config.resync_tolerance
-        if age > timeout and self._unchanged * period > timeout:
+        # Once silent, only a newer state ends the hold (not a longer state_timeout).
+        silent = self._held is _Hold.SILENCE and self._unchanged > 0
+        if silent or (age > timeout and self._unchanged * period > timeout):
             first = self._held != _Hold.SILENCE
             self._held = _Hold.SILENCE
             refused = f'; the last one refused: {self._refusal}' if self._refusal else ''
@@ -294,7 +297,11 @@ class ArmFeedback:
         gap = max(map(abs, map(sub, q.tolist(), positions)))
         # The band the commands keep to around the state, on either side.
         band = Leash(positions, LEASH_FRACTION * tolerance)
-        if self._started and gap <= tolerance:
+        # A tolerance narrowed at run time decides resyncs once the gap is within it: until
+        # then the narrower band pulls the commands in, and the wider one still decides.
+        if gap <= tolerance or tolerance > self._resync_at:
+            self._resync_at = tolerance
+        if self._started and gap <= self._resync_at:
             # Back from a silence within the tolerance: the arm kept to the commands, which
             # go on from where they are; a start from the state would jump back to it.
             message = ('measured joint state back within resync_tolerance: following on from '
@@ -305,7 +312,7 @@ class ArmFeedback:
             return FeedbackStep(Feedback.TRACKING, q, velocity, band, False, message, age,
                                 newest.stamp, gap)
         measured = newest.q
-        off = np.abs(q - measured) > tolerance
+        off = np.abs(q - measured) > self._resync_at
         if self._started and limits_enforced:
             # Of the joints that left the commands: a hair past a limit elsewhere is no offset.
             farther = off & (beyond_limits(measured, model) > beyond_limits(q, model))

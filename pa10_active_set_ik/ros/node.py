@@ -53,6 +53,8 @@ THROTTLE = 1.0              # s between two warnings about rejected input
 WAKE_PERIOD = 0.1           # s between two overrun checks on the executor
 DIAGNOSTICS_PERIOD = 1.0    # s between two /diagnostics reports
 SHUTDOWN_WAIT = 0.3         # s the executor and a path solve get to finish when the node stops
+SIM_TIME_FIXED = ("use_sim_time is read only at start-up (the commands' stamps and the measured "
+                  "states' ages keep to one clock): set it in the launch file or --params-file")
 
 
 class IKNode(Node):
@@ -69,6 +71,7 @@ class IKNode(Node):
             self.destroy_node()
             raise
         self._names = list(config.model.joint_names)
+        self._sim_time = self.get_parameter('use_sim_time').value
         self._stopping = threading.Event()
         self._control_thread = self.thread(self._control_loop, 'control')
         self._planner = None         # the thread waiting to publish the newest trajectory
@@ -118,6 +121,8 @@ class IKNode(Node):
 
     def _on_set_parameters(self, parameters) -> SetParametersResult:
         """Validate a run-time change as a whole; the next control cycle runs with it."""
+        if any(p.name == 'use_sim_time' and p.value != self._sim_time for p in parameters):
+            return SetParametersResult(successful=False, reason=SIM_TIME_FIXED)
         changes = {p.name: plain_value(p) for p in parameters if p.name in self._values}
         if not changes:
             return SetParametersResult(successful=True)
@@ -148,20 +153,28 @@ class IKNode(Node):
 
         Returns whether the threads ended within SHUTDOWN_WAIT.
         """
-        self._tracker.close()
-        self._stopping.set()
-        threads = [t for t in (self._control_thread, self._planner) if t is not None]
-        if self._control_thread is not None:       # its last cycle, then the final command
-            self._control_thread.join(SHUTDOWN_WAIT)
-        final = None if self._feedback is None else conversions.final_command(
-            self._feedback.command_interface, len(self._names))
-        if final is not None and self.context.ok():
-            self._commands.publish(final)
+        self._halt()
         self._follow_path.close(SHUTDOWN_WAIT)       # a goal being played is aborted
+        threads = [t for t in (self._control_thread, self._planner) if t is not None]
         for thread in threads:
             thread.join(SHUTDOWN_WAIT)
         close_all([self._solvers, self._paths])
         return not any(thread.is_alive() for thread in threads)
+
+    def _halt(self) -> None:
+        """Hold; let the control loop end its cycle, then send the final command."""
+        self._tracker.close()
+        self._stopping.set()
+        control = self._control_thread
+        if control.is_alive() and control is not threading.current_thread():
+            control.join(SHUTDOWN_WAIT)
+        final = None if self._feedback is None else conversions.final_command(
+            self._feedback.command_interface, len(self._names))
+        if final is not None and self.context.ok():
+            try:
+                self._commands.publish(final)
+            except Exception as error:       # the publisher may be what failed
+                self.get_logger().error(f'the final command could not be sent: {error}')
 
     def thread(self, target, name: str) -> threading.Thread:
         """Return a thread running ``target`` whose unexpected end stops the node (exit 1)."""
@@ -179,6 +192,7 @@ class IKNode(Node):
         self.failed = True
         trace = ''.join(traceback.format_exception(error)).rstrip()
         self.get_logger().fatal(f'{what}; ik_node stops:\n{trace}')
+        self._halt()          # a velocity controller is left at rest, as at a signal
         self.context.try_shutdown()
 
     def _control_loop(self):

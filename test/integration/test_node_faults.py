@@ -12,6 +12,7 @@ import signal
 import threading
 import time
 
+from fake_arm import FakeArm
 from geometry_msgs.msg import Point
 import node_harness
 from node_harness import assert_stream_within_limits, packaged_model, packaged_parameters, \
@@ -37,14 +38,23 @@ def run_node(monkeypatch):
     saved = {signum: signal.getsignal(signum) for signum in (signal.SIGINT, signal.SIGTERM)}
     failures = []
 
-    def run(scenario, stop: bool = True) -> int:
+    def run(scenario, stop: bool = True, command_interface: str | None = None) -> int:
+        """Run ``scenario``; with ``command_interface``, its client is a fake arm so driven."""
+        arguments = ['ik_node', '--ros-args', '--params-file', str(PARAMS_FILE)]
+        if command_interface is not None:
+            arguments += ['-p', 'feedback:=true', '-p', f'command_interface:={command_interface}']
+
         def beside():
-            client = node_harness.Client('fault_client')
-            client.joint_states = client.subscribe(JointState, 'joint_states')
+            if command_interface is None:
+                client = node_harness.Client('fault_client')
+                client.joint_states = client.subscribe(JointState, 'joint_states')
+            else:
+                client = FakeArm(PARAMETERS['joint_names'], PARAMETERS['initial_positions'],
+                                 command_interface)
             client.status = client.subscribe(IKStatus, 'ik_status')
             client.points = client.publisher(Point, 'target_point')
             try:
-                client.joint_states.wait_for(timeout=node_harness.STARTUP_TIMEOUT)
+                client.status.wait_for(timeout=node_harness.STARTUP_TIMEOUT)
                 client.wait_for_subscriber(client.points)
                 scenario(client)
             except BaseException as error:      # reported by the test, not by the thread
@@ -55,7 +65,7 @@ def run_node(monkeypatch):
                     os.kill(os.getpid(), signal.SIGINT)
         thread = threading.Thread(target=beside)
         thread.start()
-        code = ik_main.main(['ik_node', '--ros-args', '--params-file', str(PARAMS_FILE)])
+        code = ik_main.main(arguments)
         thread.join(60.0)
         if failures:
             raise failures[0]
@@ -111,6 +121,35 @@ def test_a_control_thread_that_dies_stops_the_node_with_a_fatal_line_and_code_1(
     log = capfd.readouterr().err
     assert '[FATAL]' in log and "thread 'control' ended on an exception; ik_node stops" in log
     assert 'RuntimeError: injected publishing fault' in log
+
+
+def test_a_node_that_fails_leaves_a_velocity_controller_at_rest(run_node, monkeypatch, capfd):
+    """A velocity controller holds its last command (no timeout): the last one is zero."""
+    command = conversions.command
+    fault = threading.Event()
+
+    def failing(*args):
+        if fault.is_set():
+            raise RuntimeError('injected publishing fault')
+        return command(*args)
+    monkeypatch.setattr(conversions, 'command', failing)
+    moving = []
+
+    def scenario(arm):
+        def fast():
+            arm.points.publish(point(TARGET))
+            return bool(arm.commands) and np.abs(arm.commands[-1][0].data).max() > 0.3
+        wait_until(fast, FAULT_TIMEOUT, 'a velocity command over 0.3 rad/s')
+        moving.append(np.array(arm.commands[-1][0].data))
+        fault.set()
+        wait_until(lambda: not arm.points.get_subscription_count(), FAULT_TIMEOUT,
+                   'ik_node gone')
+        moving.append(np.array(arm.commands[-1][0].data))
+    assert run_node(scenario, stop=False, command_interface='velocity') == 1
+    assert np.any(moving[0]) and not np.any(moving[-1]), moving[-1]
+    log = capfd.readouterr().err
+    assert "thread 'control' ended on an exception; ik_node stops" in log
+    assert 'the final command could not be sent' not in log
 
 
 def test_an_executor_thread_that_dies_stops_the_node_with_a_fatal_line_and_code_1(

@@ -171,6 +171,19 @@ def test_a_joint_blocked_mid_path_resynchronises_stops_the_path_and_does_not_jum
                                                                          blocked_at)
 
 
+def test_use_sim_time_is_refused_at_run_time_and_a_silent_arm_still_goes_stale(loop):
+    """A real robot, where no /clock runs: simulator time would stop the node's clock at 0."""
+    refused = loop.set_parameters('pa10_ik', {'use_sim_time': True})
+    assert not refused.successful and 'use_sim_time is read only at start-up' in refused.reason
+    assert loop.set_parameters('pa10_ik', {'use_sim_time': False}).successful    # as it is
+    loop.status.wait_for(lambda s: s.feedback == IKStatus.FEEDBACK_TRACKING)
+    loop.silent = True
+    stale = loop.status.wait_for(lambda s: s.feedback == IKStatus.FEEDBACK_STALE, timeout=5.0)
+    assert stale.header.stamp.sec > 0 and stale.measured_age >= STATE_TIMEOUT
+    loop.silent = False
+    loop.status.wait_for(lambda s: s.feedback == IKStatus.FEEDBACK_TRACKING)
+
+
 def test_a_silent_arm_is_braked_to_rest_and_held_then_followed_on_without_a_jump(loop):
     streamed_until(loop, TARGET)
     loop.points.publish(point(TARGET + [0.0, 0.2, 0.0]))

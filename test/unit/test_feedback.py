@@ -475,12 +475,20 @@ def test_a_start_moves_at_the_measured_velocity_where_every_joint_gives_a_finite
     np.testing.assert_array_equal(step.velocity, np.minimum(moving, MODEL.velocity_limits))
 
 
+NARROWER = load_config(overrides={'feedback': True, 'resync_tolerance': TOLERANCE / 4})
+
+
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.floats(0.0, 0.1), st.lists(st.tuples(st.integers(0, 299), st.sampled_from(
-    ['block', 'release', 'push', 'silent', 'speak'])), max_size=6), st.integers(0, 10**6))
+    ['block', 'release', 'push', 'silent', 'speak', 'narrow', 'widen'])), max_size=6),
+    st.integers(0, 10**6))
 def test_every_command_is_within_the_limits_from_the_last_or_the_measured_state(
         lag, events, seed):
-    """Whatever the arm does, each command is one period's step within the limits."""
+    """
+    Check that whatever the arm does, each command is one period's step within the limits.
+
+    The tolerance is narrowed (and widened back) at run time too.
+    """
     rng = np.random.default_rng(seed)
     loop = Loop(SimulatedArm(CONFIG.initial_positions, lag))
     loop.period()
@@ -497,6 +505,8 @@ def test_every_command_is_within_the_limits_from_the_last_or_the_measured_state(
         elif event == 'push':
             loop.arm.q = np.clip(loop.arm.q + rng.uniform(-0.4, 0.4, MODEL.n), MODEL.lower,
                                  MODEL.upper)
+        elif event in ('narrow', 'widen'):
+            loop.tracker.reconfigure(NARROWER if event == 'narrow' else CONFIG)
         loop.silent = {'silent': True, 'speak': False}.get(event, loop.silent)
         report = loop.period()
         gap = np.abs(q - loop.measured).max()         # the last command's, before this step
@@ -563,6 +573,56 @@ def test_an_arm_whose_state_reads_off_its_commands_is_held_inside_the_limits(off
             - np.sign(offset) * config.initial_positions[1])
     assert report.resyncs <= room / abs(offset) + 2       # one offset a resync, to the limit
     assert any('joint2 farther beyond a limit than commanded' in m for m in messages)
+
+
+def lagging(periods: int) -> Loop:
+    """Return a loop whose arm lags five periods behind its commands towards a far target."""
+    loop = Loop(SimulatedArm(CONFIG.initial_positions, lag=5 * DT))
+    loop.period()
+    loop.tracker.follow(Goal(Mode.POINT, TARGET))
+    for _ in range(periods):
+        loop.period()
+    return loop
+
+
+def test_a_narrower_resync_tolerance_set_at_run_time_pulls_the_commands_in_without_a_resync():
+    """The arm has not left its commands, only the parameter changed: no step back to it."""
+    loop = lagging(40)
+    narrow = 0.05
+    assert narrow < np.abs(loop.tracker.q - loop.arm.q).max() <= TOLERANCE      # it lags
+    loop.tracker.reconfigure(load_config(overrides={'feedback': True,
+                                                    'resync_tolerance': narrow}))
+    q, velocity = loop.tracker.q, loop.tracker.velocity
+    for _ in range(100):
+        report = loop.period()
+        assert report.resyncs == 0
+        assert_command_within_limits(report, q, velocity)
+        q, velocity = report.q, report.velocity
+    assert report.measured_gap <= narrow
+    # The narrower tolerance is the one in force now: an arm pushed past it is resynced.
+    loop.arm.q[3] += 0.1
+    report = loop.period()
+    assert report.resyncs == 1 and narrow < report.measured_gap < TOLERANCE
+
+
+def test_a_longer_state_timeout_set_while_stale_holds_until_a_newer_state_comes():
+    loop = lagging(20)
+    loop.silent = True
+    for _ in range(35):
+        report = loop.period()
+    assert report.feedback == Feedback.STALE
+    loop.tracker.reconfigure(load_config(overrides={'feedback': True, 'state_timeout': 5.0}))
+    q, velocity = report.q, report.velocity
+    for _ in range(20):
+        report = loop.period()
+        assert report.feedback == Feedback.STALE
+        assert report.message.startswith('no good measured joint state')
+        assert_command_within_limits(report, q, velocity)
+        q, velocity = report.q, report.velocity
+    assert not report.velocity.any()
+    loop.silent = False
+    back = loop.period()
+    assert back.feedback == Feedback.TRACKING and back.measured_age <= DT * (1 + 1e-9)
 
 
 def test_a_state_measured_beyond_a_limit_blocks_only_limits_that_exclude_it_farther():
