@@ -187,7 +187,7 @@ def run(log: pathlib.Path, seconds: float, seed_value: int) -> Outcome:
     process = node_harness.IKNodeProcess(log)
     try:
         client = node_harness.ik_client(process)
-        action = ActionClient(client.node, FollowPath, 'follow_path')
+        action = node_harness.SpunActionClient(client, FollowPath, 'follow_path')
         try:
             counts = flooder(seconds, seed_value)
             assert process.process.poll() is None, f'ik_node died:\n{process.output()}'

@@ -23,6 +23,7 @@ from pa10_active_set_ik_interfaces.msg import IKStatus
 import pytest
 from rcl_interfaces.srv import SetParametersAtomically
 import rclpy
+from rclpy.action import ActionClient
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -50,6 +51,29 @@ def write_parameters(path: pathlib.Path, parameters: dict) -> pathlib.Path:
     """Write a parameter file in the shape ``--params-file`` reads."""
     path.write_text(yaml.safe_dump({'/**': {'ros__parameters': parameters}}))
     return path
+
+
+class SpunActionClient(ActionClient):
+    """
+    An ActionClient of ``client``'s node whose requests go out from its spin thread.
+
+    rclpy's ActionClient records a request's future only after sending the request: a
+    response that the spin thread takes in between is dropped ("Ignoring unexpected cancel
+    response") and the future never completes. In the spin thread the two cannot interleave.
+    """
+
+    def __init__(self, client: 'Client', action_type, name: str):
+        super().__init__(client.node, action_type, name)
+        self._in_spin = client.in_spin
+
+    def send_goal_async(self, goal, feedback_callback=None, goal_uuid=None):
+        return self._in_spin(super().send_goal_async, goal, feedback_callback, goal_uuid)
+
+    def _cancel_goal_async(self, goal_handle):
+        return self._in_spin(super()._cancel_goal_async, goal_handle)
+
+    def _get_result_async(self, goal_handle):
+        return self._in_spin(super()._get_result_async, goal_handle)
 
 
 def wait_until(condition, timeout: float = 10.0, what: str = 'condition'):
@@ -157,6 +181,14 @@ class Client:
     def _spin(self):
         while not self._closing.is_set():
             self._executor.spin_once(timeout_sec=0.05)
+
+    def in_spin(self, request, *args):
+        """Call ``request(*args)`` in the spin thread; return what it returns."""
+        if threading.current_thread() is self._thread:
+            return request(*args)
+        task = self._executor.create_task(request, *args)
+        wait_until(task.done, 10.0, f'{request.__name__} called in the spin thread')
+        return task.result()
 
     def subscribe(self, msg_type, topic: str, depth: int = 1000) -> Inbox:
         inbox = Inbox()

@@ -10,13 +10,12 @@ from builtin_interfaces.msg import Time
 from nav_msgs.msg import Path
 import node_harness
 from node_harness import assert_stream_within_limits, packaged_model, packaged_parameters, \
-    PARAMS_FILE, point, pose, result_of, stream_until_reached
+    PARAMS_FILE, point, pose, result_of, SpunActionClient, stream_until_reached
 import numpy as np
 from pa10_active_set_ik.ros.files import load_config
 from pa10_active_set_ik_interfaces.action import FollowPath
 from pa10_active_set_ik_interfaces.msg import IKStatus
 import pytest
-from rclpy.action import ActionClient
 
 MODEL = packaged_model()
 CONFIG = load_config(PARAMS_FILE)
@@ -44,7 +43,7 @@ def line_goal(duration: float, poses: int = 41) -> FollowPath.Goal:
 
 @pytest.fixture(scope='module')
 def action(client):
-    action = ActionClient(client.node, FollowPath, 'follow_path')
+    action = SpunActionClient(client, FollowPath, 'follow_path')
     assert action.wait_for_server(10.0)
     yield action
     action.destroy()

@@ -18,13 +18,12 @@ from fake_arm import assert_commands_within_limits, FakeArm
 from geometry_msgs.msg import Point
 from nav_msgs.msg import Path
 from node_harness import assert_stream_within_limits, Client, EXECUTABLE, IKNodeProcess, \
-    line_path, packaged_model, packaged_parameters, point, pose, stream_until
+    line_path, packaged_model, packaged_parameters, point, pose, SpunActionClient, stream_until
 import numpy as np
 from pa10_active_set_ik_interfaces.action import FollowPath
 from pa10_active_set_ik_interfaces.msg import IKStatus
 from pa10_active_set_ik_interfaces.srv import SolveIK
 import pytest
-from rclpy.action import ActionClient
 from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -435,7 +434,7 @@ def test_on_sim_time_stamps_ages_and_state_timeout_follow_the_simulators_clock(t
 def test_velocity_commands_stopped_by_sigint_mid_motion_leave_the_arm_at_rest(tmp_path, clients):
     """A velocity controller holds its last command: the node's last one is zero, and at once."""
     node, arm = start(tmp_path, HOME, 'velocity', namespace='/velocity')
-    action = ActionClient(arm.node, FollowPath, 'follow_path')
+    action = SpunActionClient(arm, FollowPath, 'follow_path')
     sending = threading.Event()
 
     def send_goals():        # back to back, as a behaviour tree retrying

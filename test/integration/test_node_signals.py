@@ -17,14 +17,13 @@ import time
 
 from action_msgs.msg import GoalStatus
 from node_harness import ik_client, IKNodeProcess, line_path, packaged_parameters, point, \
-    pose, result_of, wait_until, write_parameters
+    pose, result_of, SpunActionClient, wait_until, write_parameters
 import numpy as np
 from pa10_active_set_ik_interfaces.action import FollowPath
 from pa10_active_set_ik_interfaces.msg import IKStatus
 from pa10_active_set_ik_interfaces.srv import SolveIK
 from processes import children, cpu_time
 import pytest
-from rclpy.action import ActionClient
 
 LAUNCH_SIGKILL_AFTER = 5.0      # s; ros2 launch's sigterm_timeout
 HOME = np.array([0.0, 0.5, 0.0, 1.2, 0.0, 0.5, 0.0])
@@ -136,7 +135,7 @@ def test_a_follow_path_goal_being_played_gets_its_result(tmp_path, stopped, sign
     """Aborted with the reason; one canceled and still braking: canceled."""
     process, client = start(tmp_path)
     stopped.append((process, client))
-    action = ActionClient(client.node, FollowPath, 'follow_path')
+    action = SpunActionClient(client, FollowPath, 'follow_path')
     try:
         assert action.wait_for_server(10.0)
         handle = result_of(action.send_goal_async(FollowPath.Goal(path=line_path(2000))))
@@ -165,7 +164,7 @@ def test_goals_sent_while_the_node_stops_each_get_a_result_or_a_rejection(
     """A client sending goals back to back (a behaviour tree retrying) at the signal."""
     process, client = start(tmp_path)
     stopped.append((process, client))
-    action = ActionClient(client.node, FollowPath, 'follow_path')
+    action = SpunActionClient(client, FollowPath, 'follow_path')
     accepted, sending = [], threading.Event()
 
     def send_goals():
