@@ -206,6 +206,7 @@ class ArmFeedback:
         self._refused_since: float | None = None     # s: the first of older stamps in a row
         self._started = False
         self._held = _Hold.NONE
+        self.hold_reason = ''       # why the node holds (said when the hold began), or ''
         self._resync_at = config.resync_tolerance     # rad: the tolerance deciding a resync
         self._said_outside = False      # the last state reported was beyond a limit
         self._seen: Measured | None = None     # the newest state at the last period
@@ -223,6 +224,11 @@ class ArmFeedback:
     def newest(self) -> Measured | None:
         """Return the newest measured state, None before the first."""
         return self._newest
+
+    @property
+    def started(self) -> bool:
+        """Return whether a period has started from a measured state."""
+        return self._started
 
     def measure(self, names, positions, velocities, stamp: float, received: float) -> bool:
         """
@@ -286,11 +292,12 @@ class ArmFeedback:
         # Once silent, only a newer state ends the hold (not a longer state_timeout).
         silent = self._held is _Hold.SILENCE and self._unchanged > 0
         if silent or (age > timeout and self._unchanged * period > timeout):
-            first = self._held != _Hold.SILENCE
-            self._held = _Hold.SILENCE
-            refused = f'; the last one refused: {self._refusal}' if self._refusal else ''
-            message = (f'no good measured joint state for {age:.3g} s (state_timeout '
-                       f'{timeout:g} s){refused}: braking to rest and holding') if first else ''
+            message = ''
+            if self._held is not _Hold.SILENCE:
+                refused = f'; the last one refused: {self._refusal}' if self._refusal else ''
+                message = self._hold(_Hold.SILENCE, (
+                    f'no good measured joint state for {age:.3g} s (state_timeout '
+                    f'{timeout:g} s){refused}: braking to rest and holding'))
             return FeedbackStep(Feedback.STALE, q, velocity, age=age, stamp=newest.stamp,
                                 message=message)
         positions = newest.positions
@@ -306,7 +313,7 @@ class ArmFeedback:
             # go on from where they are; a start from the state would jump back to it.
             message = ('measured joint state back within resync_tolerance: following on from '
                        'the commands') if self._held else ''
-            self._held = _Hold.NONE
+            self._hold(_Hold.NONE)
             if newest.outside is not self._said_outside:
                 message = '; '.join(filter(None, (message, self._outside_news(newest, model))))
             return FeedbackStep(Feedback.TRACKING, q, velocity, band, False, message, age,
@@ -323,7 +330,8 @@ class ArmFeedback:
         # moves (pushed by hand, after the node stalled, or at start-up).
         limits = model.velocity_limits
         moving = clip(_velocity(newest.velocities, len(positions)), -limits, limits)
-        self._started, self._held = True, _Hold.NONE
+        self._started = True
+        self._hold(_Hold.NONE)
         outside = self._outside_news(newest, model)
         return FeedbackStep(Feedback.TRACKING, measured, moving, band, True,
                             message + (f'; {outside}' if outside else ''), age, newest.stamp,
@@ -346,14 +354,20 @@ class ArmFeedback:
         commanded past its limits without end. So the node holds until the state is back
         within resync_tolerance of the commands, or inside the limits (then a resync).
         """
-        first = self._held != _Hold.OFF_LIMITS
-        self._held = _Hold.OFF_LIMITS
-        joints = ', '.join(n for n, f in zip(self._names, farther.tolist()) if f)
-        message = (f'measured joint state off the commands by more than resync_tolerance, '
-                   f'{joints} farther beyond a limit than commanded (an offset between the '
-                   "arm's commands and its state?): braking to rest and holding") if first else ''
+        message = ''
+        if self._held is not _Hold.OFF_LIMITS:
+            joints = ', '.join(n for n, f in zip(self._names, farther.tolist()) if f)
+            message = self._hold(_Hold.OFF_LIMITS, (
+                'measured joint state off the commands by more than resync_tolerance, '
+                f'{joints} farther beyond a limit than commanded (an offset between the '
+                "arm's commands and its state?): braking to rest and holding"))
         return FeedbackStep(Feedback.STALE, q, velocity, age=age, stamp=stamp, gap=gap,
                             message=message)
+
+    def _hold(self, kind: _Hold, reason: str = '') -> str:
+        """Hold for ``kind``'s ``reason`` (or hold no more); return the reason."""
+        self._held, self.hold_reason = kind, reason
+        return reason
 
     def _restart_message(self, beyond: NDArray[np.bool_]) -> str:
         """Count a start from the measured state (``beyond``: the joints off the command)."""

@@ -73,6 +73,7 @@ class IKNode(Node):
         self._names = list(config.model.joint_names)
         self._sim_time = self.get_parameter('use_sim_time').value
         self._stopping = threading.Event()
+        self._publishing = threading.Lock()     # the final command is the last one sent
         self._control_thread = self.thread(self._control_loop, 'control')
         self._planner = None         # the thread waiting to publish the newest trajectory
         self.failed = False          # a thread of the node ended on an exception
@@ -170,11 +171,12 @@ class IKNode(Node):
             control.join(SHUTDOWN_WAIT)
         final = None if self._feedback is None else conversions.final_command(
             self._feedback.command_interface, len(self._names))
-        if final is not None and self.context.ok():
-            try:
-                self._commands.publish(final)
-            except Exception as error:       # the publisher may be what failed
-                self.get_logger().error(f'the final command could not be sent: {error}')
+        with self._publishing:
+            if final is not None and self.context.ok():
+                try:
+                    self._commands.publish(final)
+                except Exception as error:       # the publisher may be what failed
+                    self.get_logger().error(f'the final command could not be sent: {error}')
 
     def thread(self, target, name: str) -> threading.Thread:
         """Return a thread running ``target`` whose unexpected end stops the node (exit 1)."""
@@ -262,12 +264,16 @@ class IKNode(Node):
         """Publish one control period's joint_states or command, and ik_status, at its end."""
         self._follow_path.cycled(report)
         header = Header(stamp=stamp)
-        if self._feedback is None:
-            self._joint_states.publish(conversions.joint_state(report, self._names, header))
-        elif report.command:
-            self._commands.publish(conversions.command(
-                self._feedback.command_interface, report, self._names, header, period))
-        self._status.publish(conversions.ik_status(report, self._names, header, self._overruns))
+        with self._publishing:
+            if self._stopping.is_set():       # a cycle that outlasted the stop's wait
+                return
+            if self._feedback is None:
+                self._joint_states.publish(conversions.joint_state(report, self._names, header))
+            elif report.command:
+                self._commands.publish(conversions.command(
+                    self._feedback.command_interface, report, self._names, header, period))
+            self._status.publish(conversions.ik_status(report, self._names, header,
+                                                       self._overruns))
 
     def _raise_priority(self, priority: int):
         """

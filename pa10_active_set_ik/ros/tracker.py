@@ -24,7 +24,7 @@ from .velocity_commands import VelocityCommands
 from ..exceptions import ConfigError, RequestError
 from ..ik.bounds import containing
 from ..ik.loop import PeriodBudget, ShouldStop
-from ..ik.motion_limits import braking_step, Leash, unbrakeable
+from ..ik.motion_limits import braking_step, JointLimits, Leash, unbrakeable
 from ..ik.numerics import clip
 from ..ik.results import Period
 from ..ik.solver import ActiveSetIK
@@ -161,6 +161,14 @@ def followed_rotation(config: NodeConfig, rotation: Array | None,
     return None
 
 
+def command_limits(config: NodeConfig) -> JointLimits:
+    """Return the limits velocity commands keep: none where ``config`` enforces none."""
+    if config.settings.enforce_limits:
+        return config.model.limits
+    none = np.full(config.model.n, math.inf)
+    return JointLimits(-none, none, none, none, none)
+
+
 def braked(config: NodeConfig, q: Array, velocity: Array) -> tuple[Array, Array]:
     """Return the state after one period braking as hard as allowed (q itself at rest)."""
     if not np.any(velocity):
@@ -282,8 +290,11 @@ class GoalTracker:
         ``use_orientation`` None: the orientation counts as ``orientation_weight`` says; True
         with a zero weight weighs it as solve_ik does; False ignores ``rotations``.
         """
-        if self._feedback is not None and self._feedback.newest is None:
-            raise RequestError('no measured joint state yet: a path starts from one')
+        if self._feedback is not None and not self._feedback.started:
+            raise RequestError('no period has started from a measured joint state yet: a path '
+                               'starts from one')
+        if self._feedback is not None and self._feedback.hold_reason:
+            raise RequestError(f'the arm is held: {self._feedback.hold_reason}')
         if self._closed:
             raise RequestError(STOPPING)
 
@@ -347,7 +358,7 @@ class GoalTracker:
             # Velocity commands brake from the one sent last, without a correction.
             command_velocity = None if self._velocity_commands is None else \
                 self._velocity_commands.command(self._velocity, start, None, config.period,
-                                                config.model.limits)
+                                                command_limits(config))
             return CycleReport(q=self._q, velocity=self._velocity,
                                acceleration=(self._velocity - previous) / config.period,
                                mode=Mode.IDLE, message=self._message,
@@ -397,7 +408,7 @@ class GoalTracker:
             # would keep the arm moving while the commands brake and hold.
             command_velocity = self._velocity_commands.command(
                 velocity, q, None if measured.status is Feedback.STALE else measured.measured,
-                written.period, written.model.limits)
+                written.period, command_limits(written))
         return CycleReport(q=moved, velocity=velocity,
                            acceleration=(velocity - previous) / config.period, mode=goal.mode,
                            message=message, path_length=goal.path_length
@@ -539,4 +550,5 @@ class GoalTracker:
         if self._goal.plan is not None and goal is not self._goal:
             self._goal.plan.end(PathOutcome.PREEMPTED,
                                 f'preempted by a newer {goal.mode.name.lower()} goal')
-        self._goal, self._path_index, self._message = goal, 0, ''
+        held = '' if self._feedback is None else self._feedback.hold_reason
+        self._goal, self._path_index, self._message = goal, 0, held
