@@ -162,21 +162,17 @@ def run_sequence(interface, ops, problems):
     return periods
 
 
+@pytest.mark.parametrize('interface', ['position', 'velocity'])
 @settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(OPS)
-def test_random_sequences_keep_every_limit_with_position_commands(ops):
-    """Check every command of random goals, paths, cancels, changes, silences and pushes."""
-    problems = []
-    run_sequence('position', ops, problems)
-    assert not problems, problems[:3]
+def test_random_sequences_keep_every_limit(interface, ops):
+    """
+    Check every command of random goals, paths, cancels, changes, silences and pushes.
 
-
-@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(OPS)
-def test_random_sequences_keep_every_limit_with_velocity_commands(ops):
-    """Check every command and every sent velocity of random sequences, velocity commands."""
+    With velocity commands, every velocity sent and the arm that integrates them too.
+    """
     problems = []
-    run_sequence('velocity', ops, problems)
+    run_sequence(interface, ops, problems)
     assert not problems, problems[:3]
 
 
