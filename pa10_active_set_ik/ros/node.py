@@ -53,6 +53,7 @@ THROTTLE = 1.0              # s between two warnings about rejected input
 WAKE_PERIOD = 0.1           # s between two overrun checks on the executor
 DIAGNOSTICS_PERIOD = 1.0    # s between two /diagnostics reports
 SHUTDOWN_WAIT = 0.3         # s the executor and a path solve get to finish when the node stops
+BRAKE_WAIT = 0.5            # s the arm gets to brake to rest within its limits when it stops
 SIM_TIME_FIXED = ("use_sim_time is read only at start-up (the commands' stamps and the measured "
                   "states' ages keep to one clock): set it in the launch file or --params-file")
 
@@ -149,11 +150,16 @@ class IKNode(Node):
         Hold from now on; stop the control loop after its cycle, and the solver workers.
 
         A follow_path goal being played is aborted, its result sent ("the node is stopping").
-
-        A velocity controller is then told to stop (:func:`.conversions.final_command`).
+        The arm first brakes to rest within its limits (for BRAKE_WAIT at most); a velocity
+        controller is then told to stop (:func:`.conversions.final_command`).
 
         Returns whether the threads ended within SHUTDOWN_WAIT.
         """
+        self._tracker.close()
+        deadline = time.monotonic() + BRAKE_WAIT
+        while (self._control_thread.is_alive() and not self._tracker.at_rest
+               and time.monotonic() < deadline):
+            time.sleep(0.001)
         self._halt()
         self._follow_path.close(SHUTDOWN_WAIT)       # a goal being played is aborted
         threads = [t for t in (self._control_thread, self._planner) if t is not None]

@@ -237,6 +237,20 @@ class GoalTracker:
         return self._velocity
 
     @property
+    def at_rest(self) -> bool:
+        """
+        Return whether the arm is at rest: so is the state, and a velocity command sent.
+
+        A velocity command counts as at rest within one period's deceleration of zero: a zero
+        after it keeps the acceleration window.
+        """
+        if self._velocity.any():
+            return False
+        commands, config = self._velocity_commands, self._config
+        return commands is None or bool(np.all(
+            np.abs(commands.sent) <= config.model.deceleration_limits * config.period))
+
+    @property
     def measured(self):
         """Return the newest measured state (:class:`.feedback.Measured`), None if none."""
         return None if self._feedback is None else self._feedback.newest

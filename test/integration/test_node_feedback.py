@@ -432,7 +432,7 @@ def test_on_sim_time_stamps_ages_and_state_timeout_follow_the_simulators_clock(t
 
 @pytest.mark.parametrize('clients', [0, 3], ids=['alone', 'goals sent meanwhile'])
 def test_velocity_commands_stopped_by_sigint_mid_motion_leave_the_arm_at_rest(tmp_path, clients):
-    """A velocity controller holds its last command: the node's last one is zero, and at once."""
+    """A velocity controller holds its last command: the arm brakes, then the last one is zero."""
     node, arm = start(tmp_path, HOME, 'velocity', namespace='/velocity')
     action = SpunActionClient(arm, FollowPath, 'follow_path')
     sending = threading.Event()
@@ -451,6 +451,7 @@ def test_velocity_commands_stopped_by_sigint_mid_motion_leave_the_arm_at_rest(tm
         for _ in range(clients):
             threading.Thread(target=send_goals, daemon=True).start()
         time.sleep(0.5 if clients else 0.0)
+        signalled = time.monotonic()
         assert node.interrupt() == 0
         sending.clear()
         commands = list(arm.commands)
@@ -462,6 +463,12 @@ def test_velocity_commands_stopped_by_sigint_mid_motion_leave_the_arm_at_rest(tm
         arm.close()
         node.stop()
     assert not np.any(commands[-1][0].data) and np.array_equal(arm.q, q)
+    # Braked within the acceleration window from the signal on, the final zero included.
+    sent = np.array([msg.data for msg, _, _ in commands])
+    window = np.maximum(MODEL.acceleration_limits, MODEL.deceleration_limits) * PERIOD
+    braking = sent[[arrival >= signalled for _, arrival, _ in commands].index(True) - 1:]
+    assert np.all(np.abs(np.diff(braking, axis=0)) <= window * (1 + 1e-6) + 1e-9), braking
+    assert np.abs(braking).max() > 0.05      # it was moving at the signal
     # Meanwhile the arm runs on at the last moving command: the final one is not held up.
     moving = [arrival for msg, arrival, _ in commands if np.any(msg.data)]
     assert commands[-1][1] - moving[-1] < 0.2, commands[-1][1] - moving[-1]
