@@ -208,6 +208,26 @@ def test_velocity_commands_come_to_rest_while_the_state_is_stale():
     np.testing.assert_array_equal(report.command_velocity, np.zeros(MODEL.n))
 
 
+def test_the_arm_is_at_rest_once_its_velocity_command_is_a_period_of_braking_from_zero():
+    """What the node waits for at a signal before it sends a velocity controller zero."""
+    config = load_config(overrides={'feedback': True, 'command_interface': 'velocity'})
+    tracker, now, arm = GoalTracker(config), 0.0, config.initial_positions.copy()
+    assert tracker.at_rest
+    tracker.follow(Goal(Mode.POINT, TARGET))
+    for k in range(60):
+        if k == 30:
+            tracker.close()        # as the node stops: hold, brake
+        tracker.measure(NAMES, arm.tolist(), [], now, now)
+        now += DT
+        report = tracker.cycle(now)
+        arm = arm + report.command_velocity * DT
+        braked = np.all(np.abs(report.command_velocity) <= MODEL.deceleration_limits * DT)
+        assert tracker.at_rest == (not report.velocity.any() and braked)
+        if k == 29:
+            assert not tracker.at_rest         # moving towards the target
+    assert tracker.at_rest
+
+
 def test_an_arm_moved_while_silent_is_resynchronised_when_it_speaks_again():
     loop = Loop(SimulatedArm(CONFIG.initial_positions))
     loop.period()
