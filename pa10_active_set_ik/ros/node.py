@@ -53,7 +53,7 @@ THROTTLE = 1.0              # s between two warnings about rejected input
 WAKE_PERIOD = 0.1           # s between two overrun checks on the executor
 DIAGNOSTICS_PERIOD = 1.0    # s between two /diagnostics reports
 SHUTDOWN_WAIT = 0.3         # s the executor and a path solve get to finish when the node stops
-BRAKE_WAIT = 0.5            # s the arm gets to brake to rest within its limits when it stops
+BRAKE_WAIT = 1.0            # s the arm gets to brake to rest within its limits when it stops
 SIM_TIME_FIXED = ("use_sim_time is read only at start-up (the commands' stamps and the measured "
                   "states' ages keep to one clock): set it in the launch file or --params-file")
 

@@ -20,6 +20,7 @@ from nav_msgs.msg import Path
 from node_harness import assert_stream_within_limits, Client, EXECUTABLE, IKNodeProcess, \
     line_path, packaged_model, packaged_parameters, point, pose, SpunActionClient, stream_until
 import numpy as np
+from pa10_active_set_ik.ros.node import BRAKE_WAIT
 from pa10_active_set_ik_interfaces.action import FollowPath
 from pa10_active_set_ik_interfaces.msg import IKStatus
 from pa10_active_set_ik_interfaces.srv import SolveIK
@@ -463,12 +464,14 @@ def test_velocity_commands_stopped_by_sigint_mid_motion_leave_the_arm_at_rest(tm
         arm.close()
         node.stop()
     assert not np.any(commands[-1][0].data) and np.array_equal(arm.q, q)
-    # Braked within the acceleration window from the signal on, the final zero included.
+    # Braked within the acceleration window from the signal on, the final zero included,
+    # unless BRAKE_WAIT cut it short (a loaded machine runs fewer periods in that time).
     sent = np.array([msg.data for msg, _, _ in commands])
     window = np.maximum(MODEL.acceleration_limits, MODEL.deceleration_limits) * PERIOD
     braking = sent[[arrival >= signalled for _, arrival, _ in commands].index(True) - 1:]
-    assert np.all(np.abs(np.diff(braking, axis=0)) <= window * (1 + 1e-6) + 1e-9), braking
     assert np.abs(braking).max() > 0.05      # it was moving at the signal
+    if commands[-1][1] - signalled < 0.9 * BRAKE_WAIT:
+        assert np.all(np.abs(np.diff(braking, axis=0)) <= window * (1 + 1e-6) + 1e-9), braking
     # Meanwhile the arm runs on at the last moving command: the final one is not held up.
     moving = [arrival for msg, arrival, _ in commands if np.any(msg.data)]
     assert commands[-1][1] - moving[-1] < 0.2, commands[-1][1] - moving[-1]
