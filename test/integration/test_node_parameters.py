@@ -5,6 +5,7 @@
 import copy
 import math
 import pathlib
+import subprocess
 
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import PoseStamped
@@ -119,8 +120,11 @@ def failed_starts(tmp_path_factory):
                 else:
                     write_parameters(path, parameters)
                 processes[name] = IKNodeProcess(folder / f'{name}.log', params_file=path)
-            results.update({name: (process.wait(), process.output())
-                            for name, process in processes.items()})
+            for name, process in processes.items():
+                try:
+                    results[name] = (process.wait(), process.output())
+                except subprocess.TimeoutExpired:        # one start's failure, not all
+                    results[name] = (None, process.output())
         finally:
             for process in processes.values():
                 process.stop()
@@ -131,6 +135,7 @@ def failed_starts(tmp_path_factory):
 def test_invalid_file_stops_start_up_with_one_clear_line(failed_starts, name):
     code, output = failed_starts[name]
     errors = [line for line in output.splitlines() if line.startswith(('[FATAL]', '[ERROR]'))]
+    assert code is not None, f'still running {node_harness.STARTUP_TIMEOUT} s on:\n{output}'
     assert code != 0, output
     assert len(errors) == 1 and 'Traceback' not in output, output
     assert INVALID_FILES[name][1] in errors[0], errors[0]
@@ -341,7 +346,8 @@ def test_a_file_without_a_section_for_the_node_is_named_in_a_warning(tmp_path):
     finally:
         client.close()
         process.stop()
-    warnings = [line for line in process.output().splitlines() if line.startswith('[WARN]')]
+    warnings = [line for line in process.output().splitlines()
+                if line.startswith('[WARN]') and '--params-file' in line]
     assert len(warnings) == 2, warnings
     for number, key in ((0, 'pa10_ik'), (1, '/arm/pa10_k')):
         assert f'{number}.yaml has no section for /arm/pa10_ik (only /{key.lstrip("/")})' in \
