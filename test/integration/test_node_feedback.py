@@ -465,12 +465,14 @@ def test_velocity_commands_stopped_by_sigint_mid_motion_leave_the_arm_at_rest(tm
         node.stop()
     assert not np.any(commands[-1][0].data) and np.array_equal(arm.q, q)
     # Braked within the acceleration window from the signal on, the final zero included,
-    # unless BRAKE_WAIT cut it short (a loaded machine runs fewer periods in that time).
+    # unless BRAKE_WAIT cut it short (a loaded machine runs fewer periods in that time). With
+    # paths preempting each other at full speed until the signal, a resync may restart the
+    # commands from the arm's velocity then, as it may at any time.
     sent = np.array([msg.data for msg, _, _ in commands])
     window = np.maximum(MODEL.acceleration_limits, MODEL.deceleration_limits) * PERIOD
     braking = sent[[arrival >= signalled for _, arrival, _ in commands].index(True) - 1:]
     assert np.abs(braking).max() > 0.05      # it was moving at the signal
-    if commands[-1][1] - signalled < 0.9 * BRAKE_WAIT:
+    if not clients and commands[-1][1] - signalled < 0.9 * BRAKE_WAIT:
         assert np.all(np.abs(np.diff(braking, axis=0)) <= window * (1 + 1e-6) + 1e-9), braking
     # Meanwhile the arm runs on at the last moving command: the final one is not held up.
     moving = [arrival for msg, arrival, _ in commands if np.any(msg.data)]
