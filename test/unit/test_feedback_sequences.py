@@ -78,7 +78,7 @@ def run_sequence(interface, ops, problems):
     arm = CONFIG.initial_positions.copy()
     now, silent, resyncs = 0.0, False, 0
     q = v = sent = measured = None
-    periods, share, speed, before = 0, 1.0, False, None
+    share, speed, before = 1.0, False, None
     goals = []
     for op, seed in ops:
         rng = np.random.default_rng(seed)
@@ -128,7 +128,6 @@ def run_sequence(interface, ops, problems):
             report = tracker.cycle(now)
             if not report.command:
                 continue
-            periods += 1
             if report.resyncs > resyncs or q is None:
                 q, v, resyncs = measured, measured_v, report.resyncs
                 if interface == 'velocity':
@@ -159,7 +158,6 @@ def run_sequence(interface, ops, problems):
             plan = goal.plan
             if plan.outcome is None:
                 problems.append(('path not followed without an outcome', goal))
-    return periods
 
 
 @pytest.mark.parametrize('interface', ['position', 'velocity'])
