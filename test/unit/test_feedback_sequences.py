@@ -79,6 +79,7 @@ def run_sequence(interface, ops, problems):
     now, silent, resyncs = 0.0, False, 0
     q = v = sent = measured = None
     share, speed, before = 1.0, False, None
+    unseen = False        # pushed while silent: the node's commands cannot allow for it
     goals = []
     for op, seed in ops:
         rng = np.random.default_rng(seed)
@@ -108,6 +109,7 @@ def run_sequence(interface, ops, problems):
             model = tracker.config.model
             arm = before = np.clip(arm + rng.uniform(-0.5, 0.5, MODEL.n), model.lower - 0.1,
                                    model.upper + 0.1)     # at rest where it was put
+            unseen = silent
         elif op == 'stall':
             now += rng.uniform(0.0, 1.0)
         elif op == 'lag':
@@ -118,7 +120,7 @@ def run_sequence(interface, ops, problems):
             if not silent:
                 given = [] if before is None or not speed else ((arm - before) / DT).tolist()
                 tracker.measure(NAMES, arm.tolist(), given, now, now)
-                measured = arm.copy()
+                measured, unseen = arm.copy(), False
                 measured_v = np.zeros(MODEL.n) if not given else np.clip(
                     given, -tracker.config.model.velocity_limits,
                     tracker.config.model.velocity_limits)
@@ -144,7 +146,7 @@ def run_sequence(interface, ops, problems):
                 sent = c
                 moved = arm + c * DT
                 model = config.model
-                if config.settings.enforce_limits and (
+                if config.settings.enforce_limits and not unseen and (
                         np.any(moved > np.maximum(model.upper, arm) + SLACK)
                         or np.any(moved < np.minimum(model.lower, arm) - SLACK)):
                     problems.append((op, 'arm beyond a limit', moved - np.clip(
