@@ -63,8 +63,13 @@ def main(args=None):
     try:
         node = IKNode()
     except ConfigError:
+        # Shut down within SHUTDOWN_WAIT, and without Python's finalisation: nothing of this
+        # process is left to finalise, and a refused start was once seen to hang there.
+        watchdog = threading.Timer(SHUTDOWN_WAIT, _leave, (1,))
+        watchdog.daemon = True
+        watchdog.start()
         rclpy.try_shutdown()
-        return 1
+        _leave(1)
     for missing in parameters_files_missing(args, node.get_fully_qualified_name()):
         node.get_logger().warning(missing)
     return _run(node, stop)
@@ -90,12 +95,17 @@ def _run(node: IKNode, stop: StopRequest) -> int:
     if not stopped or spinner.is_alive():
         # A thread still in rclpy's or Pinocchio's C++ code (converting a large message) would
         # abort the interpreter's finalisation when it is stopped there: leave without it.
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(code)
+        _leave(code)
     node.destroy_node()
     rclpy.try_shutdown()
     return code
+
+
+def _leave(code: int) -> None:
+    """End the process with ``code`` at once, its output flushed, without finalisation."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
 
 
 def _client_gone(logger, show):
