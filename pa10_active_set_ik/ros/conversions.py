@@ -17,7 +17,6 @@ from .health import Report
 from .tracker import CycleReport
 from ..exceptions import RequestError
 from ..ik.model import ArmModel
-from ..ik.results import TrackResult
 from ..ik.rotations import quaternion_to_rotation, quaternions_to_rotations
 from ..ik.target import check_position, require_bounded
 
@@ -58,19 +57,16 @@ def unpack_pose(msg: PoseStamped, model: ArmModel,
     return position, None
 
 
-def unpack_poses(poses: list[PoseStamped], model: ArmModel) -> tuple[Array, Array, Array]:
+def unpack_poses(frames: frozenset[str], values: Array,
+                 model: ArmModel) -> tuple[Array, Array, Array]:
     """
     Return the stamps (N,) in seconds, positions (N, 3) and rotations (N, 3, 3) of many poses.
 
-    The checks of :func:`unpack_pose`, pose by pose, with the numbers read out in one pass and
-    converted at once: a long path is accepted in a fraction of the time.
+    The poses' frame ids and numbers as :mod:`.path_bytes` reads them; the checks of
+    :func:`unpack_pose`, made on all of them at once.
     """
-    for frame_id in {pose.header.frame_id for pose in poses}:
+    for frame_id in frames:
         check_frame(frame_id, model.base_frame)
-    values = np.array([(m.header.stamp.sec, m.header.stamp.nanosec, m.pose.position.x,
-                        m.pose.position.y, m.pose.position.z, m.pose.orientation.x,
-                        m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w)
-                       for m in poses], dtype=float).reshape(-1, 9)
     positions = values[:, 2:5]
     bound = model.target_bound
     # Each coordinate first (NaN fails), so that the squared norms cannot overflow.
@@ -82,7 +78,8 @@ def unpack_poses(poses: list[PoseStamped], model: ArmModel) -> tuple[Array, Arra
             check_position(positions[k], bound)
         except RequestError as error:
             raise RequestError(f'pose {k}: {error}') from None
-    return values[:, 0] + 1e-9 * values[:, 1], positions, quaternions_to_rotations(values[:, 5:])
+    stamps = values[:, 0] + 1e-9 * values[:, 1]
+    return stamps, positions, quaternions_to_rotations(values[:, 5:])
 
 
 def seed_positions(seed: JointState, names: list[str]) -> Array | None:
@@ -211,23 +208,3 @@ def time(seconds: float) -> Time:
         return Time()
     nanoseconds = min(round(seconds * 1e9), LATEST_NS)
     return Time(sec=nanoseconds // 10**9, nanosec=nanoseconds % 10**9)
-
-
-def joint_trajectory(plan: TrackResult, names: list[str], period: float,
-                     header: Header) -> JointTrajectory:
-    """
-    Return a solved path as ros2_control's joint_trajectory_controller takes it.
-
-    Point k ends period k + 1; its velocity is that period's dq / dt and its acceleration the
-    change from the previous point's velocity (from the state the path was solved from).
-    """
-    trajectory = JointTrajectory(header=header, joint_names=names)
-    period_ns = round(period * 1e9)
-    points = zip(plan.q, plan.velocity, plan.acceleration)
-    for k, (q, velocity, acceleration) in enumerate(points):
-        nanoseconds = (k + 1) * period_ns
-        trajectory.points.append(JointTrajectoryPoint(
-            positions=q.tolist(), velocities=velocity.tolist(),
-            accelerations=acceleration.tolist(),
-            time_from_start=Duration(sec=nanoseconds // 10**9, nanosec=nanoseconds % 10**9)))
-    return trajectory

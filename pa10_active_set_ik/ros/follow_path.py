@@ -15,6 +15,7 @@ from pa10_active_set_ik_interfaces.action import FollowPath
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 
 from .conversions import duration
+from .path_bytes import path_fields
 from .path_plan import PathOutcome
 from .tracker import CycleReport, Goal, GoalTracker, Mode
 from ..exceptions import IKError
@@ -79,7 +80,7 @@ class FollowPathServer:
         # one slot suffices; if the client vanished before the response, the path plays on as
         # a target_path would, and the slot is reused by the next goal.
         try:
-            targets, rotations = self._node.path_targets(request.path)
+            targets, rotations = self._node.path_targets(path_fields(request.path))
             self._followed = self._node.start_path(
                 targets, rotations, len(request.path.poses), request.use_orientation)
         except IKError as error:

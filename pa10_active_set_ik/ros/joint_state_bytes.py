@@ -14,13 +14,11 @@ from typing import NamedTuple
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
+from .cdr import align, CDR_LE, HEADER, string_at, UINT32
 from ..exceptions import RequestError
 
 # names, positions, velocities (as sent, empty if none), header stamp (s)
 Fields = tuple[tuple[str, ...], tuple[float, ...], tuple[float, ...], float]
-CDR_LE = b'\x00\x01'        # the encapsulation of plain little-endian CDR
-_UINT32 = struct.Struct('<I')
-_STAMP = struct.Struct('<iII')      # header.stamp.sec, .nanosec, frame_id's length
 
 
 class _Arrays(NamedTuple):
@@ -41,13 +39,13 @@ class _Arrays(NamedTuple):
         """
         start, layout, counts = at, '<', []
         for _ in range(2):                        # position, velocity; effort is not read
-            pad = _align(at, 4) - at
-            count, = _UINT32.unpack_from(raw, at + pad)
+            pad = align(at, 4) - at
+            count, = UINT32.unpack_from(raw, at + pad)
             at += pad + 4
             layout += f'{pad}xI'
             if count:
-                layout += f'{_align(at, 8) - at}x'
-                at = _align(at, 8)
+                layout += f'{align(at, 8) - at}x'
+                at = align(at, 8)
             layout += f'{count}d'
             at += 8 * count
             counts.append(count)
@@ -87,8 +85,8 @@ class JointStateReader:
 
     def read_cdr(self, raw: bytes) -> Fields:
         """Return the fields of a JointState in little-endian CDR (alignment: _Arrays.read)."""
-        sec, nanosec, length = _STAMP.unpack_from(raw, 4)
-        start = _align(16 + length, 4)            # past header.frame_id
+        sec, nanosec, length = HEADER.unpack_from(raw, 4)
+        start = align(16 + length, 4)            # past header.frame_id
         if self._names_bytes and raw.startswith(self._names_bytes, start):
             names, at = self._names, start + len(self._names_bytes)
         else:
@@ -114,22 +112,14 @@ def read_deserialized(raw: bytes) -> Fields:
 
 def _read_names(raw: bytes, at: int) -> tuple[tuple[str, ...], int]:
     """Return the sequence of strings at ``at`` and the offset past it."""
-    count, = _UINT32.unpack_from(raw, at)
+    count, = UINT32.unpack_from(raw, at)
     at += 4
     names = []
     for _ in range(count):
-        at = _align(at, 4)
-        length, = _UINT32.unpack_from(raw, at)
-        if at + 4 + length > len(raw):
-            raise struct.error(f'a string of {length} bytes at {at}')
-        names.append(raw[at + 4:at + 3 + length].decode())     # without its NUL, if any
-        at += 4 + length
+        name, at = string_at(raw, align(at, 4))
+        names.append(name)
     return tuple(names), at
 
 
 def _seconds(sec: int, nanosec: int) -> float:
     return sec + 1e-9 * nanosec
-
-
-def _align(offset: int, size: int) -> int:
-    return offset + (-(offset - 4) % size)

@@ -34,10 +34,12 @@ from .follow_path import FollowPathServer
 from .health import LoopHealth
 from .joint_state_bytes import JointStateReader
 from .parameters import declare_parameters, integers_as_doubles, plain_value
+from .path_bytes import PathFields, read_path
 from .paths import path_times, resample
 from .polled import PolledSubscription
 from .schedule import PeriodSchedule
 from .tracker import Goal, GoalTracker, Mode
+from .trajectory_bytes import joint_trajectory_bytes
 from .workers import close_all, PathWorker, ServicePool
 from ..exceptions import ConfigError, IKError, RequestError
 
@@ -106,7 +108,7 @@ class IKNode(Node):
         self._trajectory = self.create_publisher(JointTrajectory, 'joint_trajectory', 10)
         self.create_subscription(Point, 'target_point', self._on_point, STREAMING_QOS)
         self.create_subscription(PoseStamped, 'target_pose', self._on_pose, STREAMING_QOS)
-        self.create_subscription(Path, 'target_path', self._on_path, GOAL_QOS)
+        self.create_subscription(Path, 'target_path', self._on_path, GOAL_QOS, raw=True)
         self._paths = self._tracker.paths = PathWorker(self._values)
         self._solvers = ServicePool(self._values, config.solver_workers)
         self._responses = DeferredResponses(self.create_service(
@@ -358,20 +360,22 @@ class IKNode(Node):
             return
         self._tracker.follow(Goal(Mode.POSE, position, rotation))
 
-    def _on_path(self, msg: Path):
+    def _on_path(self, raw: bytes):
         try:
-            targets, rotations = self.path_targets(msg)
-            self.start_path(targets, rotations, len(msg.poses))
+            path = read_path(raw)
+            targets, rotations = self.path_targets(path)
+            self.start_path(targets, rotations, len(path.values))
         except IKError as error:
             self._reject('target_path', str(error))
 
-    def path_targets(self, msg: Path):
+    def path_targets(self, path: PathFields):
         """Check a path and resample it to one target per control period (RequestError)."""
         config = self._tracker.config
-        if not msg.poses:
+        if not len(path.values):
             raise RequestError('the path has no poses')
-        conversions.check_frame(msg.header.frame_id, config.model.base_frame)
-        stamps, positions, rotations = conversions.unpack_poses(msg.poses, config.model)
+        conversions.check_frame(path.frame_id, config.model.base_frame)
+        stamps, positions, rotations = conversions.unpack_poses(path.frames, path.values,
+                                                                config.model)
         return resample(path_times(stamps, config.path_default_period), positions, rotations,
                         config.period)
 
@@ -393,12 +397,12 @@ class IKNode(Node):
         plan.join()
         if not plan.complete:
             return        # failed, or stopped before it was solved
-        header = Header(stamp=self.get_clock().now().to_msg())
+        stamp = self.get_clock().now().seconds_nanoseconds()
         result = plan.result()
-        trajectory = conversions.joint_trajectory(result, self._names,
-                                                  self._tracker.config.period, header)
-        # Checked once the message is built (that takes a while for a long path): a path
-        # preempted, canceled or stopped meanwhile is not published.
+        trajectory = joint_trajectory_bytes(result, self._names, self._tracker.config.period,
+                                            stamp)
+        # Checked once the message is built: a path preempted, canceled or stopped meanwhile
+        # is not published.
         if plan.outcome is not None and not plan.played_to_end:
             return
         self._trajectory.publish(trajectory)

@@ -64,7 +64,9 @@ def resample(times, positions, rotations, dt: float):
     index = np.clip(np.searchsorted(times, t, side='right') - 1, 0, len(times) - 1)
     span = times[np.minimum(index + 1, len(times) - 1)] - times[index]
     fraction = np.divide(t - times[index], span, out=np.zeros_like(t), where=span > 0)
-    # One logarithm per segment (the last pose's is zero), one batched exponential per sample.
-    steps = np.array([pin.log3(a.T @ b) for a, b in zip(rotations[:-1], rotations[1:])]
-                     + [np.zeros(3)])
-    return sampled, rotations[index] @ exp_rotations(fraction[:, None] * steps[index])
+    # One logarithm per segment a sample falls in (the last pose's is zero: its own), one
+    # batched exponential per sample: a path of many more poses than periods has few such.
+    segments, of_sample = np.unique(index, return_inverse=True)
+    steps = np.array([pin.log3(rotations[i].T @ rotations[i + 1]) if i + 1 < len(rotations)
+                      else np.zeros(3) for i in segments.tolist()])
+    return sampled, rotations[index] @ exp_rotations(fraction[:, None] * steps[of_sample])

@@ -2,7 +2,6 @@
 # SPDX-License-Identifier: Apache-2.0
 """Messages to arrays and back (needs the built interfaces, no ROS graph)."""
 
-from dataclasses import fields
 import math
 
 from builtin_interfaces.msg import Duration, Time
@@ -10,8 +9,8 @@ from geometry_msgs.msg import PoseStamped
 from hypothesis import given, strategies as st
 import numpy as np
 from pa10_active_set_ik import ArmModel, RequestError
-from pa10_active_set_ik.ik.results import TrackResult
 from pa10_active_set_ik.ros import conversions
+from pa10_active_set_ik.ros.path_bytes import pose_values
 from pa10_active_set_ik.ros.tracker import CycleReport, Mode
 import pytest
 from sensor_msgs.msg import JointState
@@ -62,7 +61,7 @@ def test_many_poses_unpack_as_each_one_does(values):
         p, o = msg.pose.position, msg.pose.orientation
         p.x, p.y, p.z, o.x, o.y, o.z, o.w = numbers
         poses.append(msg)
-    stamps, positions, rotations = conversions.unpack_poses(poses, MODEL)
+    stamps, positions, rotations = conversions.unpack_poses(*pose_values(poses), MODEL)
     one_by_one = [conversions.unpack_pose(msg, MODEL) for msg in poses]
     np.testing.assert_array_equal(stamps, [sec + 1e-9 * nanosec for sec, nanosec, *_ in values])
     np.testing.assert_array_equal(positions, [position for position, _ in one_by_one])
@@ -77,7 +76,7 @@ def test_many_poses_are_refused_by_the_first_bad_one():
                                          'farther than'),
                          (pose(w=0.0), 'pose 1: quaternion must have a non-zero norm')):
         with pytest.raises(RequestError, match=message):
-            conversions.unpack_poses([good, bad, good], MODEL)
+            conversions.unpack_poses(*pose_values([good, bad, good]), MODEL)
 
 
 def test_seeds_are_matched_by_name():
@@ -107,7 +106,7 @@ def test_times_are_to_the_nanosecond_up_to_the_latest_a_message_holds():
     assert conversions.time(latest) == Time(sec=2**31 - 1, nanosec=999_999_999)
 
 
-def test_status_and_trajectory_messages_carry_the_report_and_the_plan():
+def test_status_and_joint_state_messages_carry_the_report():
     report = CycleReport(q=np.arange(7.0), velocity=np.ones(7), acceleration=np.zeros(7),
                          position_error=1e-3, orientation_error=0.0, converged=False,
                          mode=Mode.PATH, path_index=4, path_length=9, iterations=3,
@@ -118,7 +117,3 @@ def test_status_and_trajectory_messages_carry_the_report_and_the_plan():
     assert (status.mode, status.path_index, status.path_length, status.iterations) == (3, 4, 9, 3)
     assert list(status.active_set) == [0, 1, 2, 3, 0, 0, 0] and status.overruns == 2
     assert conversions.joint_state(report, NAMES, header).position.tolist() == list(range(7))
-    plan = TrackResult(**{field.name: np.zeros((3, 7)) for field in fields(TrackResult)})
-    trajectory = conversions.joint_trajectory(plan, NAMES, 0.004, header)
-    assert [(p.time_from_start.sec, p.time_from_start.nanosec) for p in trajectory.points] == [
-        (0, 4_000_000), (0, 8_000_000), (0, 12_000_000)]

@@ -92,6 +92,22 @@ def test_unstamped_path_is_spaced_by_the_default_period(client):
     client.status.wait_for(lambda s: s.mode == IKStatus.MODE_IDLE, timeout=20.0)
 
 
+def test_poses_naming_the_base_frame_or_none_make_one_path(client):
+    """Poses of two frame ids are read by rclpy, those of one as arrays: the same path."""
+    for mixed in (False, True):
+        stream_until_reached(client, MODEL, LINE_START, TOLERANCE)
+        path = line_path(30, duration=1.0)
+        for msg in path.poses[::2] if mixed else ():
+            msg.header.frame_id = ''
+        client.trajectories.clear()
+        client.paths.publish(path)
+        trajectory = client.trajectories.wait_for(timeout=30.0)
+        assert len(trajectory.points) >= round(1.0 / PERIOD) + 1
+        end = MODEL.position(np.array(trajectory.points[-1].positions))
+        assert np.linalg.norm(end - LINE_END) <= TOLERANCE
+        client.status.wait_for(lambda s: s.mode == IKStatus.MODE_IDLE, timeout=20.0)
+
+
 def test_bad_paths_are_rejected_and_the_node_keeps_going(client):
     client.paths.publish(Path())
     client.status.wait_for(lambda s: 'target_path rejected: the path has no poses' in s.message)

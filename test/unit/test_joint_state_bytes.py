@@ -5,8 +5,8 @@
 from hypothesis import given, settings, strategies as st
 import numpy as np
 from pa10_active_set_ik import RequestError
-from pa10_active_set_ik.ros.joint_state_bytes import CDR_LE, JointStateReader, \
-    read_deserialized
+from pa10_active_set_ik.ros.cdr import CDR_LE
+from pa10_active_set_ik.ros.joint_state_bytes import JointStateReader, read_deserialized
 import pytest
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState

@@ -1,0 +1,22 @@
+# Copyright 2026 The pa10_active_set_ik authors
+# SPDX-License-Identifier: Apache-2.0
+"""What the readers and writers of serialized messages share: little-endian CDR's layout."""
+
+import struct
+
+CDR_LE = b'\x00\x01'        # the encapsulation of plain little-endian CDR
+UINT32 = struct.Struct('<I')
+HEADER = struct.Struct('<iII')      # header.stamp.sec, .nanosec, frame_id's length
+
+
+def align(offset: int, size: int) -> int:
+    """Return ``offset`` aligned to ``size``, counted from the end of the encapsulation header."""
+    return offset + (-(offset - 4) % size)
+
+
+def string_at(raw: bytes, at: int) -> tuple[str, int]:
+    """Return the string whose length is at ``at`` (without its NUL) and the offset past it."""
+    length, = UINT32.unpack_from(raw, at)
+    if at + 4 + length > len(raw):
+        raise struct.error(f'a string of {length} bytes at {at}')
+    return raw[at + 4:at + 3 + length].decode(), at + 4 + length
