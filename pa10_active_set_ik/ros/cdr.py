@@ -15,8 +15,12 @@ def align(offset: int, size: int) -> int:
 
 
 def string_at(raw: bytes, at: int) -> tuple[str, int]:
-    """Return the string whose length is at ``at`` (without its NUL) and the offset past it."""
+    """
+    Return the string whose length is at ``at`` and the offset past it.
+
+    Read as rclpy reads one: up to its first NUL, or all of it where none ends it.
+    """
     length, = UINT32.unpack_from(raw, at)
     if at + 4 + length > len(raw):
         raise struct.error(f'a string of {length} bytes at {at}')
-    return raw[at + 4:at + 3 + length].decode(), at + 4 + length
+    return raw[at + 4:at + 4 + length].split(b'\x00', 1)[0].decode(), at + 4 + length

@@ -2,15 +2,17 @@
 # SPDX-License-Identifier: Apache-2.0
 """A target_path read from its bytes: the CDR reader against rclpy's deserializer."""
 
+import struct
+
 from geometry_msgs.msg import PoseStamped
 from hypothesis import given, settings, strategies as st
 from nav_msgs.msg import Path
 import numpy as np
 from pa10_active_set_ik import RequestError
 from pa10_active_set_ik.ros import path_bytes
-from pa10_active_set_ik.ros.cdr import CDR_LE
+from pa10_active_set_ik.ros.cdr import align, CDR_LE
 import pytest
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 
 FRAME = st.text(st.characters(blacklist_categories=('Cs',), blacklist_characters='\x00'),
                 max_size=11)      # any UTF-8 string without a NUL, as ROS strings are
@@ -101,3 +103,36 @@ def test_cut_or_garbled_bytes_are_refused_or_read_as_some_path(msg, data):
 def test_bytes_too_short_for_a_path_are_refused(raw):
     with pytest.raises(RequestError, match='not a serialized Path'):
         path_bytes.read_path(raw)
+
+
+def crafted_path(header_frame: bytes, pose_frame: bytes, count: int, claimed=None) -> bytes:
+    """Return a Path's bytes with its frame ids' bytes as given, NUL or not."""
+    data = bytearray(CDR_LE + b'\x00\x00') + struct.pack('<iI', 1, 2)
+
+    def pad(size):
+        data.extend(bytes(align(len(data), size) - len(data)))
+    data += struct.pack('<I', len(header_frame)) + header_frame
+    pad(4)
+    data += struct.pack('<I', count if claimed is None else claimed)
+    for k in range(count):
+        pad(4)
+        data += struct.pack('<iII', k, 0, len(pose_frame)) + pose_frame
+        pad(8)
+        data += struct.pack('<7d', 0.1 * k, 0.2, 0.3, 0.0, 0.0, 0.0, 1.0)
+    return bytes(data)
+
+
+@pytest.mark.parametrize('header_frame, pose_frame', [
+    (b'base_linkX', b'\x00'), (b'\x00', b'base_linkX'), (b'X', b'X'),      # no NUL at the end
+    (b'base_link\x00junk\x00', b'base_link\x00zz\x00'),                   # a NUL inside
+    (b'', b'')])                                                          # no byte at all
+def test_frame_ids_are_read_as_rclpy_reads_them(header_frame, pose_frame):
+    """A frame is never read as the base frame where rclpy reads another."""
+    raw = crafted_path(header_frame, pose_frame, 3)
+    assert_same(path_bytes.read_path(raw), deserialize_message(raw, Path))
+
+
+def test_a_pose_count_beyond_the_bytes_is_refused():
+    for claimed in (5_000_000, 2**32 - 1):
+        with pytest.raises(RequestError, match='not a serialized Path'):
+            path_bytes.read_path(crafted_path(b'\x00', b'\x00', 1, claimed))
