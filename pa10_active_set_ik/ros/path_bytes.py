@@ -5,8 +5,8 @@ target_path read straight from its serialized bytes, without a Python object per
 
 rclpy makes some ten Python objects of each pose of a nav_msgs/Path, and frees them after the
 callback, holding the interpreter that the control loop needs all the while (doc/design.md,
-"Long paths arrive as bytes"). Poses in little-endian CDR that all name one frame are read as
-arrays; any other path goes through rclpy.
+"Long paths arrive and leave as bytes"). Poses in little-endian CDR that all name one frame
+are read as arrays; any other path goes through rclpy.
 """
 
 import struct
