@@ -20,6 +20,7 @@ import json
 import math
 import pathlib
 import random
+import re
 import subprocess
 import sys
 import tempfile
@@ -172,6 +173,27 @@ def accept_after_the_flood(action: ActionClient):
     assert accepted.result().accepted, 'a sane follow_path goal is rejected after the flood'
 
 
+def trapped_at_limits(client, model) -> bool:
+    """
+    Return whether the flood left the arm where streaming cannot reach SANE_TARGET.
+
+    Streaming is local: at rest with joints at their limits, the closest point found can be
+    a local minimum. Then ik_status says so with the distance the joint state shows, and
+    solve_ik from that state, which restarts, reaches the target.
+    """
+    state = client.joint_states.messages()[-1]
+    q = np.array(state.position)
+    at_limits = np.isclose(q, model.lower, atol=1e-6) | np.isclose(q, model.upper, atol=1e-6)
+    distance = np.linalg.norm(model.position(q) - SANE_TARGET)
+    said = re.fullmatch(r'target not reached: (\S+) m away at the closest point found',
+                        client.status.messages()[-1].message)
+    request = SolveIK.Request(target=node_harness.pose(SANE_TARGET),
+                              seed=JointState(name=list(state.name), position=list(q)))
+    solved = client.call(SolveIK, 'solve_ik', request, timeout=DRAIN_TIME)
+    return (not np.any(state.velocity) and bool(at_limits.any()) and said is not None
+            and abs(float(said.group(1)) - distance) <= 1e-3 and solved.success)
+
+
 @dataclass
 class Outcome:
     """What one run found."""
@@ -202,9 +224,10 @@ def run(log: pathlib.Path, seconds: float, seed_value: int) -> Outcome:
                 node_harness.stream_until_reached(client, model, SANE_TARGET,
                                                   parameters['position_tolerance'], timeout=30.0)
             except AssertionError as error:
-                statuses = [msg.message for msg in client.status.messages()[-5:]]
-                raise AssertionError(f'{error}; the last ik_status messages: {statuses}; the '
-                                     f'log ends:\n{process.output()[-3000:]}') from None
+                if not trapped_at_limits(client, model):
+                    statuses = [msg.message for msg in client.status.messages()[-5:]]
+                    raise AssertionError(f'{error}; the last ik_status messages: {statuses}; '
+                                         f'the log ends:\n{process.output()[-3000:]}') from None
             states = client.joint_states.messages()
             period = 1.0 / parameters['control_rate']
             node_harness.assert_stream_within_limits(model, states, period)

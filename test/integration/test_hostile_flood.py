@@ -3,6 +3,8 @@
 """A flood of hostile messages of every kind leaves ik_node alive, inside its limits, sane."""
 
 import hostile_flood
+import node_harness
+import pytest
 
 
 def test_the_node_survives_a_hostile_flood_and_then_follows_a_sane_target(tmp_path):
@@ -13,3 +15,26 @@ def test_the_node_survives_a_hostile_flood_and_then_follows_a_sane_target(tmp_pa
     reasons = ' '.join(outcome.rejections)
     for reason in ('must be finite', 'farther than', 'is not', 'quaternion'):
         assert reason in reasons, outcome.rejections
+
+
+def test_streaming_from_joints_at_their_limits_can_end_at_a_local_minimum_that_solve_ik_escapes(
+        tmp_path):
+    """Where a flood once left the arm: joints 1, 3 and 5 at their limits, 0.156 m away."""
+    q = [3.0892327759, 0.0850598087, 3.0368728984, 1.7312428454, -4.4505895925, 1.6658902952,
+         0.0050265482]
+    process = node_harness.IKNodeProcess(tmp_path / 'ik_node.log', '-p',
+                                         f'initial_positions:={q}')
+    try:
+        client = node_harness.ik_client(process)
+        try:
+            model = node_harness.packaged_model()
+            with pytest.raises(AssertionError, match='not there within'):
+                node_harness.stream_until_reached(
+                    client, model, hostile_flood.SANE_TARGET,
+                    node_harness.packaged_parameters()['position_tolerance'], timeout=5.0)
+            assert hostile_flood.trapped_at_limits(client, model)
+        finally:
+            client.close()
+        assert process.interrupt() == 0
+    finally:
+        process.stop()
