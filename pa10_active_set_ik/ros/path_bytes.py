@@ -37,8 +37,8 @@ def read_path(raw: bytes) -> PathFields:
     try:
         fields = _read_cdr(raw) if raw[:2] == CDR_LE else None
         return read_deserialized(raw) if fields is None else fields
-    except (struct.error, UnicodeDecodeError, ValueError, RuntimeError) as error:
-        # RuntimeError: rclpy's deserializer
+    except (struct.error, ValueError, RuntimeError) as error:
+        # ValueError: a short buffer or bad UTF-8; RuntimeError: rclpy's deserializer
         raise RequestError(f'not a serialized Path ({error})') from None
 
 

@@ -56,13 +56,12 @@ def _points(plan: TrackResult, period: float, pad: bool) -> bytes:
     count, n = plan.q.shape
     if count == 0:
         return b''
-    nanoseconds = (np.arange(1, count + 1, dtype=np.int64) * round(period * 1e9))
-    columns = {'n': n, 'positions': plan.q, 'velocities': plan.velocity,
+    nanoseconds = np.arange(1, count + 1, dtype=np.int64) * round(period * 1e9)
+    columns = {'positions': plan.q, 'velocities': plan.velocity,
                'accelerations': plan.acceleration, 'sec': nanoseconds // 10**9,
                'nanosec': nanoseconds % 10**9}
-    first = _fill(np.zeros(1, _layout(n, pad)), columns, slice(0, 1))
-    rest = _fill(np.zeros(count - 1, _layout(n, False)), columns, slice(1, None))
-    return first.tobytes() + rest.tobytes()
+    return (_filled(_layout(n, pad), columns, slice(0, 1)).tobytes()
+            + _filled(_layout(n, False), columns, slice(1, None)).tobytes())
 
 
 def _layout(n: int, pad: bool) -> np.dtype:
@@ -82,10 +81,11 @@ def _layout(n: int, pad: bool) -> np.dtype:
                      'itemsize': first + 8 * n + 2 * array + 12})
 
 
-def _fill(points: NDArray, columns: dict, rows: slice) -> NDArray:
-    for name in ('positions', 'velocities', 'accelerations'):
-        points[f'{name}_count'] = columns['n']
-        points[name] = columns[name][rows]
-    points['sec'] = columns['sec'][rows]
-    points['nanosec'] = columns['nanosec'][rows]
+def _filled(layout: np.dtype, columns: dict, rows: slice) -> NDArray:
+    """Return ``rows`` of ``columns`` as points of ``layout``, each array after its count."""
+    points = np.zeros(len(columns['sec'][rows]), layout)
+    for name, column in columns.items():
+        points[name] = column[rows]
+        if column.ndim == 2:
+            points[f'{name}_count'] = column.shape[1]
     return points
