@@ -11,6 +11,9 @@ from ..exceptions import RequestError
 
 
 NORM_FLOOR = 1e-6       # a quaternion shorter than this has no direction to normalise
+# rad: past this angle the skew part of a rotation fixes its axis too coarsely for
+# log_rotations, which hands the matrix to pin.log3.
+NEAR_HALF_TURN = 3.0
 
 
 def quaternion_to_rotation(xyzw: ArrayLike) -> NDArray[np.float64]:
@@ -101,3 +104,22 @@ def exp_rotations(vectors: ArrayLike) -> NDArray[np.float64]:
     first = np.sinc(angle / np.pi)[:, None, None]
     second = (0.5 * np.sinc(angle / (2.0 * np.pi)) ** 2)[:, None, None]
     return np.eye(3) + first * cross + second * (cross @ cross)
+
+
+def log_rotations(matrices: ArrayLike) -> NDArray[np.float64]:
+    """
+    Return the rotation vectors (K, 3) of rotation matrices (K, 3, 3): pin.log3 for many at once.
+
+    The angle atan2(|v| / 2, (tr R - 1) / 2), v the skew part's vector (no clipping of a trace
+    rounded past its range), and the vector v / (2 sinc(angle / pi)), which is v / 2 at 0.
+    Past NEAR_HALF_TURN, pin.log3 one matrix at a time.
+    """
+    r = np.asarray(matrices, dtype=float)
+    v = np.stack((r[:, 2, 1] - r[:, 1, 2], r[:, 0, 2] - r[:, 2, 0], r[:, 1, 0] - r[:, 0, 1]),
+                 axis=1)
+    angle = np.arctan2(0.5 * np.linalg.norm(v, axis=1),
+                       0.5 * (np.trace(r, axis1=1, axis2=2) - 1.0))
+    vectors = (0.5 / np.sinc(angle / np.pi))[:, None] * v
+    for k in np.flatnonzero(angle > NEAR_HALF_TURN).tolist():
+        vectors[k] = pin.log3(r[k])
+    return vectors

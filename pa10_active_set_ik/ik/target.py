@@ -23,6 +23,8 @@ _ROTATION_SLACK = 1e-5      # how far past 1 the entries of a rotation within th
 # rad, m, rad/s: no joint coordinate or velocity of a request is larger (MAX_COORDINATE m is
 # also the farthest any target may be).
 MAX_COORDINATE = 1e6
+# A vector up to this long is checked on Python floats, which beat numpy's passes over it.
+FEW_VALUES = 64
 SETTLED_FRACTION = 0.01     # of the tolerances: where a continuous period has nothing to gain
 
 
@@ -195,6 +197,8 @@ def require_bounded(name: str, values: Array, bound: float = MAX_COORDINATE) -> 
 
 def bounded(values: Array, bound: float) -> bool:
     """Return whether every value of a float vector is within [-bound, bound] (NaN is not)."""
+    if len(values) > FEW_VALUES:
+        return bool(np.all(np.abs(np.asarray(values, dtype=float)) <= bound))
     return all(-bound <= value <= bound for value in values.tolist())
 
 

@@ -20,9 +20,11 @@ from rclpy.signals import SignalHandlerOptions
 from .config import NODE_NAME
 from .files import parameters_file_error, parameters_files_missing
 from .node import IKNode, SHUTDOWN_WAIT, WAKE_PERIOD
+from .throttle import Throttle
 from ..exceptions import ConfigError
 
 SWITCH_INTERVAL = 2e-4      # s a thread waits for the GIL before it asks for it (Python: 5 ms)
+CLIENT_GONE_INTERVAL = 10.0     # s between two notes that a client left before its answer
 
 
 class StopRequest:
@@ -115,9 +117,12 @@ def _client_gone(logger, show):
     rclpy warns (RuntimeWarning, with its C++ sources) when it cannot send a service or action
     response: the client has gone. That is not the node's fault, and not worth a warning each.
     """
+    throttle = Throttle(CLIENT_GONE_INTERVAL)
+
     def showwarning(message, category, filename, lineno, file=None, line=None):
         if category is RuntimeWarning and 'failed to send response' in str(message):
-            logger.info('a client left before its answer', throttle_duration_sec=10.0)
+            if throttle():
+                logger.info('a client left before its answer')
         else:
             show(message, category, filename, lineno, file, line)
     return showwarning

@@ -21,6 +21,7 @@ from nav_msgs.msg import Path
 from pa10_active_set_ik_interfaces.msg import IKStatus
 from pa10_active_set_ik_interfaces.srv import SolveIK
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -38,6 +39,7 @@ from .path_bytes import PathFields, read_path
 from .paths import path_times, resample
 from .polled import PolledSubscription
 from .schedule import PeriodSchedule
+from .throttle import Throttle
 from .tracker import Goal, GoalTracker, Mode
 from .trajectory_bytes import joint_trajectory_bytes
 from .workers import close_all, PathWorker, ServicePool
@@ -51,7 +53,11 @@ MEASURED_QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT)
 # Requests and responses queue this deep: at the default 10, a burst of concurrent calls drops
 # some unanswered (benchmarks/service_bench.py). Otherwise the services' default profile.
 SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-THROTTLE = 1.0              # s between two warnings about rejected input
+# No incompatible-QoS or incompatible-type handler on the node's topics: each is one more entity
+# in every wait of the executor, whose Python cost grows with their number; the other end of a
+# mismatch reports it (doc/design.md, "The executor's load").
+QUIET = {'use_default_callbacks': False}
+THROTTLE = 1.0              # s between two warnings of one kind
 WAKE_PERIOD = 0.1           # s between two overrun checks on the executor
 DIAGNOSTICS_PERIOD = 1.0    # s between two /diagnostics reports
 SHUTDOWN_WAIT = 0.3         # s the executor and a path solve get to finish when the node stops
@@ -83,6 +89,9 @@ class IKNode(Node):
         self._faults: set[str] = set()   # where the cycle errors logged with a traceback arose
         self._overruns = 0           # control periods skipped because the loop was late
         self._reported_overruns = 0
+        # One throttle per kind of warning.
+        self._faults_throttle, self._overruns_throttle = Throttle(THROTTLE), Throttle(THROTTLE)
+        self._rejected_throttle, self._measured_throttle = Throttle(THROTTLE), Throttle(THROTTLE)
         self._open_interfaces(config)
         self.get_logger().info(
             f'{len(self._names)} joints {config.model.base_frame} -> {config.model.tip_frame}, '
@@ -92,6 +101,18 @@ class IKNode(Node):
                 'publishing joint_states (no feedback)' if self._feedback is None else
                 'feedback from joint_states, commands on joint_command as '
                 f'{self._feedback.command_interface}'))
+
+    def create_publisher(self, *args, **kwargs):
+        """Create a publisher, by default without QoS event handlers (see :data:`QUIET`)."""
+        if kwargs.get('event_callbacks') is None:     # rclpy's default for None has them
+            kwargs['event_callbacks'] = PublisherEventCallbacks(**QUIET)
+        return super().create_publisher(*args, **kwargs)
+
+    def create_subscription(self, *args, **kwargs):
+        """Create a subscription, by default without QoS event handlers (see :data:`QUIET`)."""
+        if kwargs.get('event_callbacks') is None:
+            kwargs['event_callbacks'] = SubscriptionEventCallbacks(**QUIET)
+        return super().create_subscription(*args, **kwargs)
 
     def _open_interfaces(self, config: NodeConfig):
         """Create the topics, the service, the action, the timers and the solver workers."""
@@ -248,7 +269,8 @@ class IKNode(Node):
             frame = traceback.extract_tb(error.__traceback__)[-1]
             key = f'{type(error).__name__} at {frame.filename}:{frame.lineno}'
             if key in self._faults:
-                self.get_logger().error(report.message, throttle_duration_sec=THROTTLE)
+                if self._faults_throttle():
+                    self.get_logger().error(report.message)
             else:
                 self._faults.add(key)
                 trace = ''.join(traceback.format_exception(error)).rstrip()
@@ -307,15 +329,16 @@ class IKNode(Node):
 
         An executor timer, so that the warning comes from the executor's thread, not the loop's.
         """
-        if self._overruns > self._reported_overruns:
+        if self._overruns > self._reported_overruns and self._overruns_throttle():
             self._reported_overruns = self._overruns
             self.get_logger().warning(f'control loop late: periods skipped since start-up: '
-                                      f'{self._overruns}', throttle_duration_sec=THROTTLE)
+                                      f'{self._overruns}')
 
     def _reject(self, source: str, reason: str):
         message = f'{source} rejected: {reason}'
         self._tracker.reject(message)
-        self.get_logger().warning(message, throttle_duration_sec=THROTTLE)
+        if self._rejected_throttle():
+            self.get_logger().warning(message)
 
     # The measured state ------------------------------------------------------------------
 
@@ -339,8 +362,8 @@ class IKNode(Node):
                 if self._tracker.measure(*self._reader.read(raw), received):
                     return
             except IKError as error:
-                self.get_logger().warning(f'joint_states ignored: {error}',
-                                          throttle_duration_sec=THROTTLE)
+                if self._measured_throttle():
+                    self.get_logger().warning(f'joint_states ignored: {error}')
 
     # Streaming targets and paths ----------------------------------------------------------
 

@@ -9,10 +9,9 @@ linearly, orientations along the geodesic between neighbouring poses.
 """
 
 import numpy as np
-import pinocchio as pin
 
 from ..exceptions import RequestError
-from ..ik.rotations import exp_rotations
+from ..ik.rotations import exp_rotations, log_rotations
 from ..ik.target import bounded, MAX_COORDINATE
 
 
@@ -67,6 +66,6 @@ def resample(times, positions, rotations, dt: float):
     # One logarithm per segment a sample falls in (the last pose's is zero: its own), one
     # batched exponential per sample: a path of many more poses than periods has few such.
     segments, of_sample = np.unique(index, return_inverse=True)
-    steps = np.array([pin.log3(rotations[i].T @ rotations[i + 1]) if i + 1 < len(rotations)
-                      else np.zeros(3) for i in segments.tolist()])
+    following = np.minimum(segments + 1, len(rotations) - 1)
+    steps = log_rotations(rotations[segments].transpose(0, 2, 1) @ rotations[following])
     return sampled, rotations[index] @ exp_rotations(fraction[:, None] * steps[of_sample])

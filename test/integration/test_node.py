@@ -8,16 +8,18 @@ import time
 
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point, PoseStamped
+from nav_msgs.msg import Path
 from node_harness import assert_stream_within_limits, assert_within_limits, ik_client, \
     IKNodeProcess, packaged_model, packaged_parameters, point, pose, stream_until, \
-    stream_until_reached
+    stream_until_reached, wait_until
 import numpy as np
 from pa10_active_set_ik import rotation_to_quaternion
 from pa10_active_set_ik.ros.node import SERVICE_QOS, STREAMING_QOS
 from pa10_active_set_ik_interfaces.msg import IKStatus
 from pa10_active_set_ik_interfaces.srv import SolveIK
 import pytest
-from rclpy.qos import ReliabilityPolicy
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+from rclpy.qos import DurabilityPolicy, QoSPolicyKind, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 MODEL = packaged_model()
@@ -117,6 +119,23 @@ def test_target_pose_from_a_best_effort_publisher_is_followed(client):
     assert status.mode == IKStatus.MODE_POSE and status.converged, status
     assert status.position_error <= TOLERANCE and status.message == ''
     client.node.destroy_publisher(publisher)
+
+
+def test_an_incompatible_qos_is_reported_at_the_other_end(client):
+    """The node has no QoS event handlers (README): the other end is told of a mismatch."""
+    offered, requested = [], []
+    publisher = client.node.create_publisher(
+        Path, 'target_path', QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT),
+        event_callbacks=PublisherEventCallbacks(incompatible_qos=offered.append))
+    subscription = client.node.create_subscription(
+        IKStatus, 'ik_status', lambda msg: None,
+        QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL),
+        event_callbacks=SubscriptionEventCallbacks(incompatible_qos=requested.append))
+    wait_until(lambda: offered and requested, 10.0, 'both incompatible-QoS events')
+    assert offered[-1].last_policy_kind == QoSPolicyKind.RELIABILITY
+    assert requested[-1].last_policy_kind == QoSPolicyKind.DURABILITY
+    client.node.destroy_publisher(publisher)
+    client.node.destroy_subscription(subscription)
 
 
 def test_unreachable_target_is_tracked_to_the_closest_point(client):

@@ -7,7 +7,8 @@ import math
 from hypothesis import given, strategies as st
 import numpy as np
 from pa10_active_set_ik import quaternion_to_rotation, rotation_to_quaternion
-from pa10_active_set_ik.ik.rotations import exp_rotations, quaternions_to_rotations
+from pa10_active_set_ik.ik.rotations import exp_rotations, log_rotations, \
+    quaternions_to_rotations
 import pinocchio as pin
 import pytest
 
@@ -50,6 +51,21 @@ def test_exp_rotations_is_pinocchios_exp3_for_every_vector(vectors, tiny):
     vectors[0] *= 10.0 ** tiny         # down to 1e-12 rad, where the formula's series matter
     expected = [pin.exp3(w) for w in vectors]
     np.testing.assert_allclose(exp_rotations(vectors), expected, rtol=0, atol=1e-14)
+
+
+@given(st.lists(st.tuples(*[st.floats(-1, 1)] * 3).filter(lambda w: np.linalg.norm(w) > 1e-3),
+                min_size=3, max_size=20), st.floats(-12, 0), st.floats(-12, 0),
+       st.floats(0.0, math.pi))
+def test_log_rotations_is_pinocchios_log3_for_every_rotation(directions, tiny, short, angle):
+    """Angles of any size: down to 1e-12 rad, up to a half turn less 1e-12, and between."""
+    units = np.array(directions) / np.linalg.norm(directions, axis=1)[:, None]
+    vectors = units * np.array([10.0 ** tiny, math.pi - 10.0 ** short,
+                                *[angle] * (len(units) - 2)])[:, None]
+    rotations = np.array([pin.exp3(w) for w in vectors])
+    logs = log_rotations(rotations)
+    np.testing.assert_allclose(logs, [pin.log3(r) for r in rotations], rtol=0, atol=1e-12)
+    # Relative to the angle where it is tiny: not rounded to 0 there.
+    np.testing.assert_allclose(logs[0], vectors[0], rtol=0, atol=1e-9 * 10.0 ** tiny)
 
 
 @given(st.lists(st.tuples(*[st.floats(-1, 1)] * 4).filter(lambda q: np.linalg.norm(q) > 1e-3),

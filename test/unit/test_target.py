@@ -10,7 +10,8 @@ import hypothesis.extra.numpy as hnp
 import numpy as np
 from pa10_active_set_ik import RequestError, SolverSettings
 from pa10_active_set_ik.ik.settings import DEFAULT_ORIENTATION_WEIGHT
-from pa10_active_set_ik.ik.target import bounded, checked_configuration, checked_target, finite
+from pa10_active_set_ik.ik.target import bounded, checked_configuration, checked_target, \
+    FEW_VALUES, finite
 import pytest
 
 SETTINGS = SolverSettings(orientation_weight=0.3, position_tolerance=1e-3,
@@ -78,9 +79,11 @@ def test_bad_requests_are_request_errors(position, rotation, q, message):
         checked_configuration('q', q, 7)
 
 
-@given(hnp.arrays(float, 7, elements=st.floats(allow_nan=True, allow_infinity=True)),
+@given(hnp.arrays(float, st.integers(0, 2 * FEW_VALUES + 2),
+                  elements=st.floats(allow_nan=True, allow_infinity=True)),
        st.sampled_from([1.0, 1e6, sys.float_info.max]))
 def test_bounded_is_every_value_finite_and_within_the_bound(values, bound):
+    """On Python floats up to FEW_VALUES values, by numpy past them: the same answers."""
     with np.errstate(invalid='ignore'):
         inside = bool(np.isfinite(values).all() and (np.abs(values) <= bound).all())
     assert bounded(values, bound) == inside
