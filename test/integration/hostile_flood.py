@@ -173,25 +173,32 @@ def accept_after_the_flood(action: ActionClient):
     assert accepted.result().accepted, 'a sane follow_path goal is rejected after the flood'
 
 
-def trapped_at_limits(client, model) -> bool:
+def why_not_trapped(client, model) -> list[str]:
     """
-    Return whether the flood left the arm where streaming cannot reach SANE_TARGET.
+    Return what is not so of the flood leaving the arm where streaming cannot reach SANE_TARGET.
 
     Streaming is local: at rest with joints at their limits, the closest point found can be
     a local minimum. Then ik_status says so with the distance the joint state shows, and
-    solve_ik from that state, which restarts, reaches the target.
+    solve_ik from that state, which restarts, reaches the target (given the time a loaded
+    machine may need). An empty list: all of it is so.
     """
     state = client.joint_states.messages()[-1]
     q = np.array(state.position)
     at_limits = np.isclose(q, model.lower, atol=1e-6) | np.isclose(q, model.upper, atol=1e-6)
     distance = np.linalg.norm(model.position(q) - SANE_TARGET)
-    said = re.fullmatch(r'target not reached: (\S+) m away at the closest point found',
-                        client.status.messages()[-1].message)
+    message = client.status.messages()[-1].message
+    said = re.fullmatch(r'target not reached: (\S+) m away at the closest point found', message)
     request = SolveIK.Request(target=node_harness.pose(SANE_TARGET),
-                              seed=JointState(name=list(state.name), position=list(q)))
+                              seed=JointState(name=list(state.name), position=list(q)),
+                              timeout=Duration(sec=2))
     solved = client.call(SolveIK, 'solve_ik', request, timeout=DRAIN_TIME)
-    return (not np.any(state.velocity) and bool(at_limits.any()) and said is not None
-            and abs(float(said.group(1)) - distance) <= 1e-3 and solved.success)
+    checks = {f'moving: {state.velocity.tolist()}': not np.any(state.velocity),
+              f'no joint at a limit: {q.tolist()}': bool(at_limits.any()),
+              f'ik_status says {message!r}': said is not None,
+              f'ik_status distance against {distance:.6f} m': said is not None and abs(
+                  float(said.group(1)) - distance) <= 1e-3,
+              f'solve_ik: {solved.message}': solved.success}
+    return [what for what, holds in checks.items() if not holds]
 
 
 @dataclass
@@ -224,9 +231,11 @@ def run(log: pathlib.Path, seconds: float, seed_value: int) -> Outcome:
                 node_harness.stream_until_reached(client, model, SANE_TARGET,
                                                   parameters['position_tolerance'], timeout=30.0)
             except AssertionError as error:
-                if not trapped_at_limits(client, model):
+                untrapped = why_not_trapped(client, model)
+                if untrapped:
                     statuses = [msg.message for msg in client.status.messages()[-5:]]
-                    raise AssertionError(f'{error}; the last ik_status messages: {statuses}; '
+                    raise AssertionError(f'{error}; not trapped: {untrapped}; the last ik_status '
+                                         f'messages: {statuses}; '
                                          f'the log ends:\n{process.output()[-3000:]}') from None
             states = client.joint_states.messages()
             period = 1.0 / parameters['control_rate']

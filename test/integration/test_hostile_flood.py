@@ -32,7 +32,7 @@ def test_streaming_from_joints_at_their_limits_can_end_at_a_local_minimum_that_s
                 node_harness.stream_until_reached(
                     client, model, hostile_flood.SANE_TARGET,
                     node_harness.packaged_parameters()['position_tolerance'], timeout=5.0)
-            assert hostile_flood.trapped_at_limits(client, model)
+            assert not hostile_flood.why_not_trapped(client, model)
         finally:
             client.close()
         assert process.interrupt() == 0
