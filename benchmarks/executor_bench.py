@@ -24,6 +24,7 @@ included) and the periods the control loop skipped.
 """
 
 import argparse
+import itertools
 import json
 import math
 import os
@@ -71,17 +72,17 @@ def node_run(args) -> dict:
     load = subprocess.Popen([sys.executable, __file__, '--role', args.load,
                              '--seconds', repr(args.seconds)])
     usage, skipped = resource.getrusage(resource.RUSAGE_SELF), node._overruns
-    spinner = threading.Thread(target=spin, args=(args.seconds + 1.0, 'load'))
+    window = args.seconds + 1.0             # the load's discovery and its end inside it
+    spinner = threading.Thread(target=spin, args=(window, 'load'))
     spinner.start()
     spinner.join()
     after = resource.getrusage(resource.RUSAGE_SELF)
     load.wait()
     cpu, wakes = counts['load']
-    elapsed = args.seconds + 1.0
     result = {'executor_ms_per_wake': cpu / wakes * 1e3, 'wakes': wakes,
-              'executor_core': cpu / elapsed,
+              'executor_core': cpu / window,
               'process_core': (after.ru_utime + after.ru_stime - usage.ru_utime
-                               - usage.ru_stime) / elapsed,
+                               - usage.ru_stime) / window,
               'skipped': node._overruns - skipped}
     print(json.dumps(result), flush=True)
     node.stop()
@@ -98,7 +99,7 @@ def load_run(args) -> None:
     if args.role == 'calls':
         ros_bench.wait_until(lambda: client.wait_for_service(timeout_sec=0.1), 'solve_ik')
         requests = ros_bench.solve_ik_requests()
-        for k in range(10**9):
+        for k in itertools.count():
             if time.monotonic() > end:
                 break
             client.call(requests[k % len(requests)], timeout_sec=10.0)
@@ -107,9 +108,8 @@ def load_run(args) -> None:
             Point, 'target_point', QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
         ros_bench.wait_until(lambda: publisher.get_subscription_count() > 0, 'target_point')
         start = time.monotonic()
-        for k in range(10**9):
-            now = time.monotonic()
-            if now > end:
+        for k in itertools.count():
+            if time.monotonic() > end:
                 break
             side = (k // 1000) % 2
             publisher.publish(Point(x=math.nan) if args.role == 'rejected'
