@@ -15,6 +15,9 @@ wakes (``spin_once`` calls that returned) are counted; beside it, one load proce
   at most once a second);
 * ``calls``: one client calling ``solve_ik`` back to back (reachable targets, the home seed).
 
+Where a tree's control loop takes the targets itself, the first two loads leave its executor
+only its timers to run (the warnings' log among them).
+
 Prints per run and as medians over the rounds: the executor's CPU per wake (ms) and its share
 of a core, the whole process's share of a core (the loop and the workers' pipe threads
 included) and the periods the control loop skipped.

@@ -7,6 +7,11 @@ import struct
 CDR_LE = b'\x00\x01'        # the encapsulation of plain little-endian CDR
 UINT32 = struct.Struct('<I')
 HEADER = struct.Struct('<iII')      # header.stamp.sec, .nanosec, frame_id's length
+FRAME_ID_AT = 12    # header.frame_id's length, in a message that starts with its header
+POSE_NUMBERS = 7    # a pose's position x, y, z and orientation x, y, z, w (float64 each)
+# What reading a malformed message raises: struct's (too short), bad UTF-8's (a ValueError)
+# and rclpy's deserializer's.
+MALFORMED = (struct.error, ValueError, RuntimeError)
 
 
 def align(offset: int, size: int) -> int:

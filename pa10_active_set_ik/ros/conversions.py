@@ -2,9 +2,11 @@
 # SPDX-License-Identifier: Apache-2.0
 """ROS messages to the core's arrays and back: plain functions, no node state."""
 
+from collections.abc import Sequence
+
 from builtin_interfaces.msg import Duration, Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Point, PoseStamped
+from geometry_msgs.msg import PoseStamped
 import numpy as np
 from numpy.typing import NDArray
 from pa10_active_set_ik_interfaces.msg import IKStatus
@@ -31,9 +33,9 @@ def check_frame(frame_id: str, base_frame: str) -> None:
                            'does not transform between frames')
 
 
-def unpack_point(msg: Point, model: ArmModel) -> Array:
-    """Return a Point as a target position (3,), checked to be within the arm's target_bound."""
-    position = np.array([msg.x, msg.y, msg.z])
+def point_target(xyz: Sequence[float], model: ArmModel) -> Array:
+    """Return a point's x, y, z as a target position (3,): finite, within the target_bound."""
+    position = np.array(xyz, dtype=float)
     check_position(position, model.target_bound)
     return position
 
@@ -46,10 +48,21 @@ def unpack_pose(msg: PoseStamped, model: ArmModel,
     The position must be within the arm's ``target_bound``. ``orientation`` False: the
     quaternion is not used, so only checked to be finite, and the rotation is None.
     """
-    check_frame(msg.header.frame_id, model.base_frame)
-    position = unpack_point(msg.pose.position, model)
-    o = msg.pose.orientation
-    quaternion = [o.x, o.y, o.z, o.w]
+    p, o = msg.pose.position, msg.pose.orientation
+    return pose_target(msg.header.frame_id, (p.x, p.y, p.z, o.x, o.y, o.z, o.w), model,
+                       orientation)
+
+
+def pose_target(frame_id: str, numbers: Sequence[float], model: ArmModel,
+                orientation: bool = True) -> tuple[Array, Array | None]:
+    """
+    Return the position and rotation of a pose's frame id and seven numbers (:func:`unpack_pose`).
+
+    The numbers: the position's x, y, z and the orientation's x, y, z, w.
+    """
+    check_frame(frame_id, model.base_frame)
+    position = point_target(numbers[:3], model)
+    quaternion = list(numbers[3:])
     if orientation:
         return position, quaternion_to_rotation(quaternion)
     if not np.all(np.isfinite(quaternion)):

@@ -14,7 +14,7 @@ from typing import NamedTuple
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
-from .cdr import align, CDR_LE, HEADER, string_at, UINT32
+from .cdr import align, CDR_LE, HEADER, MALFORMED, string_at, UINT32
 from ..exceptions import RequestError
 
 # names, positions, velocities (as sent, empty if none), header stamp (s)
@@ -79,7 +79,7 @@ class JointStateReader:
         """Return a serialized JointState's fields; RequestError if it is not one."""
         try:
             return self.read_cdr(raw) if raw[:2] == CDR_LE else read_deserialized(raw)
-        except (struct.error, UnicodeDecodeError, RuntimeError) as error:
+        except MALFORMED as error:
             # RuntimeError: rclpy's deserializer
             raise RequestError(f'not a serialized JointState ({error})') from None
 

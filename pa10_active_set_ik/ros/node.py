@@ -37,9 +37,10 @@ from .joint_state_bytes import JointStateReader
 from .parameters import declare_parameters, integers_as_doubles, plain_value
 from .path_bytes import PathFields, read_path
 from .paths import path_times, resample
-from .polled import PolledSubscription
+from .polled import in_arrival_order, PolledSubscription
 from .schedule import PeriodSchedule
-from .throttle import Throttle
+from .target_bytes import read_point, read_pose
+from .throttle import LaterLog, Throttle
 from .tracker import Goal, GoalTracker, Mode
 from .trajectory_bytes import joint_trajectory_bytes
 from .workers import close_all, PathWorker, ServicePool
@@ -58,7 +59,7 @@ SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 # mismatch reports it (doc/design.md, "The executor's load").
 QUIET = {'use_default_callbacks': False}
 THROTTLE = 1.0              # s between two warnings of one kind
-WAKE_PERIOD = 0.1           # s between two overrun checks on the executor
+WAKE_PERIOD = 0.1           # s between two looks at the loop's warnings (main's: at a stop)
 DIAGNOSTICS_PERIOD = 1.0    # s between two /diagnostics reports
 SHUTDOWN_WAIT = 0.3         # s the executor and a path solve get to finish when the node stops
 BRAKE_WAIT = 1.0            # s the arm gets to brake to rest within its limits when it stops
@@ -89,9 +90,11 @@ class IKNode(Node):
         self._faults: set[str] = set()   # where the cycle errors logged with a traceback arose
         self._overruns = 0           # control periods skipped because the loop was late
         self._reported_overruns = 0
-        # One throttle per kind of warning.
+        # One throttle per kind of warning; those of the loop's input are logged later.
         self._faults_throttle, self._overruns_throttle = Throttle(THROTTLE), Throttle(THROTTLE)
-        self._rejected_throttle, self._measured_throttle = Throttle(THROTTLE), Throttle(THROTTLE)
+        self._rejected_throttle = Throttle(THROTTLE)
+        self._refused_targets = LaterLog(self.get_logger().warning, Throttle(THROTTLE))
+        self._ignored_measured = LaterLog(self.get_logger().warning, Throttle(THROTTLE))
         self._open_interfaces(config)
         self.get_logger().info(
             f'{len(self._names)} joints {config.model.base_frame} -> {config.model.tip_frame}, '
@@ -127,8 +130,9 @@ class IKNode(Node):
             self._reader = JointStateReader()
         self._status = self.create_publisher(IKStatus, 'ik_status', 10)
         self._trajectory = self.create_publisher(JointTrajectory, 'joint_trajectory', 10)
-        self.create_subscription(Point, 'target_point', self._on_point, STREAMING_QOS)
-        self.create_subscription(PoseStamped, 'target_pose', self._on_pose, STREAMING_QOS)
+        self._points = PolledSubscription(self, Point, 'target_point', STREAMING_QOS, raw=True)
+        self._poses = PolledSubscription(self, PoseStamped, 'target_pose', STREAMING_QOS,
+                                         raw=True)
         self.create_subscription(Path, 'target_path', self._on_path, GOAL_QOS, raw=True)
         self._paths = self._tracker.paths = PathWorker(self._values)
         self._solvers = ServicePool(self._values, config.solver_workers)
@@ -140,7 +144,7 @@ class IKNode(Node):
         self._follow_path = FollowPathServer(self, self._tracker, self._reject)
         self.add_pre_set_parameters_callback(lambda changes: integers_as_doubles(self, changes))
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        self.create_timer(WAKE_PERIOD, self._report_overruns)
+        self.create_timer(WAKE_PERIOD, self._log_warnings)
 
     # Parameters -------------------------------------------------------------------------
 
@@ -184,6 +188,8 @@ class IKNode(Node):
                and time.monotonic() < deadline):
             time.sleep(0.001)
         self._halt()
+        for later in (self._refused_targets, self._ignored_measured):
+            later.flush(force=True)      # what the loop noted last
         self._follow_path.close(SHUTDOWN_WAIT)       # a goal being played is aborted
         threads = [t for t in (self._control_thread, self._planner) if t is not None]
         for thread in threads:
@@ -254,10 +260,14 @@ class IKNode(Node):
         """
         Run one control cycle; one that raises brakes instead, and its goal is dropped.
 
-        The error is logged with its traceback the first time it is seen, in one line after.
-        With feedback, the cycle first takes the measured states that arrived, and ages them on
-        the node's clock (sim time too).
+        The cycle first takes the streamed targets that arrived (where that fails, the period
+        runs without them); with feedback, then the measured states, aged on the node's clock
+        (sim time too).
         """
+        try:
+            self._take_targets()
+        except Exception as error:          # the middleware's take
+            self._log_fault('taking the streamed targets failed', error)
         try:
             if self._feedback is None:
                 return self._tracker.cycle()
@@ -266,16 +276,20 @@ class IKNode(Node):
             return self._tracker.cycle(now)
         except Exception as error:
             report = self._tracker.fault(error)
-            frame = traceback.extract_tb(error.__traceback__)[-1]
-            key = f'{type(error).__name__} at {frame.filename}:{frame.lineno}'
-            if key in self._faults:
-                if self._faults_throttle():
-                    self.get_logger().error(report.message)
-            else:
-                self._faults.add(key)
-                trace = ''.join(traceback.format_exception(error)).rstrip()
-                self.get_logger().error(f'{report.message}\n{trace}')
+            self._log_fault(report.message, error)
             return report
+
+    def _log_fault(self, message: str, error: Exception) -> None:
+        """Log ``message``: with the traceback the first time ``error`` is seen, one line after."""
+        frame = traceback.extract_tb(error.__traceback__)[-1]
+        key = f'{type(error).__name__} at {frame.filename}:{frame.lineno}'
+        if key in self._faults:
+            if self._faults_throttle():
+                self.get_logger().error(message)
+        else:
+            self._faults.add(key)
+            trace = ''.join(traceback.format_exception(error)).rstrip()
+            self.get_logger().error(f'{message}\n{trace}')
 
     def _stamp(self, epoch: int, period: float, index: int) -> Time:
         """
@@ -323,22 +337,31 @@ class IKNode(Node):
         else:
             self.get_logger().info(f'control loop thread: SCHED_FIFO priority {priority}')
 
-    def _report_overruns(self):
+    def _log_warnings(self):
         """
-        Warn, at most once per THROTTLE, when the control loop has skipped periods.
+        Log the control loop's warnings: skipped periods, refused inputs, ignored states.
 
-        An executor timer, so that the warning comes from the executor's thread, not the loop's.
+        An executor timer, so that the logger's cost is the executor's, not the loop's.
         """
         if self._overruns > self._reported_overruns and self._overruns_throttle():
             self._reported_overruns = self._overruns
             self.get_logger().warning(f'control loop late: periods skipped since start-up: '
                                       f'{self._overruns}')
+        for later in (self._refused_targets, self._ignored_measured):
+            later.flush()
 
     def _reject(self, source: str, reason: str):
+        """Refuse an input the executor took (a path, a follow_path goal): warn now."""
         message = f'{source} rejected: {reason}'
         self._tracker.reject(message)
         if self._rejected_throttle():
             self.get_logger().warning(message)
+
+    def _refuse_target(self, source: str, reason: str):
+        """Refuse a streamed target (the loop took it): the executor warns (:class:`LaterLog`)."""
+        message = f'{source} rejected: {reason}'
+        self._tracker.reject(message)
+        self._refused_targets.note(message)
 
     # The measured state ------------------------------------------------------------------
 
@@ -362,26 +385,35 @@ class IKNode(Node):
                 if self._tracker.measure(*self._reader.read(raw), received):
                     return
             except IKError as error:
-                if self._measured_throttle():
-                    self.get_logger().warning(f'joint_states ignored: {error}')
+                self._ignored_measured.note(f'joint_states ignored: {error}')
 
     # Streaming targets and paths ----------------------------------------------------------
 
-    def _on_point(self, msg: Point):
-        try:
-            position = conversions.unpack_point(msg, self._tracker.config.model)
-        except IKError as error:
-            self._reject('target_point', str(error))
-            return
-        self._tracker.follow(Goal(Mode.POINT, position))
+    def _take_targets(self):
+        """
+        Follow the streamed targets that arrived since the last period, in their order.
 
-    def _on_pose(self, msg: PoseStamped):
-        try:
-            position, rotation = conversions.unpack_pose(msg, self._tracker.config.model)
-        except IKError as error:
-            self._reject('target_pose', str(error))
-            return
-        self._tracker.follow(Goal(Mode.POSE, position, rotation))
+        Each topic keeps its newest message, so a period reads two at most; a bad one is
+        refused and the goal kept. Where the middleware stamps the take, not the arrival
+        (rmw_cyclonedds_cpp), a point and a pose of one period are followed in that order.
+        """
+        sources = (('target_point', self._point_goal), ('target_pose', self._pose_goal))
+        for _, index, raw in in_arrival_order(self._points.take(), self._poses.take()):
+            source, goal_of = sources[index]
+            try:
+                goal = goal_of(raw)
+            except IKError as error:
+                self._refuse_target(source, str(error))
+            else:
+                self._tracker.follow(goal)
+
+    def _point_goal(self, raw: bytes) -> Goal:
+        position = conversions.point_target(read_point(raw), self._tracker.config.model)
+        return Goal(Mode.POINT, position)
+
+    def _pose_goal(self, raw: bytes) -> Goal:
+        position, rotation = conversions.pose_target(*read_pose(raw), self._tracker.config.model)
+        return Goal(Mode.POSE, position, rotation)
 
     def _on_path(self, raw: bytes):
         try:

@@ -9,7 +9,6 @@ callback, holding the interpreter that the control loop needs all the while (doc
 are read as arrays; any other path goes through rclpy.
 """
 
-import struct
 from typing import NamedTuple
 
 from geometry_msgs.msg import PoseStamped
@@ -18,10 +17,8 @@ import numpy as np
 from numpy.typing import NDArray
 from rclpy.serialization import deserialize_message
 
-from .cdr import align, CDR_LE, HEADER, string_at, UINT32
+from .cdr import align, CDR_LE, FRAME_ID_AT, HEADER, MALFORMED, POSE_NUMBERS, string_at, UINT32
 from ..exceptions import RequestError
-
-POSE_NUMBERS = 7            # position x, y, z; orientation x, y, z, w (float64 each)
 
 
 class PathFields(NamedTuple):
@@ -37,8 +34,7 @@ def read_path(raw: bytes) -> PathFields:
     try:
         fields = _read_cdr(raw) if raw[:2] == CDR_LE else None
         return read_deserialized(raw) if fields is None else fields
-    except (struct.error, ValueError, RuntimeError) as error:
-        # ValueError: a short buffer or bad UTF-8; RuntimeError: rclpy's deserializer
+    except MALFORMED as error:
         raise RequestError(f'not a serialized Path ({error})') from None
 
 
@@ -60,7 +56,7 @@ def _read_cdr(raw: bytes) -> PathFields | None:
     that poses of one frame are records of one size, read as an array. Each record's length
     and frame are checked: where they all match, each record lies where the previous one ends.
     """
-    frame_id, at = string_at(raw, 12)
+    frame_id, at = string_at(raw, FRAME_ID_AT)
     at = align(at, 4)
     count, = UINT32.unpack_from(raw, at)
     if count == 0:

@@ -53,3 +53,16 @@ class PolledSubscription:
                     return taken
                 msg, info = item
                 taken.append((msg, info.get('received_timestamp', 0)))
+
+
+def in_arrival_order(*takes: list) -> list:
+    """
+    Return the messages of several :meth:`PolledSubscription.take` calls, oldest arrival first.
+
+    Each item is (arrival, index of its take, message); those of equal arrival keep the order
+    of the takes.
+    """
+    merged = [(arrival, index, msg) for index, taken in enumerate(takes)
+              for msg, arrival in taken]
+    merged.sort(key=lambda item: item[0])       # stable
+    return merged

@@ -354,6 +354,9 @@ class PathWorker:
     def __init__(self, values: dict):
         self._values = values
         self._lock = threading.Lock()
+        # Starts a worker, one at a time, outside _lock: stop() is the control loop's (a
+        # streamed target preempting a path), and never waits for a process to start.
+        self._starting = threading.Lock()
         self._closed = False
         self._plans: dict[int, PathPlan] = {}
         self._ids = itertools.count()
@@ -374,15 +377,19 @@ class PathWorker:
 
     def solve(self, plan: PathPlan) -> None:
         """Solve ``plan``'s samples in the worker; they reach ``plan.feed`` as they come."""
-        with self._lock:
-            problem = STOPPING if self._closed else ''
-            if self._worker is None and not problem:
-                self._worker, why = started(self._start)
+        with self._starting:
+            problem = ''
+            if self._worker is None and not self._closed:
+                worker, why = started(self._start)
+                with self._lock:
+                    self._worker = worker
                 problem = why and f'no path solver could be started: {why}'
-            if self._worker is not None and not problem:
-                ident = next(self._ids)
-                self._plans[ident] = plan
-                self._worker.send(('path', ident, plan.job))
+            with self._lock:
+                problem = STOPPING if self._closed else problem
+                if self._worker is not None and not problem:
+                    ident = next(self._ids)
+                    self._plans[ident] = plan
+                    self._worker.send(('path', ident, plan.job))
         if problem:
             plan.finish(error=problem)
 
@@ -402,8 +409,8 @@ class PathWorker:
                 self._worker.send(('config', values))
 
     def closing(self) -> list[Worker]:
-        """Stop taking paths; return the worker to stop."""
-        with self._lock:
+        """Stop taking paths; return the worker to stop (one being started too)."""
+        with self._starting, self._lock:
             self._closed = True
         return [] if self._worker is None else [self._worker]
 
@@ -423,13 +430,17 @@ class PathWorker:
             plan.finish(message[2], message[3])
 
     def _on_exit(self, worker: Worker, code) -> None:
-        with self._lock:
-            if self._closed:
-                return
-            stranded = list(self._plans.values())
-            self._plans.clear()
-            self._worker, why = started(self._start)     # None: the next path tries again
-            self.replaced += self._worker is not None
+        with self._starting:
+            with self._lock:
+                if self._closed:
+                    return
+                stranded = list(self._plans.values())
+                self._plans.clear()
+                self._worker = None
+            replacement, why = started(self._start)     # None: the next path tries again
+            with self._lock:
+                self._worker = replacement
+                self.replaced += replacement is not None
             problem = why and f'; no new one could be started: {why}'
         for plan in stranded:
             plan.finish(error=f'the path solver died (exit code {code}){problem}')

@@ -7,6 +7,7 @@ ik_node's main() runs in this process (its real threads, rclpy and DDS), so that
 put into the solver or the node's code; a client in a context of its own talks to it.
 """
 
+import math
 import os
 import signal
 import threading
@@ -106,6 +107,36 @@ def test_a_cycle_that_raises_brakes_drops_its_goal_and_the_loop_goes_on(
     assert 'FATAL' not in log
 
 
+def test_targets_are_followed_while_the_executor_is_stuck(run_node, monkeypatch, capfd):
+    """The loop takes the streamed targets itself; a refused one is logged once it is free."""
+    stuck, free = threading.Event(), threading.Event()
+
+    def stuck_once(self):
+        stuck.set()
+        free.wait(FAULT_TIMEOUT)
+    monkeypatch.setattr(IKNode, '_report_health', stuck_once)      # an executor timer's
+
+    def scenario(client):
+        wait_until(stuck.is_set, FAULT_TIMEOUT, 'the executor stuck')
+
+        def published_until(target, condition):      # best effort: one may be lost
+            def sent():
+                client.points.publish(point(target))
+                return condition(client.status.last())
+            wait_until(sent, 2.0, f'ik_status after {target}')
+        try:
+            published_until(TARGET, lambda s: s.mode == IKStatus.MODE_POINT and any(
+                np.any(m.velocity) for m in client.joint_states.messages()[-3:]))
+            published_until([math.nan, 0.0, 0.0], lambda s: 'target_point rejected' in s.message)
+            assert client.status.last().mode == IKStatus.MODE_POINT       # the goal kept
+        finally:
+            free.set()
+        time.sleep(0.5)          # the executor's timer logs the refusal
+    assert run_node(scenario) == 0
+    log = capfd.readouterr().err
+    assert 'target_point rejected: target position must be finite' in log
+
+
 def test_a_control_thread_that_dies_stops_the_node_with_a_fatal_line_and_code_1(
         run_node, monkeypatch, capfd):
     joint_state = conversions.joint_state
@@ -154,20 +185,18 @@ def test_a_node_that_fails_leaves_a_velocity_controller_at_rest(run_node, monkey
 
 def test_an_executor_thread_that_dies_stops_the_node_with_a_fatal_line_and_code_1(
         run_node, monkeypatch, capfd):
-    def broken(self, msg):
+    def broken(self):
         raise RuntimeError('injected callback fault')
-    monkeypatch.setattr(IKNode, '_on_point', broken)
+    monkeypatch.setattr(IKNode, '_report_health', broken)      # an executor timer's
 
-    def publish_until_the_node_is_gone(client):
-        # Streamed points are best effort: one sent before the node has matched this publisher
-        # is lost. A node that never fails is stopped, and its exit code 0 fails the test.
+    def wait_until_the_node_is_gone(client):
+        # A node that never fails is stopped, and its exit code 0 fails the test.
         deadline = time.monotonic() + FAULT_TIMEOUT
         while client.points.get_subscription_count() and time.monotonic() < deadline:
-            client.points.publish(point(TARGET))
             time.sleep(0.05)
         if client.points.get_subscription_count():
             os.kill(os.getpid(), signal.SIGINT)
-    assert run_node(publish_until_the_node_is_gone, stop=False) == 1
+    assert run_node(wait_until_the_node_is_gone, stop=False) == 1
     log = capfd.readouterr().err
     assert '[FATAL]' in log and 'the executor thread ended on an exception; ik_node stops' in log
     assert 'RuntimeError: injected callback fault' in log

@@ -70,10 +70,12 @@ def start(tmp_path, q, interface='joint_state', silent=False, namespace='/arm'):
 def shared_loop(tmp_path_factory):
     """One ik_node (joint_state commands) and its fake arm at FAR."""
     node, arm = start(tmp_path_factory.mktemp('feedback'), FAR, namespace='/loop')
+    arm.ignored = 0         # bad states sent, which the node is to warn about
     yield arm
     arm.close()
     assert node.interrupt() == 0
     assert 'Traceback' not in node.output()
+    assert not arm.ignored or 'joint_states ignored: ' in node.output()
 
 
 @pytest.fixture
@@ -269,6 +271,7 @@ def test_a_bad_measured_message_is_ignored_and_counted(loop, names, positions, o
     now = loop.node.get_clock().now().nanoseconds
     loop.publish_state(list(names), list(positions), now + offset)
     counted = loop.status.wait_for(lambda s: s.measured_rejected == rejected + 1)
+    loop.ignored += 1
     loop.silent = False
     assert counted.feedback == IKStatus.FEEDBACK_TRACKING       # within state_timeout
     streamed_until(loop, TARGET)

@@ -9,10 +9,10 @@ from pa10_active_set_ik.ros.cdr import CDR_LE
 from pa10_active_set_ik.ros.joint_state_bytes import JointStateReader, read_deserialized
 import pytest
 from rclpy.serialization import serialize_message
+from ros_strings import ros_strings
 from sensor_msgs.msg import JointState
 
-NAME = st.text(st.characters(blacklist_categories=('Cs',), blacklist_characters='\x00'),
-               max_size=12)      # any UTF-8 string without a NUL, as ROS strings are
+NAME = ros_strings(12)
 VALUES = st.lists(st.floats(allow_nan=True, allow_infinity=True), max_size=9)
 
 

@@ -13,9 +13,9 @@ from pa10_active_set_ik.ros import path_bytes
 from pa10_active_set_ik.ros.cdr import align, CDR_LE
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
+from ros_strings import ros_strings
 
-FRAME = st.text(st.characters(blacklist_categories=('Cs',), blacklist_characters='\x00'),
-                max_size=11)      # any UTF-8 string without a NUL, as ROS strings are
+FRAME = ros_strings(11)
 NUMBER = st.floats(allow_nan=True, allow_infinity=True)
 
 

@@ -8,11 +8,11 @@ import numpy as np
 from pa10_active_set_ik.ik.results import TrackResult
 from pa10_active_set_ik.ros.trajectory_bytes import joint_trajectory_bytes
 from rclpy.serialization import deserialize_message
+from ros_strings import ros_strings
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-TEXT = st.text(st.characters(blacklist_categories=('Cs',), blacklist_characters='\x00'),
-               max_size=11)
+TEXT = ros_strings(11)
 NUMBER = st.floats(allow_nan=True, allow_infinity=True)
 
 

@@ -246,3 +246,33 @@ def test_workers_die_with_a_node_that_is_killed():
     while time.monotonic() < deadline and any(alive(pid) for pid in pids):
         time.sleep(0.05)
     assert not any(alive(pid) for pid in pids)
+
+
+def test_stopping_a_path_never_waits_for_a_path_worker_being_started(monkeypatch):
+    """stop() is the control loop's (a streamed target preempting a path): it must not block."""
+    paths = PathWorker(node_values())
+    start, starting, release = PathWorker._start, threading.Event(), threading.Event()
+
+    def slow_start(pool):
+        starting.set()
+        release.wait(60.0)
+        return start(pool)
+    targets = np.linspace(MODEL.position(HOME), REACHABLE, 80)
+    long = PathPlan(CONFIG.make_solver(),
+                    PathJob(np.repeat(targets, 100, axis=0), None, CONFIG.period, HOME),
+                    solver=paths)
+    try:
+        long.start()
+        long.take(5, budget=30.0)
+        monkeypatch.setattr(PathWorker, '_start', slow_start)
+        os.kill(paths._worker.process.pid, signal.SIGKILL)
+        assert starting.wait(10.0)              # its replacement is being started
+        stopper = threading.Thread(target=long.end, args=(PathOutcome.PREEMPTED,))
+        stopper.start()
+        stopper.join(10.0)
+        assert not stopper.is_alive() and not release.is_set()
+    finally:
+        release.set()
+        long.join(30.0)
+        close_all([paths])
+    assert long.outcome == PathOutcome.PREEMPTED and paths.replaced == 1
