@@ -80,7 +80,6 @@ class JointStateReader:
         try:
             return self.read_cdr(raw) if raw[:2] == CDR_LE else read_deserialized(raw)
         except MALFORMED as error:
-            # RuntimeError: rclpy's deserializer
             raise RequestError(f'not a serialized JointState ({error})') from None
 
     def read_cdr(self, raw: bytes) -> Fields:

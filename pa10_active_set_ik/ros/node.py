@@ -84,6 +84,10 @@ class IKNode(Node):
         self._sim_time = self.get_parameter('use_sim_time').value
         self._stopping = threading.Event()
         self._publishing = threading.Lock()     # the final command is the last one sent
+        # The loop's take of the streamed targets, and a path's acceptance, which drains them:
+        # a target that arrived before a path is older than it, whenever the loop takes it.
+        self._intake = threading.Lock()
+        self._paths_accepted = 0
         self._control_thread = self.thread(self._control_loop, 'control')
         self._planner = None         # the thread waiting to publish the newest trajectory
         self.failed = False          # a thread of the node ended on an exception
@@ -398,14 +402,19 @@ class IKNode(Node):
         (rmw_cyclonedds_cpp), a point and a pose of one period are followed in that order.
         """
         sources = (('target_point', self._point_goal), ('target_pose', self._pose_goal))
-        for _, index, raw in in_arrival_order(self._points.take(), self._poses.take()):
+        with self._intake:
+            accepted = self._paths_accepted
+            taken = in_arrival_order(self._points.take(), self._poses.take())
+        for _, index, raw in taken:
             source, goal_of = sources[index]
             try:
                 goal = goal_of(raw)
             except IKError as error:
                 self._refuse_target(source, str(error))
-            else:
-                self._tracker.follow(goal)
+                continue
+            with self._intake:
+                if self._paths_accepted == accepted:        # else a newer path won
+                    self._tracker.follow(goal)
 
     def _point_goal(self, raw: bytes) -> Goal:
         position = conversions.point_target(read_point(raw), self._tracker.config.model)
@@ -439,7 +448,13 @@ class IKNode(Node):
         Follow a checked path from the next period; joint_trajectory once it is solved.
 
         RequestError while feedback waits for a measured state, which a path starts from.
+        The streamed targets that arrived before it are dropped, as it is newer (also when it is
+        then refused: a stream's next target is followed).
         """
+        with self._intake:
+            self._points.take()
+            self._poses.take()
+            self._paths_accepted += 1
         goal = self._tracker.follow_path(targets, rotations, use_orientation)
         self.get_logger().info(f'path accepted: {poses} poses, {len(targets)} periods')
         self._planner = self.thread(lambda: self._publish_trajectory(goal), 'trajectory')

@@ -380,11 +380,11 @@ class PathWorker:
         with self._starting:
             problem = ''
             if self._worker is None and not self._closed:
-                worker, why = started(self._start)
-                with self._lock:
-                    self._worker = worker
+                why = self._start_worker()
                 problem = why and f'no path solver could be started: {why}'
             with self._lock:
+                if plan.outcome is not None:        # ended while a worker was started
+                    return
                 problem = STOPPING if self._closed else problem
                 if self._worker is not None and not problem:
                     ident = next(self._ids)
@@ -417,6 +417,17 @@ class PathWorker:
     def _start(self) -> Worker:
         return Worker(self._values, 'path worker', self._on_message, self._on_exit)
 
+    def _start_worker(self) -> str:
+        """Start a worker (``_starting`` held, not ``_lock``); return why not, '' if it runs."""
+        with self._lock:
+            values = self._values
+        worker, why = started(self._start)
+        with self._lock:
+            self._worker = worker
+            if worker is not None and self._values is not values:      # changed meanwhile
+                worker.send(('config', self._values))
+        return why
+
     def _on_message(self, worker: Worker, message) -> None:
         with self._lock:
             plan = self._plans.get(message[1])
@@ -437,10 +448,9 @@ class PathWorker:
                 stranded = list(self._plans.values())
                 self._plans.clear()
                 self._worker = None
-            replacement, why = started(self._start)     # None: the next path tries again
-            with self._lock:
-                self._worker = replacement
-                self.replaced += replacement is not None
+            why = self._start_worker()          # none started: the next path tries again
+            if not why:
+                self.replaced += 1
             problem = why and f'; no new one could be started: {why}'
         for plan in stranded:
             plan.finish(error=f'the path solver died (exit code {code}){problem}')

@@ -276,3 +276,44 @@ def test_stopping_a_path_never_waits_for_a_path_worker_being_started(monkeypatch
         long.join(30.0)
         close_all([paths])
     assert long.outcome == PathOutcome.PREEMPTED and paths.replaced == 1
+
+
+def test_a_path_ended_while_its_worker_is_started_is_not_solved(monkeypatch):
+    """A streamed target may preempt a path while solve() starts the worker it waits for."""
+    paths = PathWorker(node_values())
+    targets = np.linspace(MODEL.position(HOME), REACHABLE, 80)
+
+    def plan():
+        return PathPlan(CONFIG.make_solver(), PathJob(targets, None, CONFIG.period, HOME),
+                        solver=paths)
+    try:
+        server = NoForkServer(monkeypatch, PathWorker)
+        os.kill(paths._worker.process.pid, signal.SIGKILL)       # not replaced: none runs
+        wait_until_gone = time.monotonic() + 10.0
+        while paths._worker is not None and time.monotonic() < wait_until_gone:
+            time.sleep(0.01)
+        assert paths._worker is None
+        server.refusing = False
+        start, starting, release = PathWorker._start, threading.Event(), threading.Event()
+
+        def slow_start(pool):
+            starting.set()
+            release.wait(60.0)
+            return start(pool)
+        monkeypatch.setattr(PathWorker, '_start', slow_start)
+        preempted = plan()
+        solver = threading.Thread(target=paths.solve, args=(preempted,))
+        solver.start()
+        assert starting.wait(10.0)
+        preempted.end(PathOutcome.PREEMPTED)            # the control loop's call: at once
+        release.set()
+        solver.join(60.0)
+        assert not solver.is_alive() and paths.alive == 1 and paths.solving == 0
+        monkeypatch.setattr(PathWorker, '_start', start)
+        solved = plan()
+        solved.start()
+        solved.join(60.0)
+        assert solved.complete           # not queued behind the preempted one
+    finally:
+        release.set()
+        close_all([paths])
