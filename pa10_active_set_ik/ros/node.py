@@ -137,6 +137,8 @@ class IKNode(Node):
         self._points = PolledSubscription(self, Point, 'target_point', STREAMING_QOS, raw=True)
         self._poses = PolledSubscription(self, PoseStamped, 'target_pose', STREAMING_QOS,
                                          raw=True)
+        self._target_sources = (('target_point', self._point_goal),      # in the takes' order
+                                ('target_pose', self._pose_goal))
         self.create_subscription(Path, 'target_path', self._on_path, GOAL_QOS, raw=True)
         self._paths = self._tracker.paths = PathWorker(self._values)
         self._solvers = ServicePool(self._values, config.solver_workers)
@@ -285,8 +287,11 @@ class IKNode(Node):
 
     def _log_fault(self, message: str, error: Exception) -> None:
         """Log ``message``: with the traceback the first time ``error`` is seen, one line after."""
-        frame = traceback.extract_tb(error.__traceback__)[-1]
-        key = f'{type(error).__name__} at {frame.filename}:{frame.lineno}'
+        innermost = error.__traceback__
+        while innermost.tb_next is not None:     # not extract_tb: it reads the source files
+            innermost = innermost.tb_next
+        key = (f'{type(error).__name__} at {innermost.tb_frame.f_code.co_filename}:'
+               f'{innermost.tb_lineno}')
         if key in self._faults:
             if self._faults_throttle():
                 self.get_logger().error(message)
@@ -401,12 +406,11 @@ class IKNode(Node):
         refused and the goal kept. Where the middleware stamps the take, not the arrival
         (rmw_cyclonedds_cpp), a point and a pose of one period are followed in that order.
         """
-        sources = (('target_point', self._point_goal), ('target_pose', self._pose_goal))
         with self._intake:
             accepted = self._paths_accepted
             taken = in_arrival_order(self._points.take(), self._poses.take())
         for _, index, raw in taken:
-            source, goal_of = sources[index]
+            source, goal_of = self._target_sources[index]
             try:
                 goal = goal_of(raw)
             except IKError as error:

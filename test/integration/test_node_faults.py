@@ -140,15 +140,20 @@ def test_targets_are_followed_while_the_executor_is_stuck(run_node, monkeypatch,
 def test_a_control_thread_that_dies_stops_the_node_with_a_fatal_line_and_code_1(
         run_node, monkeypatch, capfd):
     joint_state = conversions.joint_state
-    published = []
+    published, armed = [], threading.Event()
 
     def failing(*args):
-        published.append(1)
-        if len(published) > 30:
-            raise RuntimeError('injected publishing fault')
+        if armed.is_set():          # once the client has seen the node: discovery takes a while
+            published.append(1)
+            if len(published) > 30:
+                raise RuntimeError('injected publishing fault')
         return joint_state(*args)
     monkeypatch.setattr(conversions, 'joint_state', failing)
-    assert run_node(lambda client: wait_until(lambda: len(published) > 30), stop=False) == 1
+
+    def scenario(client):
+        armed.set()
+        wait_until(lambda: len(published) > 30)
+    assert run_node(scenario, stop=False) == 1
     log = capfd.readouterr().err
     assert '[FATAL]' in log and "thread 'control' ended on an exception; ik_node stops" in log
     assert 'RuntimeError: injected publishing fault' in log
