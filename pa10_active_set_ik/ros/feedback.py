@@ -184,6 +184,7 @@ class FeedbackStep(NamedTuple):
     age: float = math.nan             # s since the newest measured state arrived
     stamp: float = math.nan           # s: its header stamp
     gap: float = math.nan             # rad: the largest |command - measured| before the step
+    distrusted: Floats | None = None  # the newest positions, held as off the commands
 
     @property
     def measured(self) -> Floats | None:
@@ -324,7 +325,7 @@ class ArmFeedback:
             # Of the joints that left the commands: a hair past a limit elsewhere is no offset.
             farther = off & (beyond_limits(measured, model) > beyond_limits(q, model))
             if farther.any():
-                return self._hold_off_limits(farther, q, velocity, age, newest.stamp, gap)
+                return self._hold_off_limits(farther, q, velocity, age, newest, gap)
         message = self._restart_message(off)
         # From the arm's motion, so that its commands do not stop it short where it still
         # moves (pushed by hand, after the node stalled, or at start-up).
@@ -345,14 +346,15 @@ class ArmFeedback:
         return 'measured joint state back inside the position limits' if was else ''
 
     def _hold_off_limits(self, farther: NDArray[np.bool_], q: Array, velocity: Array,
-                         age: float, stamp: float, gap: float) -> FeedbackStep:
+                         age: float, newest: Measured, gap: float) -> FeedbackStep:
         """
         Brake to rest and hold: the arm is measured farther beyond a limit than commanded.
 
         A resync would command it there, where no command had taken it; an arm whose state
         reads off its commands (an offset) would then be read farther on at every resync, and
         commanded past its limits without end. So the node holds until the state is back
-        within resync_tolerance of the commands, or inside the limits (then a resync).
+        within resync_tolerance of the commands, or inside the limits (then a resync). The arm
+        may be where it reads, though: velocity commands brake within the limits from there too.
         """
         message = ''
         if self._held is not _Hold.OFF_LIMITS:
@@ -361,8 +363,8 @@ class ArmFeedback:
                 'measured joint state off the commands by more than resync_tolerance, '
                 f'{joints} farther beyond a limit than commanded (an offset between the '
                 "arm's commands and its state?): braking to rest and holding"))
-        return FeedbackStep(Feedback.STALE, q, velocity, age=age, stamp=stamp, gap=gap,
-                            message=message)
+        return FeedbackStep(Feedback.STALE, q, velocity, age=age, stamp=newest.stamp, gap=gap,
+                            message=message, distrusted=newest.positions)
 
     def _hold(self, kind: _Hold, reason: str = '') -> str:
         """Hold for ``kind``'s ``reason`` (or hold no more); return the reason."""

@@ -30,14 +30,13 @@ from trajectory_msgs.msg import JointTrajectory
 
 from . import conversions
 from .config import build_config, NODE_NAME, NodeConfig
-from .deferred import DeferredResponses
 from .follow_path import FollowPathServer
 from .health import LoopHealth
 from .joint_state_bytes import JointStateReader
 from .parameters import declare_parameters, integers_as_doubles, plain_value
 from .path_bytes import PathFields, read_path
 from .paths import path_times, resample
-from .polled import in_arrival_order, PolledSubscription
+from .polled import in_arrival_order, PolledService, PolledSubscription
 from .schedule import PeriodSchedule
 from .target_bytes import read_point, read_pose
 from .throttle import LaterLog, Throttle
@@ -61,6 +60,8 @@ QUIET = {'use_default_callbacks': False}
 THROTTLE = 1.0              # s between two warnings of one kind
 WAKE_PERIOD = 0.1           # s between two looks at the loop's warnings (main's: at a stop)
 DIAGNOSTICS_PERIOD = 1.0    # s between two /diagnostics reports
+CALL_POLL = 1e-3            # s between two takes of the solve_ik calls while the loop waits
+CALL_MARGIN = 2e-4          # s before the next period in which the loop takes no more calls
 SHUTDOWN_WAIT = 0.3         # s the executor and a path solve get to finish when the node stops
 BRAKE_WAIT = 1.0            # s the arm gets to brake to rest within its limits when it stops
 SIM_TIME_FIXED = ("use_sim_time is read only at start-up (the commands' stamps and the measured "
@@ -142,8 +143,7 @@ class IKNode(Node):
         self.create_subscription(Path, 'target_path', self._on_path, GOAL_QOS, raw=True)
         self._paths = self._tracker.paths = PathWorker(self._values)
         self._solvers = ServicePool(self._values, config.solver_workers)
-        self._responses = DeferredResponses(self.create_service(
-            SolveIK, 'solve_ik', self._on_solve_ik, qos_profile=SERVICE_QOS))
+        self._calls = PolledService(self, SolveIK, 'solve_ik', SERVICE_QOS)
         self._health = LoopHealth(config.period)
         self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_timer(DIAGNOSTICS_PERIOD, self._report_health)
@@ -253,7 +253,7 @@ class IKNode(Node):
             (schedule.clock() - schedule.start) * 1e9)
         schedule.begin()                    # the cycle just run is period 0
         self._publish(report, self._stamp(epoch, period, schedule.current), period)
-        while not self._stopping.wait(schedule.delay()):
+        while self._wait(schedule):
             skipped = schedule.begin()
             self._overruns += skipped
             start = schedule.clock()
@@ -261,6 +261,19 @@ class IKNode(Node):
                           period)
             self._health.record(start, start - schedule.due(), schedule.clock() - start,
                                 skipped)
+
+    def _wait(self, schedule: PeriodSchedule) -> bool:
+        """
+        Wait for the next period, taking the solve_ik calls meanwhile; False once stopping.
+
+        A slower loop takes them every CALL_POLL, so that a call waits no period for its worker.
+        """
+        self._take_calls(schedule)
+        while (delay := schedule.delay()) > CALL_POLL:
+            if self._stopping.wait(CALL_POLL):
+                return False
+            self._take_calls(schedule)
+        return not self._stopping.wait(max(delay, 0.0))
 
     def _cycle(self, period: float):
         """
@@ -489,7 +502,24 @@ class IKNode(Node):
 
     # solve_ik ---------------------------------------------------------------------------
 
-    def _on_solve_ik(self, request, response):
+    def _take_calls(self, schedule: PeriodSchedule):
+        """
+        Hand the solve_ik calls waiting to the solver workers; answer a bad one at once.
+
+        One call at least, more while CALL_MARGIN is left before the next period: a burst of
+        calls never makes the loop late. Where the take fails, the calls wait for the next one.
+        """
+        try:
+            while (call := self._calls.take()) is not None:
+                self._submit(*call)
+                if schedule.delay() < CALL_MARGIN:
+                    return
+        except Exception as error:          # the middleware's take
+            self._log_fault('taking the solve_ik calls failed', error)
+
+    def _submit(self, request, header):
+        """Send one solve_ik request to the workers, whose answer is sent when it comes."""
+        response = SolveIK.Response()
         response.solution.name = self._names
         try:
             position, rotation = conversions.unpack_pose(request.target,
@@ -502,22 +532,20 @@ class IKNode(Node):
         except IKError as error:
             response.message = f'invalid request: {error}'
             response.position_error = response.orientation_error = float('nan')
-            return response
-        # Answered by a worker; the executor goes on at once (:mod:`.deferred`).
-        self._responses.defer(response)
+            self._calls.answer(response, header)
+            return
         self._solvers.submit(solve).add_done_callback(
-            lambda future: self._answer(response, future.result()))
-        return response
+            lambda future: self._answer(response, header, future.result()))
 
-    def _answer(self, response, outcome):
-        """Fill in a solve_ik response from its worker's outcome and send it."""
+    def _answer(self, response, header, outcome):
+        """Fill in a solve_ik response from its worker's outcome and send it (any thread)."""
         response.success, response.message = outcome.success, outcome.message
         response.solution.header.stamp = self.get_clock().now().to_msg()
         response.solution.position = outcome.q.tolist()
         response.position_error = outcome.position_error
         response.orientation_error = outcome.orientation_error
         response.iterations = outcome.iterations
-        self._responses.answer(response)
+        self._calls.answer(response, header)
 
     def _report_health(self):
         """Publish the node's health on /diagnostics (an executor timer, about 1 Hz)."""

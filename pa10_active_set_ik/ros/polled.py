@@ -1,11 +1,11 @@
 # Copyright 2026 The pa10_active_set_ik authors
 # SPDX-License-Identifier: Apache-2.0
 """
-Subscriptions the control loop reads itself, at the start of a period, instead of the executor.
+Subscriptions and a service the control loop reads itself, instead of the executor.
 
-A message waits in the middleware's queue until the loop takes it: the first period that
-starts after its arrival uses it, however long the executor is busy elsewhere (doc/design.md,
-"The control loop takes its own inputs").
+A message or request waits in the middleware's queue until the loop takes it: the first period
+that starts after its arrival uses it, however long the executor is busy elsewhere, and the
+executor wakes for none of them (doc/design.md, "The control loop takes its own inputs").
 """
 
 from rclpy.callback_groups import CallbackGroup
@@ -26,8 +26,8 @@ class _NeverRun(CallbackGroup):
         pass
 
 
-def _never_called(msg) -> None:
-    """Stand in for the callback rclpy requires: no executor runs the subscription."""
+def _never_called(*message) -> None:
+    """Stand in for the callback rclpy requires: no executor runs the entity."""
 
 
 class PolledSubscription:
@@ -53,6 +53,25 @@ class PolledSubscription:
                     return taken
                 msg, info = item
                 taken.append((msg, info.get('received_timestamp', 0)))
+
+
+class PolledService:
+    """A service whose requests one thread takes (:meth:`take`); any thread answers them."""
+
+    def __init__(self, node: Node, srv_type, name: str, qos: QoSProfile):
+        self._service = node.create_service(srv_type, name, _never_called, qos_profile=qos,
+                                            callback_group=_NeverRun())
+
+    def take(self) -> tuple | None:
+        """Return the oldest request waiting as (request, header), or None if there is none."""
+        service = self._service
+        with service.handle:
+            request, header = service.handle.service_take_request(service.srv_type.Request)
+        return None if header is None else (request, header)
+
+    def answer(self, response, header) -> None:
+        """Send ``response`` to the client of the request that came with ``header``."""
+        self._service.send_response(response, header)
 
 
 def in_arrival_order(*takes: list) -> list:

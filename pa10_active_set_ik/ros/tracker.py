@@ -422,7 +422,7 @@ class GoalTracker:
             # would keep the arm moving while the commands brake and hold.
             command_velocity = self._velocity_commands.command(
                 velocity, q, None if measured.status is Feedback.STALE else measured.measured,
-                written.period, command_limits(written))
+                written.period, command_limits(written), measured.distrusted)
         return CycleReport(q=moved, velocity=velocity,
                            acceleration=(velocity - previous) / config.period, mode=goal.mode,
                            message=message, path_length=goal.path_length

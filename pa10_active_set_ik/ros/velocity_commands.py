@@ -44,7 +44,7 @@ class VelocityCommands:
         self.sent = velocity.copy()
 
     def command(self, velocity: Array, q: Array, measured: Sequence[float] | None, dt: float,
-                limits: JointLimits) -> Array:
+                limits: JointLimits, distrusted: Sequence[float] | None = None) -> Array:
         """
         Return and send the command of a period that steps from ``q`` at ``velocity``.
 
@@ -53,7 +53,9 @@ class VelocityCommands:
         positions object as the last period's is not), and otherwise goes on from the last.
         The command keeps the velocity limits and the acceleration window after the one sent
         last, and can stop before each position limit from the arm's reach, also if held a
-        period more (:func:`held_reach`).
+        period more (:func:`held_reach`). A joint read beyond a limit, in the newest measured
+        state or in ``distrusted`` (positions read off the commands, which the node holds as an
+        offset), is never commanded farther out: where the window would, it stops at once.
         """
         if measured is None or measured is self._measured:     # nothing new: on from the last
             lowest, highest = self.extent
@@ -63,19 +65,22 @@ class VelocityCommands:
             self._measured, self._measured_q = measured, np.array(measured, dtype=float)
             lowest = self._measured_q + np.minimum(recent.min(axis=0), 0.0)
             highest = self._measured_q + np.maximum(recent.max(axis=0), 0.0)
+        read = self._measured_q if distrusted is None else np.array(distrusted, dtype=float)
+        above = (np.maximum(read, self._measured_q) > limits.upper).tolist()
+        below = (np.minimum(read, self._measured_q) < limits.lower).tolist()
         error = np.zeros_like(q) if measured is None else q - self._measured_q
         wanted = velocity + error / CORRECTION_TIME
         command = []
-        for v, last, top, bottom, upper, lower, v_max, a, b in zip(
+        for v, last, top, bottom, upper, lower, v_max, a, b, out, under in zip(
                 wanted.tolist(), self.sent.tolist(), highest.tolist(), lowest.tolist(),
                 limits.upper.tolist(), limits.lower.tolist(), limits.velocity.tolist(),
-                limits.acceleration.tolist(), limits.deceleration.tolist()):
+                limits.acceleration.tolist(), limits.deceleration.tolist(), above, below):
             h = b * dt * dt
             fastest = min(v_max, held_reach(upper - top, h) / dt)           # V n B
             slowest = max(-v_max, -held_reach(bottom - lower, h) / dt)
             low, high = velocity_window(last, a * dt, b * dt)               # A
-            v = min(max(v, slowest), fastest)
-            command.append(min(max(v, low), high))
+            v = min(max(min(max(v, slowest), fastest), low), high)
+            command.append(0.0 if (out and v > 0.0) or (under and v < 0.0) else v)
         self.sent = np.array(command)
         move = self.sent * dt
         self._moves[self._next] = move

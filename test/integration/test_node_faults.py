@@ -13,16 +13,18 @@ import signal
 import threading
 import time
 
+from builtin_interfaces.msg import Duration
 from fake_arm import FakeArm
 from geometry_msgs.msg import Point
 import node_harness
 from node_harness import assert_stream_within_limits, packaged_model, packaged_parameters, \
-    PARAMS_FILE, point, stream_until_reached, wait_until
+    PARAMS_FILE, point, pose, stream_until_reached, wait_until
 import numpy as np
 from pa10_active_set_ik import ActiveSetIK
 from pa10_active_set_ik.ros import conversions, main as ik_main
 from pa10_active_set_ik.ros.node import IKNode
 from pa10_active_set_ik_interfaces.msg import IKStatus
+from pa10_active_set_ik_interfaces.srv import SolveIK
 import pytest
 from sensor_msgs.msg import JointState
 
@@ -135,6 +137,36 @@ def test_targets_are_followed_while_the_executor_is_stuck(run_node, monkeypatch,
     assert run_node(scenario) == 0
     log = capfd.readouterr().err
     assert 'target_point rejected: target position must be finite' in log
+
+
+def test_solve_ik_is_answered_while_the_executor_is_stuck(run_node, monkeypatch):
+    """The loop takes the calls itself and a worker's reader sends the answer."""
+    stuck, free = threading.Event(), threading.Event()
+
+    def stuck_once(self):
+        stuck.set()
+        free.wait(FAULT_TIMEOUT)
+    monkeypatch.setattr(IKNode, '_report_health', stuck_once)
+    target = TARGET + np.array([0.0, -0.05, 0.05])
+    answers = []
+
+    def scenario(client):
+        wait_until(stuck.is_set, FAULT_TIMEOUT, 'the executor stuck')
+        try:
+            request = SolveIK.Request(target=pose(target), timeout=Duration(sec=1))
+            answers.append(client.call(SolveIK, 'solve_ik', request))
+            answers.append(client.call(SolveIK, 'solve_ik', SolveIK.Request(
+                target=pose([math.nan, 0.0, 1.0]))))
+            assert not free.is_set()          # both answered while the executor was stuck
+        finally:
+            free.set()
+    assert run_node(scenario) == 0
+    solved, refused = answers
+    assert solved.success, solved.message
+    q = np.array(solved.solution.position)
+    assert np.linalg.norm(MODEL.position(q) - target) <= solved.position_error + 1e-12 <= 1e-4
+    assert MODEL.within_limits(q)
+    assert not refused.success and 'finite' in refused.message
 
 
 def test_a_control_thread_that_dies_stops_the_node_with_a_fatal_line_and_code_1(

@@ -47,6 +47,19 @@ def window(v0: np.ndarray, v1: np.ndarray, model) -> np.ndarray:
     return np.abs(v1 - v0) <= limit * DT * (1 + SLACK) + SLACK
 
 
+def must_brake(v0: np.ndarray, v1: np.ndarray, arm: np.ndarray, model) -> np.ndarray:
+    """
+    Return where v0 -> v1 brakes harder than the deceleration limits because it must (my own).
+
+    That is, towards rest or back, where an arm at ``arm`` moving at v0 could not stop
+    within them before the limit ahead (a push or a jump put it there).
+    """
+    towards_upper = v0 > 0
+    room = np.where(towards_upper, model.upper - arm, arm - model.lower)
+    stopping = v0 * v0 / (2.0 * model.deceleration_limits) + 2.0 * np.abs(v0) * DT
+    return (v0 != 0) & (v1 * np.sign(v0) < np.abs(v0)) & (stopping >= room)
+
+
 def check(report, config, start_q, start_v):
     """Return what is wrong with a command stepping from (start_q, start_v) under ``config``."""
     model = config.model
@@ -141,7 +154,9 @@ def run_sequence(interface, ops, problems):
                 if config.settings.enforce_limits:
                     if np.any(np.abs(c) > config.model.velocity_limits * (1 + SLACK)):
                         problems.append((op, 'sent velocity', c))
-                    if not np.all(window(sent, c, config.model)):
+                    braking = ~window(sent, c, config.model) & ~must_brake(
+                        sent, c, arm, config.model)
+                    if np.any(braking):
                         problems.append((op, 'sent acceleration', (c - sent) / DT))
                 sent = c
                 moved = arm + c * DT
@@ -173,6 +188,19 @@ def test_random_sequences_keep_every_limit(interface, ops):
     """
     problems = []
     run_sequence(interface, ops, problems)
+    assert not problems, problems[:3]
+
+
+def test_an_arm_pushed_beyond_a_limit_as_it_brakes_is_not_driven_further_out():
+    """
+    Pushed while it brakes outward, the arm reads farther beyond a limit than commanded.
+
+    The node holds that reading as an offset, but the arm may be there: it is stopped at once
+    (harder than the deceleration limits: none could stop it before the limit).
+    """
+    problems = []
+    run_sequence('velocity', [('point', 1), ('point', 607574), ('point', 0), ('cancel', 1),
+                              ('push', 1)], problems)
     assert not problems, problems[:3]
 
 
