@@ -10,6 +10,7 @@ threads").
 
 import math
 import os
+import queue
 import threading
 import time
 import traceback
@@ -61,7 +62,7 @@ THROTTLE = 1.0              # s between two warnings of one kind
 WAKE_PERIOD = 0.1           # s between two looks at the loop's warnings (main's: at a stop)
 DIAGNOSTICS_PERIOD = 1.0    # s between two /diagnostics reports
 CALL_POLL = 1e-3            # s between two takes of the solve_ik calls while the loop waits
-CALL_MARGIN = 2e-4          # s before the next period in which the loop takes no more calls
+CALL_MARGIN = 2e-4          # s before the next period in which the loop serves no more calls
 SHUTDOWN_WAIT = 0.3         # s the executor and a path solve get to finish when the node stops
 BRAKE_WAIT = 1.0            # s the arm gets to brake to rest within its limits when it stops
 SIM_TIME_FIXED = ("use_sim_time is read only at start-up (the commands' stamps and the measured "
@@ -144,6 +145,7 @@ class IKNode(Node):
         self._paths = self._tracker.paths = PathWorker(self._values)
         self._solvers = ServicePool(self._values, config.solver_workers)
         self._calls = PolledService(self, SolveIK, 'solve_ik', SERVICE_QOS)
+        self._answers: queue.SimpleQueue = queue.SimpleQueue()   # for the loop to send
         self._health = LoopHealth(config.period)
         self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_timer(DIAGNOSTICS_PERIOD, self._report_health)
@@ -201,6 +203,11 @@ class IKNode(Node):
         for thread in threads:
             thread.join(SHUTDOWN_WAIT)
         close_all([self._solvers, self._paths])
+        try:
+            while self._send_answer():     # the calls the stop failed: "the node is stopping"
+                pass
+        except Exception as error:         # rclpy shut down already (a thread failed)
+            self.get_logger().error(f'solve_ik answers could not be sent: {error}')
         return not any(thread.is_alive() for thread in threads)
 
     def _halt(self) -> None:
@@ -264,16 +271,21 @@ class IKNode(Node):
 
     def _wait(self, schedule: PeriodSchedule) -> bool:
         """
-        Wait for the next period, taking the solve_ik calls meanwhile; False once stopping.
+        Wait for the next period, serving the solve_ik calls meanwhile; False once stopping.
 
-        A slower loop takes them every CALL_POLL, so that a call waits no period for its worker.
+        An answer is sent as it comes, a call taken every CALL_POLL, until CALL_MARGIN before
+        the period: the loop's own thread sends them, so no other thread holds the GIL for it.
         """
-        self._take_calls(schedule)
-        while (delay := schedule.delay()) > CALL_POLL:
-            if self._stopping.wait(CALL_POLL):
+        self._serve_calls(schedule)
+        while (delay := schedule.delay()) > CALL_MARGIN:
+            try:
+                ready = self._answers.get(timeout=min(delay - CALL_MARGIN, CALL_POLL))
+            except queue.Empty:
+                ready = None
+            if self._stopping.is_set():
                 return False
-            self._take_calls(schedule)
-        return not self._stopping.wait(max(delay, 0.0))
+            self._serve_calls(schedule, ready)
+        return not self._stopping.wait(max(schedule.delay(), 0.0))
 
     def _cycle(self, period: float):
         """
@@ -502,20 +514,37 @@ class IKNode(Node):
 
     # solve_ik ---------------------------------------------------------------------------
 
-    def _take_calls(self, schedule: PeriodSchedule):
+    def _serve_calls(self, schedule: PeriodSchedule, ready: tuple | None = None):
         """
-        Hand the solve_ik calls waiting to the solver workers; answer a bad one at once.
+        Send the answers the workers gave (``ready`` first) and hand them the calls waiting.
 
-        One call at least, more while CALL_MARGIN is left before the next period: a burst of
-        calls never makes the loop late. Where the take fails, the calls wait for the next one.
+        One of each at least, more while CALL_MARGIN is left before the next period: a burst of
+        calls or answers never makes the loop late. Where the middleware fails, the rest wait.
         """
         try:
-            while (call := self._calls.take()) is not None:
-                self._submit(*call)
-                if schedule.delay() < CALL_MARGIN:
-                    return
-        except Exception as error:          # the middleware's take
-            self._log_fault('taking the solve_ik calls failed', error)
+            if ready is not None:
+                self._answer(*ready)
+            for serve in (self._send_answer, self._take_call):
+                while serve() and schedule.delay() > CALL_MARGIN:
+                    pass
+        except Exception as error:
+            self._log_fault('serving the solve_ik calls failed', error)
+
+    def _send_answer(self) -> bool:
+        """Send the oldest answer waiting; return whether there was one."""
+        try:
+            ready = self._answers.get_nowait()
+        except queue.Empty:
+            return False
+        self._answer(*ready)
+        return True
+
+    def _take_call(self) -> bool:
+        """Hand the oldest call waiting to the workers; return whether there was one."""
+        call = self._calls.take()
+        if call is not None:
+            self._submit(*call)
+        return call is not None
 
     def _submit(self, request, header):
         """Send one solve_ik request to the workers, whose answer is sent when it comes."""
@@ -535,10 +564,10 @@ class IKNode(Node):
             self._calls.answer(response, header)
             return
         self._solvers.submit(solve).add_done_callback(
-            lambda future: self._answer(response, header, future.result()))
+            lambda future: self._answers.put((response, header, future.result())))
 
     def _answer(self, response, header, outcome):
-        """Fill in a solve_ik response from its worker's outcome and send it (any thread)."""
+        """Fill in a solve_ik response from its worker's outcome and send it."""
         response.success, response.message = outcome.success, outcome.message
         response.solution.header.stamp = self.get_clock().now().to_msg()
         response.solution.position = outcome.q.tolist()

@@ -140,7 +140,7 @@ def test_targets_are_followed_while_the_executor_is_stuck(run_node, monkeypatch,
 
 
 def test_solve_ik_is_answered_while_the_executor_is_stuck(run_node, monkeypatch):
-    """The loop takes the calls itself and a worker's reader sends the answer."""
+    """The loop takes the calls itself and sends their answers."""
     stuck, free = threading.Event(), threading.Event()
 
     def stuck_once(self):
