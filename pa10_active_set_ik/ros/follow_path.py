@@ -48,7 +48,9 @@ class FollowPathServer:
         self._wake = node.create_guard_condition(self._update)
         self._sent = threading.Event()
         self._after_sends = node.create_guard_condition(self._sent.set)
-        node.create_timer(FEEDBACK_PERIOD, self._update)
+        # Runs only while a goal does: an executor wake costs the control loop's interpreter.
+        self._timer = node.create_timer(FEEDBACK_PERIOD, self._update)
+        self._timer.cancel()
         ActionServer(node, FollowPath, 'follow_path', self._finish,
                      goal_callback=self._on_goal, handle_accepted_callback=self._on_accepted,
                      cancel_callback=self._on_cancel)
@@ -91,6 +93,7 @@ class FollowPathServer:
     def _on_accepted(self, handle) -> None:
         run, self._followed = Run(handle, self._followed), None
         self._runs[bytes(handle.goal_id.uuid)] = self._current = run
+        self._timer.reset()
         self._update()       # a path short enough to have ended already gets its result
 
     def _on_cancel(self, handle) -> CancelResponse:
@@ -112,6 +115,8 @@ class FollowPathServer:
                 if run is self._current:
                     self._current = None
                 run.handle.execute()      # rclpy calls _finish for the result
+        if not self._runs:
+            self._timer.cancel()
 
     def _braked(self, run: Run) -> bool:
         """Return whether the canceled ``run`` is over: the arm at rest, or on a newer goal."""

@@ -19,12 +19,13 @@ from rclpy.signals import SignalHandlerOptions
 
 from .config import NODE_NAME
 from .files import parameters_file_error, parameters_files_missing
-from .node import IKNode, SHUTDOWN_WAIT, WAKE_PERIOD
+from .node import IKNode, SHUTDOWN_WAIT
 from .throttle import Throttle
 from ..exceptions import ConfigError
 
 SWITCH_INTERVAL = 2e-4      # s a thread waits for the GIL before it asks for it (Python: 5 ms)
 CLIENT_GONE_INTERVAL = 10.0     # s between two notes that a client left before its answer
+WAKE_PERIOD = 0.1           # s between two looks of the main thread at a stop request
 
 
 class StopRequest:

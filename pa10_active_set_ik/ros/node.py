@@ -59,8 +59,7 @@ SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 # mismatch reports it (doc/design.md, "The executor's load").
 QUIET = {'use_default_callbacks': False}
 THROTTLE = 1.0              # s between two warnings of one kind
-WAKE_PERIOD = 0.1           # s between two looks at the loop's warnings (main's: at a stop)
-DIAGNOSTICS_PERIOD = 1.0    # s between two /diagnostics reports
+REPORT_PERIOD = 1.0         # s between two /diagnostics reports and looks at the warnings
 CALL_POLL = 1e-3            # s between two takes of the solve_ik calls while the loop waits
 CALL_MARGIN = 2e-4          # s before the next period in which the loop serves no more calls
 SHUTDOWN_WAIT = 0.3         # s the executor and a path solve get to finish when the node stops
@@ -148,11 +147,11 @@ class IKNode(Node):
         self._answers: queue.SimpleQueue = queue.SimpleQueue()   # for the loop to send
         self._health = LoopHealth(config.period)
         self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_timer(DIAGNOSTICS_PERIOD, self._report_health)
         self._follow_path = FollowPathServer(self, self._tracker, self._reject)
         self.add_pre_set_parameters_callback(lambda changes: integers_as_doubles(self, changes))
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        self.create_timer(WAKE_PERIOD, self._log_warnings)
+        # One executor wake a second: each costs the loop's interpreter 0.3-0.5 ms.
+        self.create_timer(REPORT_PERIOD, self._report)
 
     # Parameters -------------------------------------------------------------------------
 
@@ -371,11 +370,16 @@ class IKNode(Node):
         else:
             self.get_logger().info(f'control loop thread: SCHED_FIFO priority {priority}')
 
+    def _report(self):
+        """Log the control loop's warnings, then publish /diagnostics (an executor timer)."""
+        self._log_warnings()
+        self._report_health()
+
     def _log_warnings(self):
         """
         Log the control loop's warnings: skipped periods, refused inputs, ignored states.
 
-        An executor timer, so that the logger's cost is the executor's, not the loop's.
+        In the executor, so that the logger's cost is the executor's, not the loop's.
         """
         if self._overruns > self._reported_overruns and self._overruns_throttle():
             self._reported_overruns = self._overruns
@@ -577,7 +581,7 @@ class IKNode(Node):
         self._calls.answer(response, header)
 
     def _report_health(self):
-        """Publish the node's health on /diagnostics (an executor timer, about 1 Hz)."""
+        """Publish the node's health on /diagnostics."""
         pool, paths = self._solvers, self._paths
         measured = self._tracker.measured
         report = self._health.report(
