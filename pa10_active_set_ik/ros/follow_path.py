@@ -93,7 +93,8 @@ class FollowPathServer:
     def _on_accepted(self, handle) -> None:
         run, self._followed = Run(handle, self._followed), None
         self._runs[bytes(handle.goal_id.uuid)] = self._current = run
-        self._timer.reset()
+        if self._timer.is_canceled():
+            self._timer.reset()
         self._update()       # a path short enough to have ended already gets its result
 
     def _on_cancel(self, handle) -> CancelResponse:

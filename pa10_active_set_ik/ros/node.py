@@ -30,6 +30,7 @@ from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory
 
 from . import conversions
+from .answers import STOPPING
 from .config import build_config, NODE_NAME, NodeConfig
 from .follow_path import FollowPathServer
 from .health import LoopHealth
@@ -145,6 +146,8 @@ class IKNode(Node):
         self._solvers = ServicePool(self._values, config.solver_workers)
         self._calls = PolledService(self, SolveIK, 'solve_ik', SERVICE_QOS)
         self._answers: queue.SimpleQueue = queue.SimpleQueue()   # for the loop to send
+        self._answering = threading.Lock()
+        self._loop_answers = True           # until the node stops: then where they come
         self._health = LoopHealth(config.period)
         self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._follow_path = FollowPathServer(self, self._tracker, self._reject)
@@ -202,11 +205,7 @@ class IKNode(Node):
         for thread in threads:
             thread.join(SHUTDOWN_WAIT)
         close_all([self._solvers, self._paths])
-        try:
-            while self._send_answer():     # the calls the stop failed: "the node is stopping"
-                pass
-        except Exception as error:         # rclpy shut down already (a thread failed)
-            self.get_logger().error(f'solve_ik answers could not be sent: {error}')
+        self._answer_calls_left()
         return not any(thread.is_alive() for thread in threads)
 
     def _halt(self) -> None:
@@ -543,6 +542,29 @@ class IKNode(Node):
         self._answer(*ready)
         return True
 
+    def _answer_calls_left(self) -> None:
+        """At the stop, send the answers given and refuse the calls waiting; later ones at once."""
+        try:
+            with self._answering:
+                self._loop_answers = False
+                while self._send_answer():
+                    pass
+            while (call := self._calls.take()) is not None:
+                self._refuse_call(call[1], STOPPING)
+        except Exception as error:         # rclpy shut down already (a thread failed)
+            self.get_logger().error(f'solve_ik calls could not be answered: {error}')
+
+    def _deliver(self, ready: tuple) -> None:
+        """Queue a worker's answer for the loop (a pool thread); once the node stops, send it."""
+        with self._answering:
+            if self._loop_answers:
+                self._answers.put(ready)
+                return
+        try:
+            self._answer(*ready)
+        except Exception as error:
+            self.get_logger().error(f'a solve_ik answer could not be sent: {error}')
+
     def _take_call(self) -> bool:
         """Hand the oldest call waiting to the workers; return whether there was one."""
         call = self._calls.take()
@@ -552,8 +574,6 @@ class IKNode(Node):
 
     def _submit(self, request, header):
         """Send one solve_ik request to the workers, whose answer is sent when it comes."""
-        response = SolveIK.Response()
-        response.solution.name = self._names
         try:
             position, rotation = conversions.unpack_pose(request.target,
                                                          self._tracker.config.model,
@@ -563,12 +583,24 @@ class IKNode(Node):
             solve = self._tracker.solve_request(position, rotation, seed, budget,
                                                 request.use_orientation)
         except IKError as error:
-            response.message = f'invalid request: {error}'
-            response.position_error = response.orientation_error = float('nan')
-            self._calls.answer(response, header)
+            self._refuse_call(header, f'invalid request: {error}')
             return
+        except Exception as error:          # the node's fault: answered, and logged
+            self._log_fault('a solve_ik request could not be checked', error)
+            self._refuse_call(header, 'the request could not be checked: '
+                              f'{type(error).__name__}: {error}')
+            return
+        response = SolveIK.Response()
+        response.solution.name = self._names
         self._solvers.submit(solve).add_done_callback(
-            lambda future: self._answers.put((response, header, future.result())))
+            lambda future: self._deliver((response, header, future.result())))
+
+    def _refuse_call(self, header, message: str):
+        """Answer a solve_ik call that is not solved, saying why."""
+        response = SolveIK.Response(message=message, position_error=math.nan,
+                                    orientation_error=math.nan)
+        response.solution.name = self._names
+        self._calls.answer(response, header)
 
     def _answer(self, response, header, outcome):
         """Fill in a solve_ik response from its worker's outcome and send it."""

@@ -237,8 +237,9 @@ class ServicePool:
     """
     ``count`` workers answering solve_ik requests, as many at once; the others queue.
 
-    :meth:`submit` never waits for a search: it returns a future of the SolveOutcome (and
-    starts a worker only where one could not be replaced).
+    :meth:`submit` never waits, neither for a search nor for a worker to start: it returns a
+    future of the SolveOutcome. Workers that died are replaced by a thread of the pool's own,
+    and the requests queued meanwhile wait for them (or fail, with the reason, if none runs).
     """
 
     def __init__(self, values: dict, count: int):
@@ -248,6 +249,8 @@ class ServicePool:
         self._pending: deque = deque()          # (call, request, future) not sent yet
         self._busy: dict = {}                   # worker -> (call, request, future)
         self._calls = itertools.count()
+        self._starting = False                  # the replacing thread runs
+        self._lost = 0           # workers that died and are not replaced yet
         self.served = 0          # answers sent back
         self.replaced = 0        # workers that died and were replaced
         self._size = count
@@ -269,12 +272,12 @@ class ServicePool:
         """Queue ``request``; the future's result is its SolveOutcome."""
         future: Future = Future()
         with self._lock:
-            reason = STOPPING if self._closed else self._refill()
-            if not reason:
+            if not self._closed:
                 self._pending.append((next(self._calls), request, future))
                 self._dispatch()
+                self._replace()
                 return future
-        future.set_result(failed(request, reason))
+        future.set_result(failed(request, STOPPING))
         return future
 
     def reconfigure(self, values: dict) -> None:
@@ -298,15 +301,37 @@ class ServicePool:
     def _start(self) -> Worker:
         return Worker(self._values, 'solve_ik worker', self._on_message, self._on_exit)
 
-    def _refill(self) -> str:
-        """Start workers up to the pool's size (the lock held); '' unless none runs, then why."""
-        problem = ''
-        while len(self._workers) < self._size and not problem:
+    def _replace(self) -> None:
+        """Start the replacing thread (the lock held) if workers are missing and it is not on."""
+        if not self._starting and not self._closed and len(self._workers) < self._size:
+            self._starting = True
+            threading.Thread(target=self._refill, name='solve_ik worker start',
+                             daemon=True).start()
+
+    def _refill(self) -> None:
+        """Start workers up to the pool's size; if none runs, fail the queue with the reason."""
+        while True:
             worker, problem = started(self._start)
-            if worker is not None:
+            with self._lock:
+                if worker is not None and self._closed:
+                    worker.send(('exit',))     # started as the node stopped
+                if worker is None or self._closed:
+                    self._starting = False
+                    stranded = [] if self._workers else list(self._pending)
+                    for entry in stranded:
+                        self._pending.remove(entry)
+                    break
                 self._workers.append(worker)
                 self._idle.append(worker)
-        return '' if self._workers else f'no solver worker could be started: {problem}'
+                if self._lost:
+                    self._lost -= 1
+                    self.replaced += 1
+                self._dispatch()
+                if len(self._workers) >= self._size:
+                    self._starting = False
+                    return
+        for _, request, future in stranded:
+            future.set_result(failed(request, f'no solver worker could be started: {problem}'))
 
     def _dispatch(self) -> None:
         """Send queued requests to idle workers (the lock held)."""
@@ -333,19 +358,11 @@ class ServicePool:
             if worker in self._idle:
                 self._idle.remove(worker)
             self._workers.remove(worker)
-            reason = self._refill()
-            stranded = list(self._pending) if reason else []
-            if reason:
-                self._pending.clear()
-            else:
-                self.replaced += 1
-                self._dispatch()
+            self._lost += 1
+            self._replace()
         if entry is not None:
             entry[2].set_result(failed(entry[1], f'the solver worker died (exit code {code}) '
-                                       'while it solved this call; ' +
-                                       (reason or 'a new one takes the next')))
-        for _, request, future in stranded:
-            future.set_result(failed(request, reason))
+                                       'while it solved this call; a new one takes the next'))
 
 
 class PathWorker:

@@ -23,6 +23,7 @@ import numpy as np
 from pa10_active_set_ik import ActiveSetIK
 from pa10_active_set_ik.ros import conversions, main as ik_main
 from pa10_active_set_ik.ros.node import IKNode
+from pa10_active_set_ik.ros.tracker import GoalTracker
 from pa10_active_set_ik_interfaces.msg import IKStatus
 from pa10_active_set_ik_interfaces.srv import SolveIK
 import pytest
@@ -167,6 +168,59 @@ def test_solve_ik_is_answered_while_the_executor_is_stuck(run_node, monkeypatch)
     assert np.linalg.norm(MODEL.position(q) - target) <= solved.position_error + 1e-12 <= 1e-4
     assert MODEL.within_limits(q)
     assert not refused.success and 'finite' in refused.message
+
+
+def test_a_call_sent_while_the_node_stops_is_answered_that_it_stops(run_node, monkeypatch):
+    """The loop no longer takes calls once halted: the stop answers those left waiting."""
+    halted, halt = threading.Event(), IKNode._halt
+
+    def halting(self):
+        halt(self)
+        halted.set()
+    monkeypatch.setattr(IKNode, '_halt', halting)
+    answers = []
+
+    def scenario(client):
+        assert client.set_parameters('pa10_ik', {'max_iterations': 1_000_000}).successful
+        solver = client.node.create_client(SolveIK, 'solve_ik')
+        assert solver.wait_for_service(10.0)
+        busy = solver.call_async(SolveIK.Request(target=pose([3.0, 3.0, 3.0]),
+                                                 timeout=Duration(sec=20)))
+        time.sleep(0.5)            # its worker searches: the stop waits for it to exit
+        os.kill(os.getpid(), signal.SIGINT)
+        wait_until(halted.is_set, FAULT_TIMEOUT, 'the loop halted')
+        late = solver.call_async(SolveIK.Request(target=pose(TARGET)))
+        wait_until(lambda: busy.done() and late.done(), 5.0, 'both answers')
+        answers.extend([busy.result(), late.result()])
+    assert run_node(scenario, stop=False) == 0
+    assert [answer.message for answer in answers] == ['the node is stopping'] * 2
+    assert not any(answer.success for answer in answers)
+
+
+def test_a_call_whose_check_fails_unexpectedly_is_answered_and_logged(run_node, monkeypatch,
+                                                                      capfd):
+    solve_request, raised = GoalTracker.solve_request, []
+
+    def failing_once(self, *args):
+        if not raised:
+            raised.append(1)
+            raise RuntimeError('injected check fault')
+        return solve_request(self, *args)
+    monkeypatch.setattr(GoalTracker, 'solve_request', failing_once)
+    answers = []
+
+    def scenario(client):
+        for _ in range(2):
+            answers.append(client.call(SolveIK, 'solve_ik', SolveIK.Request(
+                target=pose(TARGET), timeout=Duration(sec=1))))
+    assert run_node(scenario) == 0
+    failed, solved = answers
+    assert not failed.success and failed.message == (
+        'the request could not be checked: RuntimeError: injected check fault')
+    assert solved.success, solved.message
+    log = capfd.readouterr().err
+    assert 'a solve_ik request could not be checked' in log
+    assert log.count('RuntimeError: injected check fault') == 1        # its traceback
 
 
 def test_a_control_thread_that_dies_stops_the_node_with_a_fatal_line_and_code_1(

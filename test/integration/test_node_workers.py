@@ -14,7 +14,7 @@ from node_harness import assert_stream_within_limits, IKNodeProcess, packaged_mo
 import numpy as np
 from pa10_active_set_ik_interfaces.msg import IKStatus
 from pa10_active_set_ik_interfaces.srv import SolveIK
-from processes import alive, children
+from processes import alive, children, stat
 import pytest
 from rclpy.qos import QoSProfile
 
@@ -133,6 +133,27 @@ def test_diagnostics_say_how_the_loop_and_the_workers_are(node):
                 'paths being solved'):
         assert key in values
     assert 'measured state age (s)' not in values          # no feedback, no measured state
+
+
+def test_the_loop_runs_on_while_the_fork_server_and_the_workers_are_replaced(node):
+    """The loop hands the calls over: a replacement being started must not hold it up."""
+    process, client = node
+    result_of(solve(client, TARGET), 30.0)
+    before = client.status.last().overruns
+    workers = children(process.process.pid)
+    server = int(stat(workers[0])[1])
+    for pid in [server, *workers]:
+        os.kill(pid, signal.SIGKILL)
+    calls, end = [], time.monotonic() + 2.0
+    while time.monotonic() < end:       # 200 calls a second while they are replaced
+        calls.append(solve(client, TARGET))
+        time.sleep(0.005)
+    answers = [result_of(call, 30.0) for call in calls]
+    assert all(answer.success or answer.message.startswith('the solver worker died')
+               for answer in answers)
+    assert answers[-1].success
+    assert client.status.last().overruns - before <= 2        # the loop ran on
+    wait_until(lambda: len(children(process.process.pid)) == 2, 30.0, 'replacements')
 
 
 def test_no_worker_outlives_a_node_killed_with_sigkill(tmp_path):

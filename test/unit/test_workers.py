@@ -75,7 +75,10 @@ def test_a_worker_killed_mid_call_fails_that_call_at_once_and_is_replaced(pool):
     assert time.monotonic() - killed < 1.0
     assert not outcome.success and outcome.message.startswith('the solver worker died')
     assert pool.submit(request(REACHABLE)).result(60.0).success      # the next one
-    assert pool.replaced == 1
+    replaced = time.monotonic() + 10.0      # by the pool's thread, meanwhile
+    while pool.replaced != 1 and time.monotonic() < replaced:
+        time.sleep(0.01)
+    assert pool.replaced == 1 and pool.alive == pool.size
 
 
 def test_a_large_message_to_a_busy_worker_does_not_wait_for_its_search():
@@ -163,6 +166,30 @@ def test_a_worker_that_cannot_be_replaced_fails_the_calls_until_one_can(monkeypa
         assert pool.submit(request(REACHABLE)).result(60.0).success     # started for it
         assert pool.alive == 1 and not errors       # no thread ended on the refusal
     finally:
+        close_all([pool])
+
+
+def test_submit_never_waits_for_a_worker_being_started(monkeypatch):
+    """The control loop submits the calls: a replacement's start must not hold it up."""
+    pool = ServicePool(node_values(), 1)
+    start, starting, release = ServicePool._start, threading.Event(), threading.Event()
+
+    def slow_start(pool):
+        starting.set()
+        release.wait(60.0)
+        return start(pool)
+    try:
+        monkeypatch.setattr(ServicePool, '_start', slow_start)
+        os.kill(pool._workers[0].process.pid, signal.SIGKILL)
+        assert starting.wait(10.0)              # its replacement is being started
+        began = time.monotonic()
+        queued = pool.submit(request(REACHABLE))
+        assert time.monotonic() - began < 0.5 and not queued.done()
+        release.set()
+        assert queued.result(60.0).success      # answered by the replacement
+        assert pool.replaced == 1
+    finally:
+        release.set()
         close_all([pool])
 
 
