@@ -281,6 +281,8 @@ class IKNode(Node):
             except queue.Empty:
                 ready = None
             if self._stopping.is_set():
+                if ready is not None:
+                    self._deliver(ready)        # the stop sends it
                 return False
             self._serve_calls(schedule, ready)
         return not self._stopping.wait(max(schedule.delay(), 0.0))

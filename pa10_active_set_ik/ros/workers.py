@@ -32,9 +32,6 @@ CONTEXT = multiprocessing.get_context('forkserver')
 CONTEXT.set_forkserver_preload([__name__])
 _SERVER_LOCK = threading.Lock()
 EXIT_WAIT = 0.3            # s a worker gets to exit when told to, before it is killed
-# What starting a worker raises when the fork server cannot start one (it has gone, as when
-# a signal stops the node's whole process group at once): reported, never raised in a thread.
-WORKER_START_ERRORS = (OSError, EOFError)
 PR_SET_PDEATHSIG = 1       # prctl(2): the signal a process gets when its parent dies
 BATCH_LEAD = 50            # periods a path's solver must be ahead before it batches samples
 MAX_BATCH = 0.05           # s between two messages of samples at most (and one more solve)
@@ -217,10 +214,15 @@ class Worker:
 
 
 def started(start: Callable[[], Worker]) -> tuple[Worker | None, str]:
-    """Return ``start()``'s worker and '', or None and why it could not start."""
+    """
+    Return ``start()``'s worker and '', or None and why it could not start.
+
+    Whatever the start raises (the fork server gone, as when a signal stops the node's whole
+    process group at once; no thread or memory left) is reported, never raised in a thread.
+    """
     try:
         return start(), ''
-    except WORKER_START_ERRORS as error:
+    except Exception as error:
         return None, f'{type(error).__name__}: {error}'
 
 
@@ -250,6 +252,7 @@ class ServicePool:
         self._busy: dict = {}                   # worker -> (call, request, future)
         self._calls = itertools.count()
         self._starting = False                  # the replacing thread runs
+        self._exited: set[Worker] = set()       # started by it, dead before it took them in
         self._lost = 0           # workers that died and are not replaced yet
         self.served = 0          # answers sent back
         self.replaced = 0        # workers that died and were replaced
@@ -305,16 +308,36 @@ class ServicePool:
         """Start the replacing thread (the lock held) if workers are missing and it is not on."""
         if not self._starting and not self._closed and len(self._workers) < self._size:
             self._starting = True
-            threading.Thread(target=self._refill, name='solve_ik worker start',
-                             daemon=True).start()
+            try:
+                threading.Thread(target=self._refill, name='solve_ik worker start',
+                                 daemon=True).start()
+            except RuntimeError:        # no thread left: the next submit or exit tries again
+                self._starting = False
 
     def _refill(self) -> None:
-        """Start workers up to the pool's size; if none runs, fail the queue with the reason."""
+        """
+        Start workers up to the pool's size; if none runs, fail the queue with the reason.
+
+        At normal scheduling: the thread may be the control loop's child (a submit), and what
+        it starts (the fork server, the workers and their pipe threads) would inherit its
+        SCHED_FIFO.
+        """
+        try:
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+        except (OSError, AttributeError):     # not Linux
+            pass
         while True:
+            with self._lock:
+                values = self._values
             worker, problem = started(self._start)
             with self._lock:
+                if worker is not None and worker in self._exited:    # died before it joined
+                    self._exited.discard(worker)
+                    continue
                 if worker is not None and self._closed:
                     worker.send(('exit',))     # started as the node stopped
+                elif worker is not None and self._values is not values:    # changed meanwhile
+                    worker.send(('config', self._values))
                 if worker is None or self._closed:
                     self._starting = False
                     stranded = [] if self._workers else list(self._pending)
@@ -353,6 +376,9 @@ class ServicePool:
     def _on_exit(self, worker: Worker, code) -> None:
         with self._lock:
             if self._closed:
+                return
+            if worker not in self._workers:      # before _refill took it in
+                self._exited.add(worker)
                 return
             entry = self._busy.pop(worker, None)
             if worker in self._idle:

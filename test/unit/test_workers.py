@@ -193,6 +193,97 @@ def test_submit_never_waits_for_a_worker_being_started(monkeypatch):
         close_all([pool])
 
 
+def test_a_replacement_asked_for_by_a_real_time_thread_starts_at_normal_scheduling(
+        monkeypatch):
+    """The control loop's submit may start the replacing thread: not at its SCHED_FIFO."""
+    pool = ServicePool(node_values(), 1)
+    start, policies, started = ServicePool._start, [], threading.Event()
+
+    def recording_start(pool):
+        policies.append(os.sched_getscheduler(0))
+        started.set()
+        return start(pool)
+
+    def replace_at_fifo(refused):
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+        except PermissionError:
+            refused.set()
+            return
+        with pool._lock:
+            pool._replace()
+    try:
+        monkeypatch.setattr(ServicePool, '_start', recording_start)
+        pool._size = 2                  # one worker missing
+        refused = threading.Event()
+        asking = threading.Thread(target=replace_at_fifo, args=(refused,))
+        asking.start()
+        asking.join(10.0)
+        if refused.is_set():
+            pytest.skip('SCHED_FIFO not permitted here')
+        assert started.wait(10.0) and policies == [os.SCHED_OTHER]
+    finally:
+        close_all([pool])
+
+
+NARROW = {'joint_limits.joint1.has_position_limits': True,
+          'joint_limits.joint1.min_position': -0.05, 'joint_limits.joint1.max_position': 0.05}
+
+
+def test_a_replacement_started_across_a_parameter_change_answers_under_the_new_values(
+        monkeypatch):
+    pool = ServicePool(node_values(), 1)
+    start, starting, release = ServicePool._start, threading.Event(), threading.Event()
+
+    def slow_start(pool):
+        worker = start(pool)       # with the values of before the change
+        starting.set()
+        release.wait(60.0)
+        return worker
+    try:
+        monkeypatch.setattr(ServicePool, '_start', slow_start)
+        os.kill(pool._workers[0].process.pid, signal.SIGKILL)
+        assert starting.wait(10.0)
+        pool.reconfigure(node_values(**NARROW))
+        release.set()
+        target = MODEL.position(HOME + np.array([1.0, 0, 0, 0, 0, 0, 0]))
+        assert abs(pool.submit(request(target, 0.02)).result(60.0).q[0]) <= 0.05 + 1e-12
+    finally:
+        release.set()
+        close_all([pool])
+
+
+@pytest.mark.parametrize('fault', ['raises', 'dies at once'])
+def test_a_replacement_that_fails_unexpectedly_is_started_again(monkeypatch, fault):
+    """A start that raises anything, or a worker dead before the pool took it in."""
+    pool = ServicePool(node_values(), 1)
+    start, faults = ServicePool._start, []
+
+    def faulty_start(pool):
+        if faults:
+            return start(pool)
+        faults.append(fault)
+        if fault == 'raises':
+            raise RuntimeError("can't start new thread")
+        worker = start(pool)
+        os.kill(worker.process.pid, signal.SIGKILL)
+        deadline = time.monotonic() + 10.0
+        while worker not in pool._exited and time.monotonic() < deadline:   # its exit seen
+            time.sleep(0.01)
+        return worker
+    try:
+        monkeypatch.setattr(ServicePool, '_start', faulty_start)
+        killed = pool._workers[0]
+        os.kill(killed.process.pid, signal.SIGKILL)
+        deadline = time.monotonic() + 10.0
+        while killed in pool._workers and time.monotonic() < deadline:     # its exit seen
+            time.sleep(0.01)
+        outcome = pool.submit(request(REACHABLE)).result(60.0)   # a worker started for it
+        assert outcome.success and pool.alive == 1 and pool.replaced == 1 and faults
+    finally:
+        close_all([pool])
+
+
 def test_a_path_worker_that_cannot_be_replaced_fails_its_path_and_the_next(monkeypatch):
     paths = PathWorker(node_values())
     errors = []
