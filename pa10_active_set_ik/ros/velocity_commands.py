@@ -65,22 +65,24 @@ class VelocityCommands:
             self._measured, self._measured_q = measured, np.array(measured, dtype=float)
             lowest = self._measured_q + np.minimum(recent.min(axis=0), 0.0)
             highest = self._measured_q + np.maximum(recent.max(axis=0), 0.0)
-        read = self._measured_q if distrusted is None else np.array(distrusted, dtype=float)
-        above = (np.maximum(read, self._measured_q) > limits.upper).tolist()
-        below = (np.minimum(read, self._measured_q) < limits.lower).tolist()
+        reads = self._measured_q.tolist()
         error = np.zeros_like(q) if measured is None else q - self._measured_q
         wanted = velocity + error / CORRECTION_TIME
         command = []
-        for v, last, top, bottom, upper, lower, v_max, a, b, out, under in zip(
+        for v, last, top, bottom, upper, lower, v_max, a, b, read, off in zip(
                 wanted.tolist(), self.sent.tolist(), highest.tolist(), lowest.tolist(),
                 limits.upper.tolist(), limits.lower.tolist(), limits.velocity.tolist(),
-                limits.acceleration.tolist(), limits.deceleration.tolist(), above, below):
+                limits.acceleration.tolist(), limits.deceleration.tolist(), reads,
+                reads if distrusted is None else distrusted):
             h = b * dt * dt
             fastest = min(v_max, held_reach(upper - top, h) / dt)           # V n B
             slowest = max(-v_max, -held_reach(bottom - lower, h) / dt)
             low, high = velocity_window(last, a * dt, b * dt)               # A
             v = min(max(min(max(v, slowest), fastest), low), high)
-            command.append(0.0 if (out and v > 0.0) or (under and v < 0.0) else v)
+            if (v > 0.0 and (read > upper or off > upper)
+                    or v < 0.0 and (read < lower or off < lower)):
+                v = 0.0                 # read beyond the limit ahead: never farther out
+            command.append(v)
         self.sent = np.array(command)
         move = self.sent * dt
         self._moves[self._next] = move

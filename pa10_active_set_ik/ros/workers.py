@@ -172,6 +172,7 @@ class Worker:
     def __init__(self, values: dict, name: str, on_message, on_exit):
         """Start it; ``on_message(worker, message)``, ``on_exit(worker, exit code)``."""
         _start_fork_server()
+        self.values = values             # the parameter values it solves with
         self._connection, child = CONTEXT.Pipe()
         self.process = CONTEXT.Process(target=serve, args=(child, values, os.getpid()),
                                        name=name, daemon=True)
@@ -186,6 +187,12 @@ class Worker:
     def send(self, message) -> None:
         """Queue a message, in order; never waits (one that finds the worker gone is lost)."""
         self._outbox.put(message)
+
+    def configure(self, values: dict) -> None:
+        """Have the worker solve with ``values`` from its next message on (if it has not)."""
+        if values is not self.values:
+            self.values = values
+            self.send(('config', values))
 
     def _write(self) -> None:
         while (message := self._outbox.get()) is not None:
@@ -253,7 +260,6 @@ class ServicePool:
         self._calls = itertools.count()
         self._starting = False                  # the replacing thread runs
         self._exited: set[Worker] = set()       # started by it, dead before it took them in
-        self._lost = 0           # workers that died and are not replaced yet
         self.served = 0          # answers sent back
         self.replaced = 0        # workers that died and were replaced
         self._size = count
@@ -288,7 +294,7 @@ class ServicePool:
         with self._lock:
             self._values = values
             for worker in self._workers:
-                worker.send(('config', values))
+                worker.configure(values)
 
     def closing(self) -> list[Worker]:
         """Stop taking requests (queued and running ones fail); return the workers to stop."""
@@ -327,8 +333,6 @@ class ServicePool:
         except (OSError, AttributeError):     # not Linux
             pass
         while True:
-            with self._lock:
-                values = self._values
             worker, problem = started(self._start)
             with self._lock:
                 if worker is not None and worker in self._exited:    # died before it joined
@@ -336,8 +340,8 @@ class ServicePool:
                     continue
                 if worker is not None and self._closed:
                     worker.send(('exit',))     # started as the node stopped
-                elif worker is not None and self._values is not values:    # changed meanwhile
-                    worker.send(('config', self._values))
+                elif worker is not None:
+                    worker.configure(self._values)      # changed while it started
                 if worker is None or self._closed:
                     self._starting = False
                     stranded = [] if self._workers else list(self._pending)
@@ -346,9 +350,7 @@ class ServicePool:
                     break
                 self._workers.append(worker)
                 self._idle.append(worker)
-                if self._lost:
-                    self._lost -= 1
-                    self.replaced += 1
+                self.replaced += 1           # the first ones are started by __init__
                 self._dispatch()
                 if len(self._workers) >= self._size:
                     self._starting = False
@@ -384,7 +386,6 @@ class ServicePool:
             if worker in self._idle:
                 self._idle.remove(worker)
             self._workers.remove(worker)
-            self._lost += 1
             self._replace()
         if entry is not None:
             entry[2].set_result(failed(entry[1], f'the solver worker died (exit code {code}) '
@@ -449,7 +450,7 @@ class PathWorker:
         with self._lock:
             self._values = values
             if self._worker is not None:
-                self._worker.send(('config', values))
+                self._worker.configure(values)
 
     def closing(self) -> list[Worker]:
         """Stop taking paths; return the worker to stop (one being started too)."""
@@ -462,13 +463,11 @@ class PathWorker:
 
     def _start_worker(self) -> str:
         """Start a worker (``_starting`` held, not ``_lock``); return why not, '' if it runs."""
-        with self._lock:
-            values = self._values
         worker, why = started(self._start)
         with self._lock:
             self._worker = worker
-            if worker is not None and self._values is not values:      # changed meanwhile
-                worker.send(('config', self._values))
+            if worker is not None:
+                worker.configure(self._values)      # changed while it started
         return why
 
     def _on_message(self, worker: Worker, message) -> None:
