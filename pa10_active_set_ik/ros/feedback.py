@@ -216,6 +216,7 @@ class ArmFeedback:
         self._refusal = ''        # why the last one since the newest good state was refused
         self.resyncs = 0          # starts again from the measured state, after the first
         self.resync_joints: tuple[str, ...] = ()     # those of the last one
+        self._resynced_from: Measured | None = None     # the state of the last start
 
     def set_limits(self, limits: tuple[Array, Array] | None) -> None:
         """Check states against (lower, upper) position limits from now on; None: none."""
@@ -319,6 +320,12 @@ class ArmFeedback:
                 message = '; '.join(filter(None, (message, self._outside_news(newest, model))))
             return FeedbackStep(Feedback.TRACKING, q, velocity, band, False, message, age,
                                 newest.stamp, gap)
+        if newest is self._resynced_from:
+            # No newer state since the last start from one: the commands have moved on from
+            # it, as the arm has. Starting from it again would command the arm back to where
+            # it was, at the velocity it had then.
+            return FeedbackStep(Feedback.TRACKING, q, velocity, band, False, '', age,
+                                newest.stamp, gap)
         measured = newest.q
         off = np.abs(q - measured) > self._resync_at
         if self._started and limits_enforced:
@@ -331,7 +338,7 @@ class ArmFeedback:
         # moves (pushed by hand, after the node stalled, or at start-up).
         limits = model.velocity_limits
         moving = clip(_velocity(newest.velocities, len(positions)), -limits, limits)
-        self._started = True
+        self._started, self._resynced_from = True, newest
         self._hold(_Hold.NONE)
         outside = self._outside_news(newest, model)
         return FeedbackStep(Feedback.TRACKING, measured, moving, band, True,

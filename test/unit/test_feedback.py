@@ -495,6 +495,28 @@ def test_a_start_moves_at_the_measured_velocity_where_every_joint_gives_a_finite
     np.testing.assert_array_equal(step.velocity, np.minimum(moving, MODEL.velocity_limits))
 
 
+def test_a_state_started_from_is_not_started_from_again_however_far_the_commands_moved():
+    """
+    Once started from a state, the commands go on from their own until a newer one comes.
+
+    Again from it, they would take the arm back to where it was and at the velocity it had
+    then: an arm braking before a limit during a short silence would speed up towards it.
+    """
+    feedback = ArmFeedback(CONFIG.feedback, tuple(NAMES))
+    feedback.measure(NAMES, CONFIG.initial_positions.tolist(), [1.0] * MODEL.n, 1.0, 1.0)
+    start = feedback.step(1.0, DT, CONFIG.initial_positions, np.zeros(MODEL.n), MODEL)
+    assert start.resynced
+    moved_on = CONFIG.initial_positions + 3 * TOLERANCE
+    braking = np.full(MODEL.n, 0.2)
+    step = feedback.step(1.0 + DT, DT, moved_on, braking, MODEL)
+    assert step.status == Feedback.TRACKING and not step.resynced
+    np.testing.assert_array_equal(step.q, moved_on)
+    np.testing.assert_array_equal(step.velocity, braking)
+    assert feedback.resyncs == 0
+    feedback.measure(NAMES, CONFIG.initial_positions.tolist(), [], 1.0 + DT, 1.0 + DT)
+    assert feedback.step(1.0 + 2 * DT, DT, moved_on, braking, MODEL).resynced
+
+
 NARROWER = load_config(overrides={'feedback': True, 'resync_tolerance': TOLERANCE / 4})
 
 

@@ -204,6 +204,20 @@ def test_an_arm_pushed_beyond_a_limit_as_it_brakes_is_not_driven_further_out():
     assert not problems, problems[:3]
 
 
+def test_an_integrating_arm_braking_before_a_limit_through_a_short_silence_is_not_sped_up():
+    """
+    Silent for less than state_timeout while it brakes from a path before a limit.
+
+    The commands leave the last state behind; starting from it again, at the velocity it was
+    measured with, would drive the arm past the limit.
+    """
+    problems = []
+    run_sequence('velocity', [('point', 0), ('point', 362879), ('point', 308), ('point', 0),
+                              ('point', 1), ('speed', 1), ('path', 9360), ('config', 0),
+                              ('path', 1), ('silent', 0)], problems)
+    assert not problems, problems[:3]
+
+
 def test_a_path_sent_while_the_arm_is_held_is_refused_saying_why():
     """A point goal sent meanwhile keeps the reason in ik_status's message."""
     tracker, now = GoalTracker(CONFIG), 0.0
