@@ -272,19 +272,18 @@ class IKNode(Node):
         Wait for the next period, serving the solve_ik calls meanwhile; False once stopping.
 
         An answer is sent as it comes, a call taken every CALL_POLL, until CALL_MARGIN before
-        the period: the loop's own thread sends them, so no other thread holds the GIL for it.
+        the period: the loop's own thread reads the workers' pipes and sends the answers, so no
+        other thread holds the GIL for them. Answers read as the stop comes, the stop sends.
         """
         self._serve_calls(schedule)
         while (delay := schedule.delay()) > CALL_MARGIN:
             try:
-                ready = self._answers.get(timeout=min(delay - CALL_MARGIN, CALL_POLL))
-            except queue.Empty:
-                ready = None
+                self._solvers.read(min(delay - CALL_MARGIN, CALL_POLL))
+            except Exception as error:
+                self._log_fault("reading the solve_ik workers' answers failed", error)
             if self._stopping.is_set():
-                if ready is not None:
-                    self._deliver(ready)        # the stop sends it
                 return False
-            self._serve_calls(schedule, ready)
+            self._serve_calls(schedule)
         return not self._stopping.wait(max(schedule.delay(), 0.0))
 
     def _cycle(self, period: float):
@@ -519,16 +518,14 @@ class IKNode(Node):
 
     # solve_ik ---------------------------------------------------------------------------
 
-    def _serve_calls(self, schedule: PeriodSchedule, ready: tuple | None = None):
+    def _serve_calls(self, schedule: PeriodSchedule):
         """
-        Send the answers the workers gave (``ready`` first) and hand them the calls waiting.
+        Send the answers the workers gave and hand them the calls waiting.
 
         One of each at least, more while CALL_MARGIN is left before the next period: a burst of
         calls or answers never makes the loop late. Where the middleware fails, the rest wait.
         """
         try:
-            if ready is not None:
-                self._answer(*ready)
             for serve in (self._send_answer, self._take_call):
                 while serve() and schedule.delay() > CALL_MARGIN:
                     pass

@@ -13,6 +13,7 @@ from concurrent.futures import Future
 import ctypes
 import itertools
 import multiprocessing
+import multiprocessing.connection
 import multiprocessing.forkserver
 import os
 import queue
@@ -32,6 +33,7 @@ CONTEXT = multiprocessing.get_context('forkserver')
 CONTEXT.set_forkserver_preload([__name__])
 _SERVER_LOCK = threading.Lock()
 EXIT_WAIT = 0.3            # s a worker gets to exit when told to, before it is killed
+START_TRIES = 3            # workers dead as they start, in a row, before the calls fail
 PR_SET_PDEATHSIG = 1       # prctl(2): the signal a process gets when its parent dies
 BATCH_LEAD = 50            # periods a path's solver must be ahead before it batches samples
 MAX_BATCH = 0.05           # s between two messages of samples at most (and one more solve)
@@ -163,30 +165,57 @@ def _die_with(node: int) -> None:
 
 class Worker:
     """
-    One worker process, and the node's two threads that write to it and read what it sends.
+    One worker process, the node's thread that writes to it, and one that reads (or none).
 
     Only the writer waits on the pipe, holding no lock: a caller's send never blocks on a
-    worker busy with a search (doc/design.md, "Solving in worker processes").
+    worker busy with a search (doc/design.md, "Solving in worker processes"). Without
+    ``on_message``, its owner reads (:meth:`receive`), waiting on :attr:`connection` and
+    ``process.sentinel``.
     """
 
-    def __init__(self, values: dict, name: str, on_message, on_exit):
+    def __init__(self, values: dict, name: str, on_message=None, on_exit=None):
         """Start it; ``on_message(worker, message)``, ``on_exit(worker, exit code)``."""
         _start_fork_server()
         self.values = values             # the parameter values it solves with
-        self._connection, child = CONTEXT.Pipe()
+        self.connection, child = CONTEXT.Pipe()
         self.process = CONTEXT.Process(target=serve, args=(child, values, os.getpid()),
                                        name=name, daemon=True)
         self.process.start()
         child.close()
         self._outbox: queue.SimpleQueue = queue.SimpleQueue()    # None ends the writer
-        for role, target, args in (('writer', self._write, ()),
-                                   ('reader', self._read, (on_message, on_exit))):
+        self._wire = threading.Lock()       # one message on the pipe at a time
+        self._counting = threading.Lock()
+        self._queued = 0                    # messages put in the outbox, not sent yet
+        roles = [('writer', self._write, ())]
+        if on_message is not None:
+            roles.append(('reader', self._read, (on_message, on_exit)))
+        for role, target, args in roles:
             threading.Thread(target=target, args=args, name=f'{name} {role}',
                              daemon=True).start()
 
     def send(self, message) -> None:
         """Queue a message, in order; never waits (one that finds the worker gone is lost)."""
+        with self._counting:
+            self._queued += 1
         self._outbox.put(message)
+
+    def send_now(self, message) -> None:
+        """
+        Send a small message to a worker that waits for one, from the calling thread.
+
+        Queued behind the messages queued before it instead, and while the writer sends one:
+        the order is kept, and the caller never waits for a worker that is not reading.
+        """
+        if self._wire.acquire(blocking=False):
+            try:
+                with self._counting:
+                    clear = self._queued == 0
+                if clear:
+                    self._put(message)
+                    return
+            finally:
+                self._wire.release()
+        self.send(message)
 
     def configure(self, values: dict) -> None:
         """Have the worker solve with ``values`` from its next message on (if it has not)."""
@@ -194,12 +223,29 @@ class Worker:
             self.values = values
             self.send(('config', values))
 
+    def receive(self):
+        """Return the next message the worker sent, None once its pipe has closed (it died)."""
+        try:
+            return self.connection.recv()
+        except (EOFError, OSError):
+            return None
+
+    def ended(self) -> None:
+        """Stop the writer: the worker has exited."""
+        self._outbox.put(None)
+
+    def _put(self, message) -> None:
+        try:
+            self.connection.send(message)
+        except OSError:       # the worker has gone: its exit is reported where it is read
+            pass
+
     def _write(self) -> None:
         while (message := self._outbox.get()) is not None:
-            try:
-                self._connection.send(message)
-            except OSError:       # the worker has gone: its exit is reported by the reader
-                pass
+            with self._wire:
+                self._put(message)
+            with self._counting:
+                self._queued -= 1
 
     def join(self) -> None:
         """Wait EXIT_WAIT for the worker to exit (it was told to); kill it if it has not."""
@@ -209,13 +255,9 @@ class Worker:
             self.process.join(EXIT_WAIT)
 
     def _read(self, on_message, on_exit) -> None:
-        while True:
-            try:
-                message = self._connection.recv()
-            except (EOFError, OSError):
-                break
+        while (message := self.receive()) is not None:
             on_message(self, message)
-        self._outbox.put(None)
+        self.ended()
         self.process.join(EXIT_WAIT)
         on_exit(self, self.process.exitcode)
 
@@ -240,6 +282,7 @@ def close_all(pools) -> None:
         worker.send(('exit',))
     for worker in workers:
         worker.join()
+        worker.ended()
 
 
 class ServicePool:
@@ -247,8 +290,10 @@ class ServicePool:
     ``count`` workers answering solve_ik requests, as many at once; the others queue.
 
     :meth:`submit` never waits, neither for a search nor for a worker to start: it returns a
-    future of the SolveOutcome. Workers that died are replaced by a thread of the pool's own,
-    and the requests queued meanwhile wait for them (or fail, with the reason, if none runs).
+    future of the SolveOutcome. The owner's thread takes the workers' answers and exits with
+    :meth:`read` (the control loop: no other thread of its interpreter wakes for a call).
+    Workers that died are replaced by a thread of the pool's own, and the requests queued
+    meanwhile wait for them (or fail, with the reason, if none runs).
     """
 
     def __init__(self, values: dict, count: int):
@@ -259,12 +304,15 @@ class ServicePool:
         self._busy: dict = {}                   # worker -> (call, request, future)
         self._calls = itertools.count()
         self._starting = False                  # the replacing thread runs
-        self._exited: set[Worker] = set()       # started by it, dead before it took them in
+        self._watched: tuple = ()               # what read() takes: pipes and sentinels
+        self._of: dict = {}                     # the worker of each
         self.served = 0          # answers sent back
         self.replaced = 0        # workers that died and were replaced
         self._size = count
         self._workers = [self._start() for _ in range(count)]
         self._idle = deque(self._workers)
+        for worker in self._workers:
+            self._watch(worker)
 
     @property
     def alive(self) -> int:
@@ -276,6 +324,18 @@ class ServicePool:
     def size(self) -> int:
         """Return how many workers the pool keeps."""
         return self._size
+
+    def read(self, timeout: float) -> None:
+        """Wait up to ``timeout`` s for the workers' answers and exits; take those that came."""
+        for item in multiprocessing.connection.wait(self._watched, timeout):
+            with self._lock:
+                worker = self._of.get(item)
+            if worker is None:          # taken already: a pipe that closed, an exit
+                continue
+            if item is worker.connection:
+                self._read_pipe(worker)
+            else:
+                self._read_exit(worker)
 
     def submit(self, request: SolveRequest) -> Future:
         """Queue ``request``; the future's result is its SolveOutcome."""
@@ -308,7 +368,39 @@ class ServicePool:
         return list(self._workers)
 
     def _start(self) -> Worker:
-        return Worker(self._values, 'solve_ik worker', self._on_message, self._on_exit)
+        return Worker(self._values, 'solve_ik worker')
+
+    def _read_pipe(self, worker: Worker) -> None:
+        message = worker.receive()
+        if message is not None:
+            self._on_message(worker, message)
+            return
+        with self._lock:
+            self._unwatch(worker.connection)         # closed: its exit comes next
+
+    def _read_exit(self, worker: Worker) -> None:
+        pipe = worker.connection
+        with self._lock:
+            unread = pipe in self._of
+        # Its pipe first, to its end: the answers it sent before it died.
+        if worker.process.exitcode is None or (unread and pipe.poll()):
+            return
+        with self._lock:
+            self._unwatch(pipe, worker.process.sentinel)
+        worker.ended()
+        self._on_exit(worker, worker.process.exitcode)
+
+    def _watch(self, worker: Worker) -> None:
+        """Have read() take ``worker``'s answers and exit (the lock held)."""
+        for item in (worker.connection, worker.process.sentinel):
+            self._of[item] = worker
+        self._watched = tuple(self._of)
+
+    def _unwatch(self, *items) -> None:
+        """Take no more of ``items``: a pipe that closed, a process that exited (the lock held)."""
+        for item in items:
+            self._of.pop(item, None)
+        self._watched = tuple(self._of)
 
     def _replace(self) -> None:
         """Start the replacing thread (the lock held) if workers are missing and it is not on."""
@@ -332,12 +424,17 @@ class ServicePool:
             os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
         except (OSError, AttributeError):     # not Linux
             pass
+        dead = 0            # workers in a row that exited as they started
         while True:
             worker, problem = started(self._start)
-            with self._lock:
-                if worker is not None and worker in self._exited:    # died before it joined
-                    self._exited.discard(worker)
+            if worker is not None and worker.process.exitcode is not None:
+                worker.ended()
+                dead += 1
+                if dead < START_TRIES:      # another is started
                     continue
+                worker, problem = None, (f'{dead} exited as they started (exit code '
+                                         f'{worker.process.exitcode})')
+            with self._lock:
                 if worker is not None and self._closed:
                     worker.send(('exit',))     # started as the node stopped
                 elif worker is not None:
@@ -350,6 +447,7 @@ class ServicePool:
                     break
                 self._workers.append(worker)
                 self._idle.append(worker)
+                self._watch(worker)
                 self.replaced += 1           # the first ones are started by __init__
                 self._dispatch()
                 if len(self._workers) >= self._size:
@@ -364,7 +462,7 @@ class ServicePool:
             worker = self._idle.popleft()
             call, request, future = entry = self._pending.popleft()
             self._busy[worker] = entry
-            worker.send(('solve', call, request))
+            worker.send_now(('solve', call, request))
 
     def _on_message(self, worker: Worker, message) -> None:
         with self._lock:
@@ -377,10 +475,7 @@ class ServicePool:
 
     def _on_exit(self, worker: Worker, code) -> None:
         with self._lock:
-            if self._closed:
-                return
-            if worker not in self._workers:      # before _refill took it in
-                self._exited.add(worker)
+            if self._closed or worker not in self._workers:
                 return
             entry = self._busy.pop(worker, None)
             if worker in self._idle:

@@ -15,7 +15,8 @@ from pa10_active_set_ik.ik.results import PERIOD_FIELDS
 from pa10_active_set_ik.ros.answers import answer, SolveRequest
 from pa10_active_set_ik.ros.files import load_config, load_values
 from pa10_active_set_ik.ros.path_plan import PathJob, PathOutcome, PathPlan
-from pa10_active_set_ik.ros.workers import close_all, MAX_LEAD, PathWorker, ServicePool
+from pa10_active_set_ik.ros.workers import (close_all, MAX_LEAD, PathWorker, ServicePool,
+                                            START_TRIES)
 from processes import alive
 import pytest
 
@@ -35,11 +36,53 @@ def request(target, budget: float = 0.05) -> SolveRequest:
     return SolveRequest(np.asarray(target, float), None, HOME, budget)
 
 
+def read_pool(values: dict, count: int) -> ServicePool:
+    """Return a pool whose workers a thread reads until it is closed, as the control loop does."""
+    pool = ServicePool(values, count)
+
+    def read():
+        while not pool._closed:
+            pool.read(0.01)
+    threading.Thread(target=read, name='pool reader', daemon=True).start()
+    return pool
+
+
 @pytest.fixture
 def pool():
-    pool = ServicePool(node_values(), 2)
+    pool = read_pool(node_values(), 2)
     yield pool
     close_all([pool])
+
+
+def test_answers_and_exits_are_taken_by_the_thread_that_reads_the_pool():
+    """The node's control loop: no thread of the pool's reads, so none takes the GIL for it."""
+    pool = ServicePool(node_values(), 1)
+    try:
+        future = pool.submit(request(REACHABLE))
+        readers = []
+        future.add_done_callback(lambda _: readers.append(threading.get_ident()))
+        time.sleep(1.0)                 # solved meanwhile, but not read
+        assert not future.done()
+        deadline = time.monotonic() + 60.0
+        while not future.done() and time.monotonic() < deadline:
+            pool.read(0.05)
+        assert future.result(0).success and readers == [threading.get_ident()]
+        killed = pool._workers[0]
+        os.kill(killed.process.pid, signal.SIGKILL)
+        time.sleep(0.5)
+        assert pool._workers == [killed]        # its exit not read yet
+        pool.read(1.0)
+        assert killed not in pool._workers      # read: a replacement is being started
+        deadline = time.monotonic() + 10.0
+        while pool.replaced != 1 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert pool.replaced == 1
+        future = pool.submit(request(REACHABLE))
+        while not future.done() and time.monotonic() < deadline + 50.0:
+            pool.read(0.05)
+        assert future.result(0).success
+    finally:
+        close_all([pool])
 
 
 def test_workers_answer_as_the_node_would_and_two_at_once(pool):
@@ -82,7 +125,7 @@ def test_a_worker_killed_mid_call_fails_that_call_at_once_and_is_replaced(pool):
 
 
 def test_a_large_message_to_a_busy_worker_does_not_wait_for_its_search():
-    pool = ServicePool(node_values(max_iterations=1_000_000), 1)
+    pool = read_pool(node_values(max_iterations=1_000_000), 1)
     try:
         pool.submit(request(REACHABLE)).result(60.0)
         search = pool.submit(request(FAR, budget=3.0))
@@ -147,7 +190,7 @@ class NoForkServer:
 
 
 def test_a_worker_that_cannot_be_replaced_fails_the_calls_until_one_can(monkeypatch):
-    pool = ServicePool(node_values(), 1)
+    pool = read_pool(node_values(), 1)
     errors = []
     monkeypatch.setattr(threading, 'excepthook', errors.append)
     try:
@@ -171,7 +214,7 @@ def test_a_worker_that_cannot_be_replaced_fails_the_calls_until_one_can(monkeypa
 
 def test_submit_never_waits_for_a_worker_being_started(monkeypatch):
     """The control loop submits the calls: a replacement's start must not hold it up."""
-    pool = ServicePool(node_values(), 1)
+    pool = read_pool(node_values(), 1)
     start, starting, release = ServicePool._start, threading.Event(), threading.Event()
 
     def slow_start(pool):
@@ -196,7 +239,7 @@ def test_submit_never_waits_for_a_worker_being_started(monkeypatch):
 def test_a_replacement_asked_for_by_a_real_time_thread_starts_at_normal_scheduling(
         monkeypatch):
     """The control loop's submit may start the replacing thread: not at its SCHED_FIFO."""
-    pool = ServicePool(node_values(), 1)
+    pool = read_pool(node_values(), 1)
     start, policies, started = ServicePool._start, [], threading.Event()
 
     def recording_start(pool):
@@ -232,7 +275,7 @@ NARROW = {'joint_limits.joint1.has_position_limits': True,
 
 def test_a_replacement_started_across_a_parameter_change_answers_under_the_new_values(
         monkeypatch):
-    pool = ServicePool(node_values(), 1)
+    pool = read_pool(node_values(), 1)
     start, starting, release = ServicePool._start, threading.Event(), threading.Event()
 
     def slow_start(pool):
@@ -256,7 +299,7 @@ def test_a_replacement_started_across_a_parameter_change_answers_under_the_new_v
 @pytest.mark.parametrize('fault', ['raises', 'dies at once'])
 def test_a_replacement_that_fails_unexpectedly_is_started_again(monkeypatch, fault):
     """A start that raises anything, or a worker dead before the pool took it in."""
-    pool = ServicePool(node_values(), 1)
+    pool = read_pool(node_values(), 1)
     start, faults = ServicePool._start, []
 
     def faulty_start(pool):
@@ -267,9 +310,7 @@ def test_a_replacement_that_fails_unexpectedly_is_started_again(monkeypatch, fau
             raise RuntimeError("can't start new thread")
         worker = start(pool)
         os.kill(worker.process.pid, signal.SIGKILL)
-        deadline = time.monotonic() + 10.0
-        while worker not in pool._exited and time.monotonic() < deadline:   # its exit seen
-            time.sleep(0.01)
+        worker.process.join(10.0)          # dead before the pool takes it in
         return worker
     try:
         monkeypatch.setattr(ServicePool, '_start', faulty_start)
@@ -280,6 +321,32 @@ def test_a_replacement_that_fails_unexpectedly_is_started_again(monkeypatch, fau
             time.sleep(0.01)
         outcome = pool.submit(request(REACHABLE)).result(60.0)   # a worker started for it
         assert outcome.success and pool.alive == 1 and pool.replaced == 1 and faults
+    finally:
+        close_all([pool])
+
+
+def test_workers_that_exit_as_they_start_fail_the_calls_saying_so(monkeypatch):
+    """Not started again without end: after START_TRIES in a row, the calls waiting fail."""
+    pool = read_pool(node_values(), 1)
+    start = ServicePool._start
+
+    def dying_start(pool):
+        worker = start(pool)
+        os.kill(worker.process.pid, signal.SIGKILL)
+        worker.process.join(10.0)
+        return worker
+    try:
+        monkeypatch.setattr(ServicePool, '_start', dying_start)
+        killed = pool._workers[0]
+        os.kill(killed.process.pid, signal.SIGKILL)
+        deadline = time.monotonic() + 10.0
+        while killed in pool._workers and time.monotonic() < deadline:     # its exit seen
+            time.sleep(0.01)
+        outcome = pool.submit(request(REACHABLE)).result(60.0)
+        assert not outcome.success and outcome.message == (
+            f'no solver worker could be started: {START_TRIES} exited as they started (exit '
+            f'code {-signal.SIGKILL})')
+        assert pool.alive == 0 and pool.replaced == 0
     finally:
         close_all([pool])
 
@@ -333,9 +400,9 @@ def test_workers_run_the_package_of_their_node_not_another_copy(tmp_path):
     script.write_text('import sys\n'
                       'if __name__ == "__main__":\n'
                       '    sys.path[:0] = sys.argv[1:]\n'
-                      '    from pa10_active_set_ik.ros.workers import close_all, ServicePool\n'
-                      '    from test_workers import node_values, REACHABLE, request\n'
-                      '    pool = ServicePool(node_values(), 1)\n'
+                      '    from pa10_active_set_ik.ros.workers import close_all\n'
+                      '    from test_workers import node_values, REACHABLE, read_pool, request\n'
+                      '    pool = read_pool(node_values(), 1)\n'
                       '    print(pool.submit(request(REACHABLE)).result(60.0).success)\n'
                       '    close_all([pool])\n')
     path = os.pathsep.join([str(tmp_path / 'pythonpath'), os.environ.get('PYTHONPATH', '')])
