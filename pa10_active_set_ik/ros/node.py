@@ -275,7 +275,7 @@ class IKNode(Node):
         the period: the loop's own thread reads the workers' pipes and sends the answers, so no
         other thread holds the GIL for them. Answers read as the stop comes, the stop sends.
         """
-        self._serve_calls(schedule)
+        self._serve_calls(schedule, first=True)
         while (delay := schedule.delay()) > CALL_MARGIN:
             try:
                 self._solvers.read(min(delay - CALL_MARGIN, CALL_POLL))
@@ -518,17 +518,19 @@ class IKNode(Node):
 
     # solve_ik ---------------------------------------------------------------------------
 
-    def _serve_calls(self, schedule: PeriodSchedule):
+    def _serve_calls(self, schedule: PeriodSchedule, first: bool = False):
         """
         Send the answers the workers gave and hand them the calls waiting.
 
-        One of each at least, more while CALL_MARGIN is left before the next period: a burst of
-        calls or answers never makes the loop late. Where the middleware fails, the rest wait.
+        While CALL_MARGIN is left before the next period, and the ``first`` time a period
+        (after its publication) one of each at least: a burst of calls or answers never makes
+        the loop late, nor starves. Where the middleware fails, the rest wait.
         """
         try:
             for serve in (self._send_answer, self._take_call):
-                while serve() and schedule.delay() > CALL_MARGIN:
-                    pass
+                once = first
+                while (once or schedule.delay() > CALL_MARGIN) and serve():
+                    once = False
         except Exception as error:
             self._log_fault('serving the solve_ik calls failed', error)
 

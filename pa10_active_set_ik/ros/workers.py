@@ -13,10 +13,10 @@ from concurrent.futures import Future
 import ctypes
 import itertools
 import multiprocessing
-import multiprocessing.connection
 import multiprocessing.forkserver
 import os
 import queue
+import select
 import signal
 import sys
 import threading
@@ -262,6 +262,23 @@ class Worker:
         on_exit(self, self.process.exitcode)
 
 
+def readable(fds: tuple[int, ...], timeout: float) -> list[int]:
+    """
+    Return those of ``fds`` ready to read within ``timeout`` s, or at once (none: the timeout).
+
+    select(2) waits to the microsecond; poll(2), which takes the descriptors past FD_SETSIZE
+    that select refuses, to the millisecond, rounded down so that it never waits past a
+    deadline (Python's poll rounds up).
+    """
+    try:
+        return select.select(fds, (), (), timeout)[0]
+    except ValueError:          # a descriptor past FD_SETSIZE
+        poller = select.poll()
+        for fd in fds:
+            poller.register(fd, select.POLLIN)
+        return [fd for fd, _ in poller.poll(int(timeout * 1e3))]
+
+
 def started(start: Callable[[], Worker]) -> tuple[Worker | None, str]:
     """
     Return ``start()``'s worker and '', or None and why it could not start.
@@ -304,8 +321,8 @@ class ServicePool:
         self._busy: dict = {}                   # worker -> (call, request, future)
         self._calls = itertools.count()
         self._starting = False                  # the replacing thread runs
-        self._watched: tuple = ()               # what read() takes: pipes and sentinels
-        self._of: dict = {}                     # the worker of each
+        self._watched: tuple[int, ...] = ()     # what read() takes: pipes and sentinels
+        self._of: dict[int, Worker] = {}        # the worker of each
         self.served = 0          # answers sent back
         self.replaced = 0        # workers that died and were replaced
         self._size = count
@@ -327,12 +344,12 @@ class ServicePool:
 
     def read(self, timeout: float) -> None:
         """Wait up to ``timeout`` s for the workers' answers and exits; take those that came."""
-        for item in multiprocessing.connection.wait(self._watched, timeout):
+        for fd in readable(self._watched, timeout):
             with self._lock:
-                worker = self._of.get(item)
+                worker = self._of.get(fd)
             if worker is None:          # taken already: a pipe that closed, an exit
                 continue
-            if item is worker.connection:
+            if fd == worker.connection.fileno():
                 self._read_pipe(worker)
             else:
                 self._read_exit(worker)
@@ -376,30 +393,30 @@ class ServicePool:
             self._on_message(worker, message)
             return
         with self._lock:
-            self._unwatch(worker.connection)         # closed: its exit comes next
+            self._unwatch(worker.connection.fileno())      # closed: its exit comes next
 
     def _read_exit(self, worker: Worker) -> None:
         pipe = worker.connection
         with self._lock:
-            unread = pipe in self._of
+            unread = pipe.fileno() in self._of
         # Its pipe first, to its end: the answers it sent before it died.
         if worker.process.exitcode is None or (unread and pipe.poll()):
             return
         with self._lock:
-            self._unwatch(pipe, worker.process.sentinel)
+            self._unwatch(pipe.fileno(), worker.process.sentinel)
         worker.ended()
         self._on_exit(worker, worker.process.exitcode)
 
     def _watch(self, worker: Worker) -> None:
         """Have read() take ``worker``'s answers and exit (the lock held)."""
-        for item in (worker.connection, worker.process.sentinel):
-            self._of[item] = worker
+        for fd in (worker.connection.fileno(), worker.process.sentinel):
+            self._of[fd] = worker
         self._watched = tuple(self._of)
 
-    def _unwatch(self, *items) -> None:
-        """Take no more of ``items``: a pipe that closed, a process that exited (the lock held)."""
-        for item in items:
-            self._of.pop(item, None)
+    def _unwatch(self, *fds: int) -> None:
+        """Take no more of ``fds``: a pipe that closed, a process that exited (the lock held)."""
+        for fd in fds:
+            self._of.pop(fd, None)
         self._watched = tuple(self._of)
 
     def _replace(self) -> None:

@@ -3,6 +3,7 @@
 """The solver workers without ROS: real worker processes, answers against in-process ones."""
 
 import os
+import resource
 import signal
 import subprocess
 import sys
@@ -15,8 +16,8 @@ from pa10_active_set_ik.ik.results import PERIOD_FIELDS
 from pa10_active_set_ik.ros.answers import answer, SolveRequest
 from pa10_active_set_ik.ros.files import load_config, load_values
 from pa10_active_set_ik.ros.path_plan import PathJob, PathOutcome, PathPlan
-from pa10_active_set_ik.ros.workers import (close_all, MAX_LEAD, PathWorker, ServicePool,
-                                            START_TRIES)
+from pa10_active_set_ik.ros.workers import (close_all, MAX_LEAD, PathWorker, readable,
+                                            ServicePool, START_TRIES)
 from processes import alive
 import pytest
 
@@ -83,6 +84,29 @@ def test_answers_and_exits_are_taken_by_the_thread_that_reads_the_pool():
         assert future.result(0).success
     finally:
         close_all([pool])
+
+
+def test_readable_descriptors_are_found_past_fd_setsize_as_below_it():
+    """select(2) refuses descriptors from 1024 on: poll(2) takes them, with the same answer."""
+    soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
+    if hard != resource.RLIM_INFINITY and hard < 2048:
+        pytest.skip(f'no descriptor past 1024 allowed here (hard limit {hard})')
+    resource.setrlimit(resource.RLIMIT_NOFILE, (max(soft, 2048), hard))
+    low, write = os.pipe()
+    high = os.dup2(low, 1500)
+    try:
+        for fds in [(low,), (high,), (low, high)]:
+            assert readable(fds, 0.0) == []
+        os.write(write, b'x')
+        for fds in [(low,), (high,), (low, high)]:
+            assert readable(fds, 0.01) == list(fds)
+        os.close(write)         # a closed pipe reads (its end): ready too
+        os.read(low, 1)
+        assert readable((low, high), 0.0) == [low, high]
+    finally:
+        for fd in (low, high):
+            os.close(fd)
+        resource.setrlimit(resource.RLIMIT_NOFILE, (soft, hard))
 
 
 def test_workers_answer_as_the_node_would_and_two_at_once(pool):
