@@ -216,7 +216,6 @@ class ArmFeedback:
         self._refusal = ''        # why the last one since the newest good state was refused
         self.resyncs = 0          # starts again from the measured state, after the first
         self.resync_joints: tuple[str, ...] = ()     # those of the last one
-        self._resynced_from: Measured | None = None     # the state of the last start
 
     def set_limits(self, limits: tuple[Array, Array] | None) -> None:
         """Check states against (lower, upper) position limits from now on; None: none."""
@@ -320,12 +319,6 @@ class ArmFeedback:
                 message = '; '.join(filter(None, (message, self._outside_news(newest, model))))
             return FeedbackStep(Feedback.TRACKING, q, velocity, band, False, message, age,
                                 newest.stamp, gap)
-        if newest is self._resynced_from:
-            # No newer state since the last start from one: the commands have moved on from
-            # it, as the arm has. Starting from it again would command the arm back to where
-            # it was, at the velocity it had then.
-            return FeedbackStep(Feedback.TRACKING, q, velocity, band, False, '', age,
-                                newest.stamp, gap)
         measured = newest.q
         off = np.abs(q - measured) > self._resync_at
         if self._started and limits_enforced:
@@ -333,12 +326,20 @@ class ArmFeedback:
             farther = off & (beyond_limits(measured, model) > beyond_limits(q, model))
             if farther.any():
                 return self._hold_off_limits(farther, q, velocity, age, newest, gap)
+        if self._started and self._unchanged > 0:
+            # A state is judged once, in the period it arrives: since then the commands have
+            # moved on, and the arm with them (a robot that sends its state at a fraction of
+            # the control rate, or that fell silent). Starting from it again would command the
+            # arm back to where it was, at the velocity it had then; a band or a correction
+            # around it would pull the arm back there. Until a newer state: neither.
+            return FeedbackStep(Feedback.TRACKING, q, velocity, age=age, stamp=newest.stamp,
+                                gap=gap)
         message = self._restart_message(off)
         # From the arm's motion, so that its commands do not stop it short where it still
         # moves (pushed by hand, after the node stalled, or at start-up).
         limits = model.velocity_limits
         moving = clip(_velocity(newest.velocities, len(positions)), -limits, limits)
-        self._started, self._resynced_from = True, newest
+        self._started = True
         self._hold(_Hold.NONE)
         outside = self._outside_news(newest, model)
         return FeedbackStep(Feedback.TRACKING, measured, moving, band, True,

@@ -62,7 +62,7 @@ QUIET = {'use_default_callbacks': False}
 THROTTLE = 1.0              # s between two warnings of one kind
 REPORT_PERIOD = 1.0         # s between two /diagnostics reports and looks at the warnings
 CALL_POLL = 1e-3            # s between two takes of the solve_ik calls while the loop waits
-CALL_MARGIN = 2e-4          # s before the next period in which the loop serves no more calls
+CALL_MARGIN = 6e-4          # s before the next period in which the loop serves no more calls
 SHUTDOWN_WAIT = 0.3         # s the executor and a path solve get to finish when the node stops
 BRAKE_WAIT = 1.0            # s the arm gets to brake to rest within its limits when it stops
 SIM_TIME_FIXED = ("use_sim_time is read only at start-up (the commands' stamps and the measured "
@@ -204,6 +204,8 @@ class IKNode(Node):
         threads = [t for t in (self._control_thread, self._planner) if t is not None]
         for thread in threads:
             thread.join(SHUTDOWN_WAIT)
+        if not self._control_thread.is_alive():     # its reads are over
+            self._read_answers(0.0)                 # the answers given since its last
         close_all([self._solvers, self._paths])
         self._answer_calls_left()
         return not any(thread.is_alive() for thread in threads)
@@ -275,16 +277,21 @@ class IKNode(Node):
         the period: the loop's own thread reads the workers' pipes and sends the answers, so no
         other thread holds the GIL for them. Answers read as the stop comes, the stop sends.
         """
+        self._read_answers(0.0)             # those given during the cycle
         self._serve_calls(schedule, first=True)
         while (delay := schedule.delay()) > CALL_MARGIN:
-            try:
-                self._solvers.read(min(delay - CALL_MARGIN, CALL_POLL))
-            except Exception as error:
-                self._log_fault("reading the solve_ik workers' answers failed", error)
+            self._read_answers(min(delay - CALL_MARGIN, CALL_POLL))
             if self._stopping.is_set():
                 return False
             self._serve_calls(schedule)
         return not self._stopping.wait(max(schedule.delay(), 0.0))
+
+    def _read_answers(self, timeout: float) -> None:
+        """Wait up to ``timeout`` s for the workers' answers and exits; queue the answers."""
+        try:
+            self._solvers.read(timeout)
+        except Exception as error:
+            self._log_fault("reading the solve_ik workers' answers failed", error)
 
     def _cycle(self, period: float):
         """

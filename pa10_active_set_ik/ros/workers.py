@@ -33,7 +33,7 @@ CONTEXT = multiprocessing.get_context('forkserver')
 CONTEXT.set_forkserver_preload([__name__])
 _SERVER_LOCK = threading.Lock()
 EXIT_WAIT = 0.3            # s a worker gets to exit when told to, before it is killed
-START_TRIES = 3            # workers dead as they start, in a row, before the calls fail
+START_TRIES = 3            # workers dead before an answer, in a row, before the calls fail
 PR_SET_PDEATHSIG = 1       # prctl(2): the signal a process gets when its parent dies
 BATCH_LEAD = 50            # periods a path's solver must be ahead before it batches samples
 MAX_BATCH = 0.05           # s between two messages of samples at most (and one more solve)
@@ -177,6 +177,7 @@ class Worker:
         """Start it; ``on_message(worker, message)``, ``on_exit(worker, exit code)``."""
         _start_fork_server()
         self.values = values             # the parameter values it solves with
+        self.answered = False            # it has sent an answer
         self.connection, child = CONTEXT.Pipe()
         self.process = CONTEXT.Process(target=serve, args=(child, values, os.getpid()),
                                        name=name, daemon=True)
@@ -321,6 +322,7 @@ class ServicePool:
         self._busy: dict = {}                   # worker -> (call, request, future)
         self._calls = itertools.count()
         self._starting = False                  # the replacing thread runs
+        self._unproven = 0       # workers in a row that died before any answer
         self._watched: tuple[int, ...] = ()     # what read() takes: pipes and sentinels
         self._of: dict[int, Worker] = {}        # the worker of each
         self.served = 0          # answers sent back
@@ -361,6 +363,8 @@ class ServicePool:
             if not self._closed:
                 self._pending.append((next(self._calls), request, future))
                 self._dispatch()
+                # Workers that died before they answered: one more start for a new call.
+                self._unproven = min(self._unproven, START_TRIES - 1)
                 self._replace()
                 return future
         future.set_result(failed(request, STOPPING))
@@ -420,8 +424,14 @@ class ServicePool:
         self._watched = tuple(self._of)
 
     def _replace(self) -> None:
-        """Start the replacing thread (the lock held) if workers are missing and it is not on."""
-        if not self._starting and not self._closed and len(self._workers) < self._size:
+        """
+        Start the replacing thread (the lock held) if workers are missing and it is not on.
+
+        Not after START_TRIES workers in a row died before they answered (a worker that dies as
+        it loads): the next submit tries once more.
+        """
+        if (not self._starting and not self._closed and len(self._workers) < self._size
+                and self._unproven < START_TRIES):
             self._starting = True
             try:
                 threading.Thread(target=self._refill, name='solve_ik worker start',
@@ -441,19 +451,19 @@ class ServicePool:
             os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
         except (OSError, AttributeError):     # not Linux
             pass
-        dead = 0            # workers in a row that exited as they started
         while True:
             worker, problem = started(self._start)
             if worker is not None and worker.process.exitcode is not None:
                 worker.ended()
-                dead += 1
-                if dead < START_TRIES:      # another is started
-                    continue
-                worker, problem = None, (f'{dead} exited as they started (exit code '
-                                         f'{worker.process.exitcode})')
+                with self._lock:
+                    self._unproven += 1
+                    if self._unproven < START_TRIES:      # another is started
+                        continue
+                worker, problem = None, _unproven(START_TRIES, worker.process.exitcode)
             with self._lock:
                 if worker is not None and self._closed:
                     worker.send(('exit',))     # started as the node stopped
+                    worker.ended()
                 elif worker is not None:
                     worker.configure(self._values)      # changed while it started
                 if worker is None or self._closed:
@@ -485,6 +495,7 @@ class ServicePool:
         with self._lock:
             entry = self._busy.pop(worker, None)
             self.served += entry is not None
+            worker.answered, self._unproven = True, 0
             self._idle.append(worker)
             self._dispatch()
         if entry is not None:
@@ -498,10 +509,23 @@ class ServicePool:
             if worker in self._idle:
                 self._idle.remove(worker)
             self._workers.remove(worker)
+            self._unproven += not worker.answered
             self._replace()
+            stranded, later = [], 'a new one takes the next'
+            if not self._starting and not self._workers:      # none started: see _replace
+                stranded, self._pending = list(self._pending), deque()
+                later = 'no new one is started: ' + _unproven(self._unproven, code)
         if entry is not None:
             entry[2].set_result(failed(entry[1], f'the solver worker died (exit code {code}) '
-                                       'while it solved this call; a new one takes the next'))
+                                       f'while it solved this call; {later}'))
+        for _, request, future in stranded:
+            future.set_result(failed(request, 'no solver worker could be started: '
+                                     + _unproven(self._unproven, code)))
+
+
+def _unproven(count: int, code) -> str:
+    """Say that ``count`` workers died in a row before they answered, the last with ``code``."""
+    return f'{count} died in a row before they answered (the last with exit code {code})'
 
 
 class PathWorker:

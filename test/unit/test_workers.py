@@ -349,28 +349,33 @@ def test_a_replacement_that_fails_unexpectedly_is_started_again(monkeypatch, fau
         close_all([pool])
 
 
-def test_workers_that_exit_as_they_start_fail_the_calls_saying_so(monkeypatch):
-    """Not started again without end: after START_TRIES in a row, the calls waiting fail."""
+def test_workers_that_die_before_they_answer_are_not_started_without_end(monkeypatch):
+    """A worker that dies as it loads: START_TRIES in a row, then the calls fail; a call retries."""
     pool = read_pool(node_values(), 1)
-    start = ServicePool._start
+    start, starts = ServicePool._start, []
 
     def dying_start(pool):
         worker = start(pool)
+        starts.append(worker)
         os.kill(worker.process.pid, signal.SIGKILL)
-        worker.process.join(10.0)
         return worker
     try:
         monkeypatch.setattr(ServicePool, '_start', dying_start)
-        killed = pool._workers[0]
-        os.kill(killed.process.pid, signal.SIGKILL)
-        deadline = time.monotonic() + 10.0
-        while killed in pool._workers and time.monotonic() < deadline:     # its exit seen
+        os.kill(pool._workers[0].process.pid, signal.SIGKILL)     # it had not answered either
+        deadline = time.monotonic() + 20.0
+        while (len(starts) < START_TRIES - 1 or pool._workers or pool._starting) and \
+                time.monotonic() < deadline:
             time.sleep(0.01)
+        time.sleep(1.0)
+        assert len(starts) == START_TRIES - 1 and pool.alive == 0
         outcome = pool.submit(request(REACHABLE)).result(60.0)
-        assert not outcome.success and outcome.message == (
-            f'no solver worker could be started: {START_TRIES} exited as they started (exit '
-            f'code {-signal.SIGKILL})')
-        assert pool.alive == 0 and pool.replaced == 0
+        # Refused as its worker died before it took the call, or while it had it.
+        assert not outcome.success and outcome.message.startswith(
+            ('no solver worker could be started: ', 'the solver worker died (exit code -9) '
+             'while it solved this call; no new one is started: '))
+        assert outcome.message.endswith(f'{START_TRIES} died in a row before they answered (the '
+                                        f'last with exit code {-signal.SIGKILL})')
+        assert len(starts) == START_TRIES       # one more for the call, no more
     finally:
         close_all([pool])
 
