@@ -350,7 +350,7 @@ def test_a_replacement_that_fails_unexpectedly_is_started_again(monkeypatch, fau
 
 
 def test_workers_that_die_before_they_answer_are_not_started_without_end(monkeypatch):
-    """A worker that dies as it loads: START_TRIES in a row, then the calls fail; a call retries."""
+    """A worker that dies as it loads: START_TRIES in a row, then calls fail; a call retries."""
     pool = read_pool(node_values(), 1)
     start, starts = ServicePool._start, []
 
