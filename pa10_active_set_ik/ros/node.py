@@ -62,7 +62,8 @@ QUIET = {'use_default_callbacks': False}
 THROTTLE = 1.0              # s between two warnings of one kind
 REPORT_PERIOD = 1.0         # s between two /diagnostics reports and looks at the warnings
 CALL_POLL = 1e-3            # s between two takes of the solve_ik calls while the loop waits
-CALL_MARGIN = 6e-4          # s before the next period in which the loop serves no more calls
+CALL_MARGIN = 6e-4          # s before the next period in which the loop serves no more calls,
+CALL_MARGIN_SHARE = 0.2     # ... or this share of the period if less
 SHUTDOWN_WAIT = 0.3         # s the executor and a path solve get to finish when the node stops
 BRAKE_WAIT = 1.0            # s the arm gets to brake to rest within its limits when it stops
 SIM_TIME_FIXED = ("use_sim_time is read only at start-up (the commands' stamps and the measured "
@@ -149,6 +150,8 @@ class IKNode(Node):
         self._answering = threading.Lock()
         self._loop_answers = True           # until the node stops: then where they come
         self._health = LoopHealth(config.period)
+        # s before a period in which the loop starts no answer or call (control_rate: read-only)
+        self._call_margin = min(CALL_MARGIN, CALL_MARGIN_SHARE * config.period)
         self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._follow_path = FollowPathServer(self, self._tracker, self._reject)
         self.add_pre_set_parameters_callback(lambda changes: integers_as_doubles(self, changes))
@@ -273,14 +276,15 @@ class IKNode(Node):
         """
         Wait for the next period, serving the solve_ik calls meanwhile; False once stopping.
 
-        An answer is sent as it comes, a call taken every CALL_POLL, until CALL_MARGIN before
+        An answer is sent as it comes, a call taken every CALL_POLL, until the margin before
         the period: the loop's own thread reads the workers' pipes and sends the answers, so no
         other thread holds the GIL for them. Answers read as the stop comes, the stop sends.
         """
         self._read_answers(0.0)             # those given during the cycle
         self._serve_calls(schedule, first=True)
-        while (delay := schedule.delay()) > CALL_MARGIN:
-            self._read_answers(min(delay - CALL_MARGIN, CALL_POLL))
+        margin = self._call_margin
+        while (delay := schedule.delay()) > margin:
+            self._read_answers(min(delay - margin, CALL_POLL))
             if self._stopping.is_set():
                 return False
             self._serve_calls(schedule)
@@ -529,14 +533,14 @@ class IKNode(Node):
         """
         Send the answers the workers gave and hand them the calls waiting.
 
-        While CALL_MARGIN is left before the next period, and the ``first`` time a period
+        While the margin is left before the next period, and the ``first`` time a period
         (after its publication) one of each at least: a burst of calls or answers never makes
         the loop late, nor starves. Where the middleware fails, the rest wait.
         """
         try:
             for serve in (self._send_answer, self._take_call):
                 once = first
-                while (once or schedule.delay() > CALL_MARGIN) and serve():
+                while (once or schedule.delay() > self._call_margin) and serve():
                     once = False
         except Exception as error:
             self._log_fault('serving the solve_ik calls failed', error)
