@@ -331,7 +331,11 @@ class ArmFeedback:
             # moved on, and the arm with them (a robot that sends its state at a fraction of
             # the control rate, or that fell silent). Starting from it again would command the
             # arm back to where it was, at the velocity it had then; a band or a correction
-            # around it would pull the arm back there. Until a newer state: neither.
+            # around it would pull the arm back there. Until a newer state: neither, and a
+            # hold it began goes on.
+            if self._held is _Hold.OFF_LIMITS:
+                return FeedbackStep(Feedback.STALE, q, velocity, age=age, stamp=newest.stamp,
+                                    gap=gap, distrusted=newest.positions)
             return FeedbackStep(Feedback.TRACKING, q, velocity, age=age, stamp=newest.stamp,
                                 gap=gap)
         message = self._restart_message(off)

@@ -33,7 +33,7 @@ CONTEXT = multiprocessing.get_context('forkserver')
 CONTEXT.set_forkserver_preload([__name__])
 _SERVER_LOCK = threading.Lock()
 EXIT_WAIT = 0.3            # s a worker gets to exit when told to, before it is killed
-START_TRIES = 3            # workers dead before an answer, in a row, before the calls fail
+START_TRIES = 3            # workers dead before they are ready, in a row, before calls fail
 PR_SET_PDEATHSIG = 1       # prctl(2): the signal a process gets when its parent dies
 BATCH_LEAD = 50            # periods a path's solver must be ahead before it batches samples
 MAX_BATCH = 0.05           # s between two messages of samples at most (and one more solve)
@@ -49,14 +49,16 @@ def serve(connection, values: dict, node: int) -> None:
     """
     Run a worker (its process's main): answer requests from ``connection`` until told to exit.
 
-    Messages: ('config', values), ('solve', call, SolveRequest) -> ('solved', call,
-    SolveOutcome), ('path', plan, PathJob) -> ('samples', plan, first, TrackResult)... then
-    ('end', plan, end_message, error), ('stop', plan), ('exit',).
+    Messages: first ('ready',) once its solver is made; then ('config', values), ('solve',
+    call, SolveRequest) -> ('solved', call, SolveOutcome), ('path', plan, PathJob) ->
+    ('samples', plan, first, TrackResult)... then ('end', plan, end_message, error), ('stop',
+    plan), ('exit',).
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)       # the node stops its workers itself
     _die_with(node)
     config = config_of(values)
     solver = config.make_solver()
+    connection.send(('ready',))
     later: deque = deque()      # messages that arrived while a path was solved
     while True:
         try:
@@ -177,7 +179,7 @@ class Worker:
         """Start it; ``on_message(worker, message)``, ``on_exit(worker, exit code)``."""
         _start_fork_server()
         self.values = values             # the parameter values it solves with
-        self.answered = False            # it has sent an answer
+        self.ready = False               # it has made its solver (said 'ready')
         self.connection, child = CONTEXT.Pipe()
         self.process = CONTEXT.Process(target=serve, args=(child, values, os.getpid()),
                                        name=name, daemon=True)
@@ -271,13 +273,17 @@ def readable(fds: tuple[int, ...], timeout: float) -> list[int]:
     that select refuses, to the millisecond, rounded down so that it never waits past a
     deadline (Python's poll rounds up).
     """
+    timeout = max(timeout, 0.0)
     try:
         return select.select(fds, (), (), timeout)[0]
     except ValueError:          # a descriptor past FD_SETSIZE
         poller = select.poll()
         for fd in fds:
             poller.register(fd, select.POLLIN)
-        return [fd for fd, _ in poller.poll(int(timeout * 1e3))]
+        ready = [fd for fd, _ in poller.poll(int(timeout * 1e3))]
+        if not ready and timeout < 1e-3:
+            time.sleep(timeout)         # under poll's unit: not a loop of poll(0)
+        return ready
 
 
 def started(start: Callable[[], Worker]) -> tuple[Worker | None, str]:
@@ -322,7 +328,7 @@ class ServicePool:
         self._busy: dict = {}                   # worker -> (call, request, future)
         self._calls = itertools.count()
         self._starting = False                  # the replacing thread runs
-        self._unproven = 0       # workers in a row that died before any answer
+        self._unproven = 0       # workers in a row that died before they were ready
         self._watched: tuple[int, ...] = ()     # what read() takes: pipes and sentinels
         self._of: dict[int, Worker] = {}        # the worker of each
         self.served = 0          # answers sent back
@@ -363,7 +369,7 @@ class ServicePool:
             if not self._closed:
                 self._pending.append((next(self._calls), request, future))
                 self._dispatch()
-                # Workers that died before they answered: one more start for a new call.
+                # Workers that died before they were ready: one more start for a new call.
                 self._unproven = min(self._unproven, START_TRIES - 1)
                 self._replace()
                 return future
@@ -393,6 +399,11 @@ class ServicePool:
 
     def _read_pipe(self, worker: Worker) -> None:
         message = worker.receive()
+        if message is not None and message[0] == 'ready':
+            with self._lock:
+                worker.ready, self._unproven = True, 0
+                self._replace()         # those held back by workers that died as they loaded
+            return
         if message is not None:
             self._on_message(worker, message)
             return
@@ -427,8 +438,8 @@ class ServicePool:
         """
         Start the replacing thread (the lock held) if workers are missing and it is not on.
 
-        Not after START_TRIES workers in a row died before they answered (a worker that dies as
-        it loads): the next submit tries once more.
+        Not after START_TRIES workers in a row died before they were ready (a worker that dies
+        as it loads): the next submit tries once more.
         """
         if (not self._starting and not self._closed and len(self._workers) < self._size
                 and self._unproven < START_TRIES):
@@ -459,7 +470,7 @@ class ServicePool:
                     self._unproven += 1
                     if self._unproven < START_TRIES:      # another is started
                         continue
-                worker, problem = None, _unproven(START_TRIES, worker.process.exitcode)
+                worker, problem = None, _unproven(self._unproven, worker.process.exitcode)
             with self._lock:
                 if worker is not None and self._closed:
                     worker.send(('exit',))     # started as the node stopped
@@ -495,7 +506,6 @@ class ServicePool:
         with self._lock:
             entry = self._busy.pop(worker, None)
             self.served += entry is not None
-            worker.answered, self._unproven = True, 0
             self._idle.append(worker)
             self._dispatch()
         if entry is not None:
@@ -509,7 +519,7 @@ class ServicePool:
             if worker in self._idle:
                 self._idle.remove(worker)
             self._workers.remove(worker)
-            self._unproven += not worker.answered
+            self._unproven += not worker.ready
             self._replace()
             stranded, later = [], 'a new one takes the next'
             if not self._starting and not self._workers:      # none started: see _replace
@@ -524,8 +534,8 @@ class ServicePool:
 
 
 def _unproven(count: int, code) -> str:
-    """Say that ``count`` workers died in a row before they answered, the last with ``code``."""
-    return f'{count} died in a row before they answered (the last with exit code {code})'
+    """Say that ``count`` workers died in a row before they were ready, the last with ``code``."""
+    return f'{count} died in a row before they were ready (the last with exit code {code})'
 
 
 class PathWorker:
@@ -607,6 +617,8 @@ class PathWorker:
         return why
 
     def _on_message(self, worker: Worker, message) -> None:
+        if message[0] == 'ready':
+            return
         with self._lock:
             plan = self._plans.get(message[1])
             if message[0] == 'end':

@@ -519,6 +519,27 @@ def test_a_state_started_from_is_not_started_from_again_however_far_the_commands
     assert feedback.step(1.0 + 2 * DT, DT, moved_on, braking, MODEL).resynced
 
 
+def test_a_hold_for_a_state_beyond_a_limit_goes_on_until_a_newer_state():
+    """In the periods after it arrives the state is not judged again: nor is the hold it began."""
+    feedback = ArmFeedback(CONFIG.feedback, tuple(NAMES))
+    feedback.set_limits((MODEL.lower, MODEL.upper))
+    home = CONFIG.initial_positions
+    feedback.measure(NAMES, home.tolist(), [], 1.0, 1.0)
+    assert feedback.step(1.0, DT, home, np.zeros(MODEL.n), MODEL).resynced
+    commanded = home.copy()
+    commanded[1] = MODEL.upper[1] - 0.1
+    read = commanded.copy()
+    read[1], read[3] = MODEL.upper[1] + 0.15, commanded[3] + 0.3   # farther out, and off
+    feedback.measure(NAMES, read.tolist(), [], 1.0 + DT, 1.0 + DT)
+    held = feedback.step(1.0 + DT, DT, commanded, np.zeros(MODEL.n), MODEL)
+    assert held.status == Feedback.STALE and held.message.startswith('measured joint state off')
+    braked = commanded.copy()
+    braked[1] = MODEL.upper[1] - 0.04       # joint2 back within the tolerance of the reading
+    again = feedback.step(1.0 + 2 * DT, DT, braked, np.zeros(MODEL.n), MODEL)
+    assert again.status == Feedback.STALE and again.distrusted == tuple(read.tolist())
+    assert feedback.hold_reason == held.message and not again.resynced
+
+
 NARROWER = load_config(overrides={'feedback': True, 'resync_tolerance': TOLERANCE / 4})
 
 

@@ -4,6 +4,7 @@
 
 import os
 import resource
+import select
 import signal
 import subprocess
 import sys
@@ -95,6 +96,8 @@ def test_readable_descriptors_are_found_past_fd_setsize_as_below_it():
     low, write = os.pipe()
     high = os.dup2(low, 1500)
     try:
+        with pytest.raises(ValueError):         # so readable() polls
+            select.select([high], [], [], 0.0)
         for fds in [(low,), (high,), (low, high)]:
             assert readable(fds, 0.0) == []
         os.write(write, b'x')
@@ -361,21 +364,24 @@ def test_workers_that_die_before_they_answer_are_not_started_without_end(monkeyp
         return worker
     try:
         monkeypatch.setattr(ServicePool, '_start', dying_start)
-        os.kill(pool._workers[0].process.pid, signal.SIGKILL)     # it had not answered either
+        first = pool._workers[0]
         deadline = time.monotonic() + 20.0
-        while (len(starts) < START_TRIES - 1 or pool._workers or pool._starting) and \
+        while not first.ready and time.monotonic() < deadline:
+            time.sleep(0.01)
+        os.kill(first.process.pid, signal.SIGKILL)      # it was ready: not one of them
+        while (len(starts) < START_TRIES or pool._workers or pool._starting) and \
                 time.monotonic() < deadline:
             time.sleep(0.01)
         time.sleep(1.0)
-        assert len(starts) == START_TRIES - 1 and pool.alive == 0
+        assert len(starts) == START_TRIES and pool.alive == 0
         outcome = pool.submit(request(REACHABLE)).result(60.0)
         # Refused as its worker died before it took the call, or while it had it.
         assert not outcome.success and outcome.message.startswith(
             ('no solver worker could be started: ', 'the solver worker died (exit code -9) '
              'while it solved this call; no new one is started: '))
-        assert outcome.message.endswith(f'{START_TRIES} died in a row before they answered (the '
+        assert outcome.message.endswith(f'{START_TRIES} died in a row before they were ready (the '
                                         f'last with exit code {-signal.SIGKILL})')
-        assert len(starts) == START_TRIES       # one more for the call, no more
+        assert len(starts) == START_TRIES + 1       # one more for the call, no more
     finally:
         close_all([pool])
 
