@@ -38,6 +38,7 @@ class VelocityCommands:
         self.extent = (q.copy(), q.copy())     # rad: the arm's lowest and highest reach
         self._measured: Sequence[float] | None = None   # the measured positions of the reach
         self._measured_q = q.copy()            # the same, as an array
+        self._since = np.zeros_like(q)         # rad: the commands' moves since they came
 
     def restart(self, velocity: Array) -> None:
         """Go on from a measured state moving at ``velocity`` (a start, a resync)."""
@@ -48,9 +49,11 @@ class VelocityCommands:
         """
         Return and send the command of a period that steps from ``q`` at ``velocity``.
 
-        The error q - ``measured`` is corrected over CORRECTION_TIME (None, a stale state: no
-        correction). The reach is made anew from a measured state that is new (the same
-        positions object as the last period's is not), and otherwise goes on from the last.
+        The error of q against the arm, ``measured`` plus the commands' moves since that state
+        came, is corrected over CORRECTION_TIME (None, a stale state: no correction): a state
+        that comes a period in ten is corrected once, not for ten periods. The reach is made
+        anew from a measured state that is new (the same positions object as the last
+        period's is not), and otherwise goes on from the last.
         The command keeps the velocity limits and the acceleration window after the one sent
         last, and can stop before each position limit from the arm's reach, also if held a
         period more (:func:`held_reach`). A joint read beyond a limit, in the newest measured
@@ -63,10 +66,11 @@ class VelocityCommands:
             order = (self._next - 1 - np.arange(len(self._moves))) % len(self._moves)
             recent = np.cumsum(self._moves[order], axis=0)        # the last 1, 2, ... moves
             self._measured, self._measured_q = measured, np.array(measured, dtype=float)
+            self._since[:] = 0.0
             lowest = self._measured_q + np.minimum(recent.min(axis=0), 0.0)
             highest = self._measured_q + np.maximum(recent.max(axis=0), 0.0)
         reads = self._measured_q.tolist()
-        error = np.zeros_like(q) if measured is None else q - self._measured_q
+        error = np.zeros_like(q) if measured is None else q - self._measured_q - self._since
         wanted = velocity + error / CORRECTION_TIME
         command = []
         for v, last, top, bottom, upper, lower, v_max, a, b, read, off in zip(
@@ -85,6 +89,7 @@ class VelocityCommands:
             command.append(v)
         self.sent = np.array(command)
         move = self.sent * dt
+        self._since += move
         self._moves[self._next] = move
         self._next = (self._next + 1) % len(self._moves)
         self.extent = (lowest + np.minimum(move, 0.0), highest + np.maximum(move, 0.0))

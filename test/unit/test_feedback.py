@@ -780,6 +780,33 @@ def velocity_arm(config, target, delay: int = 0, time_constant: float = 0.0,
     return np.array(history[delay + 1:]), np.array(sent)
 
 
+@pytest.mark.parametrize('every', [2, 5, 10])
+def test_an_integrating_arm_that_sends_its_state_sparsely_is_not_driven_ahead_of_its_commands(
+        every):
+    """
+    Its state comes every few periods: the error is corrected once, not until the next comes.
+
+    Against the same state for ten periods, the correction of the arm's drift went on after the
+    commands had made it up, and drove the arm ahead of them (0.12 rad here, 1 rad/s off).
+    """
+    config = load_config(overrides={'feedback': True, 'command_interface': 'velocity'})
+    tracker, now = GoalTracker(config), 0.0
+    arm = config.initial_positions.copy()
+    goal = config.initial_positions + np.array([0.0, 0.0, 0.0, 0.0, 2.5, 0.0, 3.0])
+    goal[5] = config.model.upper[5] - 0.05
+    tracker.follow(Goal(Mode.POINT, config.model.position(goal)))
+    moved = 0.0
+    for k in range(400):
+        if k % every == 0:
+            tracker.measure(NAMES, arm.tolist(), [], now, now)
+        now += DT
+        report = tracker.cycle(now)
+        arm = arm + report.command_velocity * DT
+        moved = max(moved, float(np.abs(arm - config.initial_positions).max()))
+        np.testing.assert_allclose(arm, report.q, atol=1e-9)      # where it was commanded
+    assert moved > 0.5          # it moved far
+
+
 def assert_velocity_commands_within_limits(sent, model):
     assert np.all(np.abs(sent) <= model.velocity_limits * (1 + 1e-9))
     change = np.diff(np.vstack([np.zeros(model.n), sent]), axis=0) / DT

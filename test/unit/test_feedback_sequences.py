@@ -80,7 +80,7 @@ def check(report, config, start_q, start_v):
 
 OPS = st.lists(st.tuples(
     st.sampled_from(['point', 'path', 'cancel', 'idle', 'config', 'silent', 'speak',
-                     'push', 'run', 'stall', 'lag', 'speed']),
+                     'push', 'run', 'stall', 'lag', 'speed', 'sparse']),
     st.integers(0, 10**6)), min_size=3, max_size=14)
 
 
@@ -92,7 +92,8 @@ def run_sequence(interface, ops, problems):
     now, silent, resyncs = 0.0, False, 0
     q = v = sent = measured = None
     share, speed, before = 1.0, False, None
-    unseen = False        # pushed while silent: the node's commands cannot allow for it
+    every, periods = 1, 0       # a state measured every that many periods
+    unseen = False        # pushed since the last state: the commands cannot allow for it
     goals = []
     for op, seed in ops:
         rng = np.random.default_rng(seed)
@@ -122,15 +123,18 @@ def run_sequence(interface, ops, problems):
             model = tracker.config.model
             arm = before = np.clip(arm + rng.uniform(-0.5, 0.5, MODEL.n), model.lower - 0.1,
                                    model.upper + 0.1)     # at rest where it was put
-            unseen = silent
+            unseen = True           # until a state is measured after it
         elif op == 'stall':
             now += rng.uniform(0.0, 1.0)
         elif op == 'lag':
             share = rng.uniform(0.2, 1.0)
         elif op == 'speed':
             speed = not speed
+        elif op == 'sparse':
+            every = int(rng.integers(1, 11))
         for _ in range(int(rng.integers(1, 60))):
-            if not silent:
+            periods += 1
+            if not silent and periods % every == 0:
                 given = [] if before is None or not speed else ((arm - before) / DT).tolist()
                 tracker.measure(NAMES, arm.tolist(), given, now, now)
                 measured, unseen = arm.copy(), False
