@@ -58,13 +58,18 @@ def serve(connection, values: dict, node: int) -> None:
     _die_with(node)
     config = config_of(values)
     solver = config.make_solver()
+    try:
+        _serve(connection, config, solver)
+    except (EOFError, BrokenPipeError, ConnectionResetError):     # the node has gone
+        return
+
+
+def _serve(connection, config: NodeConfig, solver) -> None:
+    """Say the worker is ready, then answer the node's messages until told to exit."""
     connection.send(('ready',))
     later: deque = deque()      # messages that arrived while a path was solved
     while True:
-        try:
-            message = later.popleft() if later else connection.recv()
-        except EOFError:        # the node has gone
-            return
+        message = later.popleft() if later else connection.recv()
         kind = message[0]
         if kind == 'exit':
             return
