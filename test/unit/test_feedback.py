@@ -807,6 +807,27 @@ def test_an_integrating_arm_that_sends_its_state_sparsely_is_not_driven_ahead_of
     assert moved > 0.5          # it moved far
 
 
+@pytest.mark.parametrize('every', [1, 10])
+def test_an_integrating_arm_that_falls_behind_between_sparse_states_is_brought_to_its_commands(
+        every):
+    """Its velocity loop gives 0.8 of each command: the correction makes up the drift, once."""
+    config = load_config(overrides={'feedback': True, 'command_interface': 'velocity'})
+    tracker, now = GoalTracker(config), 0.0
+    arm = config.initial_positions.copy()
+    goal = config.initial_positions + np.array([0.3, -0.2, 0.2, 0.3, 0.5, -0.3, 0.5])
+    tracker.follow(Goal(Mode.POINT, config.model.position(goal)))
+    gaps = []
+    for k in range(600):
+        if k % every == 0:
+            tracker.measure(NAMES, arm.tolist(), [], now, now)
+        now += DT
+        report = tracker.cycle(now)
+        arm = arm + 0.8 * report.command_velocity * DT
+        gaps.append(float(np.abs(arm - report.q).max()))
+    assert max(gaps[:100]) > 0.01            # it fell behind while it moved
+    assert max(gaps[-50:]) < 1e-3            # and was brought to its commands at rest
+
+
 def assert_velocity_commands_within_limits(sent, model):
     assert np.all(np.abs(sent) <= model.velocity_limits * (1 + 1e-9))
     change = np.diff(np.vstack([np.zeros(model.n), sent]), axis=0) / DT
