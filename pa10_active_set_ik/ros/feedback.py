@@ -48,8 +48,9 @@ class Feedback(IntEnum):
     OFF = 0          # feedback false: the node drives the arm it integrates
     WAITING = 1      # no measured state with every joint of the chain yet: nothing commanded
     TRACKING = 2     # commands follow the goal within the band around the measured state
-    STALE = 3        # braking to rest, holding: no measured state for state_timeout, or one
-    #                  farther beyond a limit than commanded
+    STALE = 3        # braking to rest, holding: no measured state for state_timeout, one
+    #                  farther beyond a limit than commanded, or the commands beyond
+    #                  resync_tolerance of the newest until a newer one
 
 
 class _Hold(IntEnum):
@@ -58,6 +59,7 @@ class _Hold(IntEnum):
     NONE = 0
     SILENCE = 1         # no good measured state for state_timeout
     OFF_LIMITS = 2      # a state farther beyond a limit than commanded
+    LEFT = 3            # commands beyond resync_tolerance of a state no newer one has followed
 
 
 @dataclass(frozen=True)
@@ -330,14 +332,20 @@ class ArmFeedback:
             # A state is judged once, in the period it arrives: since then the commands have
             # moved on, and the arm with them (a robot that sends its state at a fraction of
             # the control rate, or that fell silent). Starting from it again would command the
-            # arm back to where it was, at the velocity it had then; a band or a correction
-            # around it would pull the arm back there. Until a newer state: neither, and a
-            # hold it began goes on.
+            # arm back to where it was, at the velocity it had then. The commands have left its
+            # band, which no newer state confirms the arm has followed: they brake to rest and
+            # hold until one comes (a hold it began goes on).
             if self._held is _Hold.OFF_LIMITS:
                 return FeedbackStep(Feedback.STALE, q, velocity, age=age, stamp=newest.stamp,
                                     gap=gap, distrusted=newest.positions)
-            return FeedbackStep(Feedback.TRACKING, q, velocity, age=age, stamp=newest.stamp,
-                                gap=gap)
+            message = ''
+            if self._held is not _Hold.LEFT:
+                message = self._hold(_Hold.LEFT, (
+                    f'commands {gap:.3g} rad from the newest measured joint state, beyond '
+                    'resync_tolerance, with no newer state: braking to rest and holding until '
+                    'one comes'))
+            return FeedbackStep(Feedback.STALE, q, velocity, age=age, stamp=newest.stamp,
+                                gap=gap, message=message)
         message = self._restart_message(off)
         # From the arm's motion, so that its commands do not stop it short where it still
         # moves (pushed by hand, after the node stalled, or at start-up).

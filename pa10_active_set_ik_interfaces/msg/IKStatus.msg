@@ -35,7 +35,8 @@ uint8 FEEDBACK_OFF = 0        # feedback false: the node drives the arm it integ
 uint8 FEEDBACK_WAITING = 1    # no measured state with every joint of the chain yet: no command
 uint8 FEEDBACK_TRACKING = 2   # commands follow the goal, within reach of the measured state
 uint8 FEEDBACK_STALE = 3      # braking to rest, holding: no measured state for state_timeout,
-                              # or one farther past a limit than the commands
+                              # one farther past a limit than the commands, or commands beyond
+                              # resync_tolerance of the newest until a newer one comes
 uint8 feedback
 float64 measured_age          # s (node clock) from the newest measured state's arrival to now
 builtin_interfaces/Time measured_stamp   # header stamp of that measured state

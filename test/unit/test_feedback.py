@@ -497,11 +497,11 @@ def test_a_start_moves_at_the_measured_velocity_where_every_joint_gives_a_finite
 
 def test_a_state_started_from_is_not_started_from_again_however_far_the_commands_moved():
     """
-    Once started from a state, the commands go on from their own until a newer one comes.
+    Once started from a state, the commands go on from their own state until a newer one comes.
 
     Again from it, they would take the arm back to where it was and at the velocity it had
-    then: an arm braking before a limit during a short silence would speed up towards it. Nor
-    do they keep a band around it, or correct velocity commands towards it.
+    then: an arm braking before a limit during a short silence would speed up towards it.
+    Beyond resync_tolerance of it, they brake to rest and hold until a newer state.
     """
     feedback = ArmFeedback(CONFIG.feedback, tuple(NAMES))
     feedback.measure(NAMES, CONFIG.initial_positions.tolist(), [1.0] * MODEL.n, 1.0, 1.0)
@@ -510,8 +510,8 @@ def test_a_state_started_from_is_not_started_from_again_however_far_the_commands
     moved_on = CONFIG.initial_positions + 3 * TOLERANCE
     braking = np.full(MODEL.n, 0.2)
     step = feedback.step(1.0 + DT, DT, moved_on, braking, MODEL)
-    assert step.status == Feedback.TRACKING and not step.resynced
-    assert step.leash is None and step.measured is None      # no band, no correction around it
+    assert step.status == Feedback.STALE and not step.resynced    # they brake from where they are
+    assert step.message.startswith('commands ') and 'no newer state' in step.message
     np.testing.assert_array_equal(step.q, moved_on)
     np.testing.assert_array_equal(step.velocity, braking)
     assert feedback.resyncs == 0
