@@ -501,8 +501,9 @@ class IKNode(Node):
             self._paths_accepted += 1
         goal = self._tracker.follow_path(targets, rotations, use_orientation)
         self.get_logger().info(f'path accepted: {poses} poses, {len(targets)} periods')
-        self._planner = self.thread(lambda: self._publish_trajectory(goal), 'trajectory')
-        self._planner.start()
+        planner = self.thread(lambda: self._publish_trajectory(goal), 'trajectory')
+        planner.start()
+        self._planner = planner         # started: a stop meanwhile may join it
         return goal
 
     def _publish_trajectory(self, goal: Goal):

@@ -475,7 +475,7 @@ class ServicePool:
                     self._unproven += 1
                     if self._unproven < START_TRIES:      # another is started
                         continue
-                worker, problem = None, _unproven(self._unproven, worker.process.exitcode)
+                worker, problem = None, _unready(self._unproven, worker.process.exitcode)
             with self._lock:
                 if worker is not None and self._closed:
                     worker.send(('exit',))     # started as the node stopped
@@ -529,16 +529,16 @@ class ServicePool:
             stranded, later = [], 'a new one takes the next'
             if not self._starting and not self._workers:      # none started: see _replace
                 stranded, self._pending = list(self._pending), deque()
-                later = 'no new one is started: ' + _unproven(self._unproven, code)
+                later = 'no new one is started: ' + _unready(self._unproven, code)
         if entry is not None:
             entry[2].set_result(failed(entry[1], f'the solver worker died (exit code {code}) '
                                        f'while it solved this call; {later}'))
         for _, request, future in stranded:
             future.set_result(failed(request, 'no solver worker could be started: '
-                                     + _unproven(self._unproven, code)))
+                                     + _unready(self._unproven, code)))
 
 
-def _unproven(count: int, code) -> str:
+def _unready(count: int, code) -> str:
     """Say that ``count`` workers died in a row before they were ready, the last with ``code``."""
     return f'{count} died in a row before they were ready (the last with exit code {code})'
 
